@@ -1,0 +1,152 @@
+//! All-pairs shortest times by one backward search per goal: breadth-first
+//! search on unit-cost worlds, Dijkstra otherwise.
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, VecDeque};
+
+use super::{all_states, successors};
+use crate::distance::Distance;
+use crate::error::Result;
+use crate::table::Table;
+use crate::world::{CostKind, Model, StateId};
+
+/// Exact shortest times and best actions between all pairs of states.
+///
+/// For each goal it searches backward from the goal, then sets each state's
+/// entry to the best `cost(s, a) + d(next(s, a), goal)` over its actions, so
+/// the diagonal is the shortest cycle and the best action is the lowest-numbered
+/// optimal one.
+///
+/// # Complexity
+/// O(N·(N·A)) time for unit costs, O(N·(N·A)·log N) otherwise; O(N·A) memory
+/// besides the table.
+///
+/// # Errors
+/// [`Error::TooLarge`](crate::Error::TooLarge) when the table exceeds `limit`
+/// bytes; [`Error::Invalid`](crate::Error::Invalid) when a cost does not fit `D`.
+///
+/// # Examples
+/// ```
+/// let w = asad::world::load("paper-graph").unwrap().world;
+/// let t = asad::baseline::all_pairs_bfs::<u16, _>(&*w, u128::MAX).unwrap();
+/// let (c, e) = (w.state_by_label("C").unwrap(), w.state_by_label("E").unwrap());
+/// assert_eq!(t.distance(c, e), Some(1));
+/// assert_eq!(t.distance(c, c), Some(3)); // shortest cycle through C
+/// ```
+pub fn all_pairs_bfs<D: Distance, W: Model + ?Sized>(world: &W, limit: u128) -> Result<Table<D>> {
+    let n = world.state_count();
+    let a_count = world.action_count();
+    let mut table = Table::<D>::with_states(a_count, &all_states(n), limit)?;
+    let succ = successors::<D, W>(world)?;
+    // Reverse adjacency in CSR form: predecessors of t are pred[start[t]..start[t+1]].
+    let mut start = vec![0usize; n + 1];
+    for &(to, _) in &succ {
+        start[to as usize + 1] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut pred = vec![(0 as StateId, D::INFINITY); succ.len()];
+    for (i, &(to, cost)) in succ.iter().enumerate() {
+        pred[fill[to as usize]] = ((i / a_count) as StateId, cost);
+        fill[to as usize] += 1;
+    }
+    let unit = world.cost_kind() == CostKind::Unit;
+    let mut to_goal = vec![D::INFINITY; n];
+    let mut queue = VecDeque::new();
+    let mut heap = BinaryHeap::new();
+    for goal in 0..n {
+        to_goal.fill(D::INFINITY);
+        if unit {
+            backward_bfs(goal, &start, &pred, &mut to_goal, &mut queue);
+        } else {
+            backward_dijkstra(goal, &start, &pred, &mut to_goal, &mut heap);
+        }
+        // d(goal, goal) = 0 here; the table's diagonal is the best cycle.
+        let (dist, best) = table.goal_row_mut(goal);
+        for s in 0..n {
+            let mut best_d = D::INFINITY;
+            let mut best_a = crate::table::NO_ACTION;
+            for (a, &(next, cost)) in succ[s * a_count..(s + 1) * a_count].iter().enumerate() {
+                let d = cost.add(to_goal[next as usize]);
+                if d < best_d {
+                    best_d = d;
+                    best_a = a as u8;
+                }
+            }
+            dist[s] = best_d;
+            best[s] = best_a;
+        }
+    }
+    Ok(table)
+}
+
+fn backward_bfs<D: Distance>(
+    goal: usize,
+    start: &[usize],
+    pred: &[(StateId, D)],
+    to_goal: &mut [D],
+    queue: &mut VecDeque<usize>,
+) {
+    let one = D::from_cost(1.0).expect("1 is a valid cost");
+    to_goal[goal] = D::ZERO;
+    queue.clear();
+    queue.push_back(goal);
+    while let Some(t) = queue.pop_front() {
+        let next_d = to_goal[t].add(one);
+        for &(s, _) in &pred[start[t]..start[t + 1]] {
+            if !to_goal[s as usize].is_finite() {
+                to_goal[s as usize] = next_d;
+                queue.push_back(s as usize);
+            }
+        }
+    }
+}
+
+struct Entry<D>(D, usize);
+impl<D: PartialOrd> PartialEq for Entry<D> {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl<D: PartialOrd> Eq for Entry<D> {}
+impl<D: PartialOrd> PartialOrd for Entry<D> {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl<D: PartialOrd> Ord for Entry<D> {
+    // Reversed: BinaryHeap is a max-heap and we want the smallest distance.
+    fn cmp(&self, other: &Self) -> Ordering {
+        other
+            .0
+            .partial_cmp(&self.0)
+            .unwrap_or(Ordering::Equal)
+            .then(other.1.cmp(&self.1))
+    }
+}
+
+fn backward_dijkstra<D: Distance>(
+    goal: usize,
+    start: &[usize],
+    pred: &[(StateId, D)],
+    to_goal: &mut [D],
+    heap: &mut BinaryHeap<Entry<D>>,
+) {
+    to_goal[goal] = D::ZERO;
+    heap.clear();
+    heap.push(Entry(to_goal[goal], goal));
+    while let Some(Entry(d, t)) = heap.pop() {
+        if d > to_goal[t] {
+            continue;
+        }
+        for &(s, cost) in &pred[start[t]..start[t + 1]] {
+            let cand = cost.add(d);
+            if cand < to_goal[s as usize] {
+                to_goal[s as usize] = cand;
+                heap.push(Entry(cand, s as usize));
+            }
+        }
+    }
+}

@@ -1,0 +1,84 @@
+//! Floyd–Warshall with path reconstruction, as in the paper's Listing 1.
+
+use super::{all_states, successors};
+use crate::distance::Distance;
+use crate::error::Result;
+use crate::table::{NO_ACTION, Table};
+use crate::world::Model;
+
+/// All-pairs shortest times and best actions by Floyd–Warshall.
+///
+/// Starts from the direct transitions (the cheapest action for each pair,
+/// lowest-numbered on ties; no zero diagonal, so the diagonal ends as the
+/// shortest cycle as in the paper's Table 3) and relaxes through every
+/// intermediate state `k`, recording the first action of the path as Listing 1
+/// does (`action[i][j] = action[i][k]`).
+///
+/// # Complexity
+/// O(N³) time; no memory besides the table.
+///
+/// # Errors
+/// As [`all_pairs_bfs`](super::all_pairs_bfs).
+///
+/// # Examples
+/// ```
+/// let w = asad::world::load("paper-graph").unwrap().world;
+/// let fw = asad::baseline::floyd_warshall::<u16, _>(&*w, u128::MAX).unwrap();
+/// let bfs = asad::baseline::all_pairs_bfs::<u16, _>(&*w, u128::MAX).unwrap();
+/// assert_eq!(fw, bfs);
+/// ```
+pub fn floyd_warshall<D: Distance, W: Model + ?Sized>(world: &W, limit: u128) -> Result<Table<D>> {
+    let n = world.state_count();
+    let a_count = world.action_count();
+    let mut table = Table::<D>::with_states(a_count, &all_states(n), limit)?;
+    let succ = successors::<D, W>(world)?;
+    for (i, &(to, cost)) in succ.iter().enumerate() {
+        let (from, action) = (i / a_count, i % a_count);
+        if cost < table.get(from, to as usize) {
+            table.set(from, to as usize, cost, Some(action));
+        }
+    }
+    // Goal-major storage: row j holds d(·, j). For a fixed k the relaxations
+    // are independent (d(k, k) > 0, so row and column k do not change), so
+    // looping j then i over contiguous rows gives Listing 1's result exactly.
+    let stride = table.stride();
+    let (dist, best) = table.raw_mut();
+    for k in 0..n {
+        for j in 0..n {
+            if j == k {
+                continue;
+            }
+            let d_kj = dist[j * stride + k];
+            if !d_kj.is_finite() {
+                continue;
+            }
+            let (row_k, row_j) = two_rows(dist, k * stride, j * stride, n);
+            let (act_k, act_j) = two_rows(best, k * stride, j * stride, n);
+            for (((dj, aj), &dk), &ak) in row_j
+                .iter_mut()
+                .zip(act_j.iter_mut())
+                .zip(row_k.iter())
+                .zip(act_k.iter())
+            {
+                let cand = dk.add(d_kj);
+                if cand < *dj {
+                    *dj = cand;
+                    *aj = ak;
+                }
+            }
+        }
+    }
+    debug_assert!(best.iter().all(|&a| a == NO_ACTION || (a as usize) < a_count));
+    Ok(table)
+}
+
+/// Row `a` (shared) and row `b` (mutable) of length `n`; `a != b`.
+fn two_rows<T>(data: &mut [T], a: usize, b: usize, n: usize) -> (&[T], &mut [T]) {
+    if a < b {
+        let (lo, hi) = data.split_at_mut(b);
+        (&lo[a..a + n], &mut hi[..n])
+    } else {
+        let (lo, hi) = data.split_at_mut(a);
+        (&hi[..n], &mut lo[b..b + n])
+    }
+}

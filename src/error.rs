@@ -1,0 +1,80 @@
+//! The library's error type.
+
+use std::path::{Path, PathBuf};
+
+/// Result with the crate's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Everything that can go wrong in asad's library calls.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the operating system said.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A world file is malformed.
+    #[error("{file}:{line}: {message}")]
+    Parse {
+        /// The file (or built-in name) being read.
+        file: String,
+        /// 1-based line number.
+        line: usize,
+        /// What was wrong and what was expected.
+        message: String,
+    },
+    /// A world is well formed but unusable.
+    #[error("{file}: {message}")]
+    InvalidWorld {
+        /// The file (or built-in name).
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Neither a built-in world nor an existing file.
+    #[error("unknown world '{spec}': not a built-in world ({builtins}) and no such file")]
+    UnknownWorld {
+        /// What was asked for.
+        spec: String,
+        /// The built-in names.
+        builtins: String,
+    },
+    /// A table file is corrupt, truncated, or of another format.
+    #[error("{}: not a valid asad table file: {message}", path.display())]
+    CorruptTable {
+        /// The file.
+        path: PathBuf,
+        /// What check failed.
+        message: String,
+    },
+    /// A state label that the world or table does not know.
+    #[error("unknown state '{0}'")]
+    UnknownState(String),
+    /// The table would not fit in memory.
+    #[error("a table for {states} states needs {bytes} bytes, more than the limit of {limit} bytes")]
+    TooLarge {
+        /// Number of states.
+        states: usize,
+        /// Bytes needed.
+        bytes: u128,
+        /// The limit in force.
+        limit: u128,
+    },
+    /// A request that makes no sense for this world or table.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+impl Error {
+    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,322 @@
+//! Model-free learners: the paper's rule and the Bellman-augmented rule.
+//!
+//! A [`Learner`] sees only the transitions along its own walk: "I was in `s`,
+//! did `a`, it took `c`, and now I am in `s'`". It never asks the world what
+//! an action *would* do. Its memory beyond the N×N [`Table`] is O(N): per
+//! state, the clock reading at the last visit and the last action taken.
+
+pub mod explore;
+
+use crate::SeededRng;
+use crate::distance::Distance;
+use crate::error::{Error, Result};
+use crate::table::{NO_ACTION, Row, Table};
+use crate::world::{ActionId, StateId, Step, World};
+
+pub use explore::{Explorer, ExplorerKind};
+
+/// How the table is updated on each transition.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[non_exhaustive]
+pub enum Rule {
+    /// The paper's rule exactly (Section 3.3.1): on arriving at `s'`, every
+    /// earlier-visited state `x` records the walked time since its last visit
+    /// as its distance to `s'`, if that is shorter. It only ever learns the
+    /// lengths of walked trajectory segments, so on worlds of a few hundred
+    /// states it practically never becomes exact.
+    Paper,
+    /// The paper's rule, then the one-step Bellman backup over the transition
+    /// `s —a→ s'`: for every goal `g`, `d[s][g] ← min(d[s][g], c + d[s'][g])`.
+    /// Converges to the exact table. The default.
+    Bellman,
+}
+
+impl Rule {
+    /// Name as used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Rule::Paper => "paper",
+            Rule::Bellman => "bellman",
+        }
+    }
+}
+
+/// A model-free all-pairs learner.
+///
+/// # Examples
+/// ```
+/// use asad::{learn::{Learner, Rule, ExplorerKind}, world, SeededRng};
+/// use rand::SeedableRng;
+///
+/// let w = world::load("paper-graph").unwrap().world;
+/// let mut rng = SeededRng::seed_from_u64(7);
+/// let mut learner = Learner::<u16>::new(Rule::Bellman, w.action_count());
+/// let mut explorer = ExplorerKind::Random.build();
+/// asad::learn::run(&*w, &mut learner, &mut *explorer, &mut rng, 500, |_| {}).unwrap();
+/// let (a, e) = (w.state_by_label("A").unwrap(), w.state_by_label("E").unwrap());
+/// assert_eq!(learner.table().distance(a, e), Some(1));
+/// ```
+#[derive(Clone, Debug)]
+pub struct Learner<D: Distance> {
+    rule: Rule,
+    table: Table<D>,
+    /// Clock reading at each row's last visit in this episode (`D::NEVER` if none).
+    stamp: Vec<D::Clock>,
+    /// Action last taken in each row's state (`NO_ACTION` if none).
+    last_action: Vec<u8>,
+    now: D::Clock,
+    current: Option<Row>,
+    /// Number of transitions observed; every table change is tagged with it.
+    steps: u64,
+    /// Step at which the table last improved.
+    last_improvement: u64,
+    /// Bellman bookkeeping: the step at which each source row last improved...
+    row_changed: Vec<u64>,
+    /// ...and, per (row, action), one past the step of the last backup over
+    /// that edge. A backup whose successor row has not changed since is a
+    /// no-op and is skipped; this changes no result, only the cost.
+    backed_up: Vec<u64>,
+}
+
+impl<D: Distance> Learner<D> {
+    /// A learner that knows nothing yet but how many actions there are.
+    pub fn new(rule: Rule, action_count: usize) -> Self {
+        Learner {
+            rule,
+            table: Table::new(action_count),
+            stamp: Vec::new(),
+            last_action: Vec::new(),
+            now: D::CLOCK_ZERO,
+            current: None,
+            steps: 0,
+            last_improvement: 0,
+            row_changed: Vec::new(),
+            backed_up: Vec::new(),
+        }
+    }
+
+    /// Pre-allocates room for `states` states (an optimisation only).
+    pub fn reserve(&mut self, states: usize) {
+        self.table.reserve(states);
+    }
+
+    /// The update rule.
+    pub fn rule(&self) -> Rule {
+        self.rule
+    }
+
+    /// The learned table.
+    pub fn table(&self) -> &Table<D> {
+        &self.table
+    }
+
+    /// Consumes the learner, returning its table.
+    pub fn into_table(self) -> Table<D> {
+        self.table
+    }
+
+    /// Transitions observed so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Transitions observed since the table last improved.
+    pub fn steps_since_improvement(&self) -> u64 {
+        self.steps - self.last_improvement
+    }
+
+    /// The world state the agent is in, once a walk has begun.
+    pub fn current_state(&self) -> Option<StateId> {
+        self.current.map(|r| self.table.state(r))
+    }
+
+    /// The current state's row, once a walk has begun.
+    pub fn current_row(&self) -> Option<Row> {
+        self.current
+    }
+
+    /// The action last taken in a row's state.
+    pub fn last_action(&self, row: Row) -> Option<ActionId> {
+        match self.last_action[row] {
+            NO_ACTION => None,
+            a => Some(a as ActionId),
+        }
+    }
+
+    /// Starts (or restarts) a walk in `state`. A restart is a teleport: no
+    /// trajectory is recorded across it, because the agent did not walk it.
+    pub fn begin_episode(&mut self, state: StateId) {
+        for s in &mut self.stamp {
+            *s = D::NEVER;
+        }
+        let row = self.arrive(state);
+        self.stamp[row] = self.now;
+        self.current = Some(row);
+    }
+
+    fn arrive(&mut self, state: StateId) -> Row {
+        let row = self.table.insert(state);
+        if row == self.stamp.len() {
+            self.stamp.push(D::NEVER);
+            self.last_action.push(NO_ACTION);
+            self.row_changed.push(0);
+            self.backed_up
+                .extend(std::iter::repeat_n(0, self.table.action_count()));
+        }
+        row
+    }
+
+    /// Records one transition: the agent, in its current state, took `action`,
+    /// which took `step.cost` and led to `step.to`.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] if no walk has begun, the action is out of range, or
+    /// the cost cannot be represented by the distance type `D`.
+    pub fn observe(&mut self, action: ActionId, step: Step) -> Result<()> {
+        let from = self
+            .current
+            .ok_or_else(|| Error::Invalid("observe called before begin_episode".into()))?;
+        if action >= self.table.action_count() {
+            return Err(Error::Invalid(format!(
+                "action {action} out of range: the world has {} actions",
+                self.table.action_count()
+            )));
+        }
+        let cost = D::from_cost(step.cost).ok_or_else(|| {
+            Error::Invalid(format!(
+                "action cost {} cannot be stored in a {} table (costs must be positive{})",
+                step.cost,
+                D::NAME,
+                if D::NAME == "f64" {
+                    ""
+                } else {
+                    " integers that fit"
+                }
+            ))
+        })?;
+        self.steps += 1;
+        self.last_action[from] = action as u8;
+        self.now = D::tick(self.now, cost);
+        let to = self.arrive(step.to);
+        self.paper_update(to);
+        self.stamp[to] = self.now;
+        if self.rule == Rule::Bellman {
+            self.bellman_backup(from, action, cost, to);
+        }
+        self.current = Some(to);
+        Ok(())
+    }
+
+    /// On arrival at `goal`: every state visited in this episode records the
+    /// time since its last visit, and the action it took then, if shorter.
+    /// `goal`'s own stamp is still its previous visit, so the diagonal gets
+    /// the cycle length.
+    #[inline]
+    fn paper_update(&mut self, goal: Row) {
+        let now = self.now;
+        let step = self.steps;
+        let (dist, best) = self.table.goal_row_mut(goal);
+        let mut improved = false;
+        for ((((d, b), &stamp), &last), changed) in dist
+            .iter_mut()
+            .zip(best.iter_mut())
+            .zip(&self.stamp)
+            .zip(&self.last_action)
+            .zip(self.row_changed.iter_mut())
+        {
+            let e = D::elapsed(now, stamp);
+            let better = e < *d;
+            improved |= better;
+            *d = if better { e } else { *d };
+            *b = if better { last } else { *b };
+            *changed = if better { step } else { *changed };
+        }
+        if improved {
+            self.last_improvement = step;
+        }
+    }
+
+    /// One-step backup `d[from][g] ← min(d[from][g], cost + d[to][g])` for
+    /// every goal `g`.
+    fn bellman_backup(&mut self, from: Row, action: ActionId, cost: D, to: Row) {
+        let edge = from * self.table.action_count() + action;
+        if self.row_changed[to] < self.backed_up[edge] {
+            return;
+        }
+        let n = self.table.len();
+        let stride = self.table.stride();
+        let (dist, best) = self.table.raw_mut();
+        let mut improved = false;
+        for g in 0..n {
+            let base = g * stride;
+            let cand = cost.add(dist[base + to]);
+            if cand < dist[base + from] {
+                dist[base + from] = cand;
+                best[base + from] = action as u8;
+                improved = true;
+            }
+        }
+        self.backed_up[edge] = self.steps + 1;
+        if improved {
+            self.row_changed[from] = self.steps;
+            self.last_improvement = self.steps;
+        }
+    }
+}
+
+/// Progress of a [`run`], passed to its callback.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// Steps taken so far in this run.
+    pub steps: u64,
+    /// States discovered so far.
+    pub states: usize,
+    /// Steps since the table last improved.
+    pub steps_since_improvement: u64,
+}
+
+/// Explores `world` for `steps` steps, feeding every transition to `learner`.
+/// If the learner has not begun a walk, it begins one at
+/// [`World::start_state`]. `on_progress` is called every 4096 steps and at
+/// the end.
+///
+/// # Errors
+/// As [`Learner::observe`].
+pub fn run<W, D, F>(
+    world: &W,
+    learner: &mut Learner<D>,
+    explorer: &mut dyn Explorer<D>,
+    rng: &mut SeededRng,
+    steps: u64,
+    mut on_progress: F,
+) -> Result<()>
+where
+    W: World + ?Sized,
+    D: Distance,
+    F: FnMut(Progress),
+{
+    if learner.current.is_none() {
+        if let Some(n) = world.state_count_hint() {
+            learner.reserve(n);
+        }
+        let start = world.start_state(rng);
+        learner.begin_episode(start);
+    }
+    let progress = |l: &Learner<D>, done: u64| Progress {
+        steps: done,
+        states: l.table.len(),
+        steps_since_improvement: l.steps_since_improvement(),
+    };
+    for done in 0..steps {
+        let state = learner.current_state().expect("walk has begun");
+        let action = explorer.choose(learner, rng);
+        let step = world.step(state, action);
+        learner.observe(action, step)?;
+        if done % 4096 == 4095 {
+            on_progress(progress(learner, done + 1));
+        }
+    }
+    on_progress(progress(learner, steps));
+    Ok(())
+}

@@ -1,0 +1,366 @@
+//! The all-pairs table: shortest time and best action for every (state, goal).
+//!
+//! Storage is *goal-major*: the distances from every known state to one goal
+//! are contiguous. The paper's update on arrival at a state touches exactly one
+//! such row, so it runs as a straight loop over contiguous memory.
+
+use crate::distance::Distance;
+use crate::error::{Error, Result};
+use crate::world::{ActionId, StateId};
+
+/// Stored in the best-action table where no action is known.
+pub const NO_ACTION: u8 = u8::MAX;
+
+/// Row index of a state inside a [`Table`] (discovery order for learners).
+pub type Row = usize;
+
+/// Shortest known times and best actions between every pair of known states.
+///
+/// The diagonal `distance(s, s)` is the shortest *cycle* through `s`, as in
+/// the paper's Table 3, not zero.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table<D> {
+    action_count: usize,
+    /// World state of each row.
+    keys: Vec<StateId>,
+    /// World state id -> row, `u32::MAX` where unknown.
+    rows: Vec<u32>,
+    /// Allocated rows/columns; `dist.len() == capacity * capacity`.
+    capacity: usize,
+    /// `dist[goal * capacity + source]`
+    dist: Vec<D>,
+    /// `best[goal * capacity + source]`
+    best: Vec<u8>,
+}
+
+const UNKNOWN_ROW: u32 = u32::MAX;
+
+impl<D: Distance> Table<D> {
+    /// An empty table for a world with `action_count` actions.
+    pub fn new(action_count: usize) -> Self {
+        Table {
+            action_count,
+            keys: Vec::new(),
+            rows: Vec::new(),
+            capacity: 0,
+            dist: Vec::new(),
+            best: Vec::new(),
+        }
+    }
+
+    /// A table holding `states` in this row order, every entry unknown.
+    ///
+    /// # Errors
+    /// [`Error::TooLarge`] when the table would need more than `limit` bytes.
+    pub fn with_states(action_count: usize, states: &[StateId], limit: u128) -> Result<Self> {
+        check_size::<D>(states.len(), limit)?;
+        let mut t = Self::new(action_count);
+        t.reserve(states.len());
+        for &s in states {
+            t.insert(s);
+        }
+        Ok(t)
+    }
+
+    /// Number of known states.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.keys.len()
+    }
+
+    /// Whether no state is known yet.
+    pub fn is_empty(&self) -> bool {
+        self.keys.is_empty()
+    }
+
+    /// Number of actions of the world.
+    pub fn action_count(&self) -> usize {
+        self.action_count
+    }
+
+    /// World states in row order.
+    pub fn states(&self) -> &[StateId] {
+        &self.keys
+    }
+
+    /// The world state of a row.
+    pub fn state(&self, row: Row) -> StateId {
+        self.keys[row]
+    }
+
+    /// The row of a world state, if it is known.
+    #[inline]
+    pub fn row_of(&self, state: StateId) -> Option<Row> {
+        match self.rows.get(state as usize) {
+            Some(&r) if r != UNKNOWN_ROW => Some(r as Row),
+            _ => None,
+        }
+    }
+
+    /// Shortest known time from `from` to `to` (by row); `D::INFINITY` if none.
+    #[inline]
+    pub fn get(&self, from: Row, to: Row) -> D {
+        self.dist[to * self.capacity + from]
+    }
+
+    /// Best known first action from `from` toward `to` (by row).
+    #[inline]
+    pub fn best(&self, from: Row, to: Row) -> Option<ActionId> {
+        match self.best[to * self.capacity + from] {
+            NO_ACTION => None,
+            a => Some(a as ActionId),
+        }
+    }
+
+    /// Sets one entry (by row).
+    ///
+    /// # Panics
+    /// If `action` is not below [`NO_ACTION`].
+    #[inline]
+    pub fn set(&mut self, from: Row, to: Row, distance: D, action: Option<ActionId>) {
+        let i = to * self.capacity + from;
+        self.dist[i] = distance;
+        self.best[i] = match action {
+            Some(a) => u8::try_from(a)
+                .ok()
+                .filter(|&a| a != NO_ACTION)
+                .expect("action fits in a byte"),
+            None => NO_ACTION,
+        };
+    }
+
+    /// Shortest known time between two world states; `None` if either state
+    /// is not in the table, `Some(D::INFINITY)` if no path is known.
+    pub fn distance(&self, from: StateId, to: StateId) -> Option<D> {
+        Some(self.get(self.row_of(from)?, self.row_of(to)?))
+    }
+
+    /// Best known action between two world states.
+    pub fn best_action(&self, from: StateId, to: StateId) -> Option<ActionId> {
+        self.best(self.row_of(from)?, self.row_of(to)?)
+    }
+
+    /// Distances from every row to `goal`, and the matching best actions.
+    #[inline]
+    pub fn goal_row(&self, goal: Row) -> (&[D], &[u8]) {
+        let start = goal * self.capacity;
+        let n = self.len();
+        (&self.dist[start..start + n], &self.best[start..start + n])
+    }
+
+    /// Mutable [`goal_row`](Self::goal_row).
+    #[inline]
+    pub fn goal_row_mut(&mut self, goal: Row) -> (&mut [D], &mut [u8]) {
+        let start = goal * self.capacity;
+        let n = self.len();
+        (&mut self.dist[start..start + n], &mut self.best[start..start + n])
+    }
+
+    /// Column stride between goal rows (for strided, per-source access).
+    #[inline]
+    pub(crate) fn stride(&self) -> usize {
+        self.capacity
+    }
+
+    /// Raw storage for strided per-source loops.
+    #[inline]
+    pub(crate) fn raw_mut(&mut self) -> (&mut [D], &mut [u8]) {
+        (&mut self.dist, &mut self.best)
+    }
+
+    /// Makes room for `total` states without reallocating.
+    pub fn reserve(&mut self, total: usize) {
+        if total > self.capacity {
+            self.regrow(total);
+        }
+    }
+
+    /// Adds a world state as a new row (every entry unknown) and returns its
+    /// row; returns the existing row if the state is already known.
+    pub fn insert(&mut self, state: StateId) -> Row {
+        if let Some(r) = self.row_of(state) {
+            return r;
+        }
+        let row = self.keys.len();
+        if row == self.capacity {
+            // Grow by half: amortised O(1) inserts without quadrupling memory.
+            self.regrow((self.capacity + self.capacity / 2).max(8));
+        }
+        self.keys.push(state);
+        let idx = state as usize;
+        if idx >= self.rows.len() {
+            self.rows.resize(idx + 1, UNKNOWN_ROW);
+        }
+        self.rows[idx] = row as u32;
+        row
+    }
+
+    fn regrow(&mut self, capacity: usize) {
+        let mut dist = vec![D::INFINITY; capacity * capacity];
+        let mut best = vec![NO_ACTION; capacity * capacity];
+        let n = self.len();
+        for g in 0..n {
+            let old = g * self.capacity;
+            let new = g * capacity;
+            dist[new..new + n].copy_from_slice(&self.dist[old..old + n]);
+            best[new..new + n].copy_from_slice(&self.best[old..old + n]);
+        }
+        self.dist = dist;
+        self.best = best;
+        self.capacity = capacity;
+    }
+
+    /// Iterates `(from_row, to_row, distance, best)` over every pair with a
+    /// known distance, source-major.
+    pub fn known_pairs(&self) -> impl Iterator<Item = (Row, Row, D, Option<ActionId>)> + '_ {
+        let n = self.len();
+        (0..n).flat_map(move |f| {
+            (0..n).filter_map(move |t| {
+                let d = self.get(f, t);
+                d.is_finite().then(|| (f, t, d, self.best(f, t)))
+            })
+        })
+    }
+
+    /// Bytes of memory the distance and action storage use.
+    pub fn memory_bytes(&self) -> usize {
+        self.dist.len() * D::BYTES + self.best.len()
+    }
+}
+
+/// Bytes a table for `states` states needs.
+pub fn table_bytes<D: Distance>(states: usize) -> u128 {
+    (states as u128) * (states as u128) * (D::BYTES as u128 + 1)
+}
+
+/// Checks that a table for `states` states fits in `limit` bytes.
+///
+/// # Errors
+/// [`Error::TooLarge`] giving the bytes needed.
+pub fn check_size<D: Distance>(states: usize, limit: u128) -> Result<()> {
+    let bytes = table_bytes::<D>(states);
+    if bytes > limit {
+        return Err(Error::TooLarge { states, bytes, limit });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grows_without_losing_entries() {
+        let mut t: Table<u16> = Table::new(2);
+        for s in 0..20u32 {
+            t.insert(s * 3);
+        }
+        t.set(1, 2, 7, Some(1));
+        t.set(19, 0, 3, Some(0));
+        for s in 100..200u32 {
+            t.insert(s);
+        }
+        assert_eq!(t.len(), 120);
+        assert_eq!(t.get(1, 2), 7);
+        assert_eq!(t.best(1, 2), Some(1));
+        assert_eq!(t.get(19, 0), 3);
+        assert_eq!(t.distance(57, 0), Some(3));
+        assert_eq!(t.get(2, 1), u16::INFINITY);
+        assert_eq!(t.best(2, 1), None);
+        assert_eq!(t.row_of(4), None);
+        assert_eq!(t.insert(57), 19);
+    }
+
+    #[test]
+    fn refuses_tables_over_the_limit() {
+        let err = Table::<u16>::with_states(2, &[0, 1, 2], 26).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "a table for 3 states needs 27 bytes, more than the limit of 26 bytes"
+        );
+    }
+}
+
+/// A table of any distance type, for code that picks the type at run time
+/// (the CLI and table files).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum AnyTable {
+    /// 2-byte distances.
+    U16(Table<u16>),
+    /// 4-byte distances.
+    U32(Table<u32>),
+    /// `f64` distances.
+    F64(Table<f64>),
+}
+
+/// Runs `$body` with `$t` bound to the concrete [`Table`] inside an
+/// [`AnyTable`] (by value, reference or mutable reference, as `$any` is).
+#[macro_export]
+macro_rules! with_table {
+    ($any:expr, $t:ident => $body:expr) => {
+        match $any {
+            $crate::table::AnyTable::U16($t) => $body,
+            $crate::table::AnyTable::U32($t) => $body,
+            $crate::table::AnyTable::F64($t) => $body,
+        }
+    };
+}
+
+impl AnyTable {
+    /// The distance type.
+    pub fn kind(&self) -> crate::distance::DistanceKind {
+        use crate::distance::DistanceKind;
+        match self {
+            AnyTable::U16(_) => DistanceKind::U16,
+            AnyTable::U32(_) => DistanceKind::U32,
+            AnyTable::F64(_) => DistanceKind::F64,
+        }
+    }
+
+    /// Number of known states.
+    pub fn len(&self) -> usize {
+        with_table!(self, t => t.len())
+    }
+
+    /// Whether no state is known.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// World states in row order.
+    pub fn states(&self) -> &[StateId] {
+        with_table!(self, t => t.states())
+    }
+
+    /// Distance between rows as `f64` (`INFINITY` if unknown).
+    pub fn get_f64(&self, from: Row, to: Row) -> f64 {
+        with_table!(self, t => t.get(from, to).to_f64())
+    }
+
+    /// Best action between rows.
+    pub fn best(&self, from: Row, to: Row) -> Option<ActionId> {
+        with_table!(self, t => t.best(from, to))
+    }
+
+    /// Row of a world state.
+    pub fn row_of(&self, state: StateId) -> Option<Row> {
+        with_table!(self, t => t.row_of(state))
+    }
+}
+
+impl From<Table<u16>> for AnyTable {
+    fn from(t: Table<u16>) -> Self {
+        AnyTable::U16(t)
+    }
+}
+impl From<Table<u32>> for AnyTable {
+    fn from(t: Table<u32>) -> Self {
+        AnyTable::U32(t)
+    }
+}
+impl From<Table<f64>> for AnyTable {
+    fn from(t: Table<f64>) -> Self {
+        AnyTable::F64(t)
+    }
+}

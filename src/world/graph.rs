@@ -1,0 +1,269 @@
+//! Graph worlds read from a plain-text transition list.
+//!
+//! # Format
+//!
+//! One transition per line: `FROM ACTION TO [COST]`, separated by white space.
+//! `#` starts a comment that runs to the end of the line; blank lines are
+//! ignored. State and action names are any tokens without white space or `#`.
+//! `COST` is a positive number and defaults to 1. Every action that appears
+//! anywhere must be defined, exactly once, for every state (a state that only
+//! appears as a destination included), because the paper's agent may try any
+//! action anywhere. Write `S a S` for an action that leaves `S` where it is.
+//!
+//! ```text
+//! # the paper's Figure 1
+//! A 1 A
+//! A 2 E
+//! B 1 A
+//! ...
+//! ```
+
+use std::borrow::Cow;
+use std::collections::HashMap;
+
+use super::{ActionId, CostKind, MAX_ACTIONS, Model, StateId, Step, World};
+use crate::SeededRng;
+use crate::error::{Error, Result};
+use rand::RngExt;
+
+/// A world given as an explicit list of transitions.
+#[derive(Clone, Debug)]
+pub struct GraphWorld {
+    states: Vec<String>,
+    actions: Vec<String>,
+    state_index: HashMap<String, StateId>,
+    /// `next[s * A + a]`
+    next: Vec<StateId>,
+    /// `cost[s * A + a]`
+    cost: Vec<f64>,
+    cost_kind: CostKind,
+}
+
+impl GraphWorld {
+    /// Parses the text format described in the [module docs](self).
+    /// `file` names the source in error messages.
+    ///
+    /// # Errors
+    /// [`Error::Parse`] naming the line of a malformed or duplicate transition,
+    /// [`Error::InvalidWorld`] for a missing transition, an empty world, or more
+    /// than [`MAX_ACTIONS`] actions.
+    pub fn parse(text: &str, file: &str) -> Result<Self> {
+        let parse_err = |line: usize, message: String| Error::Parse {
+            file: file.to_string(),
+            line,
+            message,
+        };
+        let mut states: Vec<String> = Vec::new();
+        let mut state_index: HashMap<String, StateId> = HashMap::new();
+        let mut actions: Vec<String> = Vec::new();
+        let mut action_index: HashMap<String, u32> = HashMap::new();
+        // (from, action) -> (to, cost, line)
+        let mut edges: HashMap<(StateId, usize), (StateId, f64, usize)> = HashMap::new();
+
+        fn intern(names: &mut Vec<String>, index: &mut HashMap<String, u32>, name: &str) -> u32 {
+            if let Some(&i) = index.get(name) {
+                return i;
+            }
+            let i = names.len() as u32;
+            names.push(name.to_string());
+            index.insert(name.to_string(), i);
+            i
+        }
+
+        for (lineno, raw) in text.lines().enumerate() {
+            let line_no = lineno + 1;
+            let content = raw.split('#').next().unwrap_or("");
+            let tokens: Vec<&str> = content.split_whitespace().collect();
+            if tokens.is_empty() {
+                continue;
+            }
+            if tokens.len() < 3 || tokens.len() > 4 {
+                return Err(parse_err(
+                    line_no,
+                    format!(
+                        "expected 'FROM ACTION TO [COST]', found {} field{}",
+                        tokens.len(),
+                        if tokens.len() == 1 { "" } else { "s" }
+                    ),
+                ));
+            }
+            let cost = match tokens.get(3) {
+                None => 1.0,
+                Some(t) => match t.parse::<f64>() {
+                    Ok(c) if c.is_finite() && c > 0.0 => c,
+                    _ => {
+                        return Err(parse_err(
+                            line_no,
+                            format!("cost '{t}' is not a positive finite number"),
+                        ));
+                    }
+                },
+            };
+            let from = intern(&mut states, &mut state_index, tokens[0]);
+            let action = intern(&mut actions, &mut action_index, tokens[1]) as usize;
+            if actions.len() > MAX_ACTIONS {
+                return Err(parse_err(
+                    line_no,
+                    format!("more than {MAX_ACTIONS} distinct actions; asad supports at most {MAX_ACTIONS}"),
+                ));
+            }
+            let to = intern(&mut states, &mut state_index, tokens[2]);
+            if states.len() > u32::MAX as usize - 1 {
+                return Err(parse_err(line_no, "too many states".into()));
+            }
+            if let Some(&(_, _, first)) = edges.get(&(from, action)) {
+                return Err(parse_err(
+                    line_no,
+                    format!(
+                        "state '{}' already has a transition for action '{}' (line {first}); a world must be deterministic",
+                        tokens[0], tokens[1]
+                    ),
+                ));
+            }
+            edges.insert((from, action), (to, cost, line_no));
+        }
+        if states.is_empty() {
+            return Err(Error::InvalidWorld {
+                file: file.to_string(),
+                message: "no transitions: expected lines of the form 'FROM ACTION TO [COST]'".into(),
+            });
+        }
+        let a_count = actions.len();
+        let mut next = vec![0; states.len() * a_count];
+        let mut cost = vec![0.0; states.len() * a_count];
+        for (s, s_name) in states.iter().enumerate() {
+            for (a, a_name) in actions.iter().enumerate() {
+                match edges.get(&(s as StateId, a)) {
+                    Some(&(to, c, _)) => {
+                        next[s * a_count + a] = to;
+                        cost[s * a_count + a] = c;
+                    }
+                    None => {
+                        return Err(Error::InvalidWorld {
+                            file: file.to_string(),
+                            message: format!(
+                                "state '{s_name}' has no transition for action '{a_name}': every action must be defined in every state (write '{s_name} {a_name} {s_name}' to stay put)"
+                            ),
+                        });
+                    }
+                }
+            }
+        }
+        let cost_kind = cost_kind_of(&cost);
+        Ok(GraphWorld {
+            states,
+            actions,
+            state_index,
+            next,
+            cost,
+            cost_kind,
+        })
+    }
+
+    /// The transitions as `(from, action, to, cost)`, in state then action order.
+    pub fn transitions(&self) -> impl Iterator<Item = (StateId, ActionId, StateId, f64)> + '_ {
+        let a_count = self.actions.len();
+        (0..self.next.len()).map(move |i| ((i / a_count) as StateId, i % a_count, self.next[i], self.cost[i]))
+    }
+}
+
+/// Classifies a list of positive costs.
+pub(crate) fn cost_kind_of(costs: &[f64]) -> CostKind {
+    if costs.iter().all(|&c| c == 1.0) {
+        CostKind::Unit
+    } else if costs.iter().all(|&c| c.fract() == 0.0 && c <= u32::MAX as f64) {
+        CostKind::Integer {
+            max: costs.iter().fold(0.0f64, |m, &c| m.max(c)) as u64,
+        }
+    } else {
+        CostKind::Real
+    }
+}
+
+impl World for GraphWorld {
+    fn action_count(&self) -> usize {
+        self.actions.len()
+    }
+    fn action_label(&self, action: ActionId) -> Cow<'_, str> {
+        Cow::Borrowed(&self.actions[action])
+    }
+    fn state_label(&self, state: StateId) -> Cow<'_, str> {
+        Cow::Borrowed(&self.states[state as usize])
+    }
+    fn state_by_label(&self, label: &str) -> Option<StateId> {
+        self.state_index.get(label).copied()
+    }
+    #[inline]
+    fn step(&self, state: StateId, action: ActionId) -> Step {
+        let i = state as usize * self.actions.len() + action;
+        Step {
+            to: self.next[i],
+            cost: self.cost[i],
+        }
+    }
+    fn start_state(&self, rng: &mut SeededRng) -> StateId {
+        // Listing 2 of the paper: `s = npr.randint(nStates)`.
+        rng.random_range(0..self.states.len()) as StateId
+    }
+    fn cost_kind(&self) -> CostKind {
+        self.cost_kind
+    }
+    fn state_count_hint(&self) -> Option<usize> {
+        Some(self.states.len())
+    }
+}
+
+impl Model for GraphWorld {
+    fn state_count(&self) -> usize {
+        self.states.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_paper_graph() {
+        let w = GraphWorld::parse(crate::world::PAPER_GRAPH, "paper-graph").unwrap();
+        assert_eq!(w.state_count(), 5);
+        assert_eq!(w.action_count(), 2);
+        let d = w.state_by_label("D").unwrap();
+        let c = w.state_by_label("C").unwrap();
+        assert_eq!(w.step(d, 0).to, c);
+        assert_eq!(w.action_label(0), "1");
+        assert_eq!(w.cost_kind(), CostKind::Unit);
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let err = GraphWorld::parse("A x A\nA y\n", "g.txt").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "g.txt:2: expected 'FROM ACTION TO [COST]', found 2 fields"
+        );
+        let err = GraphWorld::parse("A x A 0\n", "g.txt").unwrap_err();
+        assert!(err.to_string().starts_with("g.txt:1: cost '0'"), "{err}");
+        let err = GraphWorld::parse("A x A\n# c\nA x B\n", "g.txt").unwrap_err();
+        assert!(err.to_string().starts_with("g.txt:3:"), "{err}");
+        assert!(err.to_string().contains("line 1"), "{err}");
+    }
+
+    #[test]
+    fn missing_transition_is_refused() {
+        let err = GraphWorld::parse("A x B\n", "g.txt").unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("state 'B' has no transition for action 'x'"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn costs_are_classified() {
+        let w = GraphWorld::parse("A x B 2\nB x A 3\n", "g").unwrap();
+        assert_eq!(w.cost_kind(), CostKind::Integer { max: 3 });
+        let w = GraphWorld::parse("A x B 2.5\nB x A\n", "g").unwrap();
+        assert_eq!(w.cost_kind(), CostKind::Real);
+    }
+}

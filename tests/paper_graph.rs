@@ -1,0 +1,126 @@
+//! The paper's graph world (Figure 1): Tables 3 and 4 from every method.
+
+use asad::baseline::{all_pairs_bfs, floyd_warshall};
+use asad::eval::evaluate;
+use asad::learn::{self, ExplorerKind, Learner, Rule};
+use asad::{Distance, Model, SeededRng, Table, World, world};
+use rand::SeedableRng;
+
+const LABELS: [&str; 5] = ["A", "B", "C", "D", "E"];
+
+/// Table 3 of the paper: rows are sources, columns goals.
+const TABLE3: [[u16; 5]; 5] = [
+    [1, 4, 3, 2, 1],
+    [1, 1, 4, 3, 2],
+    [2, 1, 3, 2, 1],
+    [3, 2, 1, 2, 1],
+    [4, 3, 2, 1, 1],
+];
+
+/// Table 4 of the paper: best action labels.
+const TABLE4: [[&str; 5]; 5] = [
+    ["1", "2", "2", "2", "2"],
+    ["1", "2", "1", "1", "1"],
+    ["1", "1", "2", "2", "2"],
+    ["1", "1", "1", "2", "2"],
+    ["1", "1", "1", "1", "2"],
+];
+
+fn paper_graph() -> Box<dyn Model + Send + Sync> {
+    world::load("paper-graph").unwrap().world
+}
+
+/// The table laid out as the paper's Tables 3 and 4 (by state label).
+fn as_paper_tables(w: &dyn Model, t: &Table<u16>) -> ([[u16; 5]; 5], [[String; 5]; 5]) {
+    let mut d = [[0u16; 5]; 5];
+    let mut a: [[String; 5]; 5] = Default::default();
+    for (i, from) in LABELS.iter().enumerate() {
+        for (j, to) in LABELS.iter().enumerate() {
+            let (f, g) = (w.state_by_label(from).unwrap(), w.state_by_label(to).unwrap());
+            d[i][j] = t.distance(f, g).unwrap_or(u16::INFINITY);
+            a[i][j] = t
+                .best_action(f, g)
+                .map(|x| w.action_label(x).into_owned())
+                .unwrap_or_default();
+        }
+    }
+    (d, a)
+}
+
+fn assert_paper_tables(w: &dyn Model, t: &Table<u16>, what: &str) {
+    let (d, a) = as_paper_tables(w, t);
+    assert_eq!(d, TABLE3, "{what}: distances differ from Table 3");
+    let a: Vec<Vec<&str>> = a.iter().map(|r| r.iter().map(String::as_str).collect()).collect();
+    let expected: Vec<Vec<&str>> = TABLE4.iter().map(|r| r.to_vec()).collect();
+    assert_eq!(a, expected, "{what}: actions differ from Table 4");
+}
+
+#[test]
+fn bfs_gives_tables_3_and_4() {
+    let w = paper_graph();
+    assert_paper_tables(&*w, &all_pairs_bfs::<u16, _>(&*w, u128::MAX).unwrap(), "BFS");
+}
+
+#[test]
+fn floyd_warshall_gives_tables_3_and_4() {
+    let w = paper_graph();
+    assert_paper_tables(
+        &*w,
+        &floyd_warshall::<u16, _>(&*w, u128::MAX).unwrap(),
+        "Floyd–Warshall",
+    );
+}
+
+/// Steps until the table equals the truth, checking after every step.
+fn steps_to_exact(rule: Rule, explorer: ExplorerKind, seed: u64, max: u64) -> Option<u64> {
+    let w = paper_graph();
+    let truth = all_pairs_bfs::<u16, _>(&*w, u128::MAX).unwrap();
+    let mut learner = Learner::<u16>::new(rule, w.action_count());
+    let mut ex = explorer.build();
+    let mut rng = SeededRng::seed_from_u64(seed);
+    for step in 1..=max {
+        learn::run(&*w, &mut learner, &mut *ex, &mut rng, 1, |_| {}).unwrap();
+        if evaluate(&*w, learner.table(), &truth, false).is_exact() {
+            return Some(step);
+        }
+    }
+    None
+}
+
+#[test]
+fn both_rules_learn_tables_3_and_4_with_random_exploration() {
+    for rule in [Rule::Paper, Rule::Bellman] {
+        let w = paper_graph();
+        let mut learner = Learner::<u16>::new(rule, w.action_count());
+        let mut rng = SeededRng::seed_from_u64(42);
+        learn::run(
+            &*w,
+            &mut learner,
+            &mut *ExplorerKind::Random.build(),
+            &mut rng,
+            5_000,
+            |_| {},
+        )
+        .unwrap();
+        assert_paper_tables(&*w, learner.table(), rule.name());
+    }
+}
+
+#[test]
+fn bellman_needs_fewer_steps_than_the_paper_rule() {
+    let mut paper = Vec::new();
+    let mut bellman = Vec::new();
+    for seed in 0..101 {
+        paper.push(
+            steps_to_exact(Rule::Paper, ExplorerKind::Random, seed, 100_000).expect("paper rule converges"),
+        );
+        bellman.push(
+            steps_to_exact(Rule::Bellman, ExplorerKind::Random, seed, 100_000).expect("bellman converges"),
+        );
+    }
+    paper.sort_unstable();
+    bellman.sort_unstable();
+    let (mp, mb) = (paper[50], bellman[50]);
+    eprintln!("median steps to exact over 101 seeds: paper {mp}, bellman {mb}");
+    assert!(mb < mp, "bellman median {mb} not below paper median {mp}");
+}
