@@ -214,27 +214,51 @@ impl<D: Distance> Learner<D> {
     /// the cycle length.
     #[inline]
     fn paper_update(&mut self, goal: Row) {
+        let improved = if self.rule == Rule::Bellman {
+            self.paper_update_impl::<true>(goal)
+        } else {
+            self.paper_update_impl::<false>(goal)
+        };
+        if improved {
+            self.last_improvement = self.steps;
+        }
+    }
+
+    /// The update loop, over contiguous slices so that it vectorises.
+    /// `TRACK` also records which source rows changed, which only the
+    /// Bellman rule's backup-skipping needs; the paper rule does not pay for
+    /// that extra store stream.
+    #[inline(always)]
+    fn paper_update_impl<const TRACK: bool>(&mut self, goal: Row) -> bool {
         let now = self.now;
         let step = self.steps;
+        let n = self.table.len();
         let (dist, best) = self.table.goal_row_mut(goal);
+        let stamps = &self.stamp[..n];
+        let last_actions = &self.last_action[..n];
         let mut improved = false;
-        for ((((d, b), &stamp), &last), changed) in dist
-            .iter_mut()
-            .zip(best.iter_mut())
-            .zip(&self.stamp)
-            .zip(&self.last_action)
-            .zip(self.row_changed.iter_mut())
-        {
-            let e = D::elapsed(now, stamp);
-            let better = e < *d;
-            improved |= better;
-            *d = if better { e } else { *d };
-            *b = if better { last } else { *b };
-            *changed = if better { step } else { *changed };
+        if TRACK {
+            let changed = &mut self.row_changed[..n];
+            for ((((d, b), &stamp), &last), ch) in
+                dist.iter_mut().zip(best.iter_mut()).zip(stamps).zip(last_actions).zip(changed.iter_mut())
+            {
+                let e = D::elapsed(now, stamp);
+                let better = e < *d;
+                improved |= better;
+                *d = if better { e } else { *d };
+                *b = if better { last } else { *b };
+                *ch = if better { step } else { *ch };
+            }
+        } else {
+            for (((d, b), &stamp), &last) in dist.iter_mut().zip(best.iter_mut()).zip(stamps).zip(last_actions) {
+                let e = D::elapsed(now, stamp);
+                let better = e < *d;
+                improved |= better;
+                *d = if better { e } else { *d };
+                *b = if better { last } else { *b };
+            }
         }
-        if improved {
-            self.last_improvement = step;
-        }
+        improved
     }
 
     /// One-step backup `d[from][g] ← min(d[from][g], cost + d[to][g])` for
