@@ -19,7 +19,11 @@ fn local_graph(n: usize, seed: u64) -> GraphWorld {
     let side = (n as f64).sqrt().ceil() as i64;
     for s in 0..n as i64 {
         for (a, delta) in [1, -1, side, -side].into_iter().enumerate() {
-            let t = if rng.random_bool(0.1) { s } else { (s + delta).rem_euclid(n as i64) };
+            let t = if rng.random_bool(0.1) {
+                s
+            } else {
+                (s + delta).rem_euclid(n as i64)
+            };
             text.push_str(&format!("{s} {a} {t}\n"));
         }
     }
@@ -44,8 +48,12 @@ fn paper_graph(c: &mut Criterion) {
         });
     }
     // The paper: Floyd–Warshall 0.22 ms.
-    g.bench_function("floyd-warshall", |b| b.iter(|| floyd_warshall::<u16, _>(black_box(&*w), u128::MAX)));
-    g.bench_function("bfs", |b| b.iter(|| all_pairs_bfs::<u16, _>(black_box(&*w), u128::MAX)));
+    g.bench_function("floyd-warshall", |b| {
+        b.iter(|| floyd_warshall::<u16, _>(black_box(&*w), u128::MAX))
+    });
+    g.bench_function("bfs", |b| {
+        b.iter(|| all_pairs_bfs::<u16, _>(black_box(&*w), u128::MAX))
+    });
     g.finish();
 }
 
@@ -69,7 +77,9 @@ fn baselines(c: &mut Criterion) {
     g.sample_size(10);
     for n in [400usize, 1000] {
         let w = local_graph(n, 11);
-        g.bench_function(BenchmarkId::new("bfs", n), |b| b.iter(|| all_pairs_bfs::<u16, _>(&w, u128::MAX)));
+        g.bench_function(BenchmarkId::new("bfs", n), |b| {
+            b.iter(|| all_pairs_bfs::<u16, _>(&w, u128::MAX))
+        });
         g.bench_function(BenchmarkId::new("floyd-warshall", n), |b| {
             b.iter(|| floyd_warshall::<u16, _>(&w, u128::MAX))
         });

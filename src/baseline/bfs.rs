@@ -35,24 +35,36 @@ use crate::world::{CostKind, Model, StateId};
 /// ```
 pub fn all_pairs_bfs<D: Distance, W: Model + ?Sized>(world: &W, limit: u128) -> Result<Table<D>> {
     let n = world.state_count();
-    let a_count = world.action_count();
-    let mut table = Table::<D>::with_states(a_count, &all_states(n), limit)?;
+    let mut table = Table::<D>::with_states(world.action_count(), &all_states(n), limit)?;
     let succ = successors::<D, W>(world)?;
+    solve_from_successors(&mut table, &succ, world.cost_kind() == CostKind::Unit);
+    Ok(table)
+}
+
+/// Marks an unobserved transition in a successor list.
+pub(crate) const NO_EDGE: u32 = u32::MAX;
+
+/// Overwrites every entry of `table` with the exact shortest times over the
+/// transitions `succ[row * A + action] = (next row, cost)`, where a next row
+/// of [`NO_EDGE`] means the transition is unknown. Rows are the table's rows.
+pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(u32, D)], unit: bool) {
+    let n = table.len();
+    let a_count = table.action_count();
+    debug_assert_eq!(succ.len(), n * a_count);
     // Reverse adjacency in CSR form: predecessors of t are pred[start[t]..start[t+1]].
     let mut start = vec![0usize; n + 1];
-    for &(to, _) in &succ {
+    for &(to, _) in succ.iter().filter(|e| e.0 != NO_EDGE) {
         start[to as usize + 1] += 1;
     }
     for i in 0..n {
         start[i + 1] += start[i];
     }
     let mut fill = start.clone();
-    let mut pred = vec![(0 as StateId, D::INFINITY); succ.len()];
-    for (i, &(to, cost)) in succ.iter().enumerate() {
+    let mut pred = vec![(0 as StateId, D::INFINITY); start[n]];
+    for (i, &(to, cost)) in succ.iter().enumerate().filter(|e| e.1.0 != NO_EDGE) {
         pred[fill[to as usize]] = ((i / a_count) as StateId, cost);
         fill[to as usize] += 1;
     }
-    let unit = world.cost_kind() == CostKind::Unit;
     let mut to_goal = vec![D::INFINITY; n];
     let mut queue = VecDeque::new();
     let mut heap = BinaryHeap::new();
@@ -69,6 +81,9 @@ pub fn all_pairs_bfs<D: Distance, W: Model + ?Sized>(world: &W, limit: u128) -> 
             let mut best_d = D::INFINITY;
             let mut best_a = crate::table::NO_ACTION;
             for (a, &(next, cost)) in succ[s * a_count..(s + 1) * a_count].iter().enumerate() {
+                if next == NO_EDGE {
+                    continue;
+                }
                 let d = cost.add(to_goal[next as usize]);
                 if d < best_d {
                     best_d = d;
@@ -79,7 +94,6 @@ pub fn all_pairs_bfs<D: Distance, W: Model + ?Sized>(world: &W, limit: u128) -> 
             best[s] = best_a;
         }
     }
-    Ok(table)
 }
 
 fn backward_bfs<D: Distance>(

@@ -3,7 +3,7 @@
 use super::{all_states, successors};
 use crate::distance::Distance;
 use crate::error::Result;
-use crate::table::{NO_ACTION, Table};
+use crate::table::Table;
 use crate::world::Model;
 
 /// All-pairs shortest times and best actions by Floyd–Warshall.
@@ -38,11 +38,30 @@ pub fn floyd_warshall<D: Distance, W: Model + ?Sized>(world: &W, limit: u128) ->
             table.set(from, to as usize, cost, Some(action));
         }
     }
+    close(&mut table);
+    Ok(table)
+}
+
+/// Relaxes every entry through every intermediate state (Floyd–Warshall's
+/// main loop) on a table's own entries, in place.
+///
+/// On a learned table this is *consolidation*: it uses nothing but the
+/// table, and because every walked transition is in the table as a one-step
+/// upper bound, the result equals all-pairs shortest paths over every
+/// transition observed so far. The first action of each relaxed path is
+/// kept, so a table with the Lyapunov property keeps it. Returns whether
+/// any entry improved.
+///
+/// # Complexity
+/// O(N³) time, no memory besides the table.
+pub fn close<D: Distance>(table: &mut Table<D>) -> bool {
+    let n = table.len();
+    let stride = table.stride();
+    let (dist, best) = table.raw_mut();
+    let mut improved = false;
     // Goal-major storage: row j holds d(·, j). For a fixed k the relaxations
     // are independent (d(k, k) > 0, so row and column k do not change), so
     // looping j then i over contiguous rows gives Listing 1's result exactly.
-    let stride = table.stride();
-    let (dist, best) = table.raw_mut();
     for k in 0..n {
         for j in 0..n {
             if j == k {
@@ -54,22 +73,16 @@ pub fn floyd_warshall<D: Distance, W: Model + ?Sized>(world: &W, limit: u128) ->
             }
             let (row_k, row_j) = two_rows(dist, k * stride, j * stride, n);
             let (act_k, act_j) = two_rows(best, k * stride, j * stride, n);
-            for (((dj, aj), &dk), &ak) in row_j
-                .iter_mut()
-                .zip(act_j.iter_mut())
-                .zip(row_k.iter())
-                .zip(act_k.iter())
-            {
+            for (((dj, aj), &dk), &ak) in row_j.iter_mut().zip(act_j.iter_mut()).zip(row_k).zip(act_k) {
                 let cand = dk.add(d_kj);
-                if cand < *dj {
-                    *dj = cand;
-                    *aj = ak;
-                }
+                let better = cand < *dj;
+                improved |= better;
+                *dj = if better { cand } else { *dj };
+                *aj = if better { ak } else { *aj };
             }
         }
     }
-    debug_assert!(best.iter().all(|&a| a == NO_ACTION || (a as usize) < a_count));
-    Ok(table)
+    improved
 }
 
 /// Row `a` (shared) and row `b` (mutable) of length `n`; `a != b`.

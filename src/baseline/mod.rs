@@ -8,7 +8,7 @@ pub mod bfs;
 pub mod floyd_warshall;
 
 pub use bfs::all_pairs_bfs;
-pub use floyd_warshall::floyd_warshall;
+pub use floyd_warshall::{close, floyd_warshall};
 
 use crate::distance::Distance;
 use crate::error::{Error, Result};

@@ -8,6 +8,7 @@
 pub mod explore;
 
 use crate::SeededRng;
+use crate::baseline::bfs::{NO_EDGE, solve_from_successors};
 use crate::distance::Distance;
 use crate::error::{Error, Result};
 use crate::table::{NO_ACTION, Row, Table};
@@ -30,6 +31,12 @@ pub enum Rule {
     /// `s —a→ s'`: for every goal `g`, `d[s][g] ← min(d[s][g], c + d[s'][g])`.
     /// Converges to the exact table. The default.
     Bellman,
+    /// **Model-based** oracle, not a model-free learner: it stores every
+    /// observed transition and answers by BFS/Dijkstra over what it has seen
+    /// ([`Learner::refresh`]). No learner can do better from the same walk,
+    /// so it marks the information limit of a walk. Between refreshes its
+    /// table is maintained as by [`Rule::Bellman`].
+    Model,
 }
 
 impl Rule {
@@ -38,6 +45,7 @@ impl Rule {
         match self {
             Rule::Paper => "paper",
             Rule::Bellman => "bellman",
+            Rule::Model => "model",
         }
     }
 }
@@ -77,6 +85,13 @@ pub struct Learner<D: Distance> {
     /// that edge. A backup whose successor row has not changed since is a
     /// no-op and is skipped; this changes no result, only the cost.
     backed_up: Vec<u64>,
+    /// Times each (row, action) has been tried, saturating.
+    tried: Vec<u32>,
+    /// (row, action) pairs tried at least once.
+    pairs_tried: u64,
+    /// [`Rule::Model`] only: the observed transition of each (row, action),
+    /// `(NO_EDGE, _)` where not yet tried.
+    observed: Vec<(u32, D)>,
 }
 
 impl<D: Distance> Learner<D> {
@@ -93,6 +108,9 @@ impl<D: Distance> Learner<D> {
             last_improvement: 0,
             row_changed: Vec::new(),
             backed_up: Vec::new(),
+            tried: Vec::new(),
+            pairs_tried: 0,
+            observed: Vec::new(),
         }
     }
 
@@ -144,6 +162,55 @@ impl<D: Distance> Learner<D> {
         }
     }
 
+    /// Times `action` has been tried in a row's state (saturating at `u32::MAX`).
+    pub fn tried(&self, row: Row, action: ActionId) -> u32 {
+        self.tried[row * self.table.action_count() + action]
+    }
+
+    /// Fraction of (known state, action) pairs tried at least once: a
+    /// convergence signal that needs no ground truth.
+    pub fn fraction_tried(&self) -> f64 {
+        let total = self.table.len() * self.table.action_count();
+        if total == 0 {
+            0.0
+        } else {
+            self.pairs_tried as f64 / total as f64
+        }
+    }
+
+    /// Relaxes the table through itself (Floyd–Warshall's closure; see
+    /// [`baseline::close`](crate::baseline::close)): afterwards every entry is
+    /// the shortest path over all transitions observed so far, exactly what
+    /// the model-based oracle knows, computed from the table alone. O(N³).
+    /// Returns whether anything improved.
+    pub fn consolidate(&mut self) -> bool {
+        let improved = crate::baseline::close(&mut self.table);
+        if improved {
+            self.table_rewritten();
+        }
+        improved
+    }
+
+    /// [`Rule::Model`]: recomputes the table by all-pairs search over the
+    /// observed transitions. Other rules: nothing to do. Call it before
+    /// reading the table of a model learner; [`run`] calls it at the end.
+    pub fn refresh(&mut self) {
+        if self.rule == Rule::Model {
+            let unit = self
+                .observed
+                .iter()
+                .all(|e| e.0 == NO_EDGE || e.1.to_f64() == 1.0);
+            solve_from_successors(&mut self.table, &self.observed, unit);
+            self.table_rewritten();
+        }
+    }
+
+    /// After a wholesale rewrite every row may have changed.
+    fn table_rewritten(&mut self) {
+        self.row_changed.fill(self.steps);
+        self.last_improvement = self.steps;
+    }
+
     /// Starts (or restarts) a walk in `state`. A restart is a teleport: no
     /// trajectory is recorded across it, because the agent did not walk it.
     pub fn begin_episode(&mut self, state: StateId) {
@@ -161,8 +228,13 @@ impl<D: Distance> Learner<D> {
             self.stamp.push(D::NEVER);
             self.last_action.push(NO_ACTION);
             self.row_changed.push(0);
-            self.backed_up
-                .extend(std::iter::repeat_n(0, self.table.action_count()));
+            let a_count = self.table.action_count();
+            self.backed_up.extend(std::iter::repeat_n(0, a_count));
+            self.tried.extend(std::iter::repeat_n(0, a_count));
+            if self.rule == Rule::Model {
+                self.observed
+                    .extend(std::iter::repeat_n((NO_EDGE, D::INFINITY), a_count));
+            }
         }
         row
     }
@@ -199,9 +271,17 @@ impl<D: Distance> Learner<D> {
         self.last_action[from] = action as u8;
         self.now = D::tick(self.now, cost);
         let to = self.arrive(step.to);
+        let edge = from * self.table.action_count() + action;
+        if self.tried[edge] == 0 {
+            self.pairs_tried += 1;
+        }
+        self.tried[edge] = self.tried[edge].saturating_add(1);
+        if self.rule == Rule::Model {
+            self.observed[edge] = (to as u32, cost);
+        }
         self.paper_update(to);
         self.stamp[to] = self.now;
-        if self.rule == Rule::Bellman {
+        if self.rule != Rule::Paper {
             self.bellman_backup(from, action, cost, to);
         }
         self.current = Some(to);
@@ -214,7 +294,7 @@ impl<D: Distance> Learner<D> {
     /// the cycle length.
     #[inline]
     fn paper_update(&mut self, goal: Row) {
-        let improved = if self.rule == Rule::Bellman {
+        let improved = if self.rule != Rule::Paper {
             self.paper_update_impl::<true>(goal)
         } else {
             self.paper_update_impl::<false>(goal)
@@ -239,8 +319,12 @@ impl<D: Distance> Learner<D> {
         let mut improved = false;
         if TRACK {
             let changed = &mut self.row_changed[..n];
-            for ((((d, b), &stamp), &last), ch) in
-                dist.iter_mut().zip(best.iter_mut()).zip(stamps).zip(last_actions).zip(changed.iter_mut())
+            for ((((d, b), &stamp), &last), ch) in dist
+                .iter_mut()
+                .zip(best.iter_mut())
+                .zip(stamps)
+                .zip(last_actions)
+                .zip(changed.iter_mut())
             {
                 let e = D::elapsed(now, stamp);
                 let better = e < *d;
@@ -250,7 +334,9 @@ impl<D: Distance> Learner<D> {
                 *ch = if better { step } else { *ch };
             }
         } else {
-            for (((d, b), &stamp), &last) in dist.iter_mut().zip(best.iter_mut()).zip(stamps).zip(last_actions) {
+            for (((d, b), &stamp), &last) in
+                dist.iter_mut().zip(best.iter_mut()).zip(stamps).zip(last_actions)
+            {
                 let e = D::elapsed(now, stamp);
                 let better = e < *d;
                 improved |= better;
@@ -298,6 +384,8 @@ pub struct Progress {
     pub states: usize,
     /// Steps since the table last improved.
     pub steps_since_improvement: u64,
+    /// Fraction of (known state, action) pairs tried.
+    pub fraction_tried: f64,
 }
 
 /// Explores `world` for `steps` steps, feeding every transition to `learner`.
@@ -331,6 +419,7 @@ where
         steps: done,
         states: l.table.len(),
         steps_since_improvement: l.steps_since_improvement(),
+        fraction_tried: l.fraction_tried(),
     };
     for done in 0..steps {
         let state = learner.current_state().expect("walk has begun");
@@ -341,6 +430,7 @@ where
             on_progress(progress(learner, done + 1));
         }
     }
+    learner.refresh();
     on_progress(progress(learner, steps));
     Ok(())
 }
