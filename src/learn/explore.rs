@@ -3,6 +3,7 @@
 use crate::SeededRng;
 use crate::distance::Distance;
 use crate::learn::Learner;
+use crate::table::Row;
 use crate::world::ActionId;
 use rand::RngExt;
 
@@ -25,6 +26,17 @@ pub enum ExplorerKind {
     Different,
     /// Uniformly random.
     Random,
+    /// The action tried least often in this state, ties broken at random.
+    LeastTried,
+    /// The paper's simulated annealing (Section 3.3.1): with a probability
+    /// that grows over time, follow the learned best action toward a goal
+    /// picked at random; otherwise explore least-tried.
+    Anneal,
+    /// Ours: try an untried action here if there is one; otherwise head, by
+    /// the learned best actions, for the nearest known state that still has
+    /// untried actions; once every action everywhere has been tried, explore
+    /// least-tried.
+    Frontier,
 }
 
 impl ExplorerKind {
@@ -33,7 +45,24 @@ impl ExplorerKind {
         match self {
             ExplorerKind::Different => "different",
             ExplorerKind::Random => "random",
+            ExplorerKind::LeastTried => "least-tried",
+            ExplorerKind::Anneal => "anneal",
+            ExplorerKind::Frontier => "frontier",
         }
+    }
+
+    /// Every built-in explorer.
+    pub const ALL: [ExplorerKind; 5] = [
+        ExplorerKind::Different,
+        ExplorerKind::Random,
+        ExplorerKind::LeastTried,
+        ExplorerKind::Anneal,
+        ExplorerKind::Frontier,
+    ];
+
+    /// Parses a [`name`](Self::name).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
     }
 
     /// A boxed explorer of this kind.
@@ -41,6 +70,9 @@ impl ExplorerKind {
         match self {
             ExplorerKind::Different => Box::new(Different),
             ExplorerKind::Random => Box::new(Uniform),
+            ExplorerKind::LeastTried => Box::new(LeastTried),
+            ExplorerKind::Anneal => Box::new(Anneal::default()),
+            ExplorerKind::Frontier => Box::new(Frontier::default()),
         }
     }
 }
@@ -75,5 +107,120 @@ impl<D: Distance> Explorer<D> for Different {
 impl<D: Distance> Explorer<D> for Uniform {
     fn choose(&mut self, learner: &Learner<D>, rng: &mut SeededRng) -> ActionId {
         rng.random_range(0..learner.table().action_count())
+    }
+}
+
+/// See [`ExplorerKind::LeastTried`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LeastTried;
+
+/// The least-tried action in the learner's current state, ties at random.
+fn least_tried<D: Distance>(learner: &Learner<D>, rng: &mut SeededRng) -> ActionId {
+    let row = learner.current_row().expect("walk has begun");
+    let a_count = learner.table().action_count();
+    let fewest = (0..a_count).map(|a| learner.tried(row, a)).min().unwrap_or(0);
+    let ties = (0..a_count).filter(|&a| learner.tried(row, a) == fewest).count();
+    let pick = rng.random_range(0..ties);
+    (0..a_count)
+        .filter(|&a| learner.tried(row, a) == fewest)
+        .nth(pick)
+        .expect("pick < ties")
+}
+
+impl<D: Distance> Explorer<D> for LeastTried {
+    fn choose(&mut self, learner: &Learner<D>, rng: &mut SeededRng) -> ActionId {
+        least_tried(learner, rng)
+    }
+}
+
+/// See [`ExplorerKind::Anneal`].
+///
+/// The probability of exploiting at step `t` is
+/// `max_exploit · (1 − exp(−t / (tau_per_state · N)))`, with `N` the states
+/// known so far: the temperature falls as the agent has seen more of its
+/// world, and some exploration always remains.
+#[derive(Clone, Copy, Debug)]
+pub struct Anneal {
+    /// Upper limit of the exploit probability.
+    pub max_exploit: f64,
+    /// Time constant of the schedule, in steps per known state.
+    pub tau_per_state: f64,
+    goal: Option<Row>,
+}
+
+impl Default for Anneal {
+    fn default() -> Self {
+        Anneal {
+            max_exploit: 0.5,
+            tau_per_state: 20.0,
+            goal: None,
+        }
+    }
+}
+
+impl<D: Distance> Explorer<D> for Anneal {
+    fn choose(&mut self, learner: &Learner<D>, rng: &mut SeededRng) -> ActionId {
+        let table = learner.table();
+        let row = learner.current_row().expect("walk has begun");
+        let tau = self.tau_per_state * table.len() as f64;
+        let p = self.max_exploit * (1.0 - (-(learner.steps() as f64) / tau).exp());
+        if rng.random_bool(p.clamp(0.0, 1.0)) {
+            if self.goal == Some(row) || self.goal.is_none_or(|g| table.best(row, g).is_none()) {
+                self.goal = Some(rng.random_range(0..table.len()));
+            }
+            if let Some(a) = self.goal.and_then(|g| table.best(row, g)) {
+                return a;
+            }
+        }
+        least_tried(learner, rng)
+    }
+}
+
+/// See [`ExplorerKind::Frontier`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Frontier {
+    target: Option<Row>,
+}
+
+impl Frontier {
+    fn has_untried<D: Distance>(learner: &Learner<D>, row: Row) -> bool {
+        (0..learner.table().action_count()).any(|a| learner.tried(row, a) == 0)
+    }
+
+    /// The known state with untried actions that the table says is nearest.
+    fn nearest_untried<D: Distance>(learner: &Learner<D>, from: Row) -> Option<Row> {
+        let table = learner.table();
+        (0..table.len())
+            .filter(|&g| table.get(from, g).is_finite() && Self::has_untried(learner, g))
+            .min_by(|&a, &b| {
+                table
+                    .get(from, a)
+                    .partial_cmp(&table.get(from, b))
+                    .expect("finite distances")
+            })
+    }
+}
+
+impl<D: Distance> Explorer<D> for Frontier {
+    fn choose(&mut self, learner: &Learner<D>, rng: &mut SeededRng) -> ActionId {
+        let row = learner.current_row().expect("walk has begun");
+        if Self::has_untried(learner, row) {
+            self.target = None;
+            return least_tried(learner, rng);
+        }
+        let table = learner.table();
+        let stale = self
+            .target
+            .is_none_or(|t| t == row || !Self::has_untried(learner, t));
+        if stale {
+            self.target = Self::nearest_untried(learner, row);
+        }
+        match self.target.and_then(|t| table.best(row, t)) {
+            Some(a) => a,
+            None => {
+                self.target = None;
+                least_tried(learner, rng)
+            }
+        }
     }
 }

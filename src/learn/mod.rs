@@ -6,6 +6,7 @@
 //! state, the clock reading at the last visit and the last action taken.
 
 pub mod explore;
+pub mod until;
 
 use crate::SeededRng;
 use crate::baseline::bfs::{NO_EDGE, solve_from_successors};
@@ -92,6 +93,7 @@ pub struct Learner<D: Distance> {
     /// [`Rule::Model`] only: the observed transition of each (row, action),
     /// `(NO_EDGE, _)` where not yet tried.
     observed: Vec<(u32, D)>,
+    consolidate_when_all_tried: bool,
 }
 
 impl<D: Distance> Learner<D> {
@@ -111,7 +113,23 @@ impl<D: Distance> Learner<D> {
             tried: Vec::new(),
             pairs_tried: 0,
             observed: Vec::new(),
+            consolidate_when_all_tried: false,
         }
+    }
+
+    /// Consolidate ([`consolidate`](Self::consolidate)) automatically each
+    /// time the last untried (known state, action) pair is tried. At that
+    /// moment every transition the walk can reach has been observed, so one
+    /// O(N³) pass makes the table exact — without storing any transition.
+    /// Off by default, so that a rule on its own is measured as it is.
+    pub fn with_consolidation(mut self, when_all_tried: bool) -> Self {
+        self.consolidate_when_all_tried = when_all_tried;
+        self
+    }
+
+    /// Whether [`with_consolidation`](Self::with_consolidation) is on.
+    pub fn consolidates(&self) -> bool {
+        self.consolidate_when_all_tried
     }
 
     /// Pre-allocates room for `states` states (an optimisation only).
@@ -272,7 +290,8 @@ impl<D: Distance> Learner<D> {
         self.now = D::tick(self.now, cost);
         let to = self.arrive(step.to);
         let edge = from * self.table.action_count() + action;
-        if self.tried[edge] == 0 {
+        let first_try = self.tried[edge] == 0;
+        if first_try {
             self.pairs_tried += 1;
         }
         self.tried[edge] = self.tried[edge].saturating_add(1);
@@ -285,6 +304,12 @@ impl<D: Distance> Learner<D> {
             self.bellman_backup(from, action, cost, to);
         }
         self.current = Some(to);
+        if first_try
+            && self.consolidate_when_all_tried
+            && self.pairs_tried == (self.table.len() * self.table.action_count()) as u64
+        {
+            self.consolidate();
+        }
         Ok(())
     }
 
