@@ -7,27 +7,24 @@ use asad::learn::{self, ExplorerKind, Learner, Rule};
 use asad::world::{self, GraphWorld, Model};
 use asad::{Distance, SeededRng};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use std::hint::black_box;
 use std::time::Duration;
 
-/// A random unit-cost graph world: `n` states, 4 actions, successors mostly
-/// near the state (like a grid or an arm's C-space), so walks revisit states.
-fn local_graph(n: usize, seed: u64) -> GraphWorld {
-    let mut rng = SeededRng::seed_from_u64(seed);
-    let mut text = String::new();
+fn local_graph(n: usize, _seed: u64) -> GraphWorld {
+    // A torus of side ⌈√n⌉ with 4 moves: strongly connected, and walks
+    // revisit states as in a grid or an arm's C-space.
     let side = (n as f64).sqrt().ceil() as i64;
-    for s in 0..n as i64 {
-        for (a, delta) in [1, -1, side, -side].into_iter().enumerate() {
-            let t = if rng.random_bool(0.1) {
-                s
-            } else {
-                (s + delta).rem_euclid(n as i64)
-            };
-            text.push_str(&format!("{s} {a} {t}\n"));
+    let mut text = String::new();
+    for y in 0..side {
+        for x in 0..side {
+            for (a, (dx, dy)) in [(1, 0), (-1, 0), (0, 1), (0, -1)].into_iter().enumerate() {
+                let (nx, ny) = ((x + dx).rem_euclid(side), (y + dy).rem_euclid(side));
+                text.push_str(&format!("{x},{y} {a} {nx},{ny}\n"));
+            }
         }
     }
-    GraphWorld::parse(&text, "bench").expect("generated graph parses")
+    GraphWorld::parse(&text, "torus").expect("generated graph parses")
 }
 
 fn learn_steps<D: Distance>(world: &dyn Model, rule: Rule, steps: u64, seed: u64) -> Learner<D> {

@@ -2,9 +2,9 @@
 //!
 //! Unit- and integer-cost worlds keep compact integer distances (`u16`, `u32`);
 //! worlds with fractional costs use `f64`. The learner never stores a value it
-//! cannot represent: a walked time that does not fit is treated as "unknown"
-//! rather than clamped, because a clamped time would not belong to any walk and
-//! would break the Lyapunov property of the table.
+//! cannot represent: addition saturates at `INFINITY` ("unknown") rather than
+//! clamping to the largest finite value, because a clamped time would not
+//! belong to any walk and would break the Lyapunov property of the table.
 
 use std::fmt::Debug;
 
@@ -16,24 +16,15 @@ pub trait Distance: Copy + PartialOrd + PartialEq + Debug + Send + Sync + 'stati
     const INFINITY: Self;
     /// Zero time (a goal's distance to itself in searches; never an action cost).
     const ZERO: Self;
-    /// The learner's clock: summed cost since the walk began.
-    type Clock: Copy + PartialOrd + Debug + Send + Sync + 'static;
-    /// Clock value at the start of a walk.
-    const CLOCK_ZERO: Self::Clock;
-    /// Stamp of a state that has not been visited in this episode.
-    const NEVER: Self::Clock;
     /// Short name used in table files and `--json` output.
     const NAME: &'static str;
     /// Bytes per stored value.
     const BYTES: usize;
 
-    /// Time elapsed from `stamp` to `now`, or `INFINITY` when it does not fit
-    /// (or when `stamp` is [`NEVER`](Self::NEVER)).
-    fn elapsed(now: Self::Clock, stamp: Self::Clock) -> Self;
-    /// Advance the clock by one action's cost.
-    fn tick(now: Self::Clock, cost: Self) -> Self::Clock;
     /// Saturating addition.
     fn add(self, other: Self) -> Self;
+    /// The smaller of two values.
+    fn min_of(self, other: Self) -> Self;
     /// Converts an action cost. `None` when the cost cannot be represented
     /// exactly (a fraction in an integer type, or too large).
     fn from_cost(cost: f64) -> Option<Self>;
@@ -44,8 +35,6 @@ pub trait Distance: Copy + PartialOrd + PartialEq + Debug + Send + Sync + 'stati
     fn is_finite(self) -> bool {
         self != Self::INFINITY
     }
-    /// Clock value as `f64` (for reports and persistence).
-    fn clock_to_f64(clock: Self::Clock) -> f64;
     /// Little-endian bytes, for table files.
     fn write_le(self, out: &mut Vec<u8>);
     /// Reads a value written by [`write_le`](Self::write_le).
@@ -57,33 +46,17 @@ macro_rules! integer_distance {
         impl Distance for $t {
             const INFINITY: Self = <$t>::MAX;
             const ZERO: Self = 0;
-            type Clock = u64;
-            const CLOCK_ZERO: u64 = 0;
-            // Half the range: `now - NEVER` wraps to at least 2^63 for any
-            // clock below 2^63 (9.2e18 unit steps), which saturates to INFINITY.
-            const NEVER: u64 = 1 << 63;
             const NAME: &'static str = $name;
             const BYTES: usize = std::mem::size_of::<$t>();
 
             #[inline(always)]
-            fn elapsed(now: u64, stamp: u64) -> Self {
-                let e = now.wrapping_sub(stamp);
-                if e >= <$t>::MAX as u64 {
-                    <$t>::MAX
-                } else {
-                    e as $t
-                }
-            }
-            #[inline(always)]
-            fn tick(now: u64, cost: Self) -> u64 {
-                now + cost as u64
-            }
-            #[inline(always)]
             fn add(self, other: Self) -> Self {
-                match self.checked_add(other) {
-                    Some(v) => v,
-                    None => <$t>::MAX,
-                }
+                // Saturates at MAX == INFINITY; compiles to one vector instruction.
+                self.saturating_add(other)
+            }
+            #[inline(always)]
+            fn min_of(self, other: Self) -> Self {
+                Ord::min(self, other)
             }
             fn from_cost(cost: f64) -> Option<Self> {
                 if cost.fract() == 0.0 && cost >= 1.0 && cost < <$t>::MAX as f64 {
@@ -98,9 +71,6 @@ macro_rules! integer_distance {
                 } else {
                     self as f64
                 }
-            }
-            fn clock_to_f64(clock: u64) -> f64 {
-                clock as f64
             }
             fn write_le(self, out: &mut Vec<u8>) {
                 out.extend_from_slice(&self.to_le_bytes());
@@ -120,32 +90,22 @@ integer_distance!(u32, "u32");
 impl Distance for f64 {
     const INFINITY: Self = f64::INFINITY;
     const ZERO: Self = 0.0;
-    type Clock = f64;
-    const CLOCK_ZERO: f64 = 0.0;
-    const NEVER: f64 = f64::NEG_INFINITY;
     const NAME: &'static str = "f64";
     const BYTES: usize = 8;
 
     #[inline(always)]
-    fn elapsed(now: f64, stamp: f64) -> Self {
-        now - stamp
-    }
-    #[inline(always)]
-    fn tick(now: f64, cost: Self) -> f64 {
-        now + cost
-    }
-    #[inline(always)]
     fn add(self, other: Self) -> Self {
         self + other
+    }
+    #[inline(always)]
+    fn min_of(self, other: Self) -> Self {
+        f64::min(self, other)
     }
     fn from_cost(cost: f64) -> Option<Self> {
         (cost.is_finite() && cost > 0.0).then_some(cost)
     }
     fn to_f64(self) -> f64 {
         self
-    }
-    fn clock_to_f64(clock: f64) -> f64 {
-        clock
     }
     fn write_le(self, out: &mut Vec<u8>) {
         out.extend_from_slice(&self.to_le_bytes());
@@ -193,16 +153,6 @@ impl DistanceKind {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn elapsed_saturates_instead_of_clamping() {
-        assert_eq!(u16::elapsed(70_000, 0), u16::INFINITY);
-        assert_eq!(u16::elapsed(65_534, 0), 65_534);
-        assert_eq!(u16::elapsed(0, u16::NEVER), u16::INFINITY);
-        assert_eq!(u16::elapsed(5, u16::NEVER), u16::INFINITY);
-        assert_eq!(u32::elapsed(1 << 40, u32::NEVER), u32::INFINITY);
-        assert_eq!(f64::elapsed(5.0, f64::NEVER), f64::INFINITY);
-    }
 
     #[test]
     fn add_saturates() {

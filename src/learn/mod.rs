@@ -70,21 +70,28 @@ impl Rule {
 pub struct Learner<D: Distance> {
     rule: Rule,
     table: Table<D>,
-    /// Clock reading at each row's last visit in this episode (`D::NEVER` if none).
-    stamp: Vec<D::Clock>,
+    /// Time since each row's last visit in this episode, saturating at
+    /// `D::INFINITY` ("never", or too long ago to store). Kept as a counter,
+    /// not a timestamp: the update adds the step's cost to every entry in the
+    /// same contiguous pass that compares it with the table, and a saturating
+    /// counter needs no wide clock and never wraps.
+    since: Vec<D>,
     /// Action last taken in each row's state (`NO_ACTION` if none).
     last_action: Vec<u8>,
-    now: D::Clock,
     current: Option<Row>,
     /// Number of transitions observed; every table change is tagged with it.
     steps: u64,
     /// Step at which the table last improved.
     last_improvement: u64,
-    /// Bellman bookkeeping: the step at which each source row last improved...
+    /// Bellman bookkeeping. A backup over an edge whose successor row has not
+    /// changed since the last backup over that same edge is a no-op and is
+    /// skipped; this changes no result, only the cost. `dirty[x]`: source row
+    /// `x` improved since its change was last recorded (one byte, so the
+    /// paper update's vector loop stays narrow)...
+    dirty: Vec<u8>,
+    /// ...`row_changed[x]`: the step at which that was last recorded...
     row_changed: Vec<u64>,
-    /// ...and, per (row, action), one past the step of the last backup over
-    /// that edge. A backup whose successor row has not changed since is a
-    /// no-op and is skipped; this changes no result, only the cost.
+    /// ...and per (row, action), one past the step of the last backup.
     backed_up: Vec<u64>,
     /// Times each (row, action) has been tried, saturating.
     tried: Vec<u32>,
@@ -102,12 +109,12 @@ impl<D: Distance> Learner<D> {
         Learner {
             rule,
             table: Table::new(action_count),
-            stamp: Vec::new(),
+            since: Vec::new(),
             last_action: Vec::new(),
-            now: D::CLOCK_ZERO,
             current: None,
             steps: 0,
             last_improvement: 0,
+            dirty: Vec::new(),
             row_changed: Vec::new(),
             backed_up: Vec::new(),
             tried: Vec::new(),
@@ -226,26 +233,26 @@ impl<D: Distance> Learner<D> {
     /// After a wholesale rewrite every row may have changed.
     fn table_rewritten(&mut self) {
         self.row_changed.fill(self.steps);
+        self.dirty.fill(0);
         self.last_improvement = self.steps;
     }
 
     /// Starts (or restarts) a walk in `state`. A restart is a teleport: no
     /// trajectory is recorded across it, because the agent did not walk it.
     pub fn begin_episode(&mut self, state: StateId) {
-        for s in &mut self.stamp {
-            *s = D::NEVER;
-        }
+        self.since.fill(D::INFINITY);
         let row = self.arrive(state);
-        self.stamp[row] = self.now;
+        self.since[row] = D::ZERO;
         self.current = Some(row);
     }
 
     fn arrive(&mut self, state: StateId) -> Row {
         let row = self.table.insert(state);
-        if row == self.stamp.len() {
-            self.stamp.push(D::NEVER);
+        if row == self.since.len() {
+            self.since.push(D::INFINITY);
             self.last_action.push(NO_ACTION);
             self.row_changed.push(0);
+            self.dirty.push(0);
             let a_count = self.table.action_count();
             self.backed_up.extend(std::iter::repeat_n(0, a_count));
             self.tried.extend(std::iter::repeat_n(0, a_count));
@@ -287,7 +294,6 @@ impl<D: Distance> Learner<D> {
         })?;
         self.steps += 1;
         self.last_action[from] = action as u8;
-        self.now = D::tick(self.now, cost);
         let to = self.arrive(step.to);
         let edge = from * self.table.action_count() + action;
         let first_try = self.tried[edge] == 0;
@@ -298,8 +304,8 @@ impl<D: Distance> Learner<D> {
         if self.rule == Rule::Model {
             self.observed[edge] = (to as u32, cost);
         }
-        self.paper_update(to);
-        self.stamp[to] = self.now;
+        self.paper_update(to, cost);
+        self.since[to] = D::ZERO;
         if self.rule != Rule::Paper {
             self.bellman_backup(from, action, cost, to);
         }
@@ -313,69 +319,39 @@ impl<D: Distance> Learner<D> {
         Ok(())
     }
 
-    /// On arrival at `goal`: every state visited in this episode records the
-    /// time since its last visit, and the action it took then, if shorter.
-    /// `goal`'s own stamp is still its previous visit, so the diagonal gets
-    /// the cycle length.
+    /// On arrival at `goal` by an action costing `cost`: every state visited
+    /// in this episode records the time since its last visit, and the action
+    /// it took then, if shorter. `goal`'s own counter still runs from its
+    /// previous visit, so the diagonal gets the cycle length.
     #[inline]
-    fn paper_update(&mut self, goal: Row) {
-        let improved = if self.rule != Rule::Paper {
-            self.paper_update_impl::<true>(goal)
+    fn paper_update(&mut self, goal: Row, cost: D) {
+        let n = self.table.len();
+        let (dist, best) = self.table.goal_row_mut(goal);
+        let rows = RowUpdate {
+            dist,
+            best,
+            since: &mut self.since[..n],
+            last_action: &self.last_action[..n],
+            cost,
+        };
+        let improved = if self.rule == Rule::Paper {
+            rows.run(None)
         } else {
-            self.paper_update_impl::<false>(goal)
+            rows.run(Some(&mut self.dirty[..n]))
         };
         if improved {
             self.last_improvement = self.steps;
         }
     }
 
-    /// The update loop, over contiguous slices so that it vectorises.
-    /// `TRACK` also records which source rows changed, which only the
-    /// Bellman rule's backup-skipping needs; the paper rule does not pay for
-    /// that extra store stream.
-    #[inline(always)]
-    fn paper_update_impl<const TRACK: bool>(&mut self, goal: Row) -> bool {
-        let now = self.now;
-        let step = self.steps;
-        let n = self.table.len();
-        let (dist, best) = self.table.goal_row_mut(goal);
-        let stamps = &self.stamp[..n];
-        let last_actions = &self.last_action[..n];
-        let mut improved = false;
-        if TRACK {
-            let changed = &mut self.row_changed[..n];
-            for ((((d, b), &stamp), &last), ch) in dist
-                .iter_mut()
-                .zip(best.iter_mut())
-                .zip(stamps)
-                .zip(last_actions)
-                .zip(changed.iter_mut())
-            {
-                let e = D::elapsed(now, stamp);
-                let better = e < *d;
-                improved |= better;
-                *d = if better { e } else { *d };
-                *b = if better { last } else { *b };
-                *ch = if better { step } else { *ch };
-            }
-        } else {
-            for (((d, b), &stamp), &last) in
-                dist.iter_mut().zip(best.iter_mut()).zip(stamps).zip(last_actions)
-            {
-                let e = D::elapsed(now, stamp);
-                let better = e < *d;
-                improved |= better;
-                *d = if better { e } else { *d };
-                *b = if better { last } else { *b };
-            }
-        }
-        improved
-    }
-
     /// One-step backup `d[from][g] ← min(d[from][g], cost + d[to][g])` for
     /// every goal `g`.
     fn bellman_backup(&mut self, from: Row, action: ActionId, cost: D, to: Row) {
         let edge = from * self.table.action_count() + action;
+        if self.dirty[to] != 0 {
+            self.dirty[to] = 0;
+            self.row_changed[to] = self.steps;
+        }
         if self.row_changed[to] < self.backed_up[edge] {
             return;
         }
@@ -394,7 +370,7 @@ impl<D: Distance> Learner<D> {
         }
         self.backed_up[edge] = self.steps + 1;
         if improved {
-            self.row_changed[from] = self.steps;
+            self.dirty[from] = 1;
             self.last_improvement = self.steps;
         }
     }
@@ -458,4 +434,83 @@ where
     learner.refresh();
     on_progress(progress(learner, steps));
     Ok(())
+}
+
+/// The slices one arrival updates, all of the table's current length.
+struct RowUpdate<'a, D> {
+    dist: &'a mut [D],
+    best: &'a mut [u8],
+    since: &'a mut [D],
+    last_action: &'a [u8],
+    cost: D,
+}
+
+impl<D: Distance> RowUpdate<'_, D> {
+    /// Runs the update, using AVX2 where the processor has it (the same
+    /// code, compiled twice). `changed`: also record, for the Bellman rule's
+    /// backup skipping, which source rows improved; the paper rule does not
+    /// pay for that extra store stream.
+    fn run(self, changed: Option<&mut [u8]>) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the processor supports AVX2, checked just above.
+                return unsafe { self.run_avx2(changed) };
+            }
+        }
+        self.run_portable(changed)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn run_avx2(self, changed: Option<&mut [u8]>) -> bool {
+        self.run_portable(changed)
+    }
+
+    /// Branch-free selects over zipped slices, so that the loop vectorises.
+    #[inline(always)]
+    fn run_portable(self, changed: Option<&mut [u8]>) -> bool {
+        let cost = self.cost;
+        let mut improved = false;
+        let rows = self
+            .dist
+            .iter_mut()
+            .zip(self.best.iter_mut())
+            .zip(self.since.iter_mut())
+            .zip(self.last_action);
+        match changed {
+            None => {
+                for (((d, b), t), &last) in rows {
+                    let e = t.add(cost);
+                    *t = e;
+                    let better = e < *d;
+                    improved |= better;
+                    // Unconditional min and mask blend: written as selects,
+                    // LLVM turns these into per-lane conditional stores.
+                    *d = e.min_of(*d);
+                    *b = blend(better, last, *b);
+                }
+            }
+            Some(changed) => {
+                for ((((d, b), t), &last), ch) in rows.zip(changed) {
+                    let e = t.add(cost);
+                    *t = e;
+                    let better = e < *d;
+                    improved |= better;
+                    *d = e.min_of(*d);
+                    *b = blend(better, last, *b);
+                    *ch |= better as u8;
+                }
+            }
+        }
+        improved
+    }
+}
+
+/// `if pick { new } else { old }` as mask arithmetic, which vectorises to a
+/// blend instead of a conditional store.
+#[inline(always)]
+fn blend(pick: bool, new: u8, old: u8) -> u8 {
+    let mask = (pick as u8).wrapping_neg();
+    (new & mask) | (old & !mask)
 }
