@@ -38,7 +38,10 @@ fn main() {
     for (rule, cons) in [
         (Rule::Model, false),
         (Rule::Bellman, false),
+        (Rule::Forward, false),
+        (Rule::Both, false),
         (Rule::Bellman, true),
+        (Rule::Forward, true),
     ] {
         for ex in [
             ExplorerKind::Random,

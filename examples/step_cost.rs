@@ -24,10 +24,14 @@ fn local_graph(n: usize, _seed: u64) -> GraphWorld {
 
 fn main() {
     let a: Vec<u64> = std::env::args().skip(1).map(|s| s.parse().unwrap()).collect();
-    let (n, steps, reps) = (a.first().copied().unwrap_or(3333) as usize, a.get(1).copied().unwrap_or(60_000), a.get(2).copied().unwrap_or(5));
+    let (n, steps, reps) = (
+        a.first().copied().unwrap_or(3333) as usize,
+        a.get(1).copied().unwrap_or(60_000),
+        a.get(2).copied().unwrap_or(5),
+    );
     let w = local_graph(n, 7);
     eprintln!("world states {}", asad::Model::state_count(&w));
-    for rule in [Rule::Paper, Rule::Bellman] {
+    for rule in [Rule::Paper, Rule::Bellman, Rule::Forward, Rule::Both] {
         // Warm: discover every state first so each timed step scans all N.
         let mut learner = Learner::<u16>::new(rule, w.action_count());
         let mut rng = SeededRng::seed_from_u64(1);
@@ -42,6 +46,11 @@ fn main() {
         times.sort_by(|a, b| a.partial_cmp(b).unwrap());
         let med = times[times.len() / 2];
         let states = learner.table().len();
-        println!("{:8} N={states} {steps} steps: median {:.2} ms, {:.3} ns per state-step", rule.name(), med * 1e3, med * 1e9 / (steps as f64 * states as f64));
+        println!(
+            "{:8} N={states} {steps} steps: median {:.2} ms, {:.3} ns per state-step",
+            rule.name(),
+            med * 1e3,
+            med * 1e9 / (steps as f64 * states as f64)
+        );
     }
 }

@@ -156,6 +156,17 @@ impl<D: Distance> Table<D> {
         (&mut self.dist[start..start + n], &mut self.best[start..start + n])
     }
 
+    /// Goal row `goal` mutably and goal row `via` shared (both of the
+    /// table's length). If `via == goal`, the shared rows are empty.
+    #[inline]
+    pub(crate) fn goal_rows_mut(&mut self, goal: Row, via: Row) -> (&mut [D], &mut [u8], &[D], &[u8]) {
+        let n = self.len();
+        let c = self.capacity;
+        let (d, vd) = split_rows(&mut self.dist, goal * c, via * c, n);
+        let (b, vb) = split_rows(&mut self.best, goal * c, via * c, n);
+        (d, b, vd, vb)
+    }
+
     /// Column stride between goal rows (for strided, per-source access).
     #[inline]
     pub(crate) fn stride(&self) -> usize {
@@ -225,6 +236,20 @@ impl<D: Distance> Table<D> {
     /// Bytes of memory the distance and action storage use.
     pub fn memory_bytes(&self) -> usize {
         self.dist.len() * D::BYTES + self.best.len()
+    }
+}
+
+/// `data[m..m + n]` mutably and `data[v..v + n]` shared; the shared slice is
+/// empty if `v == m`. The ranges must not otherwise overlap.
+fn split_rows<T>(data: &mut [T], m: usize, v: usize, n: usize) -> (&mut [T], &[T]) {
+    if v == m {
+        (&mut data[m..m + n], &[])
+    } else if v < m {
+        let (lo, hi) = data.split_at_mut(m);
+        (&mut hi[..n], &lo[v..v + n])
+    } else {
+        let (lo, hi) = data.split_at_mut(v);
+        (&mut lo[m..m + n], &hi[..n])
     }
 }
 

@@ -32,6 +32,15 @@ pub enum Rule {
     /// `s —a→ s'`: for every goal `g`, `d[s][g] ← min(d[s][g], c + d[s'][g])`.
     /// Converges to the exact table. The default.
     Bellman,
+    /// The paper's rule fused with the *forward* one-step relaxation over
+    /// `s —a→ s'`: for every source `x`, `d[x][s'] ← min(d[x][s'],
+    /// d[x][s] + c)`, keeping `x`'s first action toward `s`. The same
+    /// principle of optimality applied at a path's last edge instead of its
+    /// first; it reads one more contiguous row, so it costs little more than
+    /// the paper rule.
+    Forward,
+    /// Both backups: [`Rule::Bellman`]'s and [`Rule::Forward`]'s.
+    Both,
     /// **Model-based** oracle, not a model-free learner: it stores every
     /// observed transition and answers by BFS/Dijkstra over what it has seen
     /// ([`Learner::refresh`]). No learner can do better from the same walk,
@@ -46,8 +55,28 @@ impl Rule {
         match self {
             Rule::Paper => "paper",
             Rule::Bellman => "bellman",
+            Rule::Forward => "forward",
+            Rule::Both => "both",
             Rule::Model => "model",
         }
+    }
+
+    /// Every rule.
+    pub const ALL: [Rule; 5] = [Rule::Paper, Rule::Bellman, Rule::Forward, Rule::Both, Rule::Model];
+
+    /// Parses a [`name`](Self::name).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|r| r.name() == name)
+    }
+
+    /// Whether the rule does the backward (source-row) Bellman backup.
+    fn backward(self) -> bool {
+        matches!(self, Rule::Bellman | Rule::Both | Rule::Model)
+    }
+
+    /// Whether the rule does the forward (goal-row) relaxation.
+    fn forward(self) -> bool {
+        matches!(self, Rule::Forward | Rule::Both)
     }
 }
 
@@ -304,9 +333,9 @@ impl<D: Distance> Learner<D> {
         if self.rule == Rule::Model {
             self.observed[edge] = (to as u32, cost);
         }
-        self.paper_update(to, cost);
+        self.paper_update(from, to, cost);
         self.since[to] = D::ZERO;
-        if self.rule != Rule::Paper {
+        if self.rule.backward() {
             self.bellman_backup(from, action, cost, to);
         }
         self.current = Some(to);
@@ -319,25 +348,26 @@ impl<D: Distance> Learner<D> {
         Ok(())
     }
 
-    /// On arrival at `goal` by an action costing `cost`: every state visited
-    /// in this episode records the time since its last visit, and the action
-    /// it took then, if shorter. `goal`'s own counter still runs from its
-    /// previous visit, so the diagonal gets the cycle length.
+    /// On arrival at `goal` from `from` by an action costing `cost`: every
+    /// state visited in this episode records the time since its last visit,
+    /// and the action it took then, if shorter. `goal`'s own counter still
+    /// runs from its previous visit, so the diagonal gets the cycle length.
+    /// With [`Rule::Forward`] the same pass also relaxes through `from`.
     #[inline]
-    fn paper_update(&mut self, goal: Row, cost: D) {
+    fn paper_update(&mut self, from: Row, goal: Row, cost: D) {
         let n = self.table.len();
-        let (dist, best) = self.table.goal_row_mut(goal);
-        let rows = RowUpdate {
-            dist,
-            best,
-            since: &mut self.since[..n],
-            last_action: &self.last_action[..n],
-            cost,
-        };
-        let improved = if self.rule == Rule::Paper {
-            rows.run(None)
-        } else {
-            rows.run(Some(&mut self.dirty[..n]))
+        let forward = self.rule.forward() && from != goal;
+        let (dist, best, via_d, via_b) = self.table.goal_rows_mut(goal, if forward { from } else { goal });
+        let since = &mut self.since[..n];
+        let last = &self.last_action[..n];
+        let dirty = &mut self.dirty[..];
+        let improved = match (self.rule.backward(), forward) {
+            (false, false) => {
+                update_row::<D, false, false>(dist, best, since, last, dirty, via_d, via_b, cost)
+            }
+            (true, false) => update_row::<D, true, false>(dist, best, since, last, dirty, via_d, via_b, cost),
+            (false, true) => update_row::<D, false, true>(dist, best, since, last, dirty, via_d, via_b, cost),
+            (true, true) => update_row::<D, true, true>(dist, best, since, last, dirty, via_d, via_b, cost),
         };
         if improved {
             self.last_improvement = self.steps;
@@ -436,75 +466,95 @@ where
     Ok(())
 }
 
-/// The slices one arrival updates, all of the table's current length.
-struct RowUpdate<'a, D> {
-    dist: &'a mut [D],
-    best: &'a mut [u8],
-    since: &'a mut [D],
-    last_action: &'a [u8],
+/// The paper's update of one goal row (see [`Learner::paper_update`]), using
+/// AVX2 where the processor has it: the same code, compiled twice.
+/// `DIRTY`: also flag improved source rows for the backward backup's
+/// skipping (the paper rule does not pay for that store stream). `VIA`:
+/// also relax through the row `via_*` (the forward backup).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn update_row<D: Distance, const DIRTY: bool, const VIA: bool>(
+    dist: &mut [D],
+    best: &mut [u8],
+    since: &mut [D],
+    last: &[u8],
+    dirty: &mut [u8],
+    via_d: &[D],
+    via_b: &[u8],
     cost: D,
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2, checked just above.
+            return unsafe {
+                update_row_avx2::<D, DIRTY, VIA>(dist, best, since, last, dirty, via_d, via_b, cost)
+            };
+        }
+    }
+    update_row_portable::<D, DIRTY, VIA>(dist, best, since, last, dirty, via_d, via_b, cost)
 }
 
-impl<D: Distance> RowUpdate<'_, D> {
-    /// Runs the update, using AVX2 where the processor has it (the same
-    /// code, compiled twice). `changed`: also record, for the Bellman rule's
-    /// backup skipping, which source rows improved; the paper rule does not
-    /// pay for that extra store stream.
-    fn run(self, changed: Option<&mut [u8]>) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the processor supports AVX2, checked just above.
-                return unsafe { self.run_avx2(changed) };
-            }
-        }
-        self.run_portable(changed)
-    }
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn update_row_avx2<D: Distance, const DIRTY: bool, const VIA: bool>(
+    dist: &mut [D],
+    best: &mut [u8],
+    since: &mut [D],
+    last: &[u8],
+    dirty: &mut [u8],
+    via_d: &[D],
+    via_b: &[u8],
+    cost: D,
+) -> bool {
+    update_row_portable::<D, DIRTY, VIA>(dist, best, since, last, dirty, via_d, via_b, cost)
+}
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn run_avx2(self, changed: Option<&mut [u8]>) -> bool {
-        self.run_portable(changed)
-    }
-
-    /// Branch-free selects over zipped slices, so that the loop vectorises.
-    #[inline(always)]
-    fn run_portable(self, changed: Option<&mut [u8]>) -> bool {
-        let cost = self.cost;
-        let mut improved = false;
-        let rows = self
-            .dist
-            .iter_mut()
-            .zip(self.best.iter_mut())
-            .zip(self.since.iter_mut())
-            .zip(self.last_action);
-        match changed {
-            None => {
-                for (((d, b), t), &last) in rows {
-                    let e = t.add(cost);
-                    *t = e;
-                    let better = e < *d;
-                    improved |= better;
-                    // Unconditional min and mask blend: written as selects,
-                    // LLVM turns these into per-lane conditional stores.
-                    *d = e.min_of(*d);
-                    *b = blend(better, last, *b);
-                }
-            }
-            Some(changed) => {
-                for ((((d, b), t), &last), ch) in rows.zip(changed) {
-                    let e = t.add(cost);
-                    *t = e;
-                    let better = e < *d;
-                    improved |= better;
-                    *d = e.min_of(*d);
-                    *b = blend(better, last, *b);
-                    *ch |= better as u8;
-                }
-            }
+/// Branch-free: an unconditional min and mask blends over slices all cut to
+/// one length, so the loop vectorises without bounds checks. (Written as
+/// `if` selects, LLVM emits per-lane conditional stores instead.)
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
+    dist: &mut [D],
+    best: &mut [u8],
+    since: &mut [D],
+    last: &[u8],
+    dirty: &mut [u8],
+    via_d: &[D],
+    via_b: &[u8],
+    cost: D,
+) -> bool {
+    let n = dist.len();
+    let (best, since, last) = (&mut best[..n], &mut since[..n], &last[..n]);
+    let dirty = if DIRTY { &mut dirty[..n] } else { &mut dirty[..0] };
+    let (via_d, via_b) = if VIA {
+        (&via_d[..n], &via_b[..n])
+    } else {
+        (&via_d[..0], &via_b[..0])
+    };
+    let mut improved = false;
+    for i in 0..n {
+        let e = since[i].add(cost);
+        since[i] = e;
+        let (cand, cand_action) = if VIA {
+            let f = via_d[i].add(cost);
+            // A walked segment wins ties: it is the paper's own record.
+            (e.min_of(f), blend(f < e, via_b[i], last[i]))
+        } else {
+            (e, last[i])
+        };
+        let old = dist[i];
+        let better = cand < old;
+        improved |= better;
+        dist[i] = cand.min_of(old);
+        best[i] = blend(better, cand_action, best[i]);
+        if DIRTY {
+            dirty[i] |= better as u8;
         }
-        improved
     }
+    improved
 }
 
 /// `if pick { new } else { old }` as mask arithmetic, which vectorises to a
