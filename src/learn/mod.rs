@@ -388,13 +388,17 @@ impl<D: Distance> Learner<D> {
         let n = self.table.len();
         let stride = self.table.stride();
         let (dist, best) = self.table.raw_mut();
+        assert!(from < stride && to < stride);
         let mut improved = false;
-        for g in 0..n {
-            let base = g * stride;
-            let cand = cost.add(dist[base + to]);
-            if cand < dist[base + from] {
-                dist[base + from] = cand;
-                best[base + from] = action as u8;
+        // One entry per goal row: strided, so each goal costs a cache line or
+        // two; the skip above is what keeps this affordable.
+        for (drow, brow) in dist.chunks_exact_mut(stride).zip(best.chunks_exact_mut(stride)).take(n) {
+            let cand = cost.add(drow[to]);
+            // A conditional store: most entries do not change, and writing
+            // them anyway would dirty one cache line per goal.
+            if cand < drow[from] {
+                drow[from] = cand;
+                brow[from] = action as u8;
                 improved = true;
             }
         }
