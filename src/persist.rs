@@ -274,8 +274,12 @@ fn check_world(file: &TableFile, path: &Path) -> Result<Box<dyn Model + Send + S
         message,
     };
     let meta = &file.meta;
-    let world = world::from_source(&meta.world)
-        .map_err(|e| corrupt(format!("the world stored in it ('{}') does not load: {e}", meta.world.spec)))?;
+    let world = world::from_source(&meta.world).map_err(|e| {
+        corrupt(format!(
+            "the world stored in it ('{}') does not load: {e}",
+            meta.world.spec
+        ))
+    })?;
     let actions: Vec<String> = (0..world.action_count())
         .map(|a| world.action_label(a).into_owned())
         .collect();
@@ -324,14 +328,16 @@ pub fn decode(bytes: &[u8], path: &Path, limit: u128) -> Result<TableFile> {
     };
     let len = bytes.len();
     if len < PREFIX_LEN + CRC_LEN {
-        return Err(corrupt(if bytes.starts_with(&MAGIC[..len.min(MAGIC.len())]) && len > 0 {
-            format!(
-                "the file is only {len} bytes long, shorter than any table file ({} bytes at least): it is truncated",
-                PREFIX_LEN + CRC_LEN
-            )
-        } else {
-            "not an asad table file (it does not start with the ASADTBL magic)".to_string()
-        }));
+        return Err(corrupt(
+            if bytes.starts_with(&MAGIC[..len.min(MAGIC.len())]) && len > 0 {
+                format!(
+                    "the file is only {len} bytes long, shorter than any table file ({} bytes at least): it is truncated",
+                    PREFIX_LEN + CRC_LEN
+                )
+            } else {
+                "not an asad table file (it does not start with the ASADTBL magic)".to_string()
+            },
+        ));
     }
     if &bytes[..MAGIC.len()] != MAGIC {
         return Err(corrupt(
@@ -379,7 +385,10 @@ pub fn decode(bytes: &[u8], path: &Path, limit: u128) -> Result<TableFile> {
             "the payload is {} bytes, but {n} states with {} distances need {}",
             payload.len(),
             meta.distance.name(),
-            expected.map_or_else(|| "more than this machine can address".to_string(), |e| e.to_string())
+            expected.map_or_else(
+                || "more than this machine can address".to_string(),
+                |e| e.to_string()
+            )
         )));
     }
     let action_count = meta.actions.len();
@@ -481,7 +490,15 @@ mod tests {
         let w = paper().world;
         let mut l = Learner::<D>::new(Rule::Paper, w.action_count());
         let mut rng = crate::SeededRng::seed_from_u64(3);
-        learn::run(&*w, &mut l, &mut *ExplorerKind::Random.build(), &mut rng, steps, |_| {}).unwrap();
+        learn::run(
+            &*w,
+            &mut l,
+            &mut *ExplorerKind::Random.build(),
+            &mut rng,
+            steps,
+            |_| {},
+        )
+        .unwrap();
         l.into_table()
     }
 
@@ -520,7 +537,10 @@ mod tests {
         save(&path, &file).unwrap();
         // Saving again replaces the file and leaves no temporary behind.
         save(&path, &file).unwrap();
-        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         assert_eq!(names, vec![std::ffi::OsString::from("t.tbl")]);
         let (back, w) = load_with_world(&path).unwrap();
         assert_eq!(back, file);

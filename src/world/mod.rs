@@ -4,6 +4,7 @@
 //! exist and carry one out. A [`Model`] additionally lists every state, which
 //! only baselines and evaluation use; no learner in this crate reads it.
 
+pub mod analysis;
 pub mod graph;
 
 use std::borrow::Cow;
