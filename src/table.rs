@@ -283,8 +283,10 @@ mod tests {
 
 /// A table of any distance type, for code that picks the type at run time
 /// (the CLI and table files).
+///
+/// Not `#[non_exhaustive]`: [`with_table!`] must match every variant from
+/// other crates too, and adding a variant breaks its users either way.
 #[derive(Clone, Debug, PartialEq)]
-#[non_exhaustive]
 pub enum AnyTable {
     /// 2-byte distances.
     U16(Table<u16>),
@@ -296,6 +298,13 @@ pub enum AnyTable {
 
 /// Runs `$body` with `$t` bound to the concrete [`Table`] inside an
 /// [`AnyTable`] (by value, reference or mutable reference, as `$any` is).
+///
+/// # Examples
+/// ```
+/// use asad::{table::AnyTable, with_table, Table};
+/// let any: AnyTable = Table::<u32>::new(2).into();
+/// assert_eq!(with_table!(&any, t => t.action_count()), 2);
+/// ```
 #[macro_export]
 macro_rules! with_table {
     ($any:expr, $t:ident => $body:expr) => {

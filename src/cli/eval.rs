@@ -1,0 +1,85 @@
+//! `asad eval`: a table file against the exact solution of its world.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use asad::baseline::all_pairs_bfs;
+use asad::eval::evaluate;
+use asad::persist;
+use asad::with_table;
+
+use super::{EvaluationJson, duration_text, evaluation_text, memory_hint, provenance, to_json};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A table file written by `asad learn -o` or `asad solve -o`.
+    file: PathBuf,
+    /// Print the result as one JSON object (schema asad.eval.v1).
+    #[arg(long)]
+    json: bool,
+    /// Skip the exploit walks (following best actions for every pair), which
+    /// cost O(pairs × path length).
+    #[arg(long)]
+    no_walks: bool,
+}
+
+#[derive(serde::Serialize)]
+struct Report<'a> {
+    schema: &'static str,
+    table: String,
+    world: &'a str,
+    method: &'static str,
+    rule: Option<&'static str>,
+    explorer: Option<&'static str>,
+    seed: Option<u64>,
+    steps: Option<u64>,
+    distance_type: &'static str,
+    table_states: usize,
+    world_states: usize,
+    seconds: f64,
+    evaluation: EvaluationJson,
+}
+
+pub fn run(args: Args, limit: u128) -> Result<String> {
+    let (file, world) = persist::load_with_world(&args.file)?;
+    let walks = !args.no_walks;
+    let began = Instant::now();
+    let ev = with_table!(&file.table, t => {
+        let truth = all_pairs_bfs(&*world, limit)
+            .map_err(memory_hint)
+            .context("computing the exact solution")?;
+        evaluate(&*world, t, &truth, walks)
+    });
+    let seconds = began.elapsed().as_secs_f64();
+    let meta = &file.meta;
+    let report = Report {
+        schema: "asad.eval.v1",
+        table: args.file.display().to_string(),
+        world: &meta.world.spec,
+        method: meta.method.name(),
+        rule: meta.rule.map(|r| r.name()),
+        explorer: meta.explorer.map(|e| e.name()),
+        seed: meta.seed,
+        steps: meta.steps,
+        distance_type: meta.distance.name(),
+        table_states: file.table.len(),
+        world_states: world.state_count(),
+        seconds,
+        evaluation: EvaluationJson::new(&ev, walks),
+    };
+    if args.json {
+        return to_json(&report);
+    }
+    let mut s = String::new();
+    let _ = writeln!(s, "{}: {}", report.table, provenance(meta));
+    let _ = writeln!(
+        s,
+        "  table           {} of {} states, {} distances",
+        report.table_states, report.world_states, report.distance_type
+    );
+    evaluation_text(&mut s, &ev, walks);
+    let _ = writeln!(s, "  evaluated in    {}", duration_text(seconds));
+    Ok(s)
+}

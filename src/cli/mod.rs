@@ -1,0 +1,322 @@
+//! The `asad` command line: argument definitions, dispatch, and the output
+//! helpers the subcommands share. Each subcommand lives in its own module
+//! and returns the text for standard output; `main` prints it.
+
+mod eval;
+mod learn;
+mod query;
+mod solve;
+mod world;
+
+use std::fmt::Write as _;
+
+use anyhow::{Result, bail};
+use asad::persist::TableMeta;
+use asad::world::StateId;
+use asad::{DistanceKind, Model};
+use clap::{Parser, Subcommand};
+
+/// Learn shortest times and best actions between all pairs of states of a
+/// deterministic world by exploring it once, model-free (Knudsen et al.).
+#[derive(Debug, Parser)]
+#[command(name = "asad", version, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+
+    /// Memory that the tables of one command may take, in MiB.
+    #[arg(long, global = true, value_name = "MIB", default_value_t = 8192)]
+    memory_limit: u64,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Explore a world without a model and learn its all-pairs table.
+    Learn(learn::Args),
+    /// Distance, best action and path between two states, from a table file.
+    Query(query::Args),
+    /// Compare a table file with the exact all-pairs solution of its world.
+    Eval(eval::Args),
+    /// Compute the exact all-pairs table of a world (BFS or Floyd–Warshall).
+    Solve(solve::Args),
+    /// Describe a world: states, actions, transitions, components, diameter.
+    World(world::Args),
+}
+
+/// Runs the parsed command line and returns what to print on standard output.
+pub fn run(cli: Cli) -> Result<String> {
+    let limit = u128::from(cli.memory_limit) << 20;
+    match cli.command {
+        Command::Learn(a) => learn::run(a, limit),
+        Command::Query(a) => query::run(a),
+        Command::Eval(a) => eval::run(a, limit),
+        Command::Solve(a) => solve::run(a, limit),
+        Command::World(a) => world::run(a),
+    }
+}
+
+/// Output as JSON: one object on one line.
+fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
+    let mut s = serde_json::to_string(value)?;
+    s.push('\n');
+    Ok(s)
+}
+
+/// A distance for JSON: an integer for integer tables, `null` when unknown.
+fn distance_json(d: f64, kind: DistanceKind) -> serde_json::Value {
+    if !d.is_finite() {
+        serde_json::Value::Null
+    } else if kind == DistanceKind::F64 {
+        serde_json::json!(d)
+    } else {
+        serde_json::json!(d as u64)
+    }
+}
+
+/// A distance for people: `∞` when unknown, at most six decimals otherwise.
+fn distance_text(d: f64) -> String {
+    if !d.is_finite() {
+        "∞".to_string()
+    } else {
+        number_text(d)
+    }
+}
+
+/// A number without trailing zeros: `3`, `2.5`, `0.333333`.
+fn number_text(x: f64) -> String {
+    if x.fract() == 0.0 && x.abs() < 1e15 {
+        return format!("{x:.0}");
+    }
+    let s = format!("{x:.6}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// `12.3 ms`, `4.56 s`.
+fn duration_text(seconds: f64) -> String {
+    if seconds < 1e-3 {
+        format!("{:.1} µs", seconds * 1e6)
+    } else if seconds < 1.0 {
+        format!("{:.1} ms", seconds * 1e3)
+    } else {
+        format!("{seconds:.2} s")
+    }
+}
+
+/// `950`, `12.3 k`, `4.56 M`.
+fn rate_text(x: f64) -> String {
+    if !x.is_finite() {
+        "-".to_string()
+    } else if x >= 1e9 {
+        format!("{:.2} G", x / 1e9)
+    } else if x >= 1e6 {
+        format!("{:.2} M", x / 1e6)
+    } else if x >= 1e3 {
+        format!("{:.1} k", x / 1e3)
+    } else {
+        format!("{x:.0}")
+    }
+}
+
+/// `x/y (z%)`.
+fn fraction_text(x: u64, y: u64) -> String {
+    let pct = if y == 0 { 100.0 } else { 100.0 * x as f64 / y as f64 };
+    format!("{x}/{y} ({pct:.1}%)")
+}
+
+/// A few labels of a world's states, for error messages.
+fn some_labels(world: &dyn Model) -> String {
+    const SHOWN: usize = 12;
+    let n = world.state_count();
+    let all: Vec<StateId> = (0..n as StateId).collect();
+    let mut s = display_order(world, &all)
+        .into_iter()
+        .take(SHOWN)
+        .map(|i| world.state_label(i).into_owned())
+        .collect::<Vec<_>>()
+        .join(", ");
+    if n > SHOWN {
+        let _ = write!(s, ", … ({} more)", n - SHOWN);
+    }
+    s
+}
+
+/// The state with `label`, or an error listing some that exist.
+fn state_by_label(world: &dyn Model, world_name: &str, label: &str) -> Result<StateId> {
+    match world.state_by_label(label) {
+        Some(s) => Ok(s),
+        None => bail!(
+            "unknown state '{label}': world '{world_name}' has no such state (its states: {})",
+            some_labels(world)
+        ),
+    }
+}
+
+/// Compares labels so that numbers inside them compare as numbers:
+/// `s2 < s10`, `(1,9) < (1,10)`.
+fn natural_cmp(a: &str, b: &str) -> std::cmp::Ordering {
+    use std::cmp::Ordering;
+    let (mut a, mut b) = (a, b);
+    loop {
+        match (a.chars().next(), b.chars().next()) {
+            (None, None) => return Ordering::Equal,
+            (None, Some(_)) => return Ordering::Less,
+            (Some(_), None) => return Ordering::Greater,
+            (Some(x), Some(y)) if x.is_ascii_digit() && y.is_ascii_digit() => {
+                let da = a.len() - a.trim_start_matches(|c: char| c.is_ascii_digit()).len();
+                let db = b.len() - b.trim_start_matches(|c: char| c.is_ascii_digit()).len();
+                let (na, nb) = (a[..da].trim_start_matches('0'), b[..db].trim_start_matches('0'));
+                let ord = na.len().cmp(&nb.len()).then_with(|| na.cmp(nb));
+                if ord != Ordering::Equal {
+                    return ord;
+                }
+                (a, b) = (&a[da..], &b[db..]);
+            }
+            (Some(x), Some(y)) => {
+                if x != y {
+                    return x.cmp(&y);
+                }
+                (a, b) = (&a[x.len_utf8()..], &b[y.len_utf8()..]);
+            }
+        }
+    }
+}
+
+/// The order in which to show a world's states to people: by label, with
+/// numbers compared as numbers (a graph file numbers its states in order of
+/// first mention, which is rarely the order its author thinks of).
+fn display_order(world: &dyn Model, states: &[StateId]) -> Vec<StateId> {
+    let mut order = states.to_vec();
+    order.sort_by(|&x, &y| {
+        natural_cmp(&world.state_label(x), &world.state_label(y)).then(x.cmp(&y))
+    });
+    order
+}
+
+/// One line saying how a table was made, for people.
+fn provenance(meta: &TableMeta) -> String {
+    let mut s = format!("{} on {}", meta.method.name(), meta.world.spec);
+    let mut parts = Vec::new();
+    if let Some(r) = meta.rule {
+        parts.push(format!("rule {}", r.name()));
+    }
+    if let Some(e) = meta.explorer {
+        parts.push(format!("explorer {}", e.name()));
+    }
+    if let Some(seed) = meta.seed {
+        parts.push(format!("seed {seed}"));
+    }
+    if let Some(steps) = meta.steps {
+        parts.push(format!("{steps} steps"));
+    }
+    if let Some(start) = &meta.start {
+        parts.push(format!("start {start}"));
+    }
+    if !parts.is_empty() {
+        let _ = write!(s, " ({})", parts.join(", "));
+    }
+    s
+}
+
+/// The evaluation part of `learn` and `eval` JSON output.
+#[derive(serde::Serialize)]
+struct EvaluationJson {
+    /// States reachable from the table's start state.
+    states: usize,
+    states_visited: usize,
+    pairs: u64,
+    pairs_exact: u64,
+    pairs_reached: u64,
+    pairs_below_truth: u64,
+    fraction_exact: f64,
+    mean_excess: f64,
+    walks_optimal: Option<u64>,
+    walks_reached: Option<u64>,
+    fraction_walks_optimal: Option<f64>,
+}
+
+impl EvaluationJson {
+    fn new(ev: &asad::eval::Evaluation, walks: bool) -> Self {
+        EvaluationJson {
+            states: ev.states,
+            states_visited: ev.states_visited,
+            pairs: ev.pairs,
+            pairs_exact: ev.exact,
+            pairs_reached: ev.reached,
+            pairs_below_truth: ev.below_truth,
+            fraction_exact: ev.fraction_exact(),
+            mean_excess: ev.mean_excess,
+            walks_optimal: walks.then_some(ev.walks_optimal),
+            walks_reached: walks.then_some(ev.walks_reached),
+            fraction_walks_optimal: walks.then(|| ev.fraction_walks_optimal()),
+        }
+    }
+}
+
+/// The evaluation lines of `learn` and `eval`, for people.
+fn evaluation_text(out: &mut String, ev: &asad::eval::Evaluation, walks: bool) {
+    let _ = writeln!(
+        out,
+        "  states          {} reachable from the start, {} visited",
+        ev.states, ev.states_visited
+    );
+    let _ = writeln!(out, "  pairs exact     {}", fraction_text(ev.exact, ev.pairs));
+    let _ = writeln!(out, "  pairs reached   {}", fraction_text(ev.reached, ev.pairs));
+    if ev.below_truth > 0 {
+        let _ = writeln!(
+            out,
+            "  BELOW TRUTH     {} pairs (impossible for a table learned on this world)",
+            ev.below_truth
+        );
+    }
+    let _ = writeln!(
+        out,
+        "  mean excess     {} (learned minus true, over reached pairs)",
+        number_text(ev.mean_excess)
+    );
+    if walks {
+        let _ = writeln!(
+            out,
+            "  walks optimal   {}",
+            fraction_text(ev.walks_optimal, ev.pairs)
+        );
+        let _ = writeln!(
+            out,
+            "  walks reached   {}",
+            fraction_text(ev.walks_reached, ev.pairs)
+        );
+    }
+}
+
+/// Adds a hint to a table that does not fit.
+fn memory_hint(e: asad::Error) -> anyhow::Error {
+    match e {
+        asad::Error::TooLarge { .. } => {
+            anyhow::anyhow!("{e} (raise --memory-limit MIB if the machine has the memory)")
+        }
+        e => e.into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_read_well() {
+        assert_eq!(number_text(3.0), "3");
+        assert_eq!(number_text(2.5), "2.5");
+        assert_eq!(number_text(1.0 / 3.0), "0.333333");
+        assert_eq!(distance_text(f64::INFINITY), "∞");
+        assert_eq!(fraction_text(1, 4), "1/4 (25.0%)");
+        assert_eq!(rate_text(8_300_000.0), "8.30 M");
+        assert_eq!(distance_json(4.0, DistanceKind::U16), serde_json::json!(4));
+        assert_eq!(distance_json(f64::INFINITY, DistanceKind::F64), serde_json::Value::Null);
+    }
+
+    #[test]
+    fn labels_sort_naturally() {
+        let mut v = vec!["s10", "s2", "B", "A", "(1,10)", "(1,9)", "s02", "x"];
+        v.sort_by(|a, b| natural_cmp(a, b));
+        assert_eq!(v, vec!["(1,9)", "(1,10)", "A", "B", "s2", "s02", "s10", "x"]);
+    }
+}

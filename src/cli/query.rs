@@ -1,0 +1,105 @@
+//! `asad query`: one pair of states, from a table file.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use asad::exploit;
+use asad::persist;
+use asad::with_table;
+
+use super::{distance_json, distance_text, number_text, state_by_label, to_json};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A table file written by `asad learn -o` or `asad solve -o`.
+    file: PathBuf,
+    /// Label of the state to start from.
+    from: String,
+    /// Label of the goal state (the same as FROM asks for the shortest cycle).
+    to: String,
+    /// Print the answer as one JSON object (schema asad.query.v1).
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(serde::Serialize)]
+struct Answer {
+    schema: &'static str,
+    table: String,
+    world: String,
+    from: String,
+    to: String,
+    distance: serde_json::Value,
+    best_action: String,
+    path: Vec<String>,
+    path_actions: Vec<String>,
+    path_steps: usize,
+    path_cost: serde_json::Value,
+}
+
+pub fn run(args: Args) -> Result<String> {
+    let (file, world) = persist::load_with_world(&args.file)?;
+    let spec = &file.meta.world.spec;
+    let from = state_by_label(&*world, spec, &args.from)?;
+    let to = state_by_label(&*world, spec, &args.to)?;
+    for (label, state) in [(&args.from, from), (&args.to, to)] {
+        if file.table.row_of(state).is_none() {
+            bail!(
+                "state '{label}' is in world '{spec}' but was never visited while this table was made ({} of {} states known); learn longer or start elsewhere",
+                file.table.len(),
+                world.state_count()
+            );
+        }
+    }
+    let (f, t) = (
+        file.table.row_of(from).expect("checked"),
+        file.table.row_of(to).expect("checked"),
+    );
+    let distance = file.table.get_f64(f, t);
+    if !distance.is_finite() {
+        bail!(
+            "no path from '{}' to '{}' has been learned in {}",
+            args.from,
+            args.to,
+            args.file.display()
+        );
+    }
+    let path = with_table!(&file.table, tab => exploit::walk(&*world, tab, from, to))
+        .with_context(|| format!("following the table from '{}' to '{}'", args.from, args.to))?;
+    let kind = file.table.kind();
+    let answer = Answer {
+        schema: "asad.query.v1",
+        table: args.file.display().to_string(),
+        world: spec.clone(),
+        from: args.from.clone(),
+        to: args.to.clone(),
+        distance: distance_json(distance, kind),
+        best_action: world.action_label(path.actions[0]).into_owned(),
+        path: path.states.iter().map(|&s| world.state_label(s).into_owned()).collect(),
+        path_actions: path
+            .actions
+            .iter()
+            .map(|&a| world.action_label(a).into_owned())
+            .collect(),
+        path_steps: path.actions.len(),
+        path_cost: distance_json(path.cost, kind),
+    };
+    if args.json {
+        return to_json(&answer);
+    }
+    let mut s = String::new();
+    let _ = writeln!(s, "from {} to {}", answer.from, answer.to);
+    let _ = writeln!(s, "  distance     {}", distance_text(distance));
+    let _ = writeln!(s, "  best action  {}", answer.best_action);
+    let _ = writeln!(
+        s,
+        "  path         {}   ({} step{}, cost {})",
+        answer.path.join(" -> "),
+        answer.path_steps,
+        if answer.path_steps == 1 { "" } else { "s" },
+        number_text(path.cost)
+    );
+    let _ = writeln!(s, "  actions      {}", answer.path_actions.join(" "));
+    Ok(s)
+}

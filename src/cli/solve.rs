@@ -1,0 +1,212 @@
+//! `asad solve`: the exact all-pairs table of a world, laid out like the
+//! paper's Tables 3 (shortest times) and 4 (best actions).
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Result;
+use asad::baseline::{all_pairs_bfs, floyd_warshall};
+use asad::persist::{self, Method, TableFile, TableMeta};
+use asad::table::AnyTable;
+use asad::world::{self, analysis::distance_kind_for};
+use asad::{DistanceKind, Model};
+
+use super::learn::check_output;
+use super::{display_order, distance_json, distance_text, duration_text, memory_hint, number_text, to_json};
+
+/// Worlds with more states than this get a summary unless `--full`.
+const FULL_GRID_STATES: usize = 30;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A built-in world name (e.g. paper-graph) or the path of a graph file.
+    world: String,
+    /// BFS from every goal (Dijkstra for non-unit costs), or Floyd–Warshall
+    /// as in the paper's Listing 1. Both give the same table.
+    #[arg(long, value_enum, default_value_t = MethodArg::Bfs)]
+    method: MethodArg,
+    /// Print the result as one JSON object (schema asad.solve.v1).
+    #[arg(long)]
+    json: bool,
+    /// Save the table to FILE, for `asad query` and `asad eval`.
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Print (or put in the JSON) the full N×N tables even for worlds of
+    /// more than 30 states.
+    #[arg(long)]
+    full: bool,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum MethodArg {
+    Bfs,
+    FloydWarshall,
+}
+
+#[derive(serde::Serialize)]
+struct Report {
+    schema: &'static str,
+    world: String,
+    method: &'static str,
+    distance_type: &'static str,
+    seconds: f64,
+    states: Vec<String>,
+    actions: Vec<String>,
+    pairs: u64,
+    pairs_with_path: u64,
+    max_distance: serde_json::Value,
+    /// `distances[from][to]`, rows and columns in `states` order.
+    distances: Option<Vec<Vec<serde_json::Value>>>,
+    /// `best_actions[from][to]`: an action label, or null.
+    best_actions: Option<Vec<Vec<Option<String>>>>,
+    saved_to: Option<String>,
+}
+
+pub fn run(args: Args, limit: u128) -> Result<String> {
+    if let Some(out) = &args.output {
+        check_output(out)?;
+    }
+    let loaded = world::load(&args.world)?;
+    let w: &dyn Model = &*loaded.world;
+    let method = match args.method {
+        MethodArg::Bfs => Method::Bfs,
+        MethodArg::FloydWarshall => Method::FloydWarshall,
+    };
+    let kind = distance_kind_for(w);
+    let began = Instant::now();
+    let table: AnyTable = match (kind, method) {
+        (DistanceKind::U16, Method::FloydWarshall) => floyd_warshall::<u16, _>(w, limit).map_err(memory_hint)?.into(),
+        (DistanceKind::U32, Method::FloydWarshall) => floyd_warshall::<u32, _>(w, limit).map_err(memory_hint)?.into(),
+        (DistanceKind::F64, Method::FloydWarshall) => floyd_warshall::<f64, _>(w, limit).map_err(memory_hint)?.into(),
+        (DistanceKind::U16, _) => all_pairs_bfs::<u16, _>(w, limit).map_err(memory_hint)?.into(),
+        (DistanceKind::U32, _) => all_pairs_bfs::<u32, _>(w, limit).map_err(memory_hint)?.into(),
+        (DistanceKind::F64, _) => all_pairs_bfs::<f64, _>(w, limit).map_err(memory_hint)?.into(),
+    };
+    let seconds = began.elapsed().as_secs_f64();
+
+    let n = table.len();
+    // Rows of the output, by label; `rows[i]` is the table row shown i-th.
+    let rows: Vec<usize> = display_order(w, table.states())
+        .into_iter()
+        .map(|s| table.row_of(s).expect("a state of the table"))
+        .collect();
+    let label = |row: usize| w.state_label(table.states()[row]).into_owned();
+    let mut with_path = 0u64;
+    let mut max: Option<(f64, usize, usize)> = None;
+    for &f in &rows {
+        for &t in &rows {
+            let d = table.get_f64(f, t);
+            if d.is_finite() {
+                with_path += 1;
+                if max.is_none_or(|(m, _, _)| d > m) {
+                    max = Some((d, f, t));
+                }
+            }
+        }
+    }
+    let full = args.full || n <= FULL_GRID_STATES;
+    let action_label = |a: Option<usize>| a.map(|a| w.action_label(a).into_owned());
+    let report = Report {
+        schema: "asad.solve.v1",
+        world: loaded.source.spec.clone(),
+        method: method.name(),
+        distance_type: kind.name(),
+        seconds,
+        states: rows.iter().map(|&r| label(r)).collect(),
+        actions: (0..w.action_count()).map(|a| w.action_label(a).into_owned()).collect(),
+        pairs: (n * n) as u64,
+        pairs_with_path: with_path,
+        max_distance: max.map_or(serde_json::Value::Null, |(d, _, _)| distance_json(d, kind)),
+        distances: full.then(|| {
+            rows.iter()
+                .map(|&f| rows.iter().map(|&t| distance_json(table.get_f64(f, t), kind)).collect())
+                .collect()
+        }),
+        best_actions: full.then(|| {
+            rows.iter()
+                .map(|&f| rows.iter().map(|&t| action_label(table.best(f, t))).collect())
+                .collect()
+        }),
+        saved_to: args.output.as_ref().map(|p| p.display().to_string()),
+    };
+
+    let mut saved = None;
+    if let Some(path) = &args.output {
+        let meta = TableMeta::new(w, loaded.source.clone(), method, &table);
+        persist::save(path, &TableFile { meta, table: table.clone() })?;
+        saved = Some(std::fs::metadata(path).map(|m| m.len()).unwrap_or(0));
+    }
+    if args.json {
+        return to_json(&report);
+    }
+
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: {} states, {} actions, solved by {} in {} ({} distances)",
+        report.world,
+        n,
+        report.actions.len(),
+        report.method,
+        duration_text(seconds),
+        report.distance_type
+    );
+    let _ = writeln!(s, "  pairs with a path  {with_path} of {}", report.pairs);
+    if let Some((d, f, t)) = max {
+        let _ = writeln!(
+            s,
+            "  longest entry      {} ({} to {})",
+            number_text(d),
+            label(f),
+            label(t)
+        );
+    }
+    if full {
+        let _ = writeln!(
+            s,
+            "\nshortest time (rows: from, columns: to; the diagonal is the shortest cycle; ∞: no path)"
+        );
+        grid(&mut s, &report.states, |i, j| distance_text(table.get_f64(rows[i], rows[j])));
+        let _ = writeln!(s, "\nbest first action (-: none)");
+        grid(&mut s, &report.states, |i, j| {
+            action_label(table.best(rows[i], rows[j])).unwrap_or_else(|| "-".to_string())
+        });
+    } else {
+        let _ = writeln!(s, "  ({n}×{n} tables not shown: pass --full to print them)");
+    }
+    if let (Some(p), Some(bytes)) = (&args.output, saved) {
+        let _ = writeln!(s, "table saved to {} ({bytes} bytes)", p.display());
+    }
+    Ok(s)
+}
+
+/// An N×N grid with labels as row and column headers, right-aligned columns;
+/// `cell(i, j)` is the entry in row `i` and column `j` of the grid.
+fn grid(s: &mut String, labels: &[String], cell: impl Fn(usize, usize) -> String) {
+    let n = labels.len();
+    let cells: Vec<Vec<String>> = (0..n).map(|f| (0..n).map(|t| cell(f, t)).collect()).collect();
+    let row_w = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+    let col_w: Vec<usize> = (0..n)
+        .map(|t| {
+            cells
+                .iter()
+                .map(|r| r[t].chars().count())
+                .chain([labels[t].chars().count()])
+                .max()
+                .unwrap_or(1)
+        })
+        .collect();
+    let _ = write!(s, "  {:row_w$}", "");
+    for (t, l) in labels.iter().enumerate() {
+        let _ = write!(s, "  {:>w$}", l, w = col_w[t]);
+    }
+    s.push('\n');
+    for (f, row) in cells.iter().enumerate() {
+        let _ = write!(s, "  {:<row_w$}", labels[f]);
+        for (t, c) in row.iter().enumerate() {
+            let _ = write!(s, "  {:>w$}", c, w = col_w[t]);
+        }
+        s.push('\n');
+    }
+}

@@ -1,0 +1,228 @@
+//! `asad world`: what a world is made of.
+
+use std::fmt::Write as _;
+
+use anyhow::Result;
+use asad::Model;
+use asad::world::analysis::{diameter, distance_kind_for, strongly_connected_components};
+use asad::world::{self as lib_world, BUILTIN_WORLDS, CostKind, StateId};
+
+use super::{display_order, number_text, to_json};
+
+/// Worlds with more states than this have their transitions listed only
+/// with `--transitions`.
+const LIST_STATES: usize = 30;
+/// Worlds with more states than this get a diameter only with `--diameter`:
+/// it costs one search per state.
+const DIAMETER_STATES: usize = 5000;
+/// Component sizes shown in text output.
+const SHOWN_COMPONENTS: usize = 10;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A built-in world name (e.g. paper-graph) or the path of a graph file;
+    /// without it, lists the built-in worlds.
+    world: Option<String>,
+    /// Print the description as one JSON object (schema asad.world.v1).
+    #[arg(long)]
+    json: bool,
+    /// List every transition, also for worlds of more than 30 states.
+    #[arg(long)]
+    transitions: bool,
+    /// Compute the diameter also for worlds of more than 5000 states
+    /// (one search per state: O(N²·A)).
+    #[arg(long)]
+    diameter: bool,
+}
+
+#[derive(serde::Serialize)]
+struct Transition {
+    from: String,
+    action: String,
+    to: String,
+    cost: f64,
+}
+
+#[derive(serde::Serialize)]
+struct Components {
+    count: usize,
+    strongly_connected: bool,
+    /// Largest first.
+    sizes: Vec<usize>,
+}
+
+#[derive(serde::Serialize)]
+struct DiameterJson {
+    length: f64,
+    from: String,
+    to: String,
+}
+
+#[derive(serde::Serialize)]
+struct Report {
+    schema: &'static str,
+    world: String,
+    source: &'static str,
+    states: usize,
+    state_labels: Option<Vec<String>>,
+    actions: Vec<String>,
+    transitions_count: u64,
+    transitions: Option<Vec<Transition>>,
+    cost_kind: &'static str,
+    max_cost: Option<f64>,
+    distance_type: &'static str,
+    components: Components,
+    diameter_computed: bool,
+    diameter: Option<DiameterJson>,
+}
+
+#[derive(serde::Serialize)]
+struct Builtins {
+    schema: &'static str,
+    builtin_worlds: &'static [&'static str],
+}
+
+pub fn run(args: Args) -> Result<String> {
+    let Some(spec) = &args.world else {
+        if args.json {
+            return to_json(&Builtins {
+                schema: "asad.worlds.v1",
+                builtin_worlds: BUILTIN_WORLDS,
+            });
+        }
+        return Ok(format!(
+            "built-in worlds: {}\n(or give the path of a graph file: one 'FROM ACTION TO [COST]' per line)\n",
+            BUILTIN_WORLDS.join(", ")
+        ));
+    };
+    let loaded = lib_world::load(spec)?;
+    let w: &dyn Model = &*loaded.world;
+    let n = w.state_count();
+    let a_count = w.action_count();
+    let label = |s: StateId| w.state_label(s).into_owned();
+    let list = args.transitions || n <= LIST_STATES;
+    let all: Vec<StateId> = (0..n as StateId).collect();
+    let order = if list { display_order(w, &all) } else { all };
+    let (cost_kind, max_cost) = match w.cost_kind() {
+        CostKind::Unit => ("unit", Some(1.0)),
+        CostKind::Integer { max } => ("integer", Some(max as f64)),
+        _ => ("real", None),
+    };
+    let comps = strongly_connected_components(w);
+    let mut sizes = comps.sizes.clone();
+    sizes.sort_unstable_by(|a, b| b.cmp(a));
+    let compute_diameter = args.diameter || n <= DIAMETER_STATES;
+    let diam = if compute_diameter { diameter(w) } else { None };
+    let report = Report {
+        schema: "asad.world.v1",
+        world: loaded.source.spec.clone(),
+        source: if loaded.source.text.is_some() {
+            "file"
+        } else {
+            "built-in"
+        },
+        states: n,
+        state_labels: list.then(|| order.iter().map(|&s| label(s)).collect()),
+        actions: (0..a_count).map(|a| w.action_label(a).into_owned()).collect(),
+        transitions_count: (n * a_count) as u64,
+        transitions: list.then(|| {
+            order
+                .iter()
+                .flat_map(|&s| (0..a_count).map(move |a| (s, a)))
+                .map(|(s, a)| {
+                    let step = w.step(s, a);
+                    Transition {
+                        from: label(s),
+                        action: w.action_label(a).into_owned(),
+                        to: label(step.to),
+                        cost: step.cost,
+                    }
+                })
+                .collect()
+        }),
+        cost_kind,
+        max_cost,
+        distance_type: distance_kind_for(w).name(),
+        components: Components {
+            count: comps.count(),
+            strongly_connected: comps.is_strongly_connected(),
+            sizes,
+        },
+        diameter_computed: compute_diameter,
+        diameter: diam.map(|d| DiameterJson {
+            length: d.length,
+            from: label(d.from),
+            to: label(d.to),
+        }),
+    };
+    if args.json {
+        return to_json(&report);
+    }
+
+    let mut s = String::new();
+    let _ = writeln!(s, "world {} ({})", report.world, report.source);
+    let _ = writeln!(s, "  states         {n}");
+    let _ = writeln!(s, "  actions        {a_count}: {}", report.actions.join(", "));
+    let _ = writeln!(s, "  transitions    {}", report.transitions_count);
+    let _ = writeln!(
+        s,
+        "  costs          {}",
+        match max_cost {
+            Some(_) if cost_kind == "unit" => "unit (every action takes 1)".to_string(),
+            Some(m) => format!("integer, at most {}", number_text(m)),
+            None => "real".to_string(),
+        }
+    );
+    let _ = writeln!(s, "  distance type  {}", report.distance_type);
+    let c = &report.components;
+    let shown: Vec<String> = c.sizes.iter().take(SHOWN_COMPONENTS).map(|x| x.to_string()).collect();
+    let _ = writeln!(
+        s,
+        "  components     {} strongly connected (sizes {}{}){}",
+        c.count,
+        shown.join(", "),
+        if c.count > SHOWN_COMPONENTS { ", …" } else { "" },
+        if c.strongly_connected {
+            ": every state reaches every other"
+        } else {
+            ": a walk that leaves a component never returns to it"
+        }
+    );
+    match (&report.diameter, compute_diameter) {
+        (Some(d), _) => {
+            let _ = writeln!(
+                s,
+                "  diameter       {} ({} to {})",
+                number_text(d.length),
+                d.from,
+                d.to
+            );
+        }
+        (None, true) => {
+            let _ = writeln!(s, "  diameter       none (no state reaches another)");
+        }
+        (None, false) => {
+            let _ = writeln!(
+                s,
+                "  diameter       not computed for more than {DIAMETER_STATES} states (pass --diameter)"
+            );
+        }
+    }
+    match &report.transitions {
+        Some(ts) => {
+            // The graph-file format, so that the listing can be read back.
+            let _ = writeln!(s, "\n# transitions: FROM ACTION TO [COST]");
+            for t in ts {
+                let _ = write!(s, "{} {} {}", t.from, t.action, t.to);
+                if t.cost != 1.0 {
+                    let _ = write!(s, " {}", t.cost);
+                }
+                s.push('\n');
+            }
+        }
+        None => {
+            let _ = writeln!(s, "  (transitions not listed for more than {LIST_STATES} states: pass --transitions)");
+        }
+    }
+    Ok(s)
+}
