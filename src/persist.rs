@@ -56,9 +56,9 @@ const CRC_LEN: usize = 4;
 pub enum Method {
     /// Learned model-free by [`crate::learn`].
     Learn,
-    /// Computed by [`crate::baseline::all_pairs_bfs`].
+    /// Computed by [`crate::baseline::all_pairs_bfs()`].
     Bfs,
-    /// Computed by [`crate::baseline::floyd_warshall`].
+    /// Computed by [`crate::baseline::floyd_warshall()`].
     FloydWarshall,
 }
 
@@ -448,8 +448,8 @@ fn read_table<D: Distance>(
         for source in 0..n {
             let i = goal * n + source;
             let d = D::read_le(&dist[i * D::BYTES..(i + 1) * D::BYTES]);
-            // NaN fails this comparison too.
-            if !(d.to_f64() > 0.0) {
+            let value = d.to_f64();
+            if value.is_nan() || value <= 0.0 {
                 return Err(corrupt(format!(
                     "distance {d:?} from row {source} to row {goal}: distances are positive"
                 )));

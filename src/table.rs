@@ -284,7 +284,7 @@ mod tests {
 /// A table of any distance type, for code that picks the type at run time
 /// (the CLI and table files).
 ///
-/// Not `#[non_exhaustive]`: [`with_table!`] must match every variant from
+/// Not `#[non_exhaustive]`: [`with_table!`](crate::with_table) must match every variant from
 /// other crates too, and adding a variant breaks its users either way.
 #[derive(Clone, Debug, PartialEq)]
 pub enum AnyTable {

@@ -58,10 +58,19 @@ fn ok(args: &[&str]) -> String {
 fn fails(args: &[&str]) -> String {
     let o = asad(args);
     let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "asad {args:?}: stdout {}\nstderr {err}", stdout(&o));
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "asad {args:?}: stdout {}\nstderr {err}",
+        stdout(&o)
+    );
     assert!(!err.contains("panicked"), "asad {args:?} panicked:\n{err}");
     assert!(err.starts_with("error: "), "asad {args:?}: {err}");
-    assert!(o.stdout.is_empty(), "asad {args:?} printed on failure: {}", stdout(&o));
+    assert!(
+        o.stdout.is_empty(),
+        "asad {args:?} printed on failure: {}",
+        stdout(&o)
+    );
     err
 }
 
@@ -84,8 +93,20 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 /// A learned paper-graph table in `dir`.
 fn learned_table(dir: &Path) -> PathBuf {
     let path = dir.join("paper.tbl");
-    let out = ok(&["learn", "paper-graph", "--seed", "1", "--steps", "5000", "-o", s(&path)]);
-    assert!(out.contains(&format!("table saved to {}", path.display())), "{out}");
+    let out = ok(&[
+        "learn",
+        "paper-graph",
+        "--seed",
+        "1",
+        "--steps",
+        "5000",
+        "-o",
+        s(&path),
+    ]);
+    assert!(
+        out.contains(&format!("table saved to {}", path.display())),
+        "{out}"
+    );
     path
 }
 
@@ -95,13 +116,24 @@ fn solve_gives_tables_3_and_4_by_both_methods() {
         let v = json(&["solve", "paper-graph", "--method", method, "--json"]);
         assert_eq!(v["schema"], "asad.solve.v1");
         assert_eq!(v["method"], method);
-        let states: Vec<&str> = v["states"].as_array().unwrap().iter().map(|x| x.as_str().unwrap()).collect();
+        let states: Vec<&str> = v["states"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_str().unwrap())
+            .collect();
         let at = |l: &str| states.iter().position(|&x| x == l).unwrap();
         for (i, from) in LABELS.iter().enumerate() {
             for (j, to) in LABELS.iter().enumerate() {
                 let (f, t) = (at(from), at(to));
-                assert_eq!(v["distances"][f][t], TABLE3[i][j], "{method}: distance {from}->{to}");
-                assert_eq!(v["best_actions"][f][t], TABLE4[i][j], "{method}: action {from}->{to}");
+                assert_eq!(
+                    v["distances"][f][t], TABLE3[i][j],
+                    "{method}: distance {from}->{to}"
+                );
+                assert_eq!(
+                    v["best_actions"][f][t], TABLE4[i][j],
+                    "{method}: action {from}->{to}"
+                );
             }
         }
         assert_eq!(v["pairs_with_path"], 25);
@@ -122,7 +154,10 @@ fn solve_prints_the_tables_like_the_paper() {
         let cells: Vec<String> = row.iter().map(u64::to_string).collect();
         assert_eq!(lines[dist + 2 + i], format!("{} {}", LABELS[i], cells.join(" ")));
     }
-    let act = lines.iter().position(|l| l.starts_with("best first action")).unwrap();
+    let act = lines
+        .iter()
+        .position(|l| l.starts_with("best first action"))
+        .unwrap();
     assert_eq!(lines[act + 1], "A B C D E");
     for (i, row) in TABLE4.iter().enumerate() {
         assert_eq!(lines[act + 2 + i], format!("{} {}", LABELS[i], row.join(" ")));
@@ -193,7 +228,10 @@ fn learn_then_query_and_eval() {
     assert_eq!(e["rule"], "bellman");
     assert_eq!(e["seed"], 1);
     let ev = &e["evaluation"];
-    assert_eq!((ev["pairs_exact"].as_u64(), ev["pairs"].as_u64()), (Some(25), Some(25)));
+    assert_eq!(
+        (ev["pairs_exact"].as_u64(), ev["pairs"].as_u64()),
+        (Some(25), Some(25))
+    );
     assert_eq!(ev["walks_optimal"], 25);
     let e = json(&["eval", s(&t), "--json", "--no-walks"]);
     assert_eq!(e["evaluation"]["walks_optimal"], Value::Null);
@@ -207,7 +245,17 @@ fn learn_reports_and_is_reproducible() {
     assert!(out.contains("table not saved: pass -o FILE"), "{out}");
     assert!(out.contains("pairs exact"), "{out}");
     let run = |seed: &str, rule: &str| {
-        let mut v = json(&["learn", "paper-graph", "--steps", "40", "--seed", seed, "--rule", rule, "--json"]);
+        let mut v = json(&[
+            "learn",
+            "paper-graph",
+            "--steps",
+            "40",
+            "--seed",
+            seed,
+            "--rule",
+            rule,
+            "--json",
+        ]);
         assert_eq!(v["schema"], "asad.learn.v1");
         assert!(v["seconds"].as_f64().unwrap() >= 0.0);
         v["seconds"] = Value::Null;
@@ -220,8 +268,21 @@ fn learn_reports_and_is_reproducible() {
     assert_eq!(v["evaluation"]["pairs"], 25);
     assert_eq!(v["saved_to"], Value::Null);
     // The paper explorer with an explicit start.
-    let v = json(&["learn", "paper-graph", "--explore", "different", "--start", "C", "--steps", "10", "--json"]);
-    assert_eq!((v["start"].as_str(), v["explorer"].as_str()), (Some("C"), Some("different")));
+    let v = json(&[
+        "learn",
+        "paper-graph",
+        "--explore",
+        "different",
+        "--start",
+        "C",
+        "--steps",
+        "10",
+        "--json",
+    ]);
+    assert_eq!(
+        (v["start"].as_str(), v["explorer"].as_str()),
+        (Some("C"), Some("different"))
+    );
 }
 
 #[test]
@@ -263,7 +324,11 @@ fn world_describes_components_and_diameter() {
 
     let dir = tempfile::tempdir().unwrap();
     // {A,B} -> {C}: two components, sizes 2 and 1.
-    let g = write(dir.path(), "two.txt", "A x B\nB x A\nA y C 3\nB y B\nC x C\nC y C\n");
+    let g = write(
+        dir.path(),
+        "two.txt",
+        "A x B\nB x A\nA y C 3\nB y B\nC x C\nC y C\n",
+    );
     let v = json(&["world", s(&g), "--json"]);
     assert_eq!(v["components"]["sizes"], serde_json::json!([2, 1]));
     assert_eq!(v["components"]["strongly_connected"], false);
@@ -272,7 +337,11 @@ fn world_describes_components_and_diameter() {
     assert_eq!(v["diameter"]["length"], 4.0); // B -> A -> C
     // The text listing is itself a graph file describing the same world.
     let out = ok(&["world", s(&g)]);
-    let listing: String = out.lines().skip_while(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect();
+    let listing: String = out
+        .lines()
+        .skip_while(|l| !l.starts_with('#'))
+        .map(|l| format!("{l}\n"))
+        .collect();
     let again = write(dir.path(), "again.txt", &listing);
     let w = json(&["world", s(&again), "--json"]);
     assert_eq!(w["transitions"], v["transitions"]);
@@ -341,7 +410,9 @@ fn corrupted_tables_are_refused() {
     let mut b = good.clone();
     b[good.len() / 2] ^= 0x10;
     std::fs::write(&bad, &b).unwrap();
-    assert!(assert_refused(&bad, "bit flip").contains("checksum mismatch: the file is corrupted or truncated"));
+    assert!(
+        assert_refused(&bad, "bit flip").contains("checksum mismatch: the file is corrupted or truncated")
+    );
 }
 
 #[test]
@@ -350,7 +421,17 @@ fn truncated_and_foreign_files_are_refused() {
     let t = learned_table(dir.path());
     let good = std::fs::read(&t).unwrap();
     let bad = dir.path().join("short.tbl");
-    for len in [0, 1, 8, 19, 20, 40, good.len() / 2, good.len() - 4, good.len() - 1] {
+    for len in [
+        0,
+        1,
+        8,
+        19,
+        20,
+        40,
+        good.len() / 2,
+        good.len() - 4,
+        good.len() - 1,
+    ] {
         std::fs::write(&bad, &good[..len]).unwrap();
         let err = assert_refused(&bad, &format!("length {len}"));
         assert!(
@@ -379,9 +460,21 @@ fn query_refuses_unknown_and_unlearned_states() {
 
     // No steps at all: the table knows only its start, and no path.
     let empty = dir.path().join("empty.tbl");
-    ok(&["learn", "paper-graph", "--steps", "0", "--start", "A", "-o", s(&empty)]);
+    ok(&[
+        "learn",
+        "paper-graph",
+        "--steps",
+        "0",
+        "--start",
+        "A",
+        "-o",
+        s(&empty),
+    ]);
     let err = fails(&["query", s(&empty), "A", "B"]);
-    assert!(err.contains("state 'B' is in world 'paper-graph' but was never visited"), "{err}");
+    assert!(
+        err.contains("state 'B' is in world 'paper-graph' but was never visited"),
+        "{err}"
+    );
     let err = fails(&["query", s(&empty), "A", "A"]);
     assert!(err.contains("no path from 'A' to 'A' has been learned"), "{err}");
 }
@@ -408,7 +501,10 @@ fn usage_errors_exit_with_status_2() {
     let err = fails(&["learn", "paper-graph", "--start", "Z"]);
     assert!(err.contains("unknown state 'Z'"), "{err}");
     let err = fails(&["solve", "paper-graph", "--memory-limit", "0"]);
-    assert!(err.contains("more than the limit") && err.contains("--memory-limit"), "{err}");
+    assert!(
+        err.contains("more than the limit") && err.contains("--memory-limit"),
+        "{err}"
+    );
 }
 
 #[test]

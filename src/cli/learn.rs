@@ -148,7 +148,10 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
 /// Fails early, before any learning, when the table could not be saved.
 pub(super) fn check_output(out: &Path) -> Result<()> {
     if out.is_dir() {
-        bail!("{}: is a directory; -o takes the path of the table file to write", out.display());
+        bail!(
+            "{}: is a directory; -o takes the path of the table file to write",
+            out.display()
+        );
     }
     let parent = match out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
@@ -182,7 +185,10 @@ where
     let mut bar: Option<ProgressBar> = None;
     learn::run(w, &mut learner, &mut *explorer, &mut rng, plan.steps, |p| {
         // Only runs long enough to wait for get a bar.
-        if bar.is_none() && interactive && p.steps < plan.steps && began.elapsed() > Duration::from_millis(500)
+        if bar.is_none()
+            && interactive
+            && p.steps < plan.steps
+            && began.elapsed() > Duration::from_millis(500)
         {
             bar = Some(progress_bar(plan.steps));
         }
@@ -250,7 +256,7 @@ where
 
 fn progress_bar(len: u64) -> ProgressBar {
     let style = ProgressStyle::with_template(
-        "{elapsed_precise} [{bar:30}] {human_pos}/{human_len} steps ({per_sec}, eta {eta}) {msg}",
+        "{elapsed_precise} [{bar:30}] {human_pos}/{human_len} steps ({per_sec:0}, eta {eta}) {msg}",
     )
     .map(|s| s.progress_chars("=> "))
     .unwrap_or_else(|_| ProgressStyle::default_bar());
@@ -267,7 +273,11 @@ fn text(r: &Report, ev: Option<&Evaluation>, plan: &Plan, saved: Option<u64>) ->
         r.world, r.world_states, r.actions, r.rule, r.explorer, r.seed, r.start
     );
     let _ = writeln!(s, "  steps           {}", r.steps);
-    let _ = writeln!(s, "  states found    {} of {}", r.states_discovered, r.world_states);
+    let _ = writeln!(
+        s,
+        "  states found    {} of {}",
+        r.states_discovered, r.world_states
+    );
     let _ = writeln!(
         s,
         "  time            {} ({} steps/s)",

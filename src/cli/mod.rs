@@ -119,7 +119,11 @@ fn rate_text(x: f64) -> String {
 
 /// `x/y (z%)`.
 fn fraction_text(x: u64, y: u64) -> String {
-    let pct = if y == 0 { 100.0 } else { 100.0 * x as f64 / y as f64 };
+    let pct = if y == 0 {
+        100.0
+    } else {
+        100.0 * x as f64 / y as f64
+    };
     format!("{x}/{y} ({pct:.1}%)")
 }
 
@@ -186,9 +190,7 @@ fn natural_cmp(a: &str, b: &str) -> std::cmp::Ordering {
 /// first mention, which is rarely the order its author thinks of).
 fn display_order(world: &dyn Model, states: &[StateId]) -> Vec<StateId> {
     let mut order = states.to_vec();
-    order.sort_by(|&x, &y| {
-        natural_cmp(&world.state_label(x), &world.state_label(y)).then(x.cmp(&y))
-    });
+    order.sort_by(|&x, &y| natural_cmp(&world.state_label(x), &world.state_label(y)).then(x.cmp(&y)));
     order
 }
 
@@ -310,7 +312,10 @@ mod tests {
         assert_eq!(fraction_text(1, 4), "1/4 (25.0%)");
         assert_eq!(rate_text(8_300_000.0), "8.30 M");
         assert_eq!(distance_json(4.0, DistanceKind::U16), serde_json::json!(4));
-        assert_eq!(distance_json(f64::INFINITY, DistanceKind::F64), serde_json::Value::Null);
+        assert_eq!(
+            distance_json(f64::INFINITY, DistanceKind::F64),
+            serde_json::Value::Null
+        );
     }
 
     #[test]

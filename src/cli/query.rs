@@ -76,7 +76,11 @@ pub fn run(args: Args) -> Result<String> {
         to: args.to.clone(),
         distance: distance_json(distance, kind),
         best_action: world.action_label(path.actions[0]).into_owned(),
-        path: path.states.iter().map(|&s| world.state_label(s).into_owned()).collect(),
+        path: path
+            .states
+            .iter()
+            .map(|&s| world.state_label(s).into_owned())
+            .collect(),
         path_actions: path
             .actions
             .iter()

@@ -76,9 +76,15 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     let kind = distance_kind_for(w);
     let began = Instant::now();
     let table: AnyTable = match (kind, method) {
-        (DistanceKind::U16, Method::FloydWarshall) => floyd_warshall::<u16, _>(w, limit).map_err(memory_hint)?.into(),
-        (DistanceKind::U32, Method::FloydWarshall) => floyd_warshall::<u32, _>(w, limit).map_err(memory_hint)?.into(),
-        (DistanceKind::F64, Method::FloydWarshall) => floyd_warshall::<f64, _>(w, limit).map_err(memory_hint)?.into(),
+        (DistanceKind::U16, Method::FloydWarshall) => {
+            floyd_warshall::<u16, _>(w, limit).map_err(memory_hint)?.into()
+        }
+        (DistanceKind::U32, Method::FloydWarshall) => {
+            floyd_warshall::<u32, _>(w, limit).map_err(memory_hint)?.into()
+        }
+        (DistanceKind::F64, Method::FloydWarshall) => {
+            floyd_warshall::<f64, _>(w, limit).map_err(memory_hint)?.into()
+        }
         (DistanceKind::U16, _) => all_pairs_bfs::<u16, _>(w, limit).map_err(memory_hint)?.into(),
         (DistanceKind::U32, _) => all_pairs_bfs::<u32, _>(w, limit).map_err(memory_hint)?.into(),
         (DistanceKind::F64, _) => all_pairs_bfs::<f64, _>(w, limit).map_err(memory_hint)?.into(),
@@ -114,13 +120,19 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         distance_type: kind.name(),
         seconds,
         states: rows.iter().map(|&r| label(r)).collect(),
-        actions: (0..w.action_count()).map(|a| w.action_label(a).into_owned()).collect(),
+        actions: (0..w.action_count())
+            .map(|a| w.action_label(a).into_owned())
+            .collect(),
         pairs: (n * n) as u64,
         pairs_with_path: with_path,
         max_distance: max.map_or(serde_json::Value::Null, |(d, _, _)| distance_json(d, kind)),
         distances: full.then(|| {
             rows.iter()
-                .map(|&f| rows.iter().map(|&t| distance_json(table.get_f64(f, t), kind)).collect())
+                .map(|&f| {
+                    rows.iter()
+                        .map(|&t| distance_json(table.get_f64(f, t), kind))
+                        .collect()
+                })
                 .collect()
         }),
         best_actions: full.then(|| {
@@ -134,7 +146,13 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     let mut saved = None;
     if let Some(path) = &args.output {
         let meta = TableMeta::new(w, loaded.source.clone(), method, &table);
-        persist::save(path, &TableFile { meta, table: table.clone() })?;
+        persist::save(
+            path,
+            &TableFile {
+                meta,
+                table: table.clone(),
+            },
+        )?;
         saved = Some(std::fs::metadata(path).map(|m| m.len()).unwrap_or(0));
     }
     if args.json {
@@ -167,7 +185,9 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
             s,
             "\nshortest time (rows: from, columns: to; the diagonal is the shortest cycle; ∞: no path)"
         );
-        grid(&mut s, &report.states, |i, j| distance_text(table.get_f64(rows[i], rows[j])));
+        grid(&mut s, &report.states, |i, j| {
+            distance_text(table.get_f64(rows[i], rows[j]))
+        });
         let _ = writeln!(s, "\nbest first action (-: none)");
         grid(&mut s, &report.states, |i, j| {
             action_label(table.best(rows[i], rows[j])).unwrap_or_else(|| "-".to_string())

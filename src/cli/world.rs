@@ -175,7 +175,12 @@ pub fn run(args: Args) -> Result<String> {
     );
     let _ = writeln!(s, "  distance type  {}", report.distance_type);
     let c = &report.components;
-    let shown: Vec<String> = c.sizes.iter().take(SHOWN_COMPONENTS).map(|x| x.to_string()).collect();
+    let shown: Vec<String> = c
+        .sizes
+        .iter()
+        .take(SHOWN_COMPONENTS)
+        .map(|x| x.to_string())
+        .collect();
     let _ = writeln!(
         s,
         "  components     {} strongly connected (sizes {}{}){}",
@@ -221,7 +226,10 @@ pub fn run(args: Args) -> Result<String> {
             }
         }
         None => {
-            let _ = writeln!(s, "  (transitions not listed for more than {LIST_STATES} states: pass --transitions)");
+            let _ = writeln!(
+                s,
+                "  (transitions not listed for more than {LIST_STATES} states: pass --transitions)"
+            );
         }
     }
     Ok(s)
