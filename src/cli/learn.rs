@@ -184,7 +184,7 @@ where
     let began = Instant::now();
     let mut bar: Option<ProgressBar> = None;
     learn::run(w, &mut learner, &mut *explorer, &mut rng, plan.steps, |p| {
-        // Only runs long enough to wait for get a bar.
+        // Short runs get no bar: it would only flicker.
         if bar.is_none()
             && interactive
             && p.steps < plan.steps
