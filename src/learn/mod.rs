@@ -392,7 +392,11 @@ impl<D: Distance> Learner<D> {
         let mut improved = false;
         // One entry per goal row: strided, so each goal costs a cache line or
         // two; the skip above is what keeps this affordable.
-        for (drow, brow) in dist.chunks_exact_mut(stride).zip(best.chunks_exact_mut(stride)).take(n) {
+        for (drow, brow) in dist
+            .chunks_exact_mut(stride)
+            .zip(best.chunks_exact_mut(stride))
+            .take(n)
+        {
             let cand = cost.add(drow[to]);
             // A conditional store: most entries do not change, and writing
             // them anyway would dirty one cache line per goal.
