@@ -16,7 +16,7 @@ pub trait Explorer<D: Distance> {
 
 /// The built-in explorers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 #[non_exhaustive]
 pub enum ExplorerKind {
     /// The paper's: an action other than the last one taken in this state,

@@ -447,6 +447,31 @@ where
     D: Distance,
     F: FnMut(Progress),
 {
+    run_while(world, learner, explorer, rng, steps, |p| {
+        on_progress(p);
+        true
+    })
+    .map(|_| ())
+}
+
+/// [`run`], but stops early when `keep_going` (called every 4096 steps and at
+/// the end) returns false. Returns the steps taken.
+///
+/// # Errors
+/// As [`Learner::observe`].
+pub fn run_while<W, D, F>(
+    world: &W,
+    learner: &mut Learner<D>,
+    explorer: &mut dyn Explorer<D>,
+    rng: &mut SeededRng,
+    steps: u64,
+    mut keep_going: F,
+) -> Result<u64>
+where
+    W: World + ?Sized,
+    D: Distance,
+    F: FnMut(Progress) -> bool,
+{
     if learner.current.is_none() {
         if let Some(n) = world.state_count_hint() {
             learner.reserve(n);
@@ -465,13 +490,14 @@ where
         let action = explorer.choose(learner, rng);
         let step = world.step(state, action);
         learner.observe(action, step)?;
-        if done % 4096 == 4095 {
-            on_progress(progress(learner, done + 1));
+        if done % 4096 == 4095 && done + 1 < steps && !keep_going(progress(learner, done + 1)) {
+            learner.refresh();
+            return Ok(done + 1);
         }
     }
     learner.refresh();
-    on_progress(progress(learner, steps));
-    Ok(())
+    keep_going(progress(learner, steps));
+    Ok(steps)
 }
 
 /// The paper's update of one goal row (see [`Learner::paper_update`]), using
