@@ -217,6 +217,9 @@ impl Model for GraphWorld {
     fn state_count(&self) -> usize {
         self.states.len()
     }
+    fn layout(&self) -> super::Layout<'_> {
+        super::Layout::Graph(self)
+    }
 }
 
 #[cfg(test)]

@@ -4,12 +4,17 @@
 //! exist and carry one out. A [`Model`] additionally lists every state, which
 //! only baselines and evaluation use; no learner in this crate reads it.
 
+pub mod arm;
 pub mod graph;
+pub mod grid;
+pub mod movingai;
 
 use std::borrow::Cow;
 use std::path::Path;
 
+pub use arm::ArmWorld;
 pub use graph::GraphWorld;
+pub use grid::GridWorld;
 
 use crate::SeededRng;
 use crate::error::{Error, Result};
@@ -83,6 +88,25 @@ pub trait World {
 pub trait Model: World {
     /// Number of states.
     fn state_count(&self) -> usize;
+    /// The concrete world behind a `dyn Model`, for code that draws or
+    /// describes it (grid and arm geometry).
+    fn layout(&self) -> Layout<'_> {
+        Layout::Other
+    }
+}
+
+/// What kind of world a [`Model`] is, with access to its geometry.
+#[derive(Clone, Copy, Debug)]
+#[non_exhaustive]
+pub enum Layout<'a> {
+    /// A graph read from a transition list.
+    Graph(&'a GraphWorld),
+    /// A grid: `grid:` specs and Moving AI maps.
+    Grid(&'a GridWorld),
+    /// A 2-link arm in a scene.
+    Arm(&'a ArmWorld),
+    /// Any other world.
+    Other,
 }
 
 /// Where a world came from, stored in table files so that `eval` and `query`
@@ -103,29 +127,49 @@ pub struct LoadedWorld {
     pub source: WorldSource,
 }
 
-/// Names of the built-in worlds.
-pub const BUILTIN_WORLDS: &[&str] = &["paper-graph"];
+/// The built-in world specs, in the form error messages list them:
+/// `paper-graph`, `paper-arm[:R]` and `grid:WxH[:DENSITY[:SEED]][:wrap]`
+/// (see [`arm`] and [`grid`]).
+pub const BUILTIN_WORLDS: &[&str] = &["paper-graph", "paper-arm[:R]", "grid:WxH[:DENSITY[:SEED]][:wrap]"];
 
 /// The paper's Figure 1 graph, as a graph-file text.
 pub const PAPER_GRAPH: &str = include_str!("../../examples/paper-graph.txt");
 
-/// Loads a world from a built-in name or a file path.
+/// Loads a world from a built-in spec or a file.
+///
+/// - `paper-graph`, `paper-arm[:R]`, `grid:WxH[:DENSITY[:SEED]][:wrap]`:
+///   built-in worlds ([`graph`], [`arm`], [`grid`]).
+/// - `PATH.map` (8-connected, octile costs), `PATH.map:8` (the same) or
+///   `PATH.map:4` (4-connected, unit costs): a Moving AI map ([`movingai`]).
+/// - `PATH.toml`: an arm scene ([`arm`]).
+/// - any other path: a graph file ([`graph`]).
+///
+/// File names are matched without regard to case (`.MAP` works too).
 ///
 /// # Errors
-/// [`Error::UnknownWorld`] when `spec` is neither a built-in nor a readable
-/// file; [`Error::Io`] or [`Error::Parse`] when the file cannot be read or
-/// parsed.
+/// [`Error::UnknownWorld`] when `spec` is neither a built-in nor an existing
+/// file; [`Error::Io`] when the file cannot be read; [`Error::Parse`] or
+/// [`Error::InvalidWorld`] when a spec or file is malformed (naming the file
+/// and line where there is one).
+///
+/// # Examples
+/// ```
+/// let arm = asad::world::load("paper-arm:20").unwrap();
+/// assert_eq!(arm.world.state_count(), 325);
+/// assert_eq!(arm.source.text, None);
+/// ```
 pub fn load(spec: &str) -> Result<LoadedWorld> {
     if let Some(world) = builtin(spec) {
         return Ok(LoadedWorld {
-            world,
+            world: world?,
             source: WorldSource {
                 spec: spec.to_string(),
                 text: None,
             },
         });
     }
-    let path = Path::new(spec);
+    let (file, _) = file_kind(spec)?;
+    let path = Path::new(file);
     if !path.exists() {
         return Err(Error::UnknownWorld {
             spec: spec.to_string(),
@@ -142,25 +186,82 @@ pub fn load(spec: &str) -> Result<LoadedWorld> {
 }
 
 /// Rebuilds a world from a stored [`WorldSource`] (for example from a table
-/// file), without touching the file system.
+/// file), without touching the file system: built-in specs are rebuilt from
+/// the spec, files from their stored text, the spec's file name deciding the
+/// format as in [`load`].
 ///
 /// # Errors
 /// As [`load`].
 pub fn from_source(source: &WorldSource) -> Result<Box<dyn Model + Send + Sync>> {
-    match &source.text {
-        None => builtin(&source.spec).ok_or_else(|| Error::UnknownWorld {
-            spec: source.spec.clone(),
-            builtins: BUILTIN_WORLDS.join(", "),
-        }),
-        Some(text) => Ok(Box::new(GraphWorld::parse(text, &source.spec)?)),
+    let Some(text) = &source.text else {
+        return builtin(&source.spec).unwrap_or_else(|| {
+            Err(Error::UnknownWorld {
+                spec: source.spec.clone(),
+                builtins: BUILTIN_WORLDS.join(", "),
+            })
+        });
+    };
+    let (file, kind) = file_kind(&source.spec)?;
+    Ok(match kind {
+        FileKind::Map(moves) => Box::new(movingai::parse_map(text, file, moves)?),
+        FileKind::Scene => Box::new(ArmWorld::from_toml(text, file)?),
+        FileKind::Graph => Box::new(GraphWorld::parse(text, &source.spec)?),
+    })
+}
+
+/// What a file holds, judged by its name alone.
+enum FileKind {
+    Map(grid::Moves),
+    Scene,
+    Graph,
+}
+
+/// Splits a file spec into the file name and what the file holds.
+fn file_kind(spec: &str) -> Result<(&str, FileKind)> {
+    let lower = |s: &str| s.to_ascii_lowercase();
+    if let Some((file, moves)) = spec.rsplit_once(':') {
+        if lower(file).ends_with(".map") {
+            let moves = match moves {
+                "4" => grid::Moves::Four,
+                "8" => grid::Moves::Octile,
+                _ => {
+                    return Err(Error::InvalidWorld {
+                        file: spec.to_string(),
+                        message: format!(
+                            "unknown move set '{moves}': expected {file} or {file}:8 (8-connected, octile costs) or {file}:4 (4-connected)"
+                        ),
+                    });
+                }
+            };
+            return Ok((file, FileKind::Map(moves)));
+        }
+    }
+    let name = lower(spec);
+    if name.ends_with(".map") {
+        Ok((spec, FileKind::Map(grid::Moves::Octile)))
+    } else if name.ends_with(".toml") {
+        Ok((spec, FileKind::Scene))
+    } else if name.ends_with(".scen") {
+        Err(Error::InvalidWorld {
+            file: spec.to_string(),
+            message: "a Moving AI scenario file is not a world: load the .map it names, then check the scenarios against a table (asad::world::movingai::check_scenarios)".into(),
+        })
+    } else {
+        Ok((spec, FileKind::Graph))
     }
 }
 
-fn builtin(spec: &str) -> Option<Box<dyn Model + Send + Sync>> {
-    match spec {
-        "paper-graph" => Some(Box::new(
+/// The built-in world for `spec`, or `None` when `spec` names no built-in.
+fn builtin(spec: &str) -> Option<Result<Box<dyn Model + Send + Sync>>> {
+    if spec == "paper-graph" {
+        Some(Ok(Box::new(
             GraphWorld::parse(PAPER_GRAPH, "paper-graph").expect("the built-in paper graph parses"),
-        )),
-        _ => None,
+        )))
+    } else if spec == "paper-arm" || spec.starts_with("paper-arm:") {
+        Some(ArmWorld::paper_spec(spec).map(|w| Box::new(w) as Box<dyn Model + Send + Sync>))
+    } else if spec.starts_with("grid:") {
+        Some(GridWorld::from_spec(spec).map(|w| Box::new(w) as Box<dyn Model + Send + Sync>))
+    } else {
+        None
     }
 }
