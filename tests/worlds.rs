@@ -1,0 +1,222 @@
+//! Grid, Moving AI and arm worlds end to end: loading, rebuilding from a
+//! stored source, scenario checks, and learning them to the exact table.
+
+use asad::baseline::all_pairs_bfs;
+use asad::eval::evaluate;
+use asad::learn::{self, ExplorerKind, Learner, Rule};
+use asad::world::grid::Moves;
+use asad::world::{self, Layout, Model, WorldSource, movingai};
+use asad::{Distance, SeededRng, World};
+use rand::SeedableRng;
+
+const ARENA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/arena.map");
+const ARENA_SCEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/arena.map.scen");
+
+/// Every transition of a model, for comparing two builds of one world.
+fn transitions(w: &dyn Model) -> Vec<(String, usize, String, f64)> {
+    let mut out = Vec::new();
+    for s in 0..w.state_count() as u32 {
+        for a in 0..w.action_count() {
+            let step = w.step(s, a);
+            out.push((w.state_label(s).into_owned(), a, w.state_label(step.to).into_owned(), step.cost));
+        }
+    }
+    out
+}
+
+/// Learns with the Bellman rule and uniform random actions, checking every
+/// `check_every` steps, until the table is exact; returns the steps taken.
+fn learn_to_exact<D: Distance>(w: &dyn Model, seed: u64, check_every: u64, max: u64) -> Option<u64> {
+    let truth = all_pairs_bfs::<D, _>(w, u128::MAX).unwrap();
+    let mut learner = Learner::<D>::new(Rule::Bellman, w.action_count());
+    let mut explorer = ExplorerKind::Random.build();
+    let mut rng = SeededRng::seed_from_u64(seed);
+    let mut steps = 0;
+    while steps < max {
+        learn::run(w, &mut learner, &mut *explorer, &mut rng, check_every, |_| {}).unwrap();
+        steps += check_every;
+        let ev = evaluate(w, learner.table(), &truth, false);
+        assert_eq!(ev.below_truth, 0, "a learned distance is below the truth");
+        if ev.is_exact() {
+            let ev = evaluate(w, learner.table(), &truth, true);
+            assert_eq!(ev.walks_optimal, ev.pairs, "exact table, but a walk is not optimal");
+            return Some(steps);
+        }
+    }
+    None
+}
+
+#[test]
+fn arena_map_loads_and_rebuilds_without_the_file() {
+    let loaded = world::load(ARENA).unwrap();
+    let w = &*loaded.world;
+    let Layout::Grid(g) = w.layout() else {
+        panic!("a .map loads as a grid")
+    };
+    assert_eq!((g.width(), g.height(), g.moves()), (49, 49, Moves::Octile));
+    assert_eq!(w.action_count(), 8);
+    assert_eq!(w.cost_kind(), asad::world::CostKind::Real);
+    // Column 0 of row 3 is 'T', column 1 is '.'.
+    assert!(!g.is_free(0, 3) && g.is_free(1, 3));
+    let free = std::fs::read_to_string(ARENA)
+        .unwrap()
+        .lines()
+        .skip(4)
+        .map(|l| l.chars().filter(|&c| c == '.').count())
+        .sum::<usize>();
+    assert_eq!(w.state_count(), free);
+    assert_eq!(w.state_count_hint(), Some(free));
+
+    // Table files store the spec and the text; the file need not exist.
+    let stored = WorldSource {
+        spec: "somewhere/else/arena.map".into(),
+        text: loaded.source.text.clone(),
+    };
+    let rebuilt = world::from_source(&stored).unwrap();
+    assert_eq!(transitions(w), transitions(&*rebuilt));
+
+    let four = world::load(&format!("{ARENA}:4")).unwrap();
+    assert_eq!(four.world.action_count(), 4);
+    assert_eq!(four.world.cost_kind(), asad::world::CostKind::Unit);
+    assert_eq!(four.source.spec, format!("{ARENA}:4"));
+    let rebuilt = world::from_source(&WorldSource {
+        spec: "gone.map:4".into(),
+        text: four.source.text.clone(),
+    })
+    .unwrap();
+    assert_eq!(transitions(&*four.world), transitions(&*rebuilt));
+}
+
+#[test]
+fn malformed_map_file_names_the_line() {
+    let text = std::fs::read_to_string(ARENA).unwrap();
+    // Knock one cell out of row 10 (line 15 of the file).
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    lines[14].pop();
+    let broken = lines.join("\n");
+    let err = world::from_source(&WorldSource {
+        spec: "arena.map".into(),
+        text: Some(broken),
+    })
+    .err()
+    .unwrap();
+    assert_eq!(err.to_string(), "arena.map:15: map row 10 has 48 cells, expected width 49");
+}
+
+#[test]
+fn arena_scenarios_match_the_dijkstra_table() {
+    let w = world::load(ARENA).unwrap().world;
+    let Layout::Grid(g) = w.layout() else { unreachable!() };
+    let scen = movingai::parse_scen(&std::fs::read_to_string(ARENA_SCEN).unwrap(), "arena.map.scen").unwrap();
+    assert_eq!(scen.len(), 160);
+    let table = all_pairs_bfs::<f64, _>(g, u128::MAX).unwrap();
+    let check = movingai::check_scenarios(g, &table, &scen, "arena.map.scen", movingai::DEFAULT_TOLERANCE).unwrap();
+    assert_eq!(check.failures, []);
+    assert_eq!((check.total, check.matched), (160, 160));
+
+    // The file rounds to six significant digits: relative 1e-6 alone is
+    // too tight for some short lengths (3.41421 for 2 + √2).
+    let strict = scen
+        .iter()
+        .filter(|sc| {
+            let (f, t) = (g.state_at(sc.start.0, sc.start.1).unwrap(), g.state_at(sc.goal.0, sc.goal.1).unwrap());
+            let d = if f == t { 0.0 } else { table.distance(f, t).unwrap() };
+            (d - sc.optimal).abs() <= 1e-6 * sc.optimal
+        })
+        .count();
+    eprintln!("arena.map.scen: {strict} of 160 within relative 1e-6 without the rounding allowance");
+    assert!(strict < 160);
+
+    // 4-connected distances are longer wherever a diagonal helps, so the
+    // check must reject most of them.
+    let four = world::load(&format!("{ARENA}:4")).unwrap().world;
+    let Layout::Grid(g4) = four.layout() else { unreachable!() };
+    let t4 = all_pairs_bfs::<u16, _>(g4, u128::MAX).unwrap();
+    let check4 = movingai::check_scenarios(g4, &t4, &scen, "arena.map.scen", movingai::DEFAULT_TOLERANCE).unwrap();
+    eprintln!("4-connected: {} of 160 scenarios match", check4.matched);
+    assert!(check4.matched < 40, "{}", check4.matched);
+    assert!(check4.failures.iter().all(|f| f.found.unwrap() > f.expected));
+}
+
+/// A small 8-connected map with walls, a pillar and a corner that may not
+/// be cut: √2 costs everywhere, f64 tables.
+const SMALL_OCTILE: &str = "type octile\nheight 6\nwidth 7\nmap\n\
+    .......\n\
+    .@@@.@.\n\
+    ...@...\n\
+    .T.....\n\
+    ...@@..\n\
+    ....@..\n";
+
+#[test]
+fn learned_distances_on_an_octile_map_equal_dijkstra() {
+    let g = movingai::parse_map(SMALL_OCTILE, "small.map", Moves::Octile).unwrap();
+    assert_eq!(g.state_count(), 33);
+    for seed in 0..3 {
+        let steps = learn_to_exact::<f64>(&g, seed, 500, 200_000).expect("Bellman learner becomes exact");
+        eprintln!("small octile map, seed {seed}: exact after at most {steps} steps");
+    }
+}
+
+#[test]
+fn learned_distances_on_an_arena_corner_equal_dijkstra() {
+    // The arena's top-left 16 x 16 cells: a real map piece, ~200 states.
+    let text = std::fs::read_to_string(ARENA).unwrap();
+    let rows: Vec<&str> = text.lines().skip(4).take(16).map(|l| &l[..16]).collect();
+    let map = format!("type octile\nheight 16\nwidth 16\nmap\n{}\n", rows.join("\n"));
+    let g = movingai::parse_map(&map, "arena-corner.map", Moves::Octile).unwrap();
+    let steps = learn_to_exact::<f64>(&g, 1, 5_000, 2_000_000).expect("Bellman learner becomes exact");
+    eprintln!("arena corner ({} states): exact after at most {steps} steps", g.state_count());
+}
+
+#[test]
+fn grid_and_torus_learn_to_exact() {
+    for spec in ["grid:10x10:0.2:7", "grid:10x10:0.2:7:wrap"] {
+        let w = world::load(spec).unwrap().world;
+        let steps = learn_to_exact::<u16>(&*w, 3, 500, 200_000).expect("exact");
+        eprintln!("{spec}: exact after at most {steps} steps");
+    }
+    // The torus is better connected: its mean distance is shorter.
+    let mean = |spec: &str| {
+        let w = world::load(spec).unwrap().world;
+        let t = all_pairs_bfs::<u16, _>(&*w, u128::MAX).unwrap();
+        let finite: Vec<f64> = t.known_pairs().map(|(_, _, d, _)| d as f64).collect();
+        finite.iter().sum::<f64>() / finite.len() as f64
+    };
+    assert!(mean("grid:10x10:0:1:wrap") < mean("grid:10x10:0:1"));
+}
+
+#[test]
+fn paper_arm_learns_to_exact() {
+    let w = world::load("paper-arm:20").unwrap().world;
+    assert_eq!(w.state_count(), 325);
+    let steps = learn_to_exact::<u16>(&*w, 5, 2_000, 2_000_000).expect("exact");
+    eprintln!("paper-arm:20: exact after at most {steps} steps");
+}
+
+#[test]
+fn specs_rebuild_from_their_source() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper-arm.toml");
+    for spec in ["grid:12x9:0.3:4", "grid:5x5:0.1:2:wrap", "paper-arm:36", "paper-graph", scene] {
+        let loaded = world::load(spec).unwrap();
+        let rebuilt = world::from_source(&loaded.source).unwrap();
+        assert_eq!(transitions(&*loaded.world), transitions(&*rebuilt), "{spec}");
+    }
+    let from_file = world::load(scene).unwrap().world;
+    let builtin = world::load("paper-arm").unwrap().world;
+    assert_eq!(transitions(&*from_file), transitions(&*builtin));
+    assert_eq!(builtin.state_count(), 3333);
+    let Layout::Arm(arm) = builtin.layout() else {
+        panic!("paper-arm is an arm")
+    };
+    assert_eq!(arm.resolution(), (64, 64));
+    assert_eq!(world::load("paper-arm:36").unwrap().world.state_count(), 1064);
+    // A scene file's text is enough: the file need not exist.
+    let text = std::fs::read_to_string(scene).unwrap();
+    let w = world::from_source(&WorldSource {
+        spec: "elsewhere/scene.TOML".into(),
+        text: Some(text),
+    })
+    .unwrap();
+    assert_eq!(w.state_count(), 3333);
+}
