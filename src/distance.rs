@@ -117,22 +117,63 @@ macro_rules! integer_distance {
 integer_distance!(u16, "u16");
 integer_distance!(u32, "u32");
 
+/// The clock of `f64` tables: the summed cost as an unevaluated sum
+/// `hi + lo` of two `f64`s ("double-double", kept normalised so that `lo` is
+/// below half an ulp of `hi`).
+///
+/// A plain `f64` clock rounds every reading to an ulp of the clock itself,
+/// so the time between two readings late in a long walk is off by up to
+/// that ulp: at 3·10⁸ a √2 step reads 1.41421354, below √2 by 1.7·10⁻⁸ of
+/// itself. The learner keeps the smallest time it ever reads, so such
+/// errors pile up *below* the truth and the table, once exact, stops being
+/// so (measured: an exact 33-state octile table had 27 pairs below the
+/// truth after 2·10⁷ steps). With `hi + lo` the clock carries its rounding
+/// error along, and an elapsed time is accurate to about an ulp of itself.
+#[derive(Clone, Copy, Debug, PartialEq, PartialOrd)]
+pub struct SumClock {
+    hi: f64,
+    lo: f64,
+}
+
+impl SumClock {
+    /// The clock's value, rounded to `f64`.
+    pub fn value(self) -> f64 {
+        self.hi + self.lo
+    }
+}
+
 impl Distance for f64 {
     const INFINITY: Self = f64::INFINITY;
     const ZERO: Self = 0.0;
-    type Clock = f64;
-    const CLOCK_ZERO: f64 = 0.0;
-    const NEVER: f64 = f64::NEG_INFINITY;
+    type Clock = SumClock;
+    const CLOCK_ZERO: SumClock = SumClock { hi: 0.0, lo: 0.0 };
+    const NEVER: SumClock = SumClock {
+        hi: f64::NEG_INFINITY,
+        lo: 0.0,
+    };
     const NAME: &'static str = "f64";
     const BYTES: usize = 8;
 
     #[inline(always)]
-    fn elapsed(now: f64, stamp: f64) -> Self {
-        now - stamp
+    fn elapsed(now: SumClock, stamp: SumClock) -> Self {
+        // `now.hi - stamp.hi` is exact when the two are within a factor of
+        // two, and otherwise off by half an ulp of the (large) difference;
+        // `NEVER` gives +inf.
+        (now.hi - stamp.hi) + (now.lo - stamp.lo)
     }
     #[inline(always)]
-    fn tick(now: f64, cost: Self) -> f64 {
-        now + cost
+    fn tick(now: SumClock, cost: Self) -> SumClock {
+        // Knuth's two-sum: `s + err` is exactly `now.hi + cost`.
+        let s = now.hi + cost;
+        let b = s - now.hi;
+        let err = (now.hi - (s - b)) + (cost - b);
+        let lo = now.lo + err;
+        // Renormalise (fast two-sum, |s| >= |lo|).
+        let hi = s + lo;
+        SumClock {
+            hi,
+            lo: lo - (hi - s),
+        }
     }
     #[inline(always)]
     fn add(self, other: Self) -> Self {
@@ -144,8 +185,8 @@ impl Distance for f64 {
     fn to_f64(self) -> f64 {
         self
     }
-    fn clock_to_f64(clock: f64) -> f64 {
-        clock
+    fn clock_to_f64(clock: SumClock) -> f64 {
+        clock.value()
     }
     fn write_le(self, out: &mut Vec<u8>) {
         out.extend_from_slice(&self.to_le_bytes());
@@ -201,7 +242,30 @@ mod tests {
         assert_eq!(u16::elapsed(0, u16::NEVER), u16::INFINITY);
         assert_eq!(u16::elapsed(5, u16::NEVER), u16::INFINITY);
         assert_eq!(u32::elapsed(1 << 40, u32::NEVER), u32::INFINITY);
-        assert_eq!(f64::elapsed(5.0, f64::NEVER), f64::INFINITY);
+        assert_eq!(f64::elapsed(f64::tick(f64::CLOCK_ZERO, 5.0), f64::NEVER), f64::INFINITY);
+    }
+
+    #[test]
+    fn f64_clock_reads_short_times_exactly_late_in_a_walk() {
+        let root2 = std::f64::consts::SQRT_2;
+        for start in [3e8, 1e12, 123_456_789.123, 7.5] {
+            let t0 = f64::tick(f64::CLOCK_ZERO, start);
+            let t1 = f64::tick(t0, root2);
+            assert_eq!(f64::elapsed(t1, t0), root2, "after {start}");
+            // A plain f64 clock would not: (3e8 + √2) - 3e8 = 1.4142135381698608.
+            let t2 = f64::tick(t1, 1.0);
+            assert_eq!(f64::elapsed(t2, t0), root2 + 1.0, "after {start}");
+        }
+        // Ten million unit and √2 steps: the reading is still the exact sum,
+        // to within an ulp.
+        let mut now = f64::CLOCK_ZERO;
+        for i in 0..10_000_000u64 {
+            now = f64::tick(now, if i % 2 == 0 { 1.0 } else { root2 });
+        }
+        let exact = 5e6 + 5e6 * root2;
+        assert!((f64::clock_to_f64(now) - exact).abs() <= exact * f64::EPSILON, "{now:?}");
+        let later = f64::tick(f64::tick(now, root2), root2);
+        assert_eq!(f64::elapsed(later, now), root2 + root2);
     }
 
     #[test]

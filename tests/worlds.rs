@@ -220,3 +220,44 @@ fn specs_rebuild_from_their_source() {
     .unwrap();
     assert_eq!(w.state_count(), 3333);
 }
+
+/// Weighted action times: a √2 step late in a long walk must read as √2,
+/// not as √2 rounded to the clock's ulp (which would be learned as a
+/// distance *below* the truth).
+#[test]
+fn a_sqrt2_step_reads_exactly_after_a_long_wait() {
+    let text = "A wait A 300000000\nA go B 1.4142135623730951\nB go A 1.4142135623730951\nB wait B 1\n";
+    let w = asad::world::GraphWorld::parse(text, "wait.txt").unwrap();
+    let (a, b) = (w.state_by_label("A").unwrap(), w.state_by_label("B").unwrap());
+    let mut learner = Learner::<f64>::new(Rule::Paper, w.action_count());
+    learner.begin_episode(a);
+    for action in [0, 1] {
+        let state = learner.current_state().unwrap();
+        learner.observe(action, w.step(state, action)).unwrap();
+    }
+    assert_eq!(learner.table().distance(a, b), Some(std::f64::consts::SQRT_2));
+}
+
+/// Once exact, an f64 table must stay put: rounding in the clock must not
+/// produce ever-smaller readings that count as improvements.
+#[test]
+fn an_exact_octile_table_stops_improving() {
+    let g = movingai::parse_map(SMALL_OCTILE, "small.map", Moves::Octile).unwrap();
+    let truth = all_pairs_bfs::<f64, _>(&g, u128::MAX).unwrap();
+    let mut learner = Learner::<f64>::new(Rule::Bellman, g.action_count());
+    let mut rng = SeededRng::seed_from_u64(0);
+    learn::run(&g, &mut learner, &mut *ExplorerKind::Random.build(), &mut rng, 400_000, |_| {}).unwrap();
+    assert!(evaluate(&g, learner.table(), &truth, false).is_exact());
+    // Seed 0 is exact after at most 7000 steps (see above).
+    assert!(
+        learner.steps_since_improvement() > 390_000,
+        "last improvement {} steps ago",
+        learner.steps_since_improvement()
+    );
+    // Bit for bit, not only within evaluation's tolerance.
+    let differing = truth
+        .known_pairs()
+        .filter(|&(f, t, d, _)| learner.table().distance(truth.state(f), truth.state(t)) != Some(d))
+        .count();
+    assert_eq!(differing, 0, "pairs that differ from Dijkstra in the last bits");
+}
