@@ -242,7 +242,10 @@ mod tests {
         assert_eq!(u16::elapsed(0, u16::NEVER), u16::INFINITY);
         assert_eq!(u16::elapsed(5, u16::NEVER), u16::INFINITY);
         assert_eq!(u32::elapsed(1 << 40, u32::NEVER), u32::INFINITY);
-        assert_eq!(f64::elapsed(f64::tick(f64::CLOCK_ZERO, 5.0), f64::NEVER), f64::INFINITY);
+        assert_eq!(
+            f64::elapsed(f64::tick(f64::CLOCK_ZERO, 5.0), f64::NEVER),
+            f64::INFINITY
+        );
     }
 
     #[test]
@@ -263,7 +266,10 @@ mod tests {
             now = f64::tick(now, if i % 2 == 0 { 1.0 } else { root2 });
         }
         let exact = 5e6 + 5e6 * root2;
-        assert!((f64::clock_to_f64(now) - exact).abs() <= exact * f64::EPSILON, "{now:?}");
+        assert!(
+            (f64::clock_to_f64(now) - exact).abs() <= exact * f64::EPSILON,
+            "{now:?}"
+        );
         let later = f64::tick(f64::tick(now, root2), root2);
         assert_eq!(f64::elapsed(later, now), root2 + root2);
     }

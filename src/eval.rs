@@ -126,12 +126,10 @@ pub fn evaluate<W: Model + ?Sized, D: Distance>(
                 ev.below_truth += 1;
             }
             excess_sum += l - t;
-            if walks {
-                if let Ok(path) = exploit::walk(world, learned, from, goal) {
-                    ev.walks_reached += 1;
-                    if same_distance(path.cost, t) {
-                        ev.walks_optimal += 1;
-                    }
+            if walks && let Ok(path) = exploit::walk(world, learned, from, goal) {
+                ev.walks_reached += 1;
+                if same_distance(path.cost, t) {
+                    ev.walks_optimal += 1;
                 }
             }
         }

@@ -3,7 +3,7 @@
 use asad::baseline::{all_pairs_bfs, floyd_warshall};
 use asad::eval::evaluate;
 use asad::learn::{self, ExplorerKind, Learner, Rule};
-use asad::{Distance, Model, SeededRng, Table, World, world};
+use asad::{Distance, Model, SeededRng, Table, world};
 use rand::SeedableRng;
 
 const LABELS: [&str; 5] = ["A", "B", "C", "D", "E"];

@@ -18,7 +18,12 @@ fn transitions(w: &dyn Model) -> Vec<(String, usize, String, f64)> {
     for s in 0..w.state_count() as u32 {
         for a in 0..w.action_count() {
             let step = w.step(s, a);
-            out.push((w.state_label(s).into_owned(), a, w.state_label(step.to).into_owned(), step.cost));
+            out.push((
+                w.state_label(s).into_owned(),
+                a,
+                w.state_label(step.to).into_owned(),
+                step.cost,
+            ));
         }
     }
     out
@@ -39,7 +44,10 @@ fn learn_to_exact<D: Distance>(w: &dyn Model, seed: u64, check_every: u64, max: 
         assert_eq!(ev.below_truth, 0, "a learned distance is below the truth");
         if ev.is_exact() {
             let ev = evaluate(w, learner.table(), &truth, true);
-            assert_eq!(ev.walks_optimal, ev.pairs, "exact table, but a walk is not optimal");
+            assert_eq!(
+                ev.walks_optimal, ev.pairs,
+                "exact table, but a walk is not optimal"
+            );
             return Some(steps);
         }
     }
@@ -100,17 +108,23 @@ fn malformed_map_file_names_the_line() {
     })
     .err()
     .unwrap();
-    assert_eq!(err.to_string(), "arena.map:15: map row 10 has 48 cells, expected width 49");
+    assert_eq!(
+        err.to_string(),
+        "arena.map:15: map row 10 has 48 cells, expected width 49"
+    );
 }
 
 #[test]
 fn arena_scenarios_match_the_dijkstra_table() {
     let w = world::load(ARENA).unwrap().world;
-    let Layout::Grid(g) = w.layout() else { unreachable!() };
+    let Layout::Grid(g) = w.layout() else {
+        unreachable!()
+    };
     let scen = movingai::parse_scen(&std::fs::read_to_string(ARENA_SCEN).unwrap(), "arena.map.scen").unwrap();
     assert_eq!(scen.len(), 160);
     let table = all_pairs_bfs::<f64, _>(g, u128::MAX).unwrap();
-    let check = movingai::check_scenarios(g, &table, &scen, "arena.map.scen", movingai::DEFAULT_TOLERANCE).unwrap();
+    let check =
+        movingai::check_scenarios(g, &table, &scen, "arena.map.scen", movingai::DEFAULT_TOLERANCE).unwrap();
     assert_eq!(check.failures, []);
     assert_eq!((check.total, check.matched), (160, 160));
 
@@ -119,8 +133,15 @@ fn arena_scenarios_match_the_dijkstra_table() {
     let strict = scen
         .iter()
         .filter(|sc| {
-            let (f, t) = (g.state_at(sc.start.0, sc.start.1).unwrap(), g.state_at(sc.goal.0, sc.goal.1).unwrap());
-            let d = if f == t { 0.0 } else { table.distance(f, t).unwrap() };
+            let (f, t) = (
+                g.state_at(sc.start.0, sc.start.1).unwrap(),
+                g.state_at(sc.goal.0, sc.goal.1).unwrap(),
+            );
+            let d = if f == t {
+                0.0
+            } else {
+                table.distance(f, t).unwrap()
+            };
             (d - sc.optimal).abs() <= 1e-6 * sc.optimal
         })
         .count();
@@ -130,9 +151,12 @@ fn arena_scenarios_match_the_dijkstra_table() {
     // 4-connected distances are longer wherever a diagonal helps, so the
     // check must reject most of them.
     let four = world::load(&format!("{ARENA}:4")).unwrap().world;
-    let Layout::Grid(g4) = four.layout() else { unreachable!() };
+    let Layout::Grid(g4) = four.layout() else {
+        unreachable!()
+    };
     let t4 = all_pairs_bfs::<u16, _>(g4, u128::MAX).unwrap();
-    let check4 = movingai::check_scenarios(g4, &t4, &scen, "arena.map.scen", movingai::DEFAULT_TOLERANCE).unwrap();
+    let check4 =
+        movingai::check_scenarios(g4, &t4, &scen, "arena.map.scen", movingai::DEFAULT_TOLERANCE).unwrap();
     eprintln!("4-connected: {} of 160 scenarios match", check4.matched);
     assert!(check4.matched < 40, "{}", check4.matched);
     assert!(check4.failures.iter().all(|f| f.found.unwrap() > f.expected));
@@ -166,7 +190,10 @@ fn learned_distances_on_an_arena_corner_equal_dijkstra() {
     let map = format!("type octile\nheight 16\nwidth 16\nmap\n{}\n", rows.join("\n"));
     let g = movingai::parse_map(&map, "arena-corner.map", Moves::Octile).unwrap();
     let steps = learn_to_exact::<f64>(&g, 1, 5_000, 2_000_000).expect("Bellman learner becomes exact");
-    eprintln!("arena corner ({} states): exact after at most {steps} steps", g.state_count());
+    eprintln!(
+        "arena corner ({} states): exact after at most {steps} steps",
+        g.state_count()
+    );
 }
 
 #[test]
@@ -197,7 +224,13 @@ fn paper_arm_learns_to_exact() {
 #[test]
 fn specs_rebuild_from_their_source() {
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper-arm.toml");
-    for spec in ["grid:12x9:0.3:4", "grid:5x5:0.1:2:wrap", "paper-arm:36", "paper-graph", scene] {
+    for spec in [
+        "grid:12x9:0.3:4",
+        "grid:5x5:0.1:2:wrap",
+        "paper-arm:36",
+        "paper-graph",
+        scene,
+    ] {
         let loaded = world::load(spec).unwrap();
         let rebuilt = world::from_source(&loaded.source).unwrap();
         assert_eq!(transitions(&*loaded.world), transitions(&*rebuilt), "{spec}");
@@ -246,7 +279,15 @@ fn an_exact_octile_table_stops_improving() {
     let truth = all_pairs_bfs::<f64, _>(&g, u128::MAX).unwrap();
     let mut learner = Learner::<f64>::new(Rule::Bellman, g.action_count());
     let mut rng = SeededRng::seed_from_u64(0);
-    learn::run(&g, &mut learner, &mut *ExplorerKind::Random.build(), &mut rng, 400_000, |_| {}).unwrap();
+    learn::run(
+        &g,
+        &mut learner,
+        &mut *ExplorerKind::Random.build(),
+        &mut rng,
+        400_000,
+        |_| {},
+    )
+    .unwrap();
     assert!(evaluate(&g, learner.table(), &truth, false).is_exact());
     // Seed 0 is exact after at most 7000 steps (see above).
     assert!(
@@ -260,4 +301,46 @@ fn an_exact_octile_table_stops_improving() {
         .filter(|&(f, t, d, _)| learner.table().distance(truth.state(f), truth.state(t)) != Some(d))
         .count();
     assert_eq!(differing, 0, "pairs that differ from Dijkstra in the last bits");
+}
+
+/// The whole arena learned model-free, then checked against the benchmark's
+/// scenarios. About 25 s in release mode:
+/// `cargo test --release --test worlds -- --ignored`.
+#[test]
+#[ignore = "slow: run in release with --ignored"]
+fn arena_learned_table_passes_every_scenario() {
+    let w = world::load(ARENA).unwrap().world;
+    let Layout::Grid(g) = w.layout() else {
+        unreachable!()
+    };
+    let scen = movingai::parse_scen(&std::fs::read_to_string(ARENA_SCEN).unwrap(), "arena.map.scen").unwrap();
+    let truth = all_pairs_bfs::<f64, _>(g, u128::MAX).unwrap();
+    let mut learner = Learner::<f64>::new(Rule::Bellman, g.action_count());
+    let mut explorer = ExplorerKind::Random.build();
+    let mut rng = SeededRng::seed_from_u64(1);
+    let mut steps = 0u64;
+    loop {
+        learn::run(g, &mut learner, &mut *explorer, &mut rng, 100_000, |_| {}).unwrap();
+        steps += 100_000;
+        let ev = evaluate(g, learner.table(), &truth, false);
+        let check = movingai::check_scenarios(
+            g,
+            learner.table(),
+            &scen,
+            "arena.map.scen",
+            movingai::DEFAULT_TOLERANCE,
+        )
+        .unwrap();
+        eprintln!(
+            "{steps} steps: {:.4} of pairs exact, {} of 160 scenarios match",
+            ev.fraction_exact(),
+            check.matched
+        );
+        assert_eq!(ev.below_truth, 0);
+        if ev.is_exact() {
+            assert!(check.all_match(), "{:?}", check.failures);
+            break;
+        }
+        assert!(steps < 20_000_000, "not exact after {steps} steps");
+    }
 }

@@ -206,7 +206,9 @@ fn segment_hits_convex(a: Point, b: Point, poly: &[Point]) -> bool {
         let (pmin, pmax) = poly
             .iter()
             .map(|p| p.dot(axis))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
         smax < pmin || pmax < smin
     };
     let d = b.sub(a);
@@ -355,7 +357,10 @@ impl Scene {
             let span = j.span();
             let j = j.get_ref();
             if j.cells == 0 {
-                return Err(at(span, format!("joint {} has 0 cells: expected at least 1", k + 1)));
+                return Err(at(
+                    span,
+                    format!("joint {} has 0 cells: expected at least 1", k + 1),
+                ));
             }
             let range = match (j.offset_deg, j.limits_deg) {
                 (Some(_), Some(_)) => {
@@ -371,13 +376,19 @@ impl Scene {
                     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
                         return Err(at(
                             span,
-                            format!("joint {} limits_deg = [{lo}, {hi}]: expected [low, high] with low < high", k + 1),
+                            format!(
+                                "joint {} limits_deg = [{lo}, {hi}]: expected [low, high] with low < high",
+                                k + 1
+                            ),
                         ));
                     }
                     if j.cells < 2 {
                         return Err(at(
                             span,
-                            format!("joint {} has limits but 1 cell: expected at least 2, one at each limit", k + 1),
+                            format!(
+                                "joint {} has limits but 1 cell: expected at least 2, one at each limit",
+                                k + 1
+                            ),
                         ));
                     }
                     JointRange::Limits {
@@ -395,9 +406,16 @@ impl Scene {
                     }
                 }
             };
-            joints[k] = Joint { cells: j.cells, range };
+            joints[k] = Joint {
+                cells: j.cells,
+                range,
+            };
         }
-        if joints[0].cells.checked_mul(joints[1].cells).is_none_or(|c| c > MAX_CONFIGURATIONS) {
+        if joints[0]
+            .cells
+            .checked_mul(joints[1].cells)
+            .is_none_or(|c| c > MAX_CONFIGURATIONS)
+        {
             return Err(at(
                 def.joint.span(),
                 format!(
@@ -414,7 +432,7 @@ impl Scene {
             obstacles.push(match o.get_ref() {
                 ObstacleDef::Circle { center, radius } => {
                     let center = &center.0;
-                    if !finite(center) || !(radius.is_finite() && *radius > 0.0) {
+                    if !(finite(center) && radius.is_finite() && *radius > 0.0) {
                         return Err(bad(format!(
                             "circle at {center:?} of radius {radius}: expected a finite centre and a positive radius"
                         )));
@@ -646,10 +664,13 @@ impl ArmWorld {
     /// there are more than [`MAX_CONFIGURATIONS`].
     pub fn new(scene: Scene, name: &str) -> Result<Self> {
         let (n1, n2) = (scene.joints[0].cells, scene.joints[1].cells);
-        let total = n1.checked_mul(n2).filter(|&t| t <= MAX_CONFIGURATIONS).ok_or_else(|| Error::InvalidWorld {
-            file: name.to_string(),
-            message: format!("{n1} x {n2} joint cells is more than {MAX_CONFIGURATIONS} configurations"),
-        })?;
+        let total = n1
+            .checked_mul(n2)
+            .filter(|&t| t <= MAX_CONFIGURATIONS)
+            .ok_or_else(|| Error::InvalidWorld {
+                file: name.to_string(),
+                message: format!("{n1} x {n2} joint cells is more than {MAX_CONFIGURATIONS} configurations"),
+            })?;
         let mut config_state = vec![NO_STATE; total];
         let mut state_config = Vec::new();
         for i in 0..n1 {
@@ -703,7 +724,8 @@ impl ArmWorld {
                 .filter(|r| (1..=4096).contains(r))
                 .ok_or_else(|| Error::InvalidWorld {
                     file: spec.to_string(),
-                    message: "expected paper-arm or paper-arm:R with R cells per joint, from 1 to 4096".into(),
+                    message: "expected paper-arm or paper-arm:R with R cells per joint, from 1 to 4096"
+                        .into(),
                 })?,
             None => {
                 return Err(Error::InvalidWorld {
@@ -827,6 +849,7 @@ mod tests {
     /// - the triangle around (-1, -1) holds the tips of (2,1) and (3,3);
     /// - the workspace starts at x = -1.5, which the tip of (2,0) at (-2, 0)
     ///   leaves.
+    ///
     /// Every other segment is at least 0.2 away from every obstacle.
     const TINY: &str = r#"
 [workspace]
@@ -886,7 +909,10 @@ points = [[-1.2, -1.2], [-0.8, -1.2], [-1.0, -0.8]]
     #[test]
     fn joints_wrap_and_bumps_stay() {
         let w = ArmWorld::from_toml(TINY, "tiny.toml").unwrap();
-        let go = |from: &str, a: usize| w.state_label(w.step(w.state_by_label(from).unwrap(), a).to).into_owned();
+        let go = |from: &str, a: usize| {
+            w.state_label(w.step(w.state_by_label(from).unwrap(), a).to)
+                .into_owned()
+        };
         assert_eq!(go("3,1", 0), "0,1"); // joint 1 wraps 3 -> 0
         assert_eq!(go("0,1", 1), "3,1");
         assert_eq!(go("1,3", 2), "1,3"); // wraps to (1,0), which is prohibited
@@ -912,7 +938,10 @@ points = [[-1.2, -1.2], [-0.8, -1.2], [-1.0, -0.8]]
         assert_eq!(j2.angle(2), std::f64::consts::FRAC_PI_2);
         // θ2 = 0 at cell 1: the old (·, 0) column is now (·, 1).
         assert!(!w.is_free(0, 1) && !w.is_free(1, 1) && !w.is_free(2, 1));
-        let go = |from: &str, a: usize| w.state_label(w.step(w.state_by_label(from).unwrap(), a).to).into_owned();
+        let go = |from: &str, a: usize| {
+            w.state_label(w.step(w.state_by_label(from).unwrap(), a).to)
+                .into_owned()
+        };
         assert_eq!(go("0,2", 2), "0,2"); // past the upper limit
         assert_eq!(go("0,0", 3), "0,0"); // past the lower limit
         assert_eq!(go("3,2", 3), "3,1");
@@ -976,7 +1005,10 @@ points = [[-1.2, -1.2], [-0.8, -1.2], [-1.0, -0.8]]
         assert!(e.starts_with("s.toml:8: "), "{e}");
         let e = err(&with("links = [1, 1]", "links = [1, 1, 1]"));
         assert_eq!(e, "s.toml:8: expected two numbers [a, b], found 3");
-        let e = err(&with("cells = 4\n\n[[joint]]", "cells = 4\nlimit_deg = 3\n\n[[joint]]"));
+        let e = err(&with(
+            "cells = 4\n\n[[joint]]",
+            "cells = 4\nlimit_deg = 3\n\n[[joint]]",
+        ));
         assert!(e.starts_with("s.toml:12: ") && e.contains("limit_deg"), "{e}");
         let e = err(&with("type = \"circle\"", "type = \"oval\""));
         assert!(e.starts_with("s.toml:") && e.contains("oval"), "{e}");
@@ -984,12 +1016,18 @@ points = [[-1.2, -1.2], [-0.8, -1.2], [-1.0, -0.8]]
         let e = err(&with("radius = 0.25", "radius = 0"));
         assert!(e.starts_with("s.toml:21: obstacle 2: circle"), "{e}");
         let e = err(&with("[-1.0, -0.8]]", "[-1.0, -0.8], [-1.0, -1.1]]"));
-        assert!(e.starts_with("s.toml:26: obstacle 3: polygon") && e.contains("not convex"), "{e}");
+        assert!(
+            e.starts_with("s.toml:26: obstacle 3: polygon") && e.contains("not convex"),
+            "{e}"
+        );
         let e = err(&with("x = [-1.5, 10]", "x = [10, -1.5]"));
         assert!(e.starts_with("s.toml:2: workspace"), "{e}");
         let e = err(&with("[[joint]]\ncells = 4\n\n[[obstacle]]", "[[obstacle]]"));
         assert!(e.contains("1 [[joint]] tables: expected exactly two"), "{e}");
-        let e = err(&with("cells = 4\n\n[[obstacle]]", "cells = 4\nlimits_deg = [0, 90]\noffset_deg = 1\n\n[[obstacle]]"));
+        let e = err(&with(
+            "cells = 4\n\n[[obstacle]]",
+            "cells = 4\nlimits_deg = [0, 90]\noffset_deg = 1\n\n[[obstacle]]",
+        ));
         assert!(e.starts_with("s.toml:13: joint 2 gives both"), "{e}");
         let star = "points = [[0, 10], [6, -8], [-9.5, 3], [9.5, 3], [-6, -8]]";
         let e = err(&with("points = [[-1.2, -1.2], [-0.8, -1.2], [-1.0, -0.8]]", star));
@@ -1011,7 +1049,8 @@ points = [[-1.2, -1.2], [-0.8, -1.2], [-1.0, -0.8]]
     #[test]
     fn the_example_file_is_the_built_in_scene() {
         let file = Scene::from_toml(
-            &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper-arm.toml")).unwrap(),
+            &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper-arm.toml"))
+                .unwrap(),
             "examples/paper-arm.toml",
         )
         .unwrap();

@@ -111,7 +111,14 @@ impl GridWorld {
     /// # Errors
     /// [`Error::InvalidWorld`] when the grid is empty, larger than
     /// [`MAX_CELLS`], `blocked` has the wrong length, or every cell is blocked.
-    pub fn new(name: &str, width: usize, height: usize, blocked: &[bool], moves: Moves, wrap: bool) -> Result<Self> {
+    pub fn new(
+        name: &str,
+        width: usize,
+        height: usize,
+        blocked: &[bool],
+        moves: Moves,
+        wrap: bool,
+    ) -> Result<Self> {
         let invalid = |message: String| Error::InvalidWorld {
             file: name.to_string(),
             message,
@@ -140,7 +147,9 @@ impl GridWorld {
             }
         }
         if state_cell.is_empty() {
-            return Err(invalid("every cell is blocked: a world needs at least one free cell".into()));
+            return Err(invalid(
+                "every cell is blocked: a world needs at least one free cell".into(),
+            ));
         }
         Ok(GridWorld {
             width,
@@ -158,7 +167,14 @@ impl GridWorld {
     /// # Errors
     /// [`Error::InvalidWorld`] when `density` is not in `[0, 1)`, or as
     /// [`new`](Self::new) (for example when the density blocks every cell).
-    pub fn random(name: &str, width: usize, height: usize, density: f64, seed: u64, wrap: bool) -> Result<Self> {
+    pub fn random(
+        name: &str,
+        width: usize,
+        height: usize,
+        density: f64,
+        seed: u64,
+        wrap: bool,
+    ) -> Result<Self> {
         if !(0.0..1.0).contains(&density) {
             return Err(Error::InvalidWorld {
                 file: name.to_string(),
@@ -204,7 +220,10 @@ impl GridWorld {
             parts.pop();
         }
         if parts.len() > 3 {
-            return Err(invalid(format!("{} parts after 'grid:', at most 3 and 'wrap'", parts.len())));
+            return Err(invalid(format!(
+                "{} parts after 'grid:', at most 3 and 'wrap'",
+                parts.len()
+            )));
         }
         let (w, h) = parts[0]
             .split_once(['x', 'X'])
@@ -330,7 +349,8 @@ impl World for GridWorld {
         let target = self.free_at(self.offset(x, y, dx, dy));
         // No corner cutting: both orthogonal neighbours on the way must be free.
         let allowed = !diagonal
-            || (self.free_at(self.offset(x, y, dx, 0)).is_some() && self.free_at(self.offset(x, y, 0, dy)).is_some());
+            || (self.free_at(self.offset(x, y, dx, 0)).is_some()
+                && self.free_at(self.offset(x, y, 0, dy)).is_some());
         match target {
             Some(to) if allowed => Step { to, cost },
             _ => Step { to: state, cost },
@@ -378,7 +398,9 @@ mod tests {
     }
 
     fn go(g: &GridWorld, from: &str, action: &str) -> String {
-        let a = (0..g.action_count()).find(|&a| g.action_label(a) == action).unwrap();
+        let a = (0..g.action_count())
+            .find(|&a| g.action_label(a) == action)
+            .unwrap();
         let s = g.state_by_label(from).unwrap();
         g.state_label(g.step(s, a).to).into_owned()
     }
@@ -421,7 +443,9 @@ mod tests {
     fn the_seed_decides_the_grid() {
         let cells = |spec: &str| {
             let g = GridWorld::from_spec(spec).unwrap();
-            (0..g.free_count() as StateId).map(|s| g.cell_of(s)).collect::<Vec<_>>()
+            (0..g.free_count() as StateId)
+                .map(|s| g.cell_of(s))
+                .collect::<Vec<_>>()
         };
         assert_eq!(cells("grid:10x10:0.2:7"), cells("grid:10x10:0.2:7"));
         assert_eq!(cells("grid:10x10:0.2:7"), cells("grid:10x10:0.2:7:wrap"));
@@ -439,8 +463,8 @@ mod tests {
     }
 
     const PINNED_10X10_SEED7: [&str; 20] = [
-        "9,0", "2,1", "6,1", "8,1", "1,2", "2,2", "6,2", "7,2", "2,3", "3,3", "8,3", "2,4", "2,6", "9,6", "7,7",
-        "1,8", "2,8", "4,8", "6,8", "1,9",
+        "9,0", "2,1", "6,1", "8,1", "1,2", "2,2", "6,2", "7,2", "2,3", "3,3", "8,3", "2,4", "2,6", "9,6",
+        "7,7", "1,8", "2,8", "4,8", "6,8", "1,9",
     ];
 
     #[test]
@@ -449,7 +473,9 @@ mod tests {
         blocked[1] = true; // (1,0)
         blocked[5] = true; // (2,1)
         let g = GridWorld::new("t", 3, 2, &blocked, Moves::Four, false).unwrap();
-        let labels: Vec<_> = (0..g.state_count() as StateId).map(|s| g.state_label(s)).collect();
+        let labels: Vec<_> = (0..g.state_count() as StateId)
+            .map(|s| g.state_label(s))
+            .collect();
         assert_eq!(labels, ["0,0", "2,0", "0,1", "1,1"]);
         assert_eq!(g.state_at(1, 0), None);
         assert_eq!(g.state_at(3, 0), None);
@@ -505,7 +531,11 @@ mod tests {
         assert_eq!(go(&g, "2,1", "up-left"), "2,1");
         assert_eq!(go(&g, "0,1", "down-right"), "1,2");
         let s = g.state_by_label("0,1").unwrap();
-        assert_eq!(g.step(s, 5).cost, SQRT_2, "a refused diagonal still takes its time");
+        assert_eq!(
+            g.step(s, 5).cost,
+            SQRT_2,
+            "a refused diagonal still takes its time"
+        );
     }
 
     #[test]

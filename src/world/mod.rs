@@ -219,22 +219,22 @@ enum FileKind {
 /// Splits a file spec into the file name and what the file holds.
 fn file_kind(spec: &str) -> Result<(&str, FileKind)> {
     let lower = |s: &str| s.to_ascii_lowercase();
-    if let Some((file, moves)) = spec.rsplit_once(':') {
-        if lower(file).ends_with(".map") {
-            let moves = match moves {
-                "4" => grid::Moves::Four,
-                "8" => grid::Moves::Octile,
-                _ => {
-                    return Err(Error::InvalidWorld {
-                        file: spec.to_string(),
-                        message: format!(
-                            "unknown move set '{moves}': expected {file} or {file}:8 (8-connected, octile costs) or {file}:4 (4-connected)"
-                        ),
-                    });
-                }
-            };
-            return Ok((file, FileKind::Map(moves)));
-        }
+    if let Some((file, moves)) = spec.rsplit_once(':')
+        && lower(file).ends_with(".map")
+    {
+        let moves = match moves {
+            "4" => grid::Moves::Four,
+            "8" => grid::Moves::Octile,
+            _ => {
+                return Err(Error::InvalidWorld {
+                    file: spec.to_string(),
+                    message: format!(
+                        "unknown move set '{moves}': expected {file} or {file}:8 (8-connected, octile costs) or {file}:4 (4-connected)"
+                    ),
+                });
+            }
+        };
+        return Ok((file, FileKind::Map(moves)));
     }
     let name = lower(spec);
     if name.ends_with(".map") {

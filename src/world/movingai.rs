@@ -30,13 +30,14 @@
 //!
 //! ```text
 //! version 1
-//! 0	maps/dao/arena.map	49	49	1	11	1	12	1
-//! 0	maps/dao/arena.map	49	49	1	13	4	12	3.41421
+//! 0  maps/dao/arena.map  49  49  1  11  1  12  1
+//! 0  maps/dao/arena.map  49  49  1  13  4  12  3.41421
 //! ```
 //!
 //! A `version 1` line, then one scenario per line, tab-separated: bucket, map
 //! name, map width, map height, start x, start y, goal x, goal y, optimal
-//! length (8-connected, no corner cutting). [`parse_scen`] reads them and
+//! length (8-connected, no corner cutting). (Shown here with spaces; a line
+//! without tabs is split at white space.) [`parse_scen`] reads them and
 //! [`check_scenarios`] compares each optimal length with a table's distance.
 
 use std::borrow::Cow;
@@ -94,7 +95,10 @@ pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
             (Some("map"), None, _) => break,
             (Some("type"), Some(t), None) => {
                 if t != "octile" {
-                    return Err(err(n, format!("map type '{t}' is not supported: expected 'type octile'")));
+                    return Err(err(
+                        n,
+                        format!("map type '{t}' is not supported: expected 'type octile'"),
+                    ));
                 }
                 typed = true;
             }
@@ -150,7 +154,10 @@ pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
         last_line = n;
         let found = line.chars().count();
         if found != width {
-            return Err(err(n, format!("map row {row} has {found} cells, expected width {width}")));
+            return Err(err(
+                n,
+                format!("map row {row} has {found} cells, expected width {width}"),
+            ));
         }
         for (col, c) in line.chars().enumerate() {
             blocked.push(match c {
@@ -169,7 +176,10 @@ pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
         }
     }
     if let Some((n, _)) = lines.find(|(_, l)| !l.is_empty()) {
-        return Err(err(n, format!("text after the {height} map rows the header announced")));
+        return Err(err(
+            n,
+            format!("text after the {height} map rows the header announced"),
+        ));
     }
     GridWorld::new(file, width, height, &blocked, moves, false)
 }
@@ -221,11 +231,23 @@ pub fn parse_scen(text: &str, file: &str) -> Result<Vec<Scenario>> {
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim_end()));
     let first = lines.find(|(_, l)| !l.is_empty());
     match first {
-        Some((_, l)) if matches!(l.split_whitespace().collect::<Vec<_>>()[..], ["version", "1" | "1.0"]) => {}
+        Some((_, l))
+            if matches!(
+                l.split_whitespace().collect::<Vec<_>>()[..],
+                ["version", "1" | "1.0"]
+            ) => {}
         Some((n, l)) => {
-            return Err(err(n, format!("expected the line 'version 1' first, found '{l}'")));
+            return Err(err(
+                n,
+                format!("expected the line 'version 1' first, found '{l}'"),
+            ));
         }
-        None => return Err(err(1, "empty file: expected 'version 1' and scenario lines".into())),
+        None => {
+            return Err(err(
+                1,
+                "empty file: expected 'version 1' and scenario lines".into(),
+            ));
+        }
     }
     let mut out = Vec::new();
     for (n, line) in lines {
@@ -255,7 +277,12 @@ pub fn parse_scen(text: &str, file: &str) -> Result<Vec<Scenario>> {
             .parse::<f64>()
             .ok()
             .filter(|v| v.is_finite() && *v >= 0.0)
-            .ok_or_else(|| err(n, format!("optimal length '{}' is not a non-negative number", fields[8])))?;
+            .ok_or_else(|| {
+                err(
+                    n,
+                    format!("optimal length '{}' is not a non-negative number", fields[8]),
+                )
+            })?;
         let rounding = written_rounding(fields[8]);
         out.push(Scenario {
             line: n,
@@ -424,8 +451,10 @@ where
             found,
             reason,
         };
-        let (Some(from), Some(to)) = (world.state_at(sc.start.0, sc.start.1), world.state_at(sc.goal.0, sc.goal.1))
-        else {
+        let (Some(from), Some(to)) = (
+            world.state_at(sc.start.0, sc.start.1),
+            world.state_at(sc.goal.0, sc.goal.1),
+        ) else {
             check.failures.push(fail(None, Mismatch::Blocked));
             continue;
         };
@@ -463,7 +492,12 @@ mod tests {
         let g = parse_map(TINY, "t.map", Moves::Four).unwrap();
         assert_eq!((g.width(), g.height(), g.free_count()), (4, 3, 9));
         let free: String = (0..3)
-            .map(|y| (0..4).map(|x| if g.is_free(x, y) { '.' } else { '#' }).collect::<String>() + "/")
+            .map(|y| {
+                (0..4)
+                    .map(|x| if g.is_free(x, y) { '.' } else { '#' })
+                    .collect::<String>()
+                    + "/"
+            })
             .collect();
         assert_eq!(free, ".#../..#./...#/");
         // Header lines in another order, CRLF line ends and trailing blank lines.
@@ -475,17 +509,44 @@ mod tests {
     #[test]
     fn malformed_maps_name_the_line() {
         let cases = [
-            ("type octile\nheight 3\nwidth 4\nmap\n....\n...\n....\n", "m.map:6: map row 1 has 3 cells, expected width 4"),
-            ("type octile\nheight 3\nwidth 4\nmap\n....\n", "m.map:6: the file ends after 1 of 3 map rows"),
-            ("type octile\nheight 1\nwidth 1\nmap\n.\n.\n", "m.map:6: text after the 1 map rows the header announced"),
-            ("type octile\nheight x\nwidth 4\nmap\n", "m.map:2: height 'x' is not a positive integer"),
-            ("type grid\n", "m.map:1: map type 'grid' is not supported: expected 'type octile'"),
-            ("type octile\nheight 1\n\nmap\n.\n", "m.map:4: the header before 'map' gives no 'width W'"),
-            ("type octile\nheight 1\nwidth 1\n", "m.map:4: the file ends before the 'map' line that starts the rows"),
-            ("type octile\nlength 1\n", "m.map:2: expected a header line 'type octile', 'height H', 'width W' or 'map', found 'length 1'"),
+            (
+                "type octile\nheight 3\nwidth 4\nmap\n....\n...\n....\n",
+                "m.map:6: map row 1 has 3 cells, expected width 4",
+            ),
+            (
+                "type octile\nheight 3\nwidth 4\nmap\n....\n",
+                "m.map:6: the file ends after 1 of 3 map rows",
+            ),
+            (
+                "type octile\nheight 1\nwidth 1\nmap\n.\n.\n",
+                "m.map:6: text after the 1 map rows the header announced",
+            ),
+            (
+                "type octile\nheight x\nwidth 4\nmap\n",
+                "m.map:2: height 'x' is not a positive integer",
+            ),
+            (
+                "type grid\n",
+                "m.map:1: map type 'grid' is not supported: expected 'type octile'",
+            ),
+            (
+                "type octile\nheight 1\n\nmap\n.\n",
+                "m.map:4: the header before 'map' gives no 'width W'",
+            ),
+            (
+                "type octile\nheight 1\nwidth 1\n",
+                "m.map:4: the file ends before the 'map' line that starts the rows",
+            ),
+            (
+                "type octile\nlength 1\n",
+                "m.map:2: expected a header line 'type octile', 'height H', 'width W' or 'map', found 'length 1'",
+            ),
         ];
         for (text, want) in cases {
-            assert_eq!(parse_map(text, "m.map", Moves::Four).unwrap_err().to_string(), want);
+            assert_eq!(
+                parse_map(text, "m.map", Moves::Four).unwrap_err().to_string(),
+                want
+            );
         }
         let err = parse_map("type octile\nheight 1\nwidth 2\nmap\n@T\n", "m.map", Moves::Four).unwrap_err();
         assert_eq!(
@@ -497,10 +558,22 @@ mod tests {
     #[test]
     fn malformed_scenarios_name_the_line() {
         let cases = [
-            ("0\tm\t1\t1\t0\t0\t0\t0\t0\n", "s.scen:1: expected the line 'version 1' first, found '0\tm\t1\t1\t0\t0\t0\t0\t0'"),
-            ("version 1\n0\tm\t1\t1\t0\t0\t0\t0\n", "s.scen:2: expected 9 tab-separated fields"),
-            ("version 1\n\n0\tm\t1\t1\t0\t-1\t0\t0\t0\n", "s.scen:3: start y '-1' is not a non-negative integer"),
-            ("version 1\n0\tm\t1\t1\t0\t0\t0\t0\tinf\n", "s.scen:2: optimal length 'inf' is not a non-negative number"),
+            (
+                "0\tm\t1\t1\t0\t0\t0\t0\t0\n",
+                "s.scen:1: expected the line 'version 1' first, found '0\tm\t1\t1\t0\t0\t0\t0\t0'",
+            ),
+            (
+                "version 1\n0\tm\t1\t1\t0\t0\t0\t0\n",
+                "s.scen:2: expected 9 tab-separated fields",
+            ),
+            (
+                "version 1\n\n0\tm\t1\t1\t0\t-1\t0\t0\t0\n",
+                "s.scen:3: start y '-1' is not a non-negative integer",
+            ),
+            (
+                "version 1\n0\tm\t1\t1\t0\t0\t0\t0\tinf\n",
+                "s.scen:2: optimal length 'inf' is not a non-negative number",
+            ),
             ("", "s.scen:1: empty file"),
         ];
         for (text, want) in cases {
@@ -529,7 +602,11 @@ mod tests {
         let reasons: Vec<_> = check.failures.iter().map(|f| (f.line, f.reason)).collect();
         assert_eq!(
             reasons,
-            [(3, Mismatch::Differs), (4, Mismatch::Blocked), (5, Mismatch::NoDistance)]
+            [
+                (3, Mismatch::Differs),
+                (4, Mismatch::Blocked),
+                (5, Mismatch::NoDistance)
+            ]
         );
         let wrong = parse_scen("version 1\n0\tx.map\t5\t3\t0\t0\t0\t1\t1\n", "x.scen").unwrap();
         let err = check_scenarios_with(&g, &wrong, "x.scen", 1e-6, |_, _| None).unwrap_err();
@@ -541,7 +618,9 @@ mod tests {
 
     #[test]
     fn written_lengths_match_within_their_rounding() {
-        let sc = |len: &str| parse_scen(&format!("version 1\n0\tm\t1\t1\t0\t0\t0\t0\t{len}\n"), "s").unwrap()[0].clone();
+        let sc = |len: &str| {
+            parse_scen(&format!("version 1\n0\tm\t1\t1\t0\t0\t0\t0\t{len}\n"), "s").unwrap()[0].clone()
+        };
         let two_plus_root2 = 2.0 + std::f64::consts::SQRT_2;
         assert!(length_matches(two_plus_root2, &sc("3.41421"), 1e-6));
         assert!(length_matches(two_plus_root2, &sc("3.4142136"), 1e-6));
