@@ -125,10 +125,10 @@ integer_distance!(u32, "u32");
 /// so the time between two readings late in a long walk is off by up to
 /// that ulp: at 3·10⁸ a √2 step reads 1.41421354, below √2 by 1.7·10⁻⁸ of
 /// itself. The learner keeps the smallest time it ever reads, so such
-/// errors pile up *below* the truth and the table, once exact, stops being
-/// so (measured: an exact 33-state octile table had 27 pairs below the
-/// truth after 2·10⁷ steps). With `hi + lo` the clock carries its rounding
-/// error along, and an elapsed time is accurate to about an ulp of itself.
+/// errors pile up *below* the truth: a table, once exact, goes on
+/// "improving" and drifts under it. With `hi + lo` the clock carries its
+/// rounding error along, and an elapsed time is accurate to about an ulp of
+/// itself (tests/worlds.rs checks both effects on an octile map).
 #[derive(Clone, Copy, Debug, PartialEq, PartialOrd)]
 pub struct SumClock {
     hi: f64,

@@ -344,3 +344,43 @@ fn arena_learned_table_passes_every_scenario() {
         assert!(steps < 20_000_000, "not exact after {steps} steps");
     }
 }
+
+/// The scene examples in docs/worlds.md and in the arm module's docs parse,
+/// and say what they claim.
+#[test]
+fn documented_scene_examples_parse() {
+    fn toml_blocks(text: &str) -> Vec<String> {
+        let mut blocks = Vec::new();
+        let mut current: Option<String> = None;
+        for line in text.lines() {
+            let line = line
+                .strip_prefix("//! ")
+                .or(line.strip_prefix("//!"))
+                .unwrap_or(line);
+            match (&mut current, line.trim()) {
+                (None, "```toml") => current = Some(String::new()),
+                (Some(_), "```") => blocks.push(current.take().unwrap()),
+                (Some(b), _) => {
+                    b.push_str(line);
+                    b.push('\n');
+                }
+                (None, _) => {}
+            }
+        }
+        blocks
+    }
+    let docs = toml_blocks(include_str!("../docs/worlds.md"));
+    let module = toml_blocks(include_str!("../src/world/arm.rs"));
+    assert_eq!(docs.len(), 1);
+    assert_eq!(
+        docs, module,
+        "docs/worlds.md and the arm module show the same scene"
+    );
+    let w = asad::world::ArmWorld::from_toml(&docs[0], "docs/worlds.md").unwrap();
+    let scene = w.scene();
+    assert_eq!(w.resolution(), (64, 48));
+    assert!(scene.joints[0].wraps() && !scene.joints[1].wraps());
+    assert!((scene.joints[1].angle(47) - 150f64.to_radians()).abs() < 1e-12);
+    assert_eq!(scene.obstacles.len(), 3);
+    assert!(w.free_count() > 0 && w.free_count() < 64 * 48);
+}

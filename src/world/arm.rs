@@ -31,14 +31,15 @@
 //! base = [12, 12]        # where joint 1 sits
 //! links = [6, 5]         # lengths of link 1 and link 2
 //!
-//! [[joint]]              # joint 1 (exactly two [[joint]] tables)
-//! cells = 64             # resolution: cell i stands for offset_deg + 360 i / cells
+//! [[joint]]              # joint 1; exactly two [[joint]] tables
+//! cells = 64             # resolution; cell i stands for offset_deg + 360·i/cells
 //! offset_deg = 0         # optional, default 0
 //!
 //! [[joint]]              # joint 2, relative to link 1
 //! cells = 48
-//! limits_deg = [-150, 150]   # optional: no wrapping; cell 0 stands for -150°,
-//!                            # cell cells-1 for 150°, evenly spaced between
+//! limits_deg = [-150, 150]   # optional: a joint with limits does not wrap;
+//!                            # cell 0 stands for -150°, cell 47 for 150°,
+//!                            # evenly spaced
 //!
 //! [[obstacle]]
 //! type = "circle"
@@ -51,7 +52,7 @@
 //! y = [3, 8]
 //!
 //! [[obstacle]]
-//! type = "polygon"       # convex, corners in either order
+//! type = "polygon"       # convex; corners in order, either direction
 //! points = [[15, 2], [20, 2], [18, 6]]
 //! ```
 //!
