@@ -967,6 +967,64 @@ points = [[-1.2, -1.2], [-0.8, -1.2], [-1.0, -0.8]]
         }
     }
 
+    /// Independent references: Liang–Barsky clipping for rectangles,
+    /// "an end inside or an edge crossed" for convex polygons.
+    fn clip_hits(a: Point, b: Point, r: &Rect) -> bool {
+        let d = b.sub(a);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for (p, q) in [
+            (-d.x, a.x - r.min.x),
+            (d.x, r.max.x - a.x),
+            (-d.y, a.y - r.min.y),
+            (d.y, r.max.y - a.y),
+        ] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    return false;
+                }
+            } else if p < 0.0 {
+                t0 = t0.max(q / p);
+            } else {
+                t1 = t1.min(q / p);
+            }
+        }
+        t0 <= t1
+    }
+
+    fn edges_hit(a: Point, b: Point, poly: &[Point]) -> bool {
+        let orient = |p: Point, q: Point, r: Point| q.sub(p).cross(r.sub(p));
+        let n = poly.len();
+        let sign = orient(poly[0], poly[1], poly[2]).signum();
+        let inside = |p: Point| (0..n).all(|k| orient(poly[k], poly[(k + 1) % n], p) * sign >= 0.0);
+        let crosses = |p: Point, q: Point| {
+            let (d1, d2) = (orient(a, b, p), orient(a, b, q));
+            let (d3, d4) = (orient(p, q, a), orient(p, q, b));
+            d1 * d2 <= 0.0 && d3 * d4 <= 0.0
+        };
+        inside(a) || inside(b) || (0..n).any(|k| crosses(poly[k], poly[(k + 1) % n]))
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn separating_axes_agree_with_clipping(
+            ax in -5.0..5.0f64, ay in -5.0..5.0f64, bx in -5.0..5.0f64, by in -5.0..5.0f64,
+            x0 in -4.0..4.0f64, w in 0.1..4.0f64, y0 in -4.0..4.0f64, h in 0.1..4.0f64,
+            cx in -3.0..3.0f64, cy in -3.0..3.0f64, rot in 0.0..6.3f64, k in 3usize..8,
+        ) {
+            let (a, b) = (Point { x: ax, y: ay }, Point { x: bx, y: by });
+            let r = Rect { min: Point { x: x0, y: y0 }, max: Point { x: x0 + w, y: y0 + h } };
+            proptest::prop_assert_eq!(Obstacle::Rectangle(r).hits_segment(a, b), clip_hits(a, b, &r));
+            // A regular k-gon of radius 2, turned by `rot`.
+            let poly: Vec<Point> = (0..k)
+                .map(|i| {
+                    let t = rot + TAU * i as f64 / k as f64;
+                    Point { x: cx + 2.0 * t.cos(), y: cy + 2.0 * t.sin() }
+                })
+                .collect();
+            proptest::prop_assert_eq!(Obstacle::Polygon(poly.clone()).hits_segment(a, b), edges_hit(a, b, &poly));
+        }
+    }
+
     #[test]
     fn segment_tests_count_touching() {
         let p = |x, y| Point { x, y };
