@@ -1,0 +1,412 @@
+//! Properties on small random graph worlds (1–8 states, 1–4 actions, random
+//! successors; unit, integer 1..5 and real costs), each world written as
+//! graph text and read back with `GraphWorld::parse`.
+//!
+//! - the baselines agree with each other and with a brute-force
+//!   bounded-length relaxation, and their best actions are optimal;
+//! - a learned table is never below the truth and has a best action for
+//!   every finite entry;
+//! - following a learned table's best actions is a Lyapunov descent that
+//!   reaches the goal within the learned time;
+//! - the Bellman rule is exact once the walk has covered every edge N times.
+
+use asad::baseline::{all_pairs_bfs, floyd_warshall};
+use asad::eval::{evaluate, same_distance};
+use asad::learn::{self, ExplorerKind, Learner, Rule};
+use asad::world::GraphWorld;
+use asad::{Distance, Model, SeededRng, Table, World, exploit};
+use proptest::prelude::*;
+use proptest::test_runner::TestCaseError;
+use rand::SeedableRng;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Costs {
+    Unit,
+    Integer,
+    Real,
+}
+
+/// A random world: `succ[s * a + act]` and `cost[s * a + act]` for the
+/// state written `s{s}`.
+#[derive(Clone, Debug)]
+struct Spec {
+    n: usize,
+    a: usize,
+    succ: Vec<usize>,
+    cost: Vec<f64>,
+}
+
+impl Spec {
+    fn text(&self) -> String {
+        let mut text = String::new();
+        for s in 0..self.n {
+            for act in 0..self.a {
+                let i = s * self.a + act;
+                // `{}` prints an f64 that parses back to the same value.
+                text.push_str(&format!("s{s} a{act} s{} {}\n", self.succ[i], self.cost[i]));
+            }
+        }
+        text
+    }
+
+    fn world(&self) -> GraphWorld {
+        GraphWorld::parse(&self.text(), "proptest").expect("generated worlds are well formed")
+    }
+}
+
+fn cost_strategy(costs: Costs) -> BoxedStrategy<f64> {
+    match costs {
+        Costs::Unit => Just(1.0).boxed(),
+        Costs::Integer => (1u32..=5).prop_map(f64::from).boxed(),
+        Costs::Real => (0.05f64..10.0).boxed(),
+    }
+}
+
+fn any_costs() -> impl Strategy<Value = Costs> {
+    prop_oneof![Just(Costs::Unit), Just(Costs::Integer), Just(Costs::Real)]
+}
+
+/// Any world of 1–8 states and 1–4 actions with the given costs.
+fn spec(costs: Costs) -> impl Strategy<Value = Spec> {
+    (1usize..=8, 1usize..=4).prop_flat_map(move |(n, a)| {
+        (
+            proptest::collection::vec(0..n, n * a),
+            proptest::collection::vec(cost_strategy(costs), n * a),
+        )
+            .prop_map(move |(succ, cost)| Spec { n, a, succ, cost })
+    })
+}
+
+/// A strongly connected world: a random Hamiltonian cycle, each of its edges
+/// on a random action, is written over random successors.
+fn strongly_connected_spec(costs: Costs) -> impl Strategy<Value = Spec> {
+    spec(costs).prop_flat_map(|s| {
+        let order = Just((0..s.n).collect::<Vec<usize>>()).prop_shuffle();
+        let on_action = proptest::collection::vec(0..s.a, s.n);
+        (Just(s), order, on_action).prop_map(|(mut s, order, on_action)| {
+            for i in 0..s.n {
+                s.succ[order[i] * s.a + on_action[i]] = order[(i + 1) % s.n];
+            }
+            s
+        })
+    })
+}
+
+fn rule() -> impl Strategy<Value = Rule> {
+    prop_oneof![Just(Rule::Paper), Just(Rule::Bellman)]
+}
+
+fn explorer() -> impl Strategy<Value = ExplorerKind> {
+    prop_oneof![Just(ExplorerKind::Different), Just(ExplorerKind::Random)]
+}
+
+/// `a <= b`, allowing for real costs summed in a different order.
+fn le(a: f64, b: f64) -> bool {
+    a <= b || same_distance(a, b)
+}
+
+/// `f[h][x][g]`: the cheapest walk of 1 to `h` transitions from `x` to `g`
+/// (`h = 0..=n`; `f[0]` is all infinite). Brute force, independent of the
+/// library. Positive costs make every optimal walk a simple path or simple
+/// cycle, so `f[n]` is the truth, diagonal included.
+fn bounded_walks(w: &GraphWorld) -> Vec<Vec<Vec<f64>>> {
+    let n = w.state_count();
+    let mut f = vec![vec![vec![f64::INFINITY; n]; n]];
+    for _ in 0..n {
+        let prev = f.last().unwrap();
+        let mut next = prev.clone();
+        for (x, row) in next.iter_mut().enumerate() {
+            for act in 0..w.action_count() {
+                let step = w.step(x as u32, act);
+                let y = step.to as usize;
+                row[y] = row[y].min(step.cost);
+                for g in 0..n {
+                    row[g] = row[g].min(step.cost + prev[y][g]);
+                }
+            }
+        }
+        f.push(next);
+    }
+    f
+}
+
+/// Checks that a baseline table (row `i` = state `i`) has the truth's
+/// distances and only optimal best actions:
+/// `cost(x, a) + d(next, g) == d(x, g)` with `d(g, g) = 0` in that formula.
+fn check_baseline<D: Distance>(
+    w: &GraphWorld,
+    t: &Table<D>,
+    truth: &[Vec<f64>],
+    what: &str,
+) -> Result<(), TestCaseError> {
+    let n = w.state_count();
+    for x in 0..n {
+        for g in 0..n {
+            let d = t.get(x, g).to_f64();
+            prop_assert!(
+                same_distance(d, truth[x][g]),
+                "{what} {}: d({x},{g}) = {d}, truth {}",
+                D::NAME,
+                truth[x][g]
+            );
+            match t.best(x, g) {
+                None => prop_assert!(!d.is_finite(), "{what}: no action for finite d({x},{g})"),
+                Some(a) => {
+                    prop_assert!(d.is_finite(), "{what}: action for infinite d({x},{g})");
+                    let step = w.step(x as u32, a);
+                    let rest = if step.to as usize == g {
+                        0.0
+                    } else {
+                        truth[step.to as usize][g]
+                    };
+                    prop_assert!(
+                        same_distance(step.cost + rest, truth[x][g]),
+                        "{what}: action {a} from {x} toward {g} costs {} + {rest}, optimum {}",
+                        step.cost,
+                        truth[x][g]
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn baselines_agree<D: Distance>(w: &GraphWorld, truth: &[Vec<f64>]) -> Result<(), TestCaseError> {
+    let bfs = all_pairs_bfs::<D, _>(w, u128::MAX).unwrap();
+    let fw = floyd_warshall::<D, _>(w, u128::MAX).unwrap();
+    check_baseline(w, &bfs, truth, "BFS/Dijkstra")?;
+    check_baseline(w, &fw, truth, "Floyd–Warshall")?;
+    Ok(())
+}
+
+/// Learns for `steps` steps from `seed`.
+fn learn<D: Distance>(w: &GraphWorld, rule: Rule, explorer: ExplorerKind, seed: u64, steps: u64) -> Table<D> {
+    let mut learner = Learner::<D>::new(rule, w.action_count());
+    let mut rng = SeededRng::seed_from_u64(seed);
+    learn::run(w, &mut learner, &mut *explorer.build(), &mut rng, steps, |_| {}).unwrap();
+    learner.into_table()
+}
+
+fn never_below_truth<D: Distance>(t: &Table<D>, truth: &[Vec<f64>]) -> Result<(), TestCaseError> {
+    let mut known = 0;
+    for (fr, gr, d, best) in t.known_pairs() {
+        let (x, g) = (t.state(fr) as usize, t.state(gr) as usize);
+        let d = d.to_f64();
+        prop_assert!(
+            le(truth[x][g], d),
+            "{}: learned d({x},{g}) = {d} below truth {}",
+            D::NAME,
+            truth[x][g]
+        );
+        prop_assert!(best.is_some(), "{}: d({x},{g}) = {d} but no best action", D::NAME);
+        known += 1;
+    }
+    // A walk of at least one step always teaches its first transition.
+    prop_assert!(known > 0 || t.len() <= 1);
+    Ok(())
+}
+
+/// For every learned pair: `exploit::walk`, and an independent step-by-step
+/// walk, reach the goal within the learned time, and the learned time to go
+/// strictly decreases at every step (by at least the step's cost).
+fn lyapunov<D: Distance>(w: &GraphWorld, t: &Table<D>) -> Result<(), TestCaseError> {
+    for (from_row, goal_row, d, _) in t.known_pairs() {
+        let (x, g) = (t.state(from_row), t.state(goal_row));
+        let path = exploit::walk(w, t, x, g);
+        prop_assert!(path.is_ok(), "walk {x}->{g}: {:?}", path.err());
+        let path = path.unwrap();
+        prop_assert!(
+            le(path.cost, d.to_f64()),
+            "walk {x}->{g} costs {} > learned {:?}",
+            path.cost,
+            d
+        );
+
+        let (mut state, mut row, mut remaining) = (x, from_row, d);
+        let mut states = vec![x];
+        let mut total = 0.0;
+        loop {
+            prop_assert!(states.len() <= t.len() + 1, "no arrival {x}->{g}: {states:?}");
+            let a = t.best(row, goal_row);
+            prop_assert!(a.is_some(), "no best action at {state} toward {g}");
+            let step = w.step(state, a.unwrap());
+            total += step.cost;
+            states.push(step.to);
+            if step.to == g {
+                prop_assert!(le(step.cost, remaining.to_f64()));
+                break;
+            }
+            let next = t.row_of(step.to);
+            prop_assert!(next.is_some(), "best action leads to unvisited {}", step.to);
+            let next = next.unwrap();
+            let to_go = t.get(next, goal_row);
+            prop_assert!(
+                to_go < remaining,
+                "{x}->{g}: at {} {:?} is not below {:?}",
+                step.to,
+                to_go,
+                remaining
+            );
+            prop_assert!(le(step.cost + to_go.to_f64(), remaining.to_f64()));
+            (state, row, remaining) = (step.to, next, to_go);
+        }
+        prop_assert_eq!(&states, &path.states);
+        prop_assert!(le(total, d.to_f64()));
+    }
+    Ok(())
+}
+
+/// Runs `check` with every distance type the costs fit.
+macro_rules! for_each_distance {
+    ($costs:expr, $d:ident => $body:block) => {{
+        {
+            type $d = f64;
+            $body
+        }
+        if $costs != Costs::Real {
+            {
+                type $d = u16;
+                $body
+            }
+            {
+                type $d = u32;
+                $body
+            }
+        }
+    }};
+}
+
+fn costs_and_spec() -> impl Strategy<Value = (Costs, Spec)> {
+    any_costs().prop_flat_map(|c| (Just(c), spec(c)))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    #[test]
+    fn floyd_warshall_equals_bfs_and_both_act_optimally((costs, s) in costs_and_spec()) {
+        let w = s.world();
+        let f = bounded_walks(&w);
+        let truth = &f[w.state_count()];
+        // An independent brute force agrees with BFS/Dijkstra; FW must too.
+        for_each_distance!(costs, D => { baselines_agree::<D>(&w, truth)?; });
+    }
+
+    #[test]
+    fn learned_distance_is_never_below_truth(
+        (costs, s) in costs_and_spec(), rule in rule(), explorer in explorer(),
+        seed in any::<u64>(), steps in 0u64..600,
+    ) {
+        let w = s.world();
+        let truth = bounded_walks(&w).pop().unwrap();
+        for_each_distance!(costs, D => {
+            never_below_truth(&learn::<D>(&w, rule, explorer, seed, steps), &truth)?;
+        });
+    }
+
+    #[test]
+    fn following_best_actions_is_a_lyapunov_descent(
+        (costs, s) in costs_and_spec(), rule in rule(), explorer in explorer(),
+        seed in any::<u64>(), steps in 0u64..600,
+    ) {
+        let w = s.world();
+        for_each_distance!(costs, D => { lyapunov(&w, &learn::<D>(&w, rule, explorer, seed, steps))?; });
+    }
+}
+
+/// Steps allowed for a walk to cover every edge of a world N times. The
+/// property does not depend on it: exactness is asserted at the step where
+/// the N-th cover completes, whenever that is. It only bounds the running
+/// time, and no fixed cap can be a theorem (a "combination lock" world needs
+/// about A^N steps per cover). Measured: over 20,000 cases of this test
+/// (strongly connected, N <= 8, A <= 4, uniform explorer) the N-th cover
+/// completed by step 18,607 at the latest, so the cap leaves a margin of 10.
+const COVER_CAP: u64 = 200_000;
+
+/// Why N edge covers suffice for `Rule::Bellman`: split the walk into
+/// consecutive segments that each traverse every edge at least once. Claim:
+/// after `h` complete segments, `learned(x, g) <= f_h(x, g)`, the cheapest walk
+/// of at most `h` transitions. `h = 1`: traversing `x -a-> y` makes the paper
+/// rule record `d(x, y) <= cost(x, a)`. `h -> h+1`: the cheapest walk of at
+/// most `h+1` transitions is either one of at most `h` (already bounded), or
+/// `x -a-> y` followed by one of at most `h` from `y`; segment `h+1`
+/// traverses `x -a-> y` after `d(y, ·) <= f_h(y, ·)` holds, and the backup
+/// gives `d(x, g) <= cost + d(y, g)`. Entries never increase. With positive
+/// costs `f_N` is the truth, and learned is never below it, so after N
+/// covers the table is exact.
+fn bellman_exact_after_n_covers<D: Distance>(
+    w: &GraphWorld,
+    explorer: ExplorerKind,
+    seed: u64,
+    must_finish: bool,
+) -> Result<u64, TestCaseError> {
+    let n = w.state_count();
+    let a_count = w.action_count();
+    let f = bounded_walks(w);
+    let truth_table = all_pairs_bfs::<D, _>(w, u128::MAX).unwrap();
+    let mut learner = Learner::<D>::new(Rule::Bellman, a_count);
+    let mut ex = explorer.build::<D>();
+    let mut rng = SeededRng::seed_from_u64(seed);
+    learn::run(w, &mut learner, &mut *ex, &mut rng, 0, |_| {}).unwrap();
+    let mut covered = vec![false; n * a_count];
+    let mut left = n * a_count;
+    let mut covers = 0;
+    for step in 1..=COVER_CAP {
+        let state = learner.current_state().unwrap();
+        let action = ex.choose(&learner, &mut rng);
+        learner.observe(action, w.step(state, action)).unwrap();
+        let edge = state as usize * a_count + action;
+        if !covered[edge] {
+            covered[edge] = true;
+            left -= 1;
+        }
+        if left > 0 {
+            continue;
+        }
+        covers += 1;
+        covered.fill(false);
+        left = n * a_count;
+        let t = learner.table();
+        prop_assert_eq!(t.len(), n);
+        for x in 0..n {
+            for g in 0..n {
+                let d = t.distance(x as u32, g as u32).unwrap().to_f64();
+                prop_assert!(
+                    le(d, f[covers][x][g]),
+                    "after {} covers (step {}): d({},{}) = {} > {}",
+                    covers,
+                    step,
+                    x,
+                    g,
+                    d,
+                    f[covers][x][g]
+                );
+            }
+        }
+        if covers == n {
+            let ev = evaluate(w, t, &truth_table, false);
+            prop_assert!(ev.is_exact(), "not exact after {n} covers (step {step}): {ev:?}");
+            return Ok(step);
+        }
+    }
+    prop_assert!(!must_finish, "{n} edge covers not completed in {COVER_CAP} steps");
+    Ok(COVER_CAP)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(150))]
+
+    #[test]
+    fn bellman_is_exact_after_n_edge_covers(
+        costs in any_costs().prop_flat_map(|c| (Just(c), strongly_connected_spec(c))),
+        explorer in explorer(), seed in any::<u64>(),
+    ) {
+        let (costs, s) = costs;
+        let w = s.world();
+        // The paper's explorer may lock into a cycle that never covers every
+        // edge; the bound must still hold at every cover it completes.
+        let must_finish = explorer == ExplorerKind::Random;
+        for_each_distance!(costs, D => { bellman_exact_after_n_covers::<D>(&w, explorer, seed, must_finish)?; });
+    }
+}
