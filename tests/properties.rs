@@ -282,7 +282,7 @@ fn costs_and_spec() -> impl Strategy<Value = (Costs, Spec)> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(ProptestConfig::with_cases(500))]
 
     #[test]
     fn floyd_warshall_equals_bfs_and_both_act_optimally((costs, s) in costs_and_spec()) {
@@ -395,7 +395,7 @@ fn bellman_exact_after_n_covers<D: Distance>(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(150))]
+    #![proptest_config(ProptestConfig::with_cases(300))]
 
     #[test]
     fn bellman_is_exact_after_n_edge_covers(
