@@ -1,0 +1,183 @@
+//! Steps until the learned table is exact on the paper's graph world, over
+//! many seeds, with the uniform random explorer: the paper's rule, the
+//! Bellman rule, and a model-based oracle that stores every transition the
+//! same walk has observed and is exact as soon as those transitions contain
+//! every shortest path (the best any learner can do from that walk).
+//!
+//! "Exact" means all 25 (source, goal) distances equal the BFS truth,
+//! diagonal (shortest cycle) included, checked after every step.
+//!
+//! ```text
+//! cargo run --release --example steps_to_exact -- [SEEDS] [MAX_STEPS]
+//! ```
+//! Seeds are `0..SEEDS` (default 1000); a seed not exact within `MAX_STEPS`
+//! (default 1,000,000) is reported separately.
+
+use asad::baseline::all_pairs_bfs;
+use asad::eval::evaluate;
+use asad::learn::{self, ExplorerKind, Learner, Rule};
+use asad::{Model, SeededRng, Table, world};
+use rand::SeedableRng;
+
+/// The model-based oracle: the transitions seen so far, and all-pairs
+/// shortest times over them (diagonal = shortest cycle, as in the table).
+struct Oracle {
+    n: usize,
+    /// `known[s][a]`: where action `a` led from `s`, once observed.
+    known: Vec<Vec<Option<usize>>>,
+}
+
+impl Oracle {
+    fn new(n: usize, actions: usize) -> Self {
+        Oracle {
+            n,
+            known: vec![vec![None; actions]; n],
+        }
+    }
+
+    /// Records a transition; returns whether it was new.
+    fn observe(&mut self, from: usize, action: usize, to: usize) -> bool {
+        let new = self.known[from][action].is_none();
+        self.known[from][action] = Some(to);
+        new
+    }
+
+    /// Whether the known transitions give every true distance.
+    fn is_exact(&self, truth: &Table<u16>) -> bool {
+        let n = self.n;
+        for goal in 0..n {
+            // Backward BFS from `goal` over the known transitions (unit costs).
+            let mut to_goal = vec![u16::MAX; n];
+            to_goal[goal] = 0;
+            let mut frontier = vec![goal];
+            while !frontier.is_empty() {
+                let mut next = Vec::new();
+                for s in 0..n {
+                    if to_goal[s] != u16::MAX {
+                        continue;
+                    }
+                    if let Some(t) = self.known[s].iter().flatten().find(|&&t| frontier.contains(&t)) {
+                        to_goal[s] = to_goal[*t] + 1;
+                        next.push(s);
+                    }
+                }
+                frontier = next;
+            }
+            for s in 0..n {
+                let d = self.known[s]
+                    .iter()
+                    .flatten()
+                    .map(|&t| to_goal[t].saturating_add(1))
+                    .min()
+                    .unwrap_or(u16::MAX);
+                if d != truth.get(s, goal) {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+}
+
+/// Steps until exact for one seed: (paper rule, Bellman rule, oracle).
+fn one_seed(w: &dyn Model, truth: &Table<u16>, seed: u64, max: u64) -> [Option<u64>; 3] {
+    let mut paper = Learner::<u16>::new(Rule::Paper, w.action_count());
+    let mut bellman = Learner::<u16>::new(Rule::Bellman, w.action_count());
+    // Same seed, same explorer: the two learners walk the same walk (the
+    // uniform explorer does not look at the table).
+    let mut rng_p = SeededRng::seed_from_u64(seed);
+    let mut rng_b = SeededRng::seed_from_u64(seed);
+    let mut ex_p = ExplorerKind::Random.build::<u16>();
+    let mut ex_b = ExplorerKind::Random.build::<u16>();
+    learn::run(w, &mut paper, &mut *ex_p, &mut rng_p, 0, |_| {}).unwrap();
+    learn::run(w, &mut bellman, &mut *ex_b, &mut rng_b, 0, |_| {}).unwrap();
+    let mut oracle = Oracle::new(w.state_count(), w.action_count());
+    let mut done = [None; 3];
+    for step in 1..=max {
+        let from = paper.current_state().unwrap();
+        learn::run(w, &mut paper, &mut *ex_p, &mut rng_p, 1, |_| {}).unwrap();
+        learn::run(w, &mut bellman, &mut *ex_b, &mut rng_b, 1, |_| {}).unwrap();
+        let to = paper.current_state().unwrap();
+        assert_eq!(bellman.current_state(), Some(to), "the walks differ");
+        let action = paper.last_action(paper.table().row_of(from).unwrap()).unwrap();
+        let new_edge = oracle.observe(from as usize, action, to as usize);
+        if done[0].is_none() && evaluate(w, paper.table(), truth, false).is_exact() {
+            done[0] = Some(step);
+        }
+        if done[1].is_none() && evaluate(w, bellman.table(), truth, false).is_exact() {
+            done[1] = Some(step);
+        }
+        if done[2].is_none() && new_edge && oracle.is_exact(truth) {
+            done[2] = Some(step);
+        }
+        if done.iter().all(Option::is_some) {
+            break;
+        }
+    }
+    done
+}
+
+/// Nearest-rank quantile of sorted data: the smallest value with at least
+/// `q` of the data at or below it.
+fn quantile(sorted: &[u64], q: f64) -> u64 {
+    let rank = ((q * sorted.len() as f64).ceil() as usize).max(1);
+    sorted[rank - 1]
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let seeds: u64 = args
+        .next()
+        .map_or(1000, |a| a.parse().expect("SEEDS is a number"));
+    let max: u64 = args
+        .next()
+        .map_or(1_000_000, |a| a.parse().expect("MAX_STEPS is a number"));
+    let w = world::load("paper-graph").unwrap().world;
+    let truth = all_pairs_bfs::<u16, _>(&*w, u128::MAX).unwrap();
+    let mut results: [Vec<u64>; 3] = Default::default();
+    let mut missed = [0u64; 3];
+    for seed in 0..seeds {
+        let r = one_seed(&*w, &truth, seed, max);
+        // A model-free table only holds times of walked transitions, so it
+        // cannot be exact before the oracle that knows every one of them.
+        if let Some(oracle) = r[2] {
+            assert!(
+                r[..2].iter().all(|l| l.is_none_or(|l| l >= oracle)),
+                "seed {seed}: {r:?}"
+            );
+        }
+        for (i, r) in r.into_iter().enumerate() {
+            match r {
+                Some(s) => results[i].push(s),
+                None => missed[i] += 1,
+            }
+        }
+    }
+    println!(
+        "paper-graph, uniform random explorer, seeds 0..{seeds}, steps until exact (checked after every step)"
+    );
+    println!(
+        "{:<22} {:>8} {:>8} {:>8} {:>8} {:>8} {:>10}",
+        "learner", "min", "q1", "median", "q3", "max", "not exact"
+    );
+    for (i, name) in ["paper rule", "bellman rule", "model-based oracle"]
+        .iter()
+        .enumerate()
+    {
+        let v = &mut results[i];
+        v.sort_unstable();
+        if v.is_empty() {
+            println!("{name:<22} never exact within {max} steps");
+            continue;
+        }
+        println!(
+            "{name:<22} {:>8} {:>8} {:>8} {:>8} {:>8} {:>10}",
+            v[0],
+            quantile(v, 0.25),
+            quantile(v, 0.5),
+            quantile(v, 0.75),
+            v[v.len() - 1],
+            missed[i]
+        );
+    }
+}
