@@ -1,8 +1,10 @@
 //! Steps until the learned table is exact on the paper's graph world, over
 //! many seeds, with the uniform random explorer: the paper's rule, the
-//! Bellman rule, and a model-based oracle that stores every transition the
-//! same walk has observed and is exact as soon as those transitions contain
-//! every shortest path (the best any learner can do from that walk).
+//! Bellman rule, and the model-based oracle (`Rule::Model`), which stores
+//! every transition the same walk has observed and is exact as soon as those
+//! transitions contain every shortest path (the best any learner can do from
+//! that walk). The oracle's figure is also computed here independently of
+//! the library, and the two must agree for every seed.
 //!
 //! "Exact" means all 25 (source, goal) distances equal the BFS truth,
 //! diagonal (shortest cycle) included, checked after every step.
@@ -19,7 +21,7 @@ use asad::learn::{self, ExplorerKind, Learner, Rule};
 use asad::{Model, SeededRng, Table, world};
 use rand::SeedableRng;
 
-/// The model-based oracle: the transitions seen so far, and all-pairs
+/// An independent model-based oracle: the transitions seen so far, and all-pairs
 /// shortest times over them (diagonal = shortest cycle, as in the table).
 struct Oracle {
     n: usize,
@@ -81,39 +83,48 @@ impl Oracle {
 
 /// Steps until exact for one seed: (paper rule, Bellman rule, oracle).
 fn one_seed(w: &dyn Model, truth: &Table<u16>, seed: u64, max: u64) -> [Option<u64>; 3] {
-    let mut paper = Learner::<u16>::new(Rule::Paper, w.action_count());
-    let mut bellman = Learner::<u16>::new(Rule::Bellman, w.action_count());
-    // Same seed, same explorer: the two learners walk the same walk (the
-    // uniform explorer does not look at the table).
-    let mut rng_p = SeededRng::seed_from_u64(seed);
-    let mut rng_b = SeededRng::seed_from_u64(seed);
-    let mut ex_p = ExplorerKind::Random.build::<u16>();
-    let mut ex_b = ExplorerKind::Random.build::<u16>();
-    learn::run(w, &mut paper, &mut *ex_p, &mut rng_p, 0, |_| {}).unwrap();
-    learn::run(w, &mut bellman, &mut *ex_b, &mut rng_b, 0, |_| {}).unwrap();
+    // Same seed, same explorer: the learners walk the same walk (the uniform
+    // explorer does not look at the table).
+    let mut learners = [Rule::Paper, Rule::Bellman, Rule::Model].map(|rule| {
+        let mut learner = Learner::<u16>::new(rule, w.action_count());
+        let mut rng = SeededRng::seed_from_u64(seed);
+        let mut explorer = ExplorerKind::Random.build::<u16>();
+        learn::run(w, &mut learner, &mut *explorer, &mut rng, 0, |_| {}).unwrap();
+        (learner, rng, explorer)
+    });
     let mut oracle = Oracle::new(w.state_count(), w.action_count());
     let mut done = [None; 3];
+    let mut independent = None;
     for step in 1..=max {
-        let from = paper.current_state().unwrap();
-        learn::run(w, &mut paper, &mut *ex_p, &mut rng_p, 1, |_| {}).unwrap();
-        learn::run(w, &mut bellman, &mut *ex_b, &mut rng_b, 1, |_| {}).unwrap();
+        let from = learners[0].0.current_state().unwrap();
+        for (i, (learner, rng, explorer)) in learners.iter_mut().enumerate() {
+            // `run` refreshes the model rule's table at its end.
+            learn::run(w, learner, &mut **explorer, rng, 1, |_| {}).unwrap();
+            if done[i].is_none() && evaluate(w, learner.table(), truth, false).is_exact() {
+                done[i] = Some(step);
+            }
+        }
+        let paper = &learners[0].0;
         let to = paper.current_state().unwrap();
-        assert_eq!(bellman.current_state(), Some(to), "the walks differ");
+        assert!(
+            learners.iter().all(|l| l.0.current_state() == Some(to)),
+            "the walks differ"
+        );
         let action = paper.last_action(paper.table().row_of(from).unwrap()).unwrap();
-        let new_edge = oracle.observe(from as usize, action, to as usize);
-        if done[0].is_none() && evaluate(w, paper.table(), truth, false).is_exact() {
-            done[0] = Some(step);
-        }
-        if done[1].is_none() && evaluate(w, bellman.table(), truth, false).is_exact() {
-            done[1] = Some(step);
-        }
-        if done[2].is_none() && new_edge && oracle.is_exact(truth) {
-            done[2] = Some(step);
+        if oracle.observe(from as usize, action, to as usize)
+            && independent.is_none()
+            && oracle.is_exact(truth)
+        {
+            independent = Some(step);
         }
         if done.iter().all(Option::is_some) {
             break;
         }
     }
+    assert_eq!(
+        done[2], independent,
+        "seed {seed}: Rule::Model and the independent oracle disagree"
+    );
     done
 }
 

@@ -8,7 +8,7 @@
 
 use asad::learn::{self, ExplorerKind, Learner, Rule, explore::different_from};
 use asad::world::GraphWorld;
-use asad::{Distance, Model, SeededRng, World, world};
+use asad::{Distance, Model, SeededRng, world};
 use rand::{RngExt, SeedableRng};
 
 /// `action(last_action)` of the listing: which explorer picks the next action.

@@ -88,8 +88,8 @@ fn steps_to_exact(rule: Rule, explorer: ExplorerKind, seed: u64, max: u64) -> Op
 }
 
 #[test]
-fn both_rules_learn_tables_3_and_4_with_random_exploration() {
-    for rule in [Rule::Paper, Rule::Bellman] {
+fn every_rule_learns_tables_3_and_4_with_random_exploration() {
+    for rule in [Rule::Paper, Rule::Bellman, Rule::Model] {
         let w = paper_graph();
         let mut learner = Learner::<u16>::new(rule, w.action_count());
         let mut rng = SeededRng::seed_from_u64(42);

@@ -8,7 +8,16 @@
 //!   every finite entry;
 //! - following a learned table's best actions is a Lyapunov descent that
 //!   reaches the goal within the learned time;
-//! - the Bellman rule is exact once the walk has covered every edge N times.
+//! - once the walk has taken every edge N times the Bellman rule is exact,
+//!   and once it has taken every edge once the model rule and consolidation
+//!   are; at every such cover each entry is bounded by the cheapest walk of
+//!   that many transitions.
+//!
+//! Every rule, every explorer, with and without consolidation, and every
+//! distance type the costs fit (u16, u32, f64) are drawn.
+
+// Distances are indexed by (source, goal) state pairs throughout.
+#![allow(clippy::needless_range_loop)]
 
 use asad::baseline::{all_pairs_bfs, floyd_warshall};
 use asad::eval::{evaluate, same_distance};
@@ -92,12 +101,15 @@ fn strongly_connected_spec(costs: Costs) -> impl Strategy<Value = Spec> {
     })
 }
 
+/// Every rule: the paper's and Bellman (model-free) and the model-based one.
 fn rule() -> impl Strategy<Value = Rule> {
-    prop_oneof![Just(Rule::Paper), Just(Rule::Bellman)]
+    prop_oneof![Just(Rule::Paper), Just(Rule::Bellman), Just(Rule::Model)]
 }
 
+/// Every built-in explorer: the paper's `Different`, uniform `Random`, and
+/// the others, which read the table and so also test it under use.
 fn explorer() -> impl Strategy<Value = ExplorerKind> {
-    prop_oneof![Just(ExplorerKind::Different), Just(ExplorerKind::Random)]
+    proptest::sample::select(ExplorerKind::ALL.to_vec())
 }
 
 /// `a <= b`, allowing for real costs summed in a different order.
@@ -180,9 +192,16 @@ fn baselines_agree<D: Distance>(w: &GraphWorld, truth: &[Vec<f64>]) -> Result<()
     Ok(())
 }
 
-/// Learns for `steps` steps from `seed`.
-fn learn<D: Distance>(w: &GraphWorld, rule: Rule, explorer: ExplorerKind, seed: u64, steps: u64) -> Table<D> {
-    let mut learner = Learner::<D>::new(rule, w.action_count());
+/// Learns for `steps` steps from `seed`, consolidating once every known
+/// action has been tried if `consolidate`.
+fn learn<D: Distance>(
+    w: &GraphWorld,
+    (rule, consolidate): (Rule, bool),
+    explorer: ExplorerKind,
+    seed: u64,
+    steps: u64,
+) -> Table<D> {
+    let mut learner = Learner::<D>::new(rule, w.action_count()).with_consolidation(consolidate);
     let mut rng = SeededRng::seed_from_u64(seed);
     learn::run(w, &mut learner, &mut *explorer.build(), &mut rng, steps, |_| {}).unwrap();
     learner.into_table()
@@ -295,7 +314,7 @@ proptest! {
 
     #[test]
     fn learned_distance_is_never_below_truth(
-        (costs, s) in costs_and_spec(), rule in rule(), explorer in explorer(),
+        (costs, s) in costs_and_spec(), rule in (rule(), any::<bool>()), explorer in explorer(),
         seed in any::<u64>(), steps in 0u64..600,
     ) {
         let w = s.world();
@@ -307,7 +326,7 @@ proptest! {
 
     #[test]
     fn following_best_actions_is_a_lyapunov_descent(
-        (costs, s) in costs_and_spec(), rule in rule(), explorer in explorer(),
+        (costs, s) in costs_and_spec(), rule in (rule(), any::<bool>()), explorer in explorer(),
         seed in any::<u64>(), steps in 0u64..600,
     ) {
         let w = s.world();
@@ -317,35 +336,54 @@ proptest! {
 
 /// Steps allowed for a walk to cover every edge of a world N times. The
 /// property does not depend on it: exactness is asserted at the step where
-/// the N-th cover completes, whenever that is. It only bounds the running
+/// the deciding cover completes, whenever that is. It only bounds the running
 /// time, and no fixed cap can be a theorem (a "combination lock" world needs
-/// about A^N steps per cover). Measured: over 20,000 cases of this test
-/// (strongly connected, N <= 8, A <= 4, uniform explorer) the N-th cover
-/// completed by step 18,607 at the latest, so the cap leaves a margin of 10.
-const COVER_CAP: u64 = 200_000;
+/// about A^N steps per cover under a uniform explorer). Measured by running
+/// this test with 20,000 cases and printing the steps each case used: the
+/// latest that any case which must finish completed was step 14,443 (uniform
+/// explorer; 18,607 in an earlier 20,000-case run of the Bellman rule alone),
+/// so the cap leaves a margin of more than 15.
+const COVER_CAP: u64 = 300_000;
 
-/// Why N edge covers suffice for `Rule::Bellman`: split the walk into
-/// consecutive segments that each traverse every edge at least once. Claim:
-/// after `h` complete segments, `learned(x, g) <= f_h(x, g)`, the cheapest walk
-/// of at most `h` transitions. `h = 1`: traversing `x -a-> y` makes the paper
-/// rule record `d(x, y) <= cost(x, a)`. `h -> h+1`: the cheapest walk of at
-/// most `h+1` transitions is either one of at most `h` (already bounded), or
-/// `x -a-> y` followed by one of at most `h` from `y`; segment `h+1`
-/// traverses `x -a-> y` after `d(y, ·) <= f_h(y, ·)` holds, and the backup
-/// gives `d(x, g) <= cost + d(y, g)`. Entries never increase. With positive
-/// costs `f_N` is the truth, and learned is never below it, so after N
-/// covers the table is exact.
-fn bellman_exact_after_n_covers<D: Distance>(
+/// Which learners become exact after how many complete edge covers of a
+/// strongly connected world (the walk split into consecutive segments that
+/// each take every (state, action) edge at least once):
+///
+/// - `Rule::Bellman` after N covers. Claim: after `h` covers every entry is
+///   at most `f_h`, the cheapest walk of at most `h` transitions. `h = 1`:
+///   taking `x -a-> y` makes the paper rule record `d(x, y) <= cost(x, a)`.
+///   `h -> h+1`: the cheapest walk of at most `h+1` transitions is one of at
+///   most `h` (already bounded), or `x -a-> y` then one of at most `h` from
+///   `y`; cover `h+1` takes `x -a-> y` after `d(y, ·) <= f_h(y, ·)` holds and
+///   the backup gives `d(x, g) <= cost + d(y, g)`. Entries never increase.
+///   With positive costs `f_N` is the truth, and learned is never below it.
+/// - `Rule::Model` after 1 cover, once refreshed: it has then seen every edge.
+/// - any rule with consolidation after 1 cover: the cover's last new edge
+///   is the moment every known action has been tried, the table holds every
+///   edge as a one-step bound, and its closure is the truth.
+///
+/// `Rule::Paper` alone has no such bound: it records only walked segments.
+fn covers_needed(rule: Rule, consolidate: bool, n: usize) -> Option<usize> {
+    match (rule, consolidate) {
+        (_, true) | (Rule::Model, false) => Some(1),
+        (Rule::Bellman, false) => Some(n),
+        _ => None,
+    }
+}
+
+fn exact_after_covers<D: Distance>(
     w: &GraphWorld,
+    (rule, consolidate): (Rule, bool),
     explorer: ExplorerKind,
     seed: u64,
     must_finish: bool,
 ) -> Result<u64, TestCaseError> {
     let n = w.state_count();
     let a_count = w.action_count();
+    let needed = covers_needed(rule, consolidate, n).expect("a rule with a bound");
     let f = bounded_walks(w);
     let truth_table = all_pairs_bfs::<D, _>(w, u128::MAX).unwrap();
-    let mut learner = Learner::<D>::new(Rule::Bellman, a_count);
+    let mut learner = Learner::<D>::new(rule, a_count).with_consolidation(consolidate);
     let mut ex = explorer.build::<D>();
     let mut rng = SeededRng::seed_from_u64(seed);
     learn::run(w, &mut learner, &mut *ex, &mut rng, 0, |_| {}).unwrap();
@@ -367,46 +405,64 @@ fn bellman_exact_after_n_covers<D: Distance>(
         covers += 1;
         covered.fill(false);
         left = n * a_count;
+        learner.refresh();
         let t = learner.table();
         prop_assert_eq!(t.len(), n);
         for x in 0..n {
             for g in 0..n {
                 let d = t.distance(x as u32, g as u32).unwrap().to_f64();
+                let bound = f[covers.min(n)][x][g];
                 prop_assert!(
-                    le(d, f[covers][x][g]),
-                    "after {} covers (step {}): d({},{}) = {} > {}",
-                    covers,
-                    step,
-                    x,
-                    g,
-                    d,
-                    f[covers][x][g]
+                    le(d, bound),
+                    "after {covers} covers (step {step}): d({x},{g}) = {d} > {bound}"
                 );
             }
         }
-        if covers == n {
+        if covers >= needed {
+            // Exact from here on: entries never increase, nor fall below the truth.
             let ev = evaluate(w, t, &truth_table, false);
-            prop_assert!(ev.is_exact(), "not exact after {n} covers (step {step}): {ev:?}");
+            prop_assert!(
+                ev.is_exact(),
+                "not exact after {covers} covers (step {step}): {ev:?}"
+            );
+        }
+        if covers == needed.max(2) {
             return Ok(step);
         }
     }
-    prop_assert!(!must_finish, "{n} edge covers not completed in {COVER_CAP} steps");
+    prop_assert!(
+        !must_finish,
+        "{needed} edge covers not completed in {COVER_CAP} steps"
+    );
     Ok(COVER_CAP)
+}
+
+fn rule_with_a_cover_bound() -> impl Strategy<Value = (Rule, bool)> {
+    prop_oneof![
+        Just((Rule::Bellman, false)),
+        Just((Rule::Model, false)),
+        Just((Rule::Bellman, true)),
+        Just((Rule::Model, true)),
+        Just((Rule::Paper, true)),
+    ]
 }
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
     #[test]
-    fn bellman_is_exact_after_n_edge_covers(
+    fn exact_after_enough_edge_covers(
         costs in any_costs().prop_flat_map(|c| (Just(c), strongly_connected_spec(c))),
-        explorer in explorer(), seed in any::<u64>(),
+        rule in rule_with_a_cover_bound(), explorer in explorer(), seed in any::<u64>(),
     ) {
         let (costs, s) = costs;
         let w = s.world();
-        // The paper's explorer may lock into a cycle that never covers every
-        // edge; the bound must still hold at every cover it completes.
-        let must_finish = explorer == ExplorerKind::Random;
-        for_each_distance!(costs, D => { bellman_exact_after_n_covers::<D>(&w, explorer, seed, must_finish)?; });
+        // With two actions the paper's explorer strictly alternates and may
+        // lock into a cycle that misses a state, so its covers may never
+        // complete; the bounds must still hold at every cover it completes.
+        // Every other explorer takes every edge of a strongly connected world
+        // again and again.
+        let must_finish = !(explorer == ExplorerKind::Different && s.a == 2);
+        for_each_distance!(costs, D => { exact_after_covers::<D>(&w, rule, explorer, seed, must_finish)?; });
     }
 }
