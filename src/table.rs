@@ -18,7 +18,7 @@ pub type Row = usize;
 ///
 /// The diagonal `distance(s, s)` is the shortest *cycle* through `s`, as in
 /// the paper's Table 3, not zero.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Table<D> {
     action_count: usize,
     /// World state of each row.
@@ -34,6 +34,18 @@ pub struct Table<D> {
 }
 
 const UNKNOWN_ROW: u32 = u32::MAX;
+
+/// Equal when both hold the same states in the same row order with the same
+/// entries. Spare capacity is not compared: it depends only on how the table
+/// grew (a learner that reserved room vs one that did not, a table read
+/// from a file).
+impl<D: Distance> PartialEq for Table<D> {
+    fn eq(&self, other: &Self) -> bool {
+        self.action_count == other.action_count
+            && self.keys == other.keys
+            && (0..self.len()).all(|g| self.goal_row(g) == other.goal_row(g))
+    }
+}
 
 impl<D: Distance> Table<D> {
     /// An empty table for a world with `action_count` actions.
