@@ -1,9 +1,9 @@
 //! Steps until the learned table is exact on the paper's graph world, over
 //! many seeds, with the uniform random explorer: the paper's rule, the
-//! Bellman rule, and the model-based oracle (`Rule::Model`), which stores
-//! every transition the same walk has observed and is exact as soon as those
-//! transitions contain every shortest path (the best any learner can do from
-//! that walk). The oracle's figure is also computed here independently of
+//! Bellman, forward and both rules, and the model-based oracle
+//! (`Rule::Model`), which stores every transition the same walk has observed
+//! and is exact as soon as those transitions contain every shortest path (the
+//! best any learner can do from that walk). The oracle's figure is also computed here independently of
 //! the library, and the two must agree for every seed.
 //!
 //! "Exact" means all 25 (source, goal) distances equal the BFS truth,
@@ -81,11 +81,21 @@ impl Oracle {
     }
 }
 
-/// Steps until exact for one seed: (paper rule, Bellman rule, oracle).
-fn one_seed(w: &dyn Model, truth: &Table<u16>, seed: u64, max: u64) -> [Option<u64>; 3] {
+/// The learners compared; the model-based oracle comes last.
+const RULES: [(Rule, &str); 5] = [
+    (Rule::Paper, "paper rule"),
+    (Rule::Bellman, "bellman rule"),
+    (Rule::Forward, "forward rule"),
+    (Rule::Both, "both rule"),
+    (Rule::Model, "model-based oracle"),
+];
+const ORACLE: usize = RULES.len() - 1;
+
+/// Steps until exact for one seed, per entry of [`RULES`].
+fn one_seed(w: &dyn Model, truth: &Table<u16>, seed: u64, max: u64) -> [Option<u64>; RULES.len()] {
     // Same seed, same explorer: the learners walk the same walk (the uniform
     // explorer does not look at the table).
-    let mut learners = [Rule::Paper, Rule::Bellman, Rule::Model].map(|rule| {
+    let mut learners = RULES.map(|(rule, _)| {
         let mut learner = Learner::<u16>::new(rule, w.action_count());
         let mut rng = SeededRng::seed_from_u64(seed);
         let mut explorer = ExplorerKind::Random.build::<u16>();
@@ -93,7 +103,7 @@ fn one_seed(w: &dyn Model, truth: &Table<u16>, seed: u64, max: u64) -> [Option<u
         (learner, rng, explorer)
     });
     let mut oracle = Oracle::new(w.state_count(), w.action_count());
-    let mut done = [None; 3];
+    let mut done = [None; RULES.len()];
     let mut independent = None;
     for step in 1..=max {
         let from = learners[0].0.current_state().unwrap();
@@ -122,7 +132,7 @@ fn one_seed(w: &dyn Model, truth: &Table<u16>, seed: u64, max: u64) -> [Option<u
         }
     }
     assert_eq!(
-        done[2], independent,
+        done[ORACLE], independent,
         "seed {seed}: Rule::Model and the independent oracle disagree"
     );
     done
@@ -145,17 +155,14 @@ fn main() {
         .map_or(1_000_000, |a| a.parse().expect("MAX_STEPS is a number"));
     let w = world::load("paper-graph").unwrap().world;
     let truth = all_pairs_bfs::<u16, _>(&*w, u128::MAX).unwrap();
-    let mut results: [Vec<u64>; 3] = Default::default();
-    let mut missed = [0u64; 3];
+    let mut results: [Vec<u64>; RULES.len()] = Default::default();
+    let mut missed = [0u64; RULES.len()];
     for seed in 0..seeds {
         let r = one_seed(&*w, &truth, seed, max);
         // A model-free table only holds times of walked transitions, so it
         // cannot be exact before the oracle that knows every one of them.
-        if let Some(oracle) = r[2] {
-            assert!(
-                r[..2].iter().all(|l| l.is_none_or(|l| l >= oracle)),
-                "seed {seed}: {r:?}"
-            );
+        for learned in r[..ORACLE].iter().flatten() {
+            assert!(r[ORACLE].is_some_and(|o| o <= *learned), "seed {seed}: {r:?}");
         }
         for (i, r) in r.into_iter().enumerate() {
             match r {
@@ -171,24 +178,19 @@ fn main() {
         "{:<22} {:>8} {:>8} {:>8} {:>8} {:>8} {:>10}",
         "learner", "min", "q1", "median", "q3", "max", "not exact"
     );
-    for (i, name) in ["paper rule", "bellman rule", "model-based oracle"]
-        .iter()
-        .enumerate()
-    {
-        let v = &mut results[i];
+    for (v, ((_, name), missed)) in results.iter_mut().zip(RULES.iter().zip(missed)) {
         v.sort_unstable();
         if v.is_empty() {
             println!("{name:<22} never exact within {max} steps");
             continue;
         }
         println!(
-            "{name:<22} {:>8} {:>8} {:>8} {:>8} {:>8} {:>10}",
+            "{name:<22} {:>8} {:>8} {:>8} {:>8} {:>8} {missed:>10}",
             v[0],
             quantile(v, 0.25),
             quantile(v, 0.5),
             quantile(v, 0.75),
             v[v.len() - 1],
-            missed[i]
         );
     }
 }

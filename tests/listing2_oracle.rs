@@ -233,6 +233,29 @@ fn library_equals_listing2_on_random_unit_worlds() {
         let w = random_unit_world(n, a, 1000 + i as u64);
         all_cases(&w, 0..3, 2_000, &format!("random {n} states {a} actions"));
     }
+    // Rows longer than one SIMD register of every distance type, with a
+    // ragged tail, so the vectorised update's main loop and tail both run.
+    for (i, &(n, a, steps)) in [(37, 3, 2_000), (70, 2, 1_200)].iter().enumerate() {
+        let w = random_unit_world(n, a, 2000 + i as u64);
+        let mut learner = Learner::<u16>::new(Rule::Paper, a);
+        let mut rng = SeededRng::seed_from_u64(0);
+        learn::run(
+            &w,
+            &mut learner,
+            &mut *ExplorerKind::Random.build(),
+            &mut rng,
+            steps as u64,
+            |_| {},
+        )
+        .unwrap();
+        // 256-bit registers hold 16 u16 distances: the rows must be longer.
+        assert!(
+            learner.table().len() > 32,
+            "{n} states: {} discovered",
+            learner.table().len()
+        );
+        all_cases(&w, 0..1, steps, &format!("random {n} states {a} actions"));
+    }
 }
 
 /// The reason the oracle follows the text, not the printed listing: with the

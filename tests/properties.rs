@@ -8,9 +8,9 @@
 //!   every finite entry;
 //! - following a learned table's best actions is a Lyapunov descent that
 //!   reaches the goal within the learned time;
-//! - once the walk has taken every edge N times the Bellman rule is exact,
-//!   and once it has taken every edge once the model rule and consolidation
-//!   are; at every such cover each entry is bounded by the cheapest walk of
+//! - once the walk has taken every edge N times the Bellman, forward and
+//!   both rules are exact, and once it has taken every edge once the model
+//!   rule and consolidation are; at every such cover each entry is bounded by the cheapest walk of
 //!   that many transitions.
 //!
 //! Every rule, every explorer, with and without consolidation, and every
@@ -101,9 +101,9 @@ fn strongly_connected_spec(costs: Costs) -> impl Strategy<Value = Spec> {
     })
 }
 
-/// Every rule: the paper's and Bellman (model-free) and the model-based one.
+/// Every rule: the model-free ones and the model-based oracle.
 fn rule() -> impl Strategy<Value = Rule> {
-    prop_oneof![Just(Rule::Paper), Just(Rule::Bellman), Just(Rule::Model)]
+    proptest::sample::select(Rule::ALL.to_vec())
 }
 
 /// Every built-in explorer: the paper's `Different`, uniform `Random`, and
@@ -357,6 +357,10 @@ const COVER_CAP: u64 = 300_000;
 ///   `y`; cover `h+1` takes `x -a-> y` after `d(y, ·) <= f_h(y, ·)` holds and
 ///   the backup gives `d(x, g) <= cost + d(y, g)`. Entries never increase.
 ///   With positive costs `f_N` is the truth, and learned is never below it.
+/// - `Rule::Forward` and `Rule::Both` after N covers too, by the same
+///   induction on a walk's *last* edge: cover `h+1` takes `y -a-> g` after
+///   `d(·, y) <= f_h(·, y)` holds, and the forward relaxation gives
+///   `d(x, g) <= d(x, y) + cost`.
 /// - `Rule::Model` after 1 cover, once refreshed: it has then seen every edge.
 /// - any rule with consolidation after 1 cover: the cover's last new edge
 ///   is the moment every known action has been tried, the table holds every
@@ -366,7 +370,7 @@ const COVER_CAP: u64 = 300_000;
 fn covers_needed(rule: Rule, consolidate: bool, n: usize) -> Option<usize> {
     match (rule, consolidate) {
         (_, true) | (Rule::Model, false) => Some(1),
-        (Rule::Bellman, false) => Some(n),
+        (Rule::Bellman | Rule::Forward | Rule::Both, false) => Some(n),
         _ => None,
     }
 }
@@ -438,13 +442,9 @@ fn exact_after_covers<D: Distance>(
 }
 
 fn rule_with_a_cover_bound() -> impl Strategy<Value = (Rule, bool)> {
-    prop_oneof![
-        Just((Rule::Bellman, false)),
-        Just((Rule::Model, false)),
-        Just((Rule::Bellman, true)),
-        Just((Rule::Model, true)),
-        Just((Rule::Paper, true)),
-    ]
+    (rule(), any::<bool>()).prop_filter("the paper rule alone has no cover bound", |&(r, c)| {
+        covers_needed(r, c, 1).is_some()
+    })
 }
 
 proptest! {
