@@ -29,6 +29,8 @@ pub struct Evaluation {
     pub walks_optimal: u64,
     /// Pairs whose exploit walk reaches the goal at all.
     pub walks_reached: u64,
+    /// Pairs whose exploit walk was checked: all of them, a sample, or none.
+    pub walks_checked: u64,
 }
 
 impl Evaluation {
@@ -36,9 +38,9 @@ impl Evaluation {
     pub fn fraction_exact(&self) -> f64 {
         ratio(self.exact, self.pairs)
     }
-    /// `walks_optimal / pairs`.
+    /// `walks_optimal / walks_checked`.
     pub fn fraction_walks_optimal(&self) -> f64 {
-        ratio(self.walks_optimal, self.pairs)
+        ratio(self.walks_optimal, self.walks_checked)
     }
     /// Whether every pair is exact.
     pub fn is_exact(&self) -> bool {
@@ -85,6 +87,18 @@ pub fn evaluate<W: Model + ?Sized, D: Distance>(
     truth: &Table<D>,
     walks: bool,
 ) -> Evaluation {
+    evaluate_sampled(world, learned, truth, if walks { u64::MAX } else { 0 })
+}
+
+/// [`evaluate`], walking at most about `max_walks` pairs: every k-th pair in
+/// a fixed order, so that learning curves of big worlds stay affordable and
+/// reproducible.
+pub fn evaluate_sampled<W: Model + ?Sized, D: Distance>(
+    world: &W,
+    learned: &Table<D>,
+    truth: &Table<D>,
+    max_walks: u64,
+) -> Evaluation {
     let universe = match learned.states().first() {
         Some(&start) => reachable_from(world, start),
         None => Vec::new(),
@@ -99,7 +113,15 @@ pub fn evaluate<W: Model + ?Sized, D: Distance>(
         mean_excess: 0.0,
         walks_optimal: 0,
         walks_reached: 0,
+        walks_checked: 0,
     };
+    let universe_pairs = (ev.states as u64).pow(2);
+    let every = if max_walks == 0 {
+        u64::MAX
+    } else {
+        universe_pairs.div_ceil(max_walks).max(1)
+    };
+    let mut index = 0u64;
     let mut excess_sum = 0.0;
     for &goal in &universe {
         let tg = truth.row_of(goal).expect("truth covers every state");
@@ -108,8 +130,13 @@ pub fn evaluate<W: Model + ?Sized, D: Distance>(
             let t = truth
                 .get(truth.row_of(from).expect("truth covers every state"), tg)
                 .to_f64();
+            index += 1;
             if !t.is_finite() {
                 continue;
+            }
+            let walk = index % every == 0;
+            if walk {
+                ev.walks_checked += 1;
             }
             ev.pairs += 1;
             let l = match (learned.row_of(from), lg) {
@@ -126,7 +153,7 @@ pub fn evaluate<W: Model + ?Sized, D: Distance>(
                 ev.below_truth += 1;
             }
             excess_sum += l - t;
-            if walks && let Ok(path) = exploit::walk(world, learned, from, goal) {
+            if walk && let Ok(path) = exploit::walk(world, learned, from, goal) {
                 ev.walks_reached += 1;
                 if same_distance(path.cost, t) {
                     ev.walks_optimal += 1;

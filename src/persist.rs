@@ -219,7 +219,17 @@ fn distance_bytes(kind: DistanceKind) -> usize {
 /// # Errors
 /// [`Error::Io`] naming the path; as [`encode`].
 pub fn save(path: &Path, file: &TableFile) -> Result<()> {
-    let bytes = encode(file)?;
+    write_atomically(path, &encode(file)?)
+}
+
+/// Writes `bytes` to `path` atomically: to a temporary file in the same
+/// directory, flushed to disk, then renamed over `path`. A crash at any point
+/// leaves either the previous file or the complete new one. Used for every
+/// file asad writes (tables, curves, pictures).
+///
+/// # Errors
+/// [`Error::Io`] naming the path.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -228,13 +238,13 @@ pub fn save(path: &Path, file: &TableFile) -> Result<()> {
     builder.prefix(".asad-").suffix(".tmp");
     #[cfg(unix)]
     {
-        // NamedTempFile defaults to 0600; a saved table should get the usual
+        // NamedTempFile defaults to 0600; a saved file should get the usual
         // permissions of a new file (0666 less the umask), like any output.
         use std::os::unix::fs::PermissionsExt;
         builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
     let mut tmp = builder.tempfile_in(dir).map_err(|e| Error::io(dir, e))?;
-    tmp.write_all(&bytes).map_err(|e| Error::io(tmp.path(), e))?;
+    tmp.write_all(bytes).map_err(|e| Error::io(tmp.path(), e))?;
     tmp.as_file().sync_all().map_err(|e| Error::io(tmp.path(), e))?;
     tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
     // Make the rename itself durable; best effort, as not every platform or

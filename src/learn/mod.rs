@@ -129,6 +129,11 @@ pub struct Learner<D: Distance> {
     /// [`Rule::Model`] only: the observed transition of each (row, action),
     /// `(NO_EDGE, _)` where not yet tried.
     observed: Vec<(u32, D)>,
+    /// The cost each (row, action) took when tried (`INFINITY` if untried),
+    /// for [`consolidate`](Self::consolidate).
+    action_cost: Vec<D>,
+    /// Whether every cost seen so far was 1 (BFS instead of Dijkstra).
+    all_unit_costs: bool,
     consolidate_when_all_tried: bool,
 }
 
@@ -149,6 +154,8 @@ impl<D: Distance> Learner<D> {
             tried: Vec::new(),
             pairs_tried: 0,
             observed: Vec::new(),
+            action_cost: Vec::new(),
+            all_unit_costs: true,
             consolidate_when_all_tried: false,
         }
     }
@@ -156,7 +163,7 @@ impl<D: Distance> Learner<D> {
     /// Consolidate ([`consolidate`](Self::consolidate)) automatically each
     /// time the last untried (known state, action) pair is tried. At that
     /// moment every transition the walk can reach has been observed, so one
-    /// O(N³) pass makes the table exact — without storing any transition.
+    /// pass makes the table exact — without storing any transition.
     /// Off by default, so that a rule on its own is measured as it is.
     pub fn with_consolidation(mut self, when_all_tried: bool) -> Self {
         self.consolidate_when_all_tried = when_all_tried;
@@ -232,13 +239,34 @@ impl<D: Distance> Learner<D> {
         }
     }
 
-    /// Relaxes the table through itself (Floyd–Warshall's closure; see
-    /// [`baseline::close`](crate::baseline::close)): afterwards every entry is
-    /// the shortest path over all transitions observed so far, exactly what
-    /// the model-based oracle knows, computed from the table alone. O(N³).
-    /// Returns whether anything improved.
+    /// Consolidation: rewrites the table, from the table alone, as the
+    /// shortest paths over every transition observed so far — exactly what
+    /// the model-based oracle knows. Returns whether anything improved.
+    ///
+    /// Why it needs no stored transitions: an entry whose distance equals the
+    /// cost of its own best action, `d[x][y] == c(x, best[x][y])`, can only be
+    /// a one-step path, so it *is* an observed transition; and every
+    /// transition that lies on a shortest observed path shows up this way (a
+    /// shorter way round would contradict its being shortest). So one
+    /// BFS/Dijkstra per goal over those entries gives the closure that
+    /// Floyd–Warshall over the whole table would, in O(N²·A) instead of O(N³).
+    /// The only memory it uses beyond the table is each (state, action)'s
+    /// observed cost, O(N·A).
     pub fn consolidate(&mut self) -> bool {
-        let improved = crate::baseline::close(&mut self.table);
+        let n = self.table.len();
+        let a_count = self.table.action_count();
+        let mut succ = vec![(NO_EDGE, D::INFINITY); n * a_count];
+        for y in 0..n {
+            let (dist, best) = self.table.goal_row(y);
+            for (x, (&d, &b)) in dist.iter().zip(best).enumerate() {
+                if b != NO_ACTION && d.is_finite() && d == self.action_cost[x * a_count + b as usize] {
+                    succ[x * a_count + b as usize] = (y as u32, d);
+                }
+            }
+        }
+        let before = self.table.clone();
+        solve_from_successors(&mut self.table, &succ, self.all_unit_costs);
+        let improved = self.table != before;
         if improved {
             self.table_rewritten();
         }
@@ -285,6 +313,7 @@ impl<D: Distance> Learner<D> {
             let a_count = self.table.action_count();
             self.backed_up.extend(std::iter::repeat_n(0, a_count));
             self.tried.extend(std::iter::repeat_n(0, a_count));
+            self.action_cost.extend(std::iter::repeat_n(D::INFINITY, a_count));
             if self.rule == Rule::Model {
                 self.observed
                     .extend(std::iter::repeat_n((NO_EDGE, D::INFINITY), a_count));
@@ -330,6 +359,8 @@ impl<D: Distance> Learner<D> {
             self.pairs_tried += 1;
         }
         self.tried[edge] = self.tried[edge].saturating_add(1);
+        self.action_cost[edge] = cost;
+        self.all_unit_costs &= cost.to_f64() == 1.0;
         if self.rule == Rule::Model {
             self.observed[edge] = (to as u32, cost);
         }
