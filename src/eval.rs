@@ -134,7 +134,7 @@ pub fn evaluate_sampled<W: Model + ?Sized, D: Distance>(
             if !t.is_finite() {
                 continue;
             }
-            let walk = index % every == 0;
+            let walk = index.is_multiple_of(every);
             if walk {
                 ev.walks_checked += 1;
             }

@@ -260,6 +260,7 @@ fn learn_reports_and_is_reproducible() {
         assert!(v["seconds"].as_f64().unwrap() >= 0.0);
         v["seconds"] = Value::Null;
         v["steps_per_second"] = Value::Null;
+        v["ns_per_state_step"] = Value::Null;
         v
     };
     assert_eq!(run("9", "paper"), run("9", "paper"));
