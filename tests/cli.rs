@@ -526,3 +526,40 @@ fn a_closed_pipe_is_not_a_crash() {
     assert!(out.status.success(), "{:?}: {err}", out.status);
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn eval_checks_moving_ai_scenarios() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("arena.tbl");
+    let table = table.to_str().unwrap();
+    ok(&["solve", "tests/data/arena.map", "-o", table]);
+    let v = json(&[
+        "eval",
+        table,
+        "--no-walks",
+        "--scen",
+        "tests/data/arena.map.scen",
+        "--json",
+    ]);
+    assert_eq!(v["scenarios"]["total"], 160);
+    assert_eq!(v["scenarios"]["matched"], 160);
+    // The 4-connected reading of the same map makes most octile lengths wrong.
+    let four = dir.path().join("arena4.tbl");
+    let four = four.to_str().unwrap();
+    ok(&["solve", "tests/data/arena.map:4", "-o", four]);
+    let v = json(&[
+        "eval",
+        four,
+        "--no-walks",
+        "--scen",
+        "tests/data/arena.map.scen",
+        "--json",
+    ]);
+    assert!(v["scenarios"]["matched"].as_u64().unwrap() < 160);
+    // A scenario file for a table that is not of a map is refused.
+    let graph = dir.path().join("g.tbl");
+    let graph = graph.to_str().unwrap();
+    ok(&["solve", "paper-graph", "-o", graph]);
+    let err = fails(&["eval", graph, "--scen", "tests/data/arena.map.scen"]);
+    assert!(err.contains("Moving AI map"), "{err}");
+}

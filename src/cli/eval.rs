@@ -4,11 +4,12 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use asad::baseline::all_pairs_bfs;
 use asad::eval::evaluate;
 use asad::persist;
 use asad::with_table;
+use asad::world::{Layout, movingai};
 
 use super::{EvaluationJson, duration_text, evaluation_text, memory_hint, provenance, to_json};
 
@@ -23,6 +24,10 @@ pub struct Args {
     /// cost O(pairs × path length).
     #[arg(long)]
     no_walks: bool,
+    /// Also check a Moving AI scenario file: each scenario's listed optimal
+    /// length against the table's distance from its start to its goal.
+    #[arg(long, value_name = "S.scen")]
+    scen: Option<PathBuf>,
 }
 
 #[derive(serde::Serialize)]
@@ -40,6 +45,16 @@ struct Report<'a> {
     world_states: usize,
     seconds: f64,
     evaluation: EvaluationJson,
+    scenarios: Option<ScenJson>,
+}
+
+#[derive(serde::Serialize)]
+struct ScenJson {
+    file: String,
+    total: usize,
+    matched: usize,
+    /// The first few failures: `.scen` line, expected length, table distance.
+    failures: Vec<(usize, f64, Option<f64>)>,
 }
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
@@ -52,6 +67,33 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
             .context("computing the exact solution")?;
         evaluate(&*world, t, &truth, walks)
     });
+    let scenarios = match &args.scen {
+        None => None,
+        Some(path) => {
+            let name = path.display().to_string();
+            let text = std::fs::read_to_string(path).with_context(|| format!("reading {name}"))?;
+            let scen = movingai::parse_scen(&text, &name)?;
+            let Layout::Grid(grid) = world.layout() else {
+                bail!(
+                    "--scen needs a table learned on a Moving AI map; this one is of {}",
+                    file.meta.world.spec
+                );
+            };
+            let check =
+                with_table!(&file.table, t => movingai::check_scenarios(grid, t, &scen, &name, 1e-6))?;
+            Some(ScenJson {
+                file: name,
+                total: check.total,
+                matched: check.matched,
+                failures: check
+                    .failures
+                    .iter()
+                    .take(20)
+                    .map(|f| (f.line, f.expected, f.found))
+                    .collect(),
+            })
+        }
+    };
     let seconds = began.elapsed().as_secs_f64();
     let meta = &file.meta;
     let report = Report {
@@ -68,6 +110,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         world_states: world.state_count(),
         seconds,
         evaluation: EvaluationJson::new(&ev, walks),
+        scenarios,
     };
     if args.json {
         return to_json(&report);
@@ -80,6 +123,17 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         report.table_states, report.world_states, report.distance_type
     );
     evaluation_text(&mut s, &ev, walks);
+    if let Some(sc) = &report.scenarios {
+        let _ = writeln!(
+            s,
+            "  scenarios       {}/{} match ({})",
+            sc.matched, sc.total, sc.file
+        );
+        for (line, expected, found) in sc.failures.iter().take(5) {
+            let found = found.map_or("no distance".to_string(), |d| d.to_string());
+            let _ = writeln!(s, "    line {line}: expected {expected}, table has {found}");
+        }
+    }
     let _ = writeln!(s, "  evaluated in    {}", duration_text(seconds));
     Ok(s)
 }
