@@ -2,6 +2,7 @@
 //! helpers the subcommands share. Each subcommand lives in its own module
 //! and returns the text for standard output; `main` prints it.
 
+mod compare;
 mod eval;
 mod learn;
 mod query;
@@ -41,6 +42,8 @@ enum Command {
     Solve(solve::Args),
     /// Describe a world: states, actions, transitions, components, diameter.
     World(world::Args),
+    /// Run several learners on one world and compare their steps to exact.
+    Compare(compare::Args),
 }
 
 /// Runs the parsed command line and returns what to print on standard output.
@@ -52,6 +55,7 @@ pub fn run(cli: Cli) -> Result<String> {
         Command::Eval(a) => eval::run(a, limit),
         Command::Solve(a) => solve::run(a, limit),
         Command::World(a) => world::run(a),
+        Command::Compare(a) => compare::run(a, limit),
     }
 }
 

@@ -3,10 +3,11 @@
 use crate::SeededRng;
 use crate::distance::Distance;
 use crate::error::Result;
-use crate::eval::{Evaluation, evaluate};
+use crate::eval::{Evaluation, evaluate_sampled};
 use crate::learn::{Explorer, Learner, run};
 use crate::table::Table;
 use crate::world::Model;
+use std::time::Instant;
 
 /// Checkpoints at geometrically growing step counts: `first`, then each
 /// `ratio` times the last (rounded up), so that a steps-to-exact figure is
@@ -48,11 +49,22 @@ pub struct CurvePoint {
     pub eval: Evaluation,
 }
 
+/// What [`run_until_exact`] found.
+#[derive(Clone, Debug)]
+pub struct UntilExact {
+    /// The checkpoint at which the table was first exact, if it was.
+    pub exact_at: Option<u64>,
+    /// Steps taken (the checkpoint where it stopped, or `max_steps`).
+    pub steps: u64,
+    /// Every checkpoint's evaluation.
+    pub curve: Vec<CurvePoint>,
+    /// Seconds spent learning, checkpoint evaluations excluded.
+    pub learn_seconds: f64,
+}
+
 /// Learns until the table equals `truth` on every reachable pair, or until
-/// `max_steps`. At each checkpoint the learner is refreshed (model rule) and,
-/// if `consolidate`, consolidated before it is checked. Returns the step at
-/// which it was first seen exact, and the curve of every checkpoint
-/// (`walks`: include exploit-walk figures in the curve, which costs more).
+/// `max_steps`, evaluating at each checkpoint (with up to `max_walks`
+/// exploit walks, see [`evaluate_sampled`]).
 ///
 /// # Errors
 /// As [`Learner::observe`].
@@ -65,28 +77,31 @@ pub fn run_until_exact<W, D>(
     truth: &Table<D>,
     max_steps: u64,
     checkpoints: Checkpoints,
-    consolidate: bool,
-    walks: bool,
-) -> Result<(Option<u64>, Vec<CurvePoint>)>
+    max_walks: u64,
+) -> Result<UntilExact>
 where
     W: Model + ?Sized,
     D: Distance,
 {
-    let mut curve = Vec::new();
-    let mut done = 0;
-    while done < max_steps {
-        let target = checkpoints.next(done).min(max_steps);
-        run(world, learner, explorer, rng, target - done, |_| {})?;
-        done = target;
-        if consolidate {
-            learner.consolidate();
-        }
-        let eval = evaluate(world, learner.table(), truth, walks);
+    let mut out = UntilExact {
+        exact_at: None,
+        steps: 0,
+        curve: Vec::new(),
+        learn_seconds: 0.0,
+    };
+    while out.steps < max_steps {
+        let target = checkpoints.next(out.steps).min(max_steps);
+        let began = Instant::now();
+        run(world, learner, explorer, rng, target - out.steps, |_| {})?;
+        out.learn_seconds += began.elapsed().as_secs_f64();
+        out.steps = target;
+        let eval = evaluate_sampled(world, learner.table(), truth, max_walks);
         let exact = eval.is_exact();
-        curve.push(CurvePoint { steps: done, eval });
+        out.curve.push(CurvePoint { steps: target, eval });
         if exact {
-            return Ok((Some(done), curve));
+            out.exact_at = Some(target);
+            break;
         }
     }
-    Ok((None, curve))
+    Ok(out)
 }

@@ -1,0 +1,239 @@
+//! `asad compare`: several learners on one world, steps to exact side by side.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use asad::baseline::all_pairs_bfs;
+use asad::learn::until::{Checkpoints, UntilExact, run_until_exact};
+use asad::learn::{ExplorerKind, Learner, Rule};
+use asad::world::{self, analysis::distance_kind_for};
+use asad::{Distance, DistanceKind, Model, SeededRng};
+use rand::SeedableRng;
+
+use super::{duration_text, memory_hint, to_json};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A built-in world name, a spec (grid:…, paper-arm:R) or a file path.
+    world: String,
+    /// Rules to compare, comma-separated (paper, bellman, forward, both, model).
+    #[arg(long, value_delimiter = ',', default_value = "paper,bellman,model")]
+    rules: Vec<String>,
+    /// Explorers to compare, comma-separated (different, random, least-tried,
+    /// anneal, frontier).
+    #[arg(long, value_delimiter = ',', default_value = "random,least-tried,frontier")]
+    explore: Vec<String>,
+    /// Seeds per combination: 0..N.
+    #[arg(long, default_value_t = 5)]
+    seeds: u64,
+    /// Give up on a run after this many steps.
+    #[arg(long, default_value_t = 1_000_000)]
+    max_steps: u64,
+    /// Measure the model-free rules without consolidation (see `learn`).
+    #[arg(long)]
+    no_consolidate: bool,
+    /// Write every checkpoint of every run as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    csv: Option<PathBuf>,
+    /// Print the results as one JSON object (schema asad.compare.v1).
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(serde::Serialize)]
+struct Report {
+    schema: &'static str,
+    world: String,
+    states: usize,
+    seeds: u64,
+    max_steps: u64,
+    consolidate: bool,
+    rows: Vec<Row>,
+}
+
+#[derive(serde::Serialize)]
+struct Row {
+    rule: &'static str,
+    model_based: bool,
+    explorer: &'static str,
+    /// Steps to exact per seed; `null` where not exact within `max_steps`.
+    steps_to_exact: Vec<Option<u64>>,
+    /// Median over seeds; `null` unless at least half the seeds became exact.
+    median_steps_to_exact: Option<u64>,
+    /// Median fraction of pairs exact at the end of each run.
+    median_final_fraction_exact: f64,
+    /// Median learning time per run in seconds (checkpoint checks excluded).
+    median_seconds: f64,
+    /// Median learning time per step in microseconds.
+    median_us_per_step: f64,
+}
+
+pub fn run(args: Args, limit: u128) -> Result<String> {
+    let mut rules = Vec::new();
+    for r in &args.rules {
+        match Rule::from_name(r) {
+            Some(rule) => rules.push(rule),
+            None => bail!("unknown rule '{r}' in --rules"),
+        }
+    }
+    let mut explorers = Vec::new();
+    for e in &args.explore {
+        match ExplorerKind::from_name(e) {
+            Some(ex) => explorers.push(ex),
+            None => bail!("unknown explorer '{e}' in --explore"),
+        }
+    }
+    if args.seeds == 0 {
+        bail!("--seeds must be at least 1");
+    }
+    let loaded = world::load(&args.world)?;
+    let w = &*loaded.world;
+    match distance_kind_for(w) {
+        DistanceKind::U16 => compare_as::<u16>(&args, w, &rules, &explorers, limit),
+        DistanceKind::U32 => compare_as::<u32>(&args, w, &rules, &explorers, limit),
+        DistanceKind::F64 => compare_as::<f64>(&args, w, &rules, &explorers, limit),
+    }
+}
+
+fn compare_as<D: Distance>(
+    args: &Args,
+    w: &dyn Model,
+    rules: &[Rule],
+    explorers: &[ExplorerKind],
+    limit: u128,
+) -> Result<String> {
+    let truth = all_pairs_bfs::<D, _>(w, limit).map_err(memory_hint)?;
+    let consolidate = !args.no_consolidate;
+    let mut rows = Vec::new();
+    let mut csv = String::from("rule,explorer,seed,steps,fraction_exact,mean_excess\n");
+    for &rule in rules {
+        for &explorer in explorers {
+            let mut runs: Vec<UntilExact> = Vec::new();
+            for seed in 0..args.seeds {
+                let model_free = !matches!(rule, Rule::Paper | Rule::Model);
+                let mut learner =
+                    Learner::<D>::new(rule, w.action_count()).with_consolidation(consolidate && model_free);
+                let mut ex = explorer.build::<D>();
+                let mut rng = SeededRng::seed_from_u64(seed);
+                let run = run_until_exact(
+                    w,
+                    &mut learner,
+                    &mut *ex,
+                    &mut rng,
+                    &truth,
+                    args.max_steps,
+                    Checkpoints::default(),
+                    0,
+                )?;
+                for p in &run.curve {
+                    let _ = writeln!(
+                        csv,
+                        "{},{},{seed},{},{},{}",
+                        rule.name(),
+                        explorer.name(),
+                        p.steps,
+                        p.eval.fraction_exact(),
+                        p.eval.mean_excess
+                    );
+                }
+                runs.push(run);
+            }
+            rows.push(summarise(rule, explorer, &runs));
+        }
+    }
+    if let Some(path) = &args.csv {
+        asad::persist::write_atomically(path, csv.as_bytes())?;
+    }
+    let report = Report {
+        schema: "asad.compare.v1",
+        world: args.world.clone(),
+        states: w.state_count(),
+        seeds: args.seeds,
+        max_steps: args.max_steps,
+        consolidate,
+        rows,
+    };
+    if args.json {
+        return to_json(&report);
+    }
+    Ok(text(&report))
+}
+
+fn median_f64(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn summarise(rule: Rule, explorer: ExplorerKind, runs: &[UntilExact]) -> Row {
+    let steps: Vec<Option<u64>> = runs.iter().map(|r| r.exact_at).collect();
+    // Unfinished runs sort last, so the median is defined while at least
+    // half of the seeds finished.
+    let mut sorted: Vec<u64> = steps.iter().map(|s| s.unwrap_or(u64::MAX)).collect();
+    sorted.sort_unstable();
+    let median = Some(sorted[(sorted.len() - 1) / 2]).filter(|&m| m != u64::MAX);
+    Row {
+        rule: rule.name(),
+        model_based: rule == Rule::Model,
+        explorer: explorer.name(),
+        median_steps_to_exact: median,
+        steps_to_exact: steps,
+        median_final_fraction_exact: median_f64(
+            runs.iter()
+                .map(|r| r.curve.last().map_or(0.0, |p| p.eval.fraction_exact()))
+                .collect(),
+        ),
+        median_seconds: median_f64(runs.iter().map(|r| r.learn_seconds).collect()),
+        median_us_per_step: median_f64(
+            runs.iter()
+                .map(|r| 1e6 * r.learn_seconds / r.steps as f64)
+                .collect(),
+        ),
+    }
+}
+
+fn text(r: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{} ({} states): steps until the table is exact, checked at checkpoints 5% apart, {} seeds, at most {} steps{}",
+        r.world,
+        r.states,
+        r.seeds,
+        r.max_steps,
+        if r.consolidate { "" } else { ", no consolidation" }
+    );
+    let _ = writeln!(
+        s,
+        "{:<16} {:<12} {:>7} {:>12} {:>24} {:>10} {:>9}",
+        "rule", "explorer", "exact", "median", "range", "time", "µs/step"
+    );
+    for row in &r.rows {
+        let done: Vec<u64> = row.steps_to_exact.iter().flatten().copied().collect();
+        let median = match row.median_steps_to_exact {
+            Some(m) => m.to_string(),
+            None => format!("> {}", r.max_steps),
+        };
+        let range = match (done.iter().min(), done.iter().max()) {
+            (Some(lo), Some(hi)) => format!("{lo}–{hi}"),
+            _ => format!("{:.1}% exact at end", 100.0 * row.median_final_fraction_exact),
+        };
+        let rule = if row.model_based {
+            format!("{} (oracle)", row.rule)
+        } else {
+            row.rule.to_string()
+        };
+        let _ = writeln!(
+            s,
+            "{:<16} {:<12} {:>7} {:>12} {:>24} {:>10} {:>9.2}",
+            rule,
+            row.explorer,
+            format!("{}/{}", done.len(), r.seeds),
+            median,
+            range,
+            duration_text(row.median_seconds),
+            row.median_us_per_step
+        );
+    }
+    s
+}
