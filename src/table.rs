@@ -265,6 +265,14 @@ fn split_rows<T>(data: &mut [T], m: usize, v: usize, n: usize) -> (&mut [T], &[T
     }
 }
 
+/// `if pick { new } else { old }` as mask arithmetic, which vectorises to a
+/// blend; written as a select, LLVM emits per-lane conditional stores.
+#[inline(always)]
+pub(crate) fn blend(pick: bool, new: u8, old: u8) -> u8 {
+    let mask = (pick as u8).wrapping_neg();
+    (new & mask) | (old & !mask)
+}
+
 /// Bytes a table for `states` states needs.
 pub fn table_bytes<D: Distance>(states: usize) -> u128 {
     (states as u128) * (states as u128) * (D::BYTES as u128 + 1)

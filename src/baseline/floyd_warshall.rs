@@ -73,14 +73,55 @@ pub fn close<D: Distance>(table: &mut Table<D>) -> bool {
             }
             let (row_k, row_j) = two_rows(dist, k * stride, j * stride, n);
             let (act_k, act_j) = two_rows(best, k * stride, j * stride, n);
-            for (((dj, aj), &dk), &ak) in row_j.iter_mut().zip(act_j.iter_mut()).zip(row_k).zip(act_k) {
-                let cand = dk.add(d_kj);
-                let better = cand < *dj;
-                improved |= better;
-                *dj = if better { cand } else { *dj };
-                *aj = if better { ak } else { *aj };
-            }
+            improved |= relax_row(row_j, act_j, row_k, act_k, d_kj);
         }
+    }
+    improved
+}
+
+/// `d(i, j) ← min(d(i, j), d(i, k) + d(k, j))` over all `i` of one goal row,
+/// with AVX2 where the processor has it (the same code, compiled twice).
+fn relax_row<D: Distance>(row_j: &mut [D], act_j: &mut [u8], row_k: &[D], act_k: &[u8], d_kj: D) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2, checked just above.
+            return unsafe { relax_row_avx2(row_j, act_j, row_k, act_k, d_kj) };
+        }
+    }
+    relax_row_portable(row_j, act_j, row_k, act_k, d_kj)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn relax_row_avx2<D: Distance>(
+    row_j: &mut [D],
+    act_j: &mut [u8],
+    row_k: &[D],
+    act_k: &[u8],
+    d_kj: D,
+) -> bool {
+    relax_row_portable(row_j, act_j, row_k, act_k, d_kj)
+}
+
+/// Branch-free, so that it vectorises (see `learn::update_row_portable`).
+#[inline(always)]
+fn relax_row_portable<D: Distance>(
+    row_j: &mut [D],
+    act_j: &mut [u8],
+    row_k: &[D],
+    act_k: &[u8],
+    d_kj: D,
+) -> bool {
+    let n = row_j.len();
+    let (act_j, row_k, act_k) = (&mut act_j[..n], &row_k[..n], &act_k[..n]);
+    let mut improved = false;
+    for i in 0..n {
+        let cand = row_k[i].add(d_kj);
+        let better = cand < row_j[i];
+        improved |= better;
+        row_j[i] = cand.min_of(row_j[i]);
+        act_j[i] = crate::table::blend(better, act_k[i], act_j[i]);
     }
     improved
 }

@@ -606,7 +606,7 @@ fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
         let (cand, cand_action) = if VIA {
             let f = via_d[i].add(cost);
             // A walked segment wins ties: it is the paper's own record.
-            (e.min_of(f), blend(f < e, via_b[i], last[i]))
+            (e.min_of(f), crate::table::blend(f < e, via_b[i], last[i]))
         } else {
             (e, last[i])
         };
@@ -614,18 +614,10 @@ fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
         let better = cand < old;
         improved |= better;
         dist[i] = cand.min_of(old);
-        best[i] = blend(better, cand_action, best[i]);
+        best[i] = crate::table::blend(better, cand_action, best[i]);
         if DIRTY {
             dirty[i] |= better as u8;
         }
     }
     improved
-}
-
-/// `if pick { new } else { old }` as mask arithmetic, which vectorises to a
-/// blend instead of a conditional store.
-#[inline(always)]
-fn blend(pick: bool, new: u8, old: u8) -> u8 {
-    let mask = (pick as u8).wrapping_neg();
-    (new & mask) | (old & !mask)
 }
