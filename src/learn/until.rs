@@ -23,7 +23,7 @@ pub struct Checkpoints {
 impl Default for Checkpoints {
     fn default() -> Self {
         Checkpoints {
-            first: 16,
+            first: 1,
             ratio: 1.05,
         }
     }
@@ -104,4 +104,21 @@ where
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checkpoints_step_by_one_then_grow_five_percent() {
+        let c = Checkpoints::default();
+        let mut at = vec![0u64];
+        while *at.last().unwrap() < 100 {
+            at.push(c.next(*at.last().unwrap()));
+        }
+        assert_eq!(&at[..6], &[0, 1, 2, 3, 4, 5]);
+        assert!(at.windows(2).all(|w| w[1] > w[0]));
+        assert_eq!(c.next(1000), 1050);
+    }
 }
