@@ -4,28 +4,12 @@
 
 use asad::baseline::{all_pairs_bfs, floyd_warshall};
 use asad::learn::{self, ExplorerKind, Learner, Rule};
-use asad::world::{self, GraphWorld, Model};
+use asad::world::{self, Model};
 use asad::{Distance, SeededRng};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rand::SeedableRng;
 use std::hint::black_box;
 use std::time::Duration;
-
-fn local_graph(n: usize, _seed: u64) -> GraphWorld {
-    // A torus of side ⌈√n⌉ with 4 moves: strongly connected, and walks
-    // revisit states as in a grid or an arm's C-space.
-    let side = (n as f64).sqrt().ceil() as i64;
-    let mut text = String::new();
-    for y in 0..side {
-        for x in 0..side {
-            for (a, (dx, dy)) in [(1, 0), (-1, 0), (0, 1), (0, -1)].into_iter().enumerate() {
-                let (nx, ny) = ((x + dx).rem_euclid(side), (y + dy).rem_euclid(side));
-                text.push_str(&format!("{x},{y} {a} {nx},{ny}\n"));
-            }
-        }
-    }
-    GraphWorld::parse(&text, "torus").expect("generated graph parses")
-}
 
 fn learn_steps<D: Distance>(world: &dyn Model, rule: Rule, steps: u64, seed: u64) -> Learner<D> {
     let mut learner = Learner::<D>::new(rule, world.action_count());
@@ -54,16 +38,40 @@ fn paper_graph(c: &mut Criterion) {
     g.finish();
 }
 
+/// The paper's manipulator at the findings' resolution: 3333 states.
+fn paper_arm() -> Box<dyn Model + Send + Sync> {
+    world::load("paper-arm:64").expect("built-in world").world
+}
+
+/// A learner that has already walked `warm` steps, so that the timed steps
+/// see a table of the world's full size.
+fn warmed<D: Distance>(w: &dyn Model, rule: Rule, warm: u64) -> (Learner<D>, SeededRng) {
+    let mut learner = Learner::<D>::new(rule, w.action_count());
+    let mut rng = SeededRng::seed_from_u64(3);
+    let mut explorer = ExplorerKind::Random.build::<D>();
+    learn::run(w, &mut learner, &mut *explorer, &mut rng, warm, |_| {}).expect("learning runs");
+    (learner, rng)
+}
+
 fn per_step(c: &mut Criterion) {
-    let n = 3333; // the size of the paper-arm:64 C-space
-    let w = local_graph(n, 7);
-    let mut g = c.benchmark_group("per-step-n3333");
-    g.sample_size(10).measurement_time(Duration::from_secs(8));
+    let w = paper_arm();
+    let mut g = c.benchmark_group("paper-arm-64");
+    g.sample_size(10).measurement_time(Duration::from_secs(6));
+    // The figure: 60,000 steps, on a table that knows every state.
     let steps = 60_000;
     g.throughput(Throughput::Elements(steps));
-    for rule in [Rule::Paper, Rule::Bellman] {
-        g.bench_function(BenchmarkId::new("learn-60k", rule.name()), |b| {
-            b.iter(|| learn_steps::<u16>(&w, rule, steps, 3))
+    for rule in [Rule::Paper, Rule::Bellman, Rule::Forward, Rule::Both] {
+        let (learner, rng) = warmed::<u16>(&*w, rule, 300_000);
+        g.bench_function(BenchmarkId::new("60k-steps", rule.name()), |b| {
+            b.iter_batched(
+                || (learner.clone(), rng.clone()),
+                |(mut l, mut r)| {
+                    let mut ex = ExplorerKind::Random.build::<u16>();
+                    learn::run(&*w, &mut l, &mut *ex, &mut r, steps, |_| {}).expect("learning runs");
+                    l
+                },
+                criterion::BatchSize::LargeInput,
+            )
         });
     }
     g.finish();
@@ -72,15 +80,17 @@ fn per_step(c: &mut Criterion) {
 fn baselines(c: &mut Criterion) {
     let mut g = c.benchmark_group("baselines");
     g.sample_size(10);
-    for n in [400usize, 1000] {
-        let w = local_graph(n, 11);
-        g.bench_function(BenchmarkId::new("bfs", n), |b| {
-            b.iter(|| all_pairs_bfs::<u16, _>(&w, u128::MAX))
-        });
-        g.bench_function(BenchmarkId::new("floyd-warshall", n), |b| {
-            b.iter(|| floyd_warshall::<u16, _>(&w, u128::MAX))
-        });
-    }
+    let w = paper_arm();
+    g.bench_function("bfs/paper-arm-64", |b| {
+        b.iter(|| all_pairs_bfs::<u16, _>(&*w, u128::MAX))
+    });
+    g.bench_function("floyd-warshall/paper-arm-64", |b| {
+        b.iter(|| floyd_warshall::<u16, _>(&*w, u128::MAX))
+    });
+    let grid = world::load("grid:128x128:0.2:1").expect("grid spec").world;
+    g.bench_function("bfs/grid-128x128", |b| {
+        b.iter(|| all_pairs_bfs::<u16, _>(&*grid, u128::MAX))
+    });
     g.finish();
 }
 
