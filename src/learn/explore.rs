@@ -208,6 +208,10 @@ impl<D: Distance> Explorer<D> for Frontier {
             self.target = None;
             return least_tried(learner, rng);
         }
+        if learner.fraction_tried() >= 1.0 {
+            // Nothing left to head for: don't rescan the table every step.
+            return least_tried(learner, rng);
+        }
         let table = learner.table();
         let stale = self
             .target
