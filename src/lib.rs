@@ -40,6 +40,7 @@ pub mod eval;
 pub mod exploit;
 pub mod learn;
 pub mod persist;
+pub mod render;
 pub mod table;
 pub mod world;
 

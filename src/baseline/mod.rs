@@ -6,9 +6,11 @@
 
 pub mod bfs;
 pub mod floyd_warshall;
+pub mod path;
 
 pub use bfs::all_pairs_bfs;
 pub use floyd_warshall::{close, floyd_warshall};
+pub use path::shortest_path;
 
 use crate::distance::Distance;
 use crate::error::{Error, Result};

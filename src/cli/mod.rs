@@ -5,6 +5,7 @@
 mod eval;
 mod learn;
 mod query;
+mod render;
 mod solve;
 mod world;
 
@@ -41,6 +42,8 @@ enum Command {
     Solve(solve::Args),
     /// Describe a world: states, actions, transitions, components, diameter.
     World(world::Args),
+    /// Draw a world and a path as a PNG picture (grid, map, arm).
+    Render(render::Args),
 }
 
 /// Runs the parsed command line and returns what to print on standard output.
@@ -52,6 +55,7 @@ pub fn run(cli: Cli) -> Result<String> {
         Command::Eval(a) => eval::run(a, limit),
         Command::Solve(a) => solve::run(a, limit),
         Command::World(a) => world::run(a),
+        Command::Render(a) => render::run(a),
     }
 }
 

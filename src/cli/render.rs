@@ -1,0 +1,253 @@
+//! `asad render`: a PNG picture of a world and a path.
+
+use std::fmt::Write as _;
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use asad::render::{self, Options, Route, View};
+use asad::world::{self as lib_world, Layout, StateId};
+use asad::{Model, exploit, persist, with_table};
+
+use super::{number_text, provenance, state_by_label, to_json};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A table file (from `learn -o` or `solve -o`: the path is the table's
+    /// own, followed by exploit), or a world: a built-in name or a world
+    /// file (the path is an exact shortest path, BFS or Dijkstra).
+    input: String,
+    /// Label of the path's start; give --to with it. Without both, the world
+    /// is drawn without a path.
+    #[arg(long, value_name = "STATE", requires = "to")]
+    from: Option<String>,
+    /// Label of the path's goal (the same as --from draws the shortest cycle).
+    #[arg(long, value_name = "STATE", requires = "from")]
+    to: Option<String>,
+    /// The PNG file to write. With `--view both`, the workspace picture goes
+    /// beside it, named with `-workspace` added (out.png, out-workspace.png).
+    #[arg(short, long, value_name = "PNG")]
+    output: PathBuf,
+    /// `cells`: a grid or map, an arm's configuration space (θ1 rows, θ2
+    /// columns), a graph; `workspace`: an arm in its workspace; `both`: both
+    /// pictures of an arm.
+    #[arg(long, value_enum, default_value_t = ViewArg::Cells)]
+    view: ViewArg,
+    /// Side length of the drawing in pixels (title, axes and legend come on
+    /// top), from 64 to 4096.
+    #[arg(long, value_name = "PX", default_value_t = render::DEFAULT_SIZE)]
+    size: u32,
+    /// Print what was written as one JSON object (schema asad.render.v1).
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum ViewArg {
+    /// Cells: grid, map, configuration space; or the graph.
+    #[value(alias = "cspace")]
+    Cells,
+    /// The arm in its workspace.
+    Workspace,
+    /// Both pictures of an arm.
+    Both,
+}
+
+#[derive(serde::Serialize)]
+struct FileJson {
+    path: String,
+    view: &'static str,
+    width: u32,
+    height: u32,
+}
+
+#[derive(serde::Serialize)]
+struct Report {
+    schema: &'static str,
+    input: String,
+    input_kind: &'static str,
+    world: String,
+    world_kind: &'static str,
+    files: Vec<FileJson>,
+    from: Option<String>,
+    to: Option<String>,
+    path_source: Option<String>,
+    path_found: Option<bool>,
+    no_path_reason: Option<String>,
+    path_steps: Option<usize>,
+    path_cost: Option<f64>,
+}
+
+/// Whether `input` is a table file: an existing file that starts with the
+/// table magic.
+fn is_table_file(input: &str) -> bool {
+    let mut magic = [0u8; 8];
+    std::fs::File::open(input)
+        .and_then(|mut f| f.read_exact(&mut magic))
+        .is_ok_and(|()| &magic == persist::MAGIC)
+}
+
+/// `out.png` -> `out-workspace.png`.
+fn workspace_path(output: &Path) -> PathBuf {
+    let stem = output.file_stem().map_or_else(|| "render".into(), |s| s.to_string_lossy().into_owned());
+    let ext = output.extension().map_or_else(|| "png".into(), |e| e.to_string_lossy().into_owned());
+    output.with_file_name(format!("{stem}-workspace.{ext}"))
+}
+
+pub fn run(args: Args) -> Result<String> {
+    let table = is_table_file(&args.input);
+    let (world, name, file): (Box<dyn Model + Send + Sync>, String, Option<persist::TableFile>) = if table {
+        let (file, world) = persist::load_with_world(Path::new(&args.input))?;
+        (world, file.meta.world.spec.clone(), Some(file))
+    } else {
+        let loaded = lib_world::load(&args.input)?;
+        (loaded.world, loaded.source.spec, None)
+    };
+    let w: &dyn Model = &*world;
+    let world_kind = match w.layout() {
+        Layout::Grid(_) => "grid",
+        Layout::Arm(_) => "arm",
+        Layout::Graph(_) => "graph",
+        _ => "other",
+    };
+    let route = match (&args.from, &args.to) {
+        (Some(from), Some(to)) => {
+            let (f, t) = (label_state(w, &name, from)?, label_state(w, &name, to)?);
+            Some(match &file {
+                Some(file) => learned_route(w, file, &args.input, f, t, from, to)?,
+                None => Route::exact(w, f, t),
+            })
+        }
+        _ => None,
+    };
+    let views: Vec<(View, PathBuf, &'static str)> = match args.view {
+        ViewArg::Cells => vec![(View::Cells, args.output.clone(), "cells")],
+        ViewArg::Workspace => vec![(View::Workspace, args.output.clone(), "workspace")],
+        ViewArg::Both => {
+            if world_kind != "arm" {
+                bail!(
+                    "--view both draws an arm's configuration space and workspace, but '{name}' is a {world_kind} world; use --view cells"
+                );
+            }
+            vec![
+                (View::Cells, args.output.clone(), "cells"),
+                (View::Workspace, workspace_path(&args.output), "workspace"),
+            ]
+        }
+    };
+    let options = Options {
+        name: name.clone(),
+        size: args.size,
+    };
+    let mut files = Vec::new();
+    for (view, path, view_name) in views {
+        let pic = render::draw(w, view, route.as_ref(), &options)?;
+        pic.save_png(&path)
+            .with_context(|| format!("writing the picture to {}", path.display()))?;
+        files.push(FileJson {
+            path: path.display().to_string(),
+            view: view_name,
+            width: pic.image.width(),
+            height: pic.image.height(),
+        });
+    }
+    let path = route.as_ref().and_then(|r| r.path.as_ref().ok());
+    let report = Report {
+        schema: "asad.render.v1",
+        input: args.input.clone(),
+        input_kind: if table { "table" } else { "world" },
+        world: name,
+        world_kind,
+        files,
+        from: args.from.clone(),
+        to: args.to.clone(),
+        path_source: route.as_ref().map(|r| r.source.clone()),
+        path_found: route.as_ref().map(|r| r.path.is_ok()),
+        no_path_reason: route.as_ref().and_then(|r| r.path.as_ref().err().cloned()),
+        path_steps: path.map(|p| p.actions.len()),
+        path_cost: path.map(|p| p.cost),
+    };
+    if args.json {
+        return to_json(&report);
+    }
+    let mut s = String::new();
+    for f in &report.files {
+        let _ = writeln!(s, "wrote {} ({} view, {}x{} px)", f.path, f.view, f.width, f.height);
+    }
+    if let Some(r) = &route {
+        let (from, to) = (w.state_label(r.from), w.state_label(r.to));
+        match &r.path {
+            Ok(p) => {
+                let _ = writeln!(
+                    s,
+                    "  path {from} -> {to}: {} moves, cost {} ({})",
+                    p.actions.len(),
+                    number_text(p.cost),
+                    r.source
+                );
+            }
+            Err(why) => {
+                let _ = writeln!(s, "  no path from {from} to {to}: {why}; start and goal drawn");
+            }
+        }
+    }
+    Ok(s)
+}
+
+/// The state with `label`; for a blocked cell or prohibited configuration,
+/// an error that says so rather than only "unknown".
+fn label_state(w: &dyn Model, name: &str, label: &str) -> Result<StateId> {
+    if w.state_by_label(label).is_none()
+        && let Some((a, b)) = label
+            .split_once(',')
+            .and_then(|(a, b)| Some((a.trim().parse::<usize>().ok()?, b.trim().parse::<usize>().ok()?)))
+    {
+        match w.layout() {
+            Layout::Grid(g) if a < g.width() && b < g.height() => {
+                bail!("state '{label}' is a blocked cell of world '{name}' (x {a}, y {b}): choose a free cell")
+            }
+            Layout::Arm(arm) if a < arm.resolution().0 && b < arm.resolution().1 => {
+                bail!(
+                    "state '{label}' is a prohibited configuration of world '{name}' (the arm collides or leaves the workspace): choose a free one"
+                )
+            }
+            _ => {}
+        }
+    }
+    state_by_label(w, name, label)
+}
+
+/// The route a table file gives: exploit's walk, or why there is none.
+/// A table that contradicts itself is an error, not a missing path.
+fn learned_route(
+    w: &dyn Model,
+    file: &persist::TableFile,
+    input: &str,
+    from: StateId,
+    to: StateId,
+    from_label: &str,
+    to_label: &str,
+) -> Result<Route> {
+    let source = format!("table {input}, {}", provenance(&file.meta));
+    let t = &file.table;
+    let unvisited = [(from, from_label), (to, to_label)]
+        .into_iter()
+        .find(|&(s, _)| t.row_of(s).is_none());
+    let path = if let Some((_, label)) = unvisited {
+        Err(format!("'{label}' was never visited while the table was made"))
+    } else if !t
+        .get_f64(t.row_of(from).expect("checked"), t.row_of(to).expect("checked"))
+        .is_finite()
+    {
+        Err("the table has learned no path".to_string())
+    } else {
+        Ok(with_table!(t, tab => exploit::walk(w, tab, from, to))
+            .with_context(|| format!("following the table from '{from_label}' to '{to_label}'"))?)
+    };
+    Ok(Route {
+        from,
+        to,
+        path,
+        source,
+    })
+}

@@ -1,0 +1,326 @@
+//! Pictures (PNG) of worlds and paths, in the style of the paper's Figures 3
+//! and 4, and a line-plot helper.
+//!
+//! - A grid or Moving AI map, or an arm's **configuration space** (θ1 as
+//!   rows, θ2 as columns): free cells light blue, prohibited cells dark
+//!   blue, the start green, the goal yellow and the path turquoise
+//!   (Figures 3 and 4b). See [`View::Cells`].
+//! - An arm's **workspace**: obstacles turquoise, the arm yellow, drawn at
+//!   each pose along the path, faint at the start and solid at the goal, the
+//!   start pose green (Figure 4a). See [`View::Workspace`].
+//! - A graph world: its states on a circle, transitions as arrows, the path
+//!   highlighted.
+//! - [`plot::line_plot`]: curves with a legend, optionally on a logarithmic
+//!   x axis (learning curves).
+//!
+//! Every picture has a title saying what is shown (the world, the path's
+//! ends and length, where the path came from), axis labels where there are
+//! axes, and a legend.
+//!
+//! Cells are painted as pixel blocks, a few pixels per cell, so a 256 × 256
+//! map is as quick to draw as a 10 × 10 grid; maps of more than
+//! [`Options::size`] cells on a side are shown at one pixel per block of
+//! cells, coloured by the fraction of free cells in the block.
+//!
+//! # Examples
+//! ```
+//! use asad::render::{self, Options, Route, View};
+//! let w = asad::world::load("grid:10x10:0.2:7").unwrap().world;
+//! let (from, to) = (w.state_by_label("0,0").unwrap(), w.state_by_label("9,9").unwrap());
+//! let route = Route::exact(&*w, from, to);
+//! let pic = render::draw(&*w, View::Cells, Some(&route), &Options::new("grid:10x10:0.2:7")).unwrap();
+//! let (x, y) = pic.cell_pixel(0, 0).unwrap(); // row 0, column 0: the start
+//! assert_eq!(pic.image.pixel(x, y), render::START);
+//! ```
+
+mod canvas;
+mod cspace;
+mod frame;
+mod graph;
+pub mod plot;
+mod text;
+mod workspace;
+
+use std::path::Path;
+
+pub use canvas::{Image, Rgb};
+
+use crate::error::{Error, Result};
+use crate::exploit;
+use crate::world::arm::Point;
+use crate::world::{Layout, Model, StateId, World};
+
+/// Free cells and configurations: light blue.
+pub const FREE: Rgb = [166, 206, 240];
+/// Prohibited cells and configurations: dark blue.
+pub const PROHIBITED: Rgb = [22, 44, 112];
+/// The start: green.
+pub const START: Rgb = [44, 170, 72];
+/// The goal: yellow.
+pub const GOAL: Rgb = [250, 212, 30];
+/// The path: turquoise.
+pub const PATH: Rgb = [40, 196, 184];
+/// Obstacles in the workspace view: turquoise.
+pub const OBSTACLE: Rgb = [40, 196, 184];
+/// The arm in the workspace view: yellow.
+pub const ARM: Rgb = [240, 190, 10];
+/// The inside of the workspace rectangle.
+pub const WORKSPACE: Rgb = [242, 243, 246];
+/// The picture's background.
+pub const BACKGROUND: Rgb = [255, 255, 255];
+/// Text, axes and outlines.
+pub const INK: Rgb = [34, 34, 40];
+
+/// Default side length of a picture's drawing area, in pixels.
+pub const DEFAULT_SIZE: u32 = 768;
+
+/// Which picture of a world to draw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum View {
+    /// The cells: a grid or map, or an arm's configuration space (θ1 rows,
+    /// θ2 columns). For a graph world, the graph.
+    Cells,
+    /// An arm in its workspace with the obstacles; arm worlds only.
+    Workspace,
+}
+
+/// A start and goal, and the path between them if one is known.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Route {
+    /// Where the path starts.
+    pub from: StateId,
+    /// Where it ends (`from` again for a shortest cycle).
+    pub to: StateId,
+    /// The path, or why there is none: start and goal are drawn either way.
+    pub path: std::result::Result<exploit::Path, String>,
+    /// Where the path comes from, shown in the title (`exact shortest path
+    /// (BFS)`, `learned table t.asad …`).
+    pub source: String,
+}
+
+impl Route {
+    /// The exact shortest path from `from` to `to` by
+    /// [`shortest_path`](crate::baseline::shortest_path), or "unreachable".
+    pub fn exact<W: Model + ?Sized>(world: &W, from: StateId, to: StateId) -> Route {
+        let method = match world.cost_kind() {
+            crate::world::CostKind::Unit => "BFS",
+            _ => "Dijkstra",
+        };
+        Route {
+            from,
+            to,
+            path: crate::baseline::shortest_path(world, from, to)
+                .ok_or_else(|| "the goal cannot be reached from the start".to_string()),
+            source: format!("exact shortest path ({method})"),
+        }
+    }
+}
+
+/// How to draw.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// The world's name in the title (its spec, say).
+    pub name: String,
+    /// Side length of the drawing area in pixels (the longer side, for
+    /// drawings that are not square); title, axes and legend come on top.
+    /// From 64 to 4096.
+    pub size: u32,
+}
+
+impl Options {
+    /// Options with `name` and [`DEFAULT_SIZE`].
+    pub fn new(name: &str) -> Self {
+        Options {
+            name: name.to_string(),
+            size: DEFAULT_SIZE,
+        }
+    }
+}
+
+/// A drawn picture and where the world's cells and points landed in it.
+#[derive(Clone, Debug)]
+pub struct Picture {
+    /// The pixels.
+    pub image: Image,
+    map: PixelMap,
+}
+
+/// Where the world lies in a picture.
+#[derive(Clone, Copy, Debug)]
+enum PixelMap {
+    /// Cells: `cell_px` pixels per cell, or one pixel per `cells_per_px`
+    /// cells on a side.
+    Cells {
+        origin: (u32, u32),
+        rows: usize,
+        cols: usize,
+        cell_px: u32,
+        cells_per_px: u32,
+    },
+    /// A plane, y up: `min` is the bottom-left corner of the drawing.
+    Plane {
+        origin: (u32, u32),
+        min: Point,
+        max: Point,
+        scale: f64,
+    },
+    /// No coordinates (a graph).
+    None,
+}
+
+impl Picture {
+    /// The pixel at the centre of cell `(row, col)`: for a grid `row` is y
+    /// and `col` is x; for an arm's configuration space `row` is joint 1's
+    /// cell i and `col` joint 2's cell j. `None` for a cell outside the
+    /// world or a picture without cells.
+    pub fn cell_pixel(&self, row: usize, col: usize) -> Option<(u32, u32)> {
+        match self.map {
+            PixelMap::Cells {
+                origin,
+                rows,
+                cols,
+                cell_px,
+                cells_per_px,
+            } if row < rows && col < cols => {
+                let (k, s) = (cells_per_px as usize, cell_px);
+                Some((
+                    origin.0 + (col / k) as u32 * s + s / 2,
+                    origin.1 + (row / k) as u32 * s + s / 2,
+                ))
+            }
+            _ => None,
+        }
+    }
+
+    /// The pixel showing workspace point `p`; `None` outside the drawing or
+    /// in a picture without a workspace.
+    pub fn point_pixel(&self, p: Point) -> Option<(u32, u32)> {
+        match self.map {
+            PixelMap::Plane {
+                origin,
+                min,
+                max,
+                scale,
+            } if (min.x..=max.x).contains(&p.x) && (min.y..=max.y).contains(&p.y) => Some((
+                origin.0 + ((p.x - min.x) * scale) as u32,
+                origin.1 + ((max.y - p.y) * scale) as u32,
+            )),
+            _ => None,
+        }
+    }
+
+    /// Writes the picture as a PNG file, atomically (see
+    /// [`Image::save_png`]).
+    ///
+    /// # Errors
+    /// [`Error::Io`] naming the path when it cannot be written.
+    pub fn save_png(&self, path: &Path) -> Result<()> {
+        self.image.save_png(path)
+    }
+}
+
+/// Draws `world` (and `route`, if given) as `view`.
+///
+/// # Errors
+/// [`Error::Invalid`] when the view does not suit the world (a workspace
+/// view of a grid or a graph; a world that is neither a grid, an arm nor a
+/// graph), when `route` names a state the world does not have, or when
+/// `options.size` is outside 64..=4096.
+///
+/// # Complexity
+/// O(cells + pixels) for cells; O(pixels · poses) at worst for the
+/// workspace, in practice the pixels each pose covers.
+pub fn draw(world: &dyn Model, view: View, route: Option<&Route>, options: &Options) -> Result<Picture> {
+    text::ensure_font()?;
+    if !(64..=4096).contains(&options.size) {
+        return Err(Error::Invalid(format!(
+            "picture size {} px is outside 64..=4096",
+            options.size
+        )));
+    }
+    if let Some(r) = route {
+        let n = world.state_count();
+        for s in [r.from, r.to] {
+            if s as usize >= n {
+                return Err(Error::Invalid(format!(
+                    "state id {s} is not in world '{}' ({n} states)",
+                    options.name
+                )));
+            }
+        }
+    }
+    match (world.layout(), view) {
+        (Layout::Grid(g), View::Cells) => Ok(cspace::grid(g, route, options)),
+        (Layout::Arm(a), View::Cells) => Ok(cspace::arm(a, route, options)),
+        (Layout::Arm(a), View::Workspace) => Ok(workspace::draw(a, route, options)),
+        (Layout::Graph(_), View::Cells) => graph::draw(world, route, options),
+        (Layout::Grid(_) | Layout::Graph(_), View::Workspace) => Err(Error::Invalid(format!(
+            "world '{}' has no workspace view: only arm worlds (paper-arm, .toml scenes) do; draw its cells instead",
+            options.name
+        ))),
+        _ => Err(Error::Invalid(format!(
+            "cannot draw world '{}': pictures exist for grids (grid:…), Moving AI maps (.map), arm scenes (paper-arm, .toml) and graphs",
+            options.name
+        ))),
+    }
+}
+
+/// `18`, `24.14`: at most two decimals.
+pub(crate) fn number(x: f64) -> String {
+    if x.fract() == 0.0 && x.abs() < 1e15 {
+        return format!("{x:.0}");
+    }
+    let s = format!("{x:.2}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// The title lines about a route: its ends and length, and its source.
+pub(crate) fn route_lines(world: &dyn World, route: Option<&Route>) -> Vec<String> {
+    let Some(r) = route else {
+        return Vec::new();
+    };
+    let (from, to) = (world.state_label(r.from), world.state_label(r.to));
+    let first = match &r.path {
+        Ok(p) => {
+            let moves = p.actions.len();
+            format!(
+                "path {from} → {to}: length {} ({moves} move{})",
+                number(p.cost),
+                if moves == 1 { "" } else { "s" }
+            )
+        }
+        Err(why) => format!("no path from {from} to {to}: {why}"),
+    };
+    vec![first, format!("from: {}", r.source)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_short() {
+        assert_eq!(number(18.0), "18");
+        assert_eq!(number(24.142135), "24.14");
+        assert_eq!(number(2.5), "2.5");
+    }
+
+    #[test]
+    fn bad_requests_are_refused() {
+        let w = crate::world::load("grid:4x4:0:1").unwrap().world;
+        let e = draw(&*w, View::Workspace, None, &Options::new("grid:4x4:0:1")).unwrap_err();
+        assert!(e.to_string().contains("no workspace view"), "{e}");
+        let mut o = Options::new("g");
+        o.size = 10;
+        assert!(draw(&*w, View::Cells, None, &o).unwrap_err().to_string().contains("64..=4096"));
+        let route = Route {
+            from: 0,
+            to: 99,
+            path: Err("x".into()),
+            source: "test".into(),
+        };
+        let e = draw(&*w, View::Cells, Some(&route), &Options::new("g")).unwrap_err();
+        assert!(e.to_string().contains("state id 99"), "{e}");
+    }
+}

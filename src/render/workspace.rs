@@ -1,0 +1,212 @@
+//! The arm in its workspace (the paper's Figure 4a): obstacles, and the arm
+//! at each pose along the path, fading in from start to goal.
+
+use super::frame::{Axis, Frame, Swatch, nice_step, ticks_between};
+use super::{
+    ARM, BACKGROUND, INK, OBSTACLE, Options, PixelMap, Picture, Route, START, WORKSPACE, number, route_lines,
+};
+use crate::world::StateId;
+use crate::world::arm::{ArmWorld, Obstacle, Point};
+
+/// The most poses drawn between start and goal; longer paths show every
+/// k-th pose so that the arm stays readable.
+const MAX_POSES: usize = 40;
+/// Opacity of the first and last in-between pose.
+const FADE: (f64, f64) = (0.12, 0.55);
+const TRACE: [u8; 3] = [110, 110, 125];
+const REACH: [u8; 3] = [200, 202, 210];
+
+pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Picture {
+    let scene = a.scene();
+    // The drawing spans the workspace and every obstacle.
+    let (mut min, mut max) = (scene.workspace.min, scene.workspace.max);
+    let mut grow = |p: Point| {
+        min = Point {
+            x: min.x.min(p.x),
+            y: min.y.min(p.y),
+        };
+        max = Point {
+            x: max.x.max(p.x),
+            y: max.y.max(p.y),
+        };
+    };
+    for o in &scene.obstacles {
+        match o {
+            Obstacle::Circle { center, radius } => {
+                grow(Point {
+                    x: center.x - radius,
+                    y: center.y - radius,
+                });
+                grow(Point {
+                    x: center.x + radius,
+                    y: center.y + radius,
+                });
+            }
+            Obstacle::Rectangle(r) => {
+                grow(r.min);
+                grow(r.max);
+            }
+            Obstacle::Polygon(ps) => ps.iter().for_each(|&p| grow(p)),
+        }
+    }
+    let (ww, wh) = (max.x - min.x, max.y - min.y);
+    let scale = options.size as f64 / ww.max(wh);
+    let (bw, bh) = ((ww * scale).round() as u32, (wh * scale).round() as u32);
+
+    let axis = |lo: f64, hi: f64, flip: bool, label: &str| {
+        let step = nice_step(hi - lo, 8);
+        Axis {
+            label: label.to_string(),
+            ticks: ticks_between(lo, hi, step)
+                .into_iter()
+                .map(|v| {
+                    let px = if flip { (hi - v) * scale } else { (v - lo) * scale };
+                    (px, number(if v == 0.0 { 0.0 } else { v }))
+                })
+                .collect(),
+        }
+    };
+    let [l1, l2] = scene.links;
+    let mut legend = vec![(Swatch::Fill(OBSTACLE), "obstacle".to_string())];
+    let poses = route.map(|r| poses(a, r)).unwrap_or_default();
+    if let Some(r) = route {
+        legend.push((Swatch::Line(START), "arm at the start".into()));
+        if r.path.as_ref().is_ok_and(|p| p.states.len() > 2) {
+            legend.push((Swatch::Fade(fade(FADE.0), fade(FADE.1)), "along the path".into()));
+        }
+        legend.push((Swatch::Line(ARM), "arm at the goal".into()));
+        if r.path.is_ok() {
+            legend.push((Swatch::Line(TRACE), "tip's path".into()));
+        }
+    }
+    let frame = Frame {
+        title: format!(
+            "{}: the arm (links {} and {}) in its workspace, {} obstacle{}",
+            options.name,
+            number(l1),
+            number(l2),
+            scene.obstacles.len(),
+            if scene.obstacles.len() == 1 { "" } else { "s" }
+        ),
+        lines: route_lines(a, route),
+        body: (bw, bh),
+        x_axis: Some(axis(min.x, max.x, false, "x")),
+        y_axis: Some(axis(min.y, max.y, true, "y")),
+        legend,
+        outline: true,
+    };
+    let (mut img, origin) = frame.canvas();
+    let to_px = |p: Point| {
+        (
+            origin.0 as f64 + (p.x - min.x) * scale,
+            origin.1 as f64 + (max.y - p.y) * scale,
+        )
+    };
+    let ws = scene.workspace;
+    let (wx0, wy0) = to_px(Point {
+        x: ws.min.x,
+        y: ws.max.y,
+    });
+    let (wx1, wy1) = to_px(Point {
+        x: ws.max.x,
+        y: ws.min.y,
+    });
+    img.fill_rect(origin.0 as i64, origin.1 as i64, bw as i64, bh as i64, BACKGROUND);
+    img.fill_rect(
+        wx0.round() as i64,
+        wy0.round() as i64,
+        (wx1 - wx0).round() as i64,
+        (wy1 - wy0).round() as i64,
+        WORKSPACE,
+    );
+    let (bx, by) = to_px(scene.base);
+    img.stroke_circle(bx, by, (l1 + l2) * scale, 1.5, REACH, 1.0);
+    for o in &scene.obstacles {
+        match o {
+            Obstacle::Circle { center, radius } => {
+                let (x, y) = to_px(*center);
+                img.fill_circle(x, y, radius * scale, OBSTACLE, 1.0);
+            }
+            Obstacle::Rectangle(r) => {
+                let corners = [
+                    r.min,
+                    Point { x: r.max.x, y: r.min.y },
+                    r.max,
+                    Point { x: r.min.x, y: r.max.y },
+                ];
+                img.fill_convex(&corners.map(to_px), OBSTACLE, 1.0);
+            }
+            Obstacle::Polygon(ps) => {
+                let pts: Vec<(f64, f64)> = ps.iter().map(|&p| to_px(p)).collect();
+                img.fill_convex(&pts, OBSTACLE, 1.0);
+            }
+        }
+    }
+
+    let link_w = (options.size as f64 / 90.0).max(3.0);
+    if let Some(Ok(path)) = route.map(|r| &r.path) {
+        let tips: Vec<(f64, f64)> = path
+            .states
+            .iter()
+            .map(|&s| {
+                let (i, j) = a.config_of(s);
+                to_px(a.forward(i, j)[2])
+            })
+            .collect();
+        for t in tips.windows(2) {
+            img.stroke_segment(t[0], t[1], 1.5, TRACE, 0.9);
+        }
+    }
+    let arm_at = |img: &mut super::Image, s: StateId, color, alpha: f64, outline: bool| {
+        let (i, j) = a.config_of(s);
+        let [p0, p1, p2] = a.forward(i, j).map(to_px);
+        if outline {
+            img.stroke_segment(p0, p1, link_w + 3.0, INK, alpha);
+            img.stroke_segment(p1, p2, link_w + 3.0, INK, alpha);
+        }
+        img.stroke_segment(p0, p1, link_w, color, alpha);
+        img.stroke_segment(p1, p2, link_w, color, alpha);
+        img.fill_circle(p1.0, p1.1, link_w * 0.35, INK, alpha);
+    };
+    let k = poses.len();
+    for (n, &s) in poses.iter().enumerate().skip(1).take(k.saturating_sub(2)) {
+        let t = if k > 3 { (n - 1) as f64 / (k - 3) as f64 } else { 1.0 };
+        arm_at(&mut img, s, ARM, FADE.0 + (FADE.1 - FADE.0) * t, false);
+    }
+    if let Some(r) = route {
+        arm_at(&mut img, r.from, START, 1.0, true);
+        arm_at(&mut img, r.to, ARM, 1.0, true);
+    }
+    img.fill_circle(bx, by, link_w * 0.8, INK, 1.0);
+    frame.decorate(&mut img);
+    Picture {
+        image: img,
+        map: PixelMap::Plane {
+            origin,
+            min,
+            max,
+            scale,
+        },
+    }
+}
+
+/// The poses to draw: the start, at most [`MAX_POSES`] evenly spread
+/// in-between poses, and the goal.
+fn poses(_a: &ArmWorld, r: &Route) -> Vec<StateId> {
+    match &r.path {
+        Ok(p) => {
+            let inner = &p.states[1..p.states.len() - 1];
+            let every = inner.len().div_ceil(MAX_POSES).max(1);
+            let mut v = vec![r.from];
+            v.extend(inner.iter().skip(every / 2).step_by(every));
+            v.push(r.to);
+            v
+        }
+        Err(_) => vec![r.from, r.to],
+    }
+}
+
+/// The arm's colour as it looks at opacity `alpha` over the workspace.
+fn fade(alpha: f64) -> [u8; 3] {
+    [0, 1, 2].map(|i| (WORKSPACE[i] as f64 + (ARM[i] as f64 - WORKSPACE[i] as f64) * alpha).round() as u8)
+}
