@@ -34,7 +34,10 @@ use crate::world::{CostKind, Model, StateId};
 pub fn shortest_path<W: Model + ?Sized>(world: &W, from: StateId, goal: StateId) -> Option<Path> {
     let n = world.state_count();
     let a_count = world.action_count();
-    assert!((from as usize) < n && (goal as usize) < n, "state outside the world");
+    assert!(
+        (from as usize) < n && (goal as usize) < n,
+        "state outside the world"
+    );
     let succ: Vec<(StateId, f64)> = (0..n as StateId)
         .flat_map(|s| (0..a_count).map(move |a| (s, a)))
         .map(|(s, a)| {
@@ -154,7 +157,10 @@ mod tests {
                         assert!((mine.cost - t.distance(from, to).unwrap()).abs() < 1e-9);
                         reached += 1;
                     }
-                    Err(_) => assert!(mine.is_none(), "{spec}: {from}->{to} found a path the table lacks"),
+                    Err(_) => assert!(
+                        mine.is_none(),
+                        "{spec}: {from}->{to} found a path the table lacks"
+                    ),
                 }
             }
         }
@@ -169,7 +175,11 @@ mod tests {
         agrees_with_all_pairs("grid:5x4:0.2:1:wrap");
         agrees_with_all_pairs("paper-arm:10");
         let octile = std::env::temp_dir().join(format!("asad-path-{}.map", std::process::id()));
-        std::fs::write(&octile, "type octile\nheight 4\nwidth 5\nmap\n.....\n.@@..\n...@.\n.....\n").unwrap();
+        std::fs::write(
+            &octile,
+            "type octile\nheight 4\nwidth 5\nmap\n.....\n.@@..\n...@.\n.....\n",
+        )
+        .unwrap();
         agrees_with_all_pairs(octile.to_str().unwrap());
         std::fs::remove_file(octile).unwrap();
     }

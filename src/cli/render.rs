@@ -89,8 +89,12 @@ fn is_table_file(input: &str) -> bool {
 
 /// `out.png` -> `out-workspace.png`.
 fn workspace_path(output: &Path) -> PathBuf {
-    let stem = output.file_stem().map_or_else(|| "render".into(), |s| s.to_string_lossy().into_owned());
-    let ext = output.extension().map_or_else(|| "png".into(), |e| e.to_string_lossy().into_owned());
+    let stem = output
+        .file_stem()
+        .map_or_else(|| "render".into(), |s| s.to_string_lossy().into_owned());
+    let ext = output
+        .extension()
+        .map_or_else(|| "png".into(), |e| e.to_string_lossy().into_owned());
     output.with_file_name(format!("{stem}-workspace.{ext}"))
 }
 
@@ -172,7 +176,11 @@ pub fn run(args: Args) -> Result<String> {
     }
     let mut s = String::new();
     for f in &report.files {
-        let _ = writeln!(s, "wrote {} ({} view, {}x{} px)", f.path, f.view, f.width, f.height);
+        let _ = writeln!(
+            s,
+            "wrote {} ({} view, {}x{} px)",
+            f.path, f.view, f.width, f.height
+        );
     }
     if let Some(r) = &route {
         let (from, to) = (w.state_label(r.from), w.state_label(r.to));
@@ -204,7 +212,9 @@ fn label_state(w: &dyn Model, name: &str, label: &str) -> Result<StateId> {
     {
         match w.layout() {
             Layout::Grid(g) if a < g.width() && b < g.height() => {
-                bail!("state '{label}' is a blocked cell of world '{name}' (x {a}, y {b}): choose a free cell")
+                bail!(
+                    "state '{label}' is a blocked cell of world '{name}' (x {a}, y {b}): choose a free cell"
+                )
             }
             Layout::Arm(arm) if a < arm.resolution().0 && b < arm.resolution().1 => {
                 bail!(

@@ -5,7 +5,8 @@ use std::fmt::Write as _;
 use anyhow::Result;
 use asad::Model;
 use asad::world::analysis::{diameter, distance_kind_for, strongly_connected_components};
-use asad::world::{self as lib_world, BUILTIN_WORLDS, CostKind, StateId};
+use asad::world::grid::Moves;
+use asad::world::{self as lib_world, BUILTIN_WORLDS, CostKind, Layout, StateId};
 
 use super::{display_order, number_text, to_json};
 
@@ -20,8 +21,9 @@ const SHOWN_COMPONENTS: usize = 10;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// A built-in world name (e.g. paper-graph) or the path of a graph file;
-    /// without it, lists the built-in worlds.
+    /// A built-in world name (e.g. paper-graph, paper-arm, grid:10x10) or
+    /// the path of a world file (graph, .map, .toml scene); without it,
+    /// lists the built-in worlds.
     world: Option<String>,
     /// Print the description as one JSON object (schema asad.world.v1).
     #[arg(long)]
@@ -58,12 +60,69 @@ struct DiameterJson {
     to: String,
 }
 
+/// The cells behind a grid or arm world.
+#[derive(serde::Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+enum Geometry {
+    Grid {
+        width: usize,
+        height: usize,
+        cells: usize,
+        free: usize,
+        prohibited: usize,
+        moves: u8,
+        wraps: bool,
+    },
+    Arm {
+        /// Cells of joint 1 (rows of the configuration space) and joint 2.
+        joint_cells: [usize; 2],
+        configurations: usize,
+        free: usize,
+        prohibited: usize,
+        joints_wrap: [bool; 2],
+        obstacles: usize,
+    },
+}
+
+fn geometry(w: &dyn Model) -> Option<Geometry> {
+    match w.layout() {
+        Layout::Grid(g) => Some(Geometry::Grid {
+            width: g.width(),
+            height: g.height(),
+            cells: g.width() * g.height(),
+            free: g.free_count(),
+            prohibited: g.width() * g.height() - g.free_count(),
+            moves: match g.moves() {
+                Moves::Four => 4,
+                Moves::Octile => 8,
+            },
+            wraps: g.wraps(),
+        }),
+        Layout::Arm(a) => {
+            let (n1, n2) = a.resolution();
+            let joints = a.scene().joints;
+            Some(Geometry::Arm {
+                joint_cells: [n1, n2],
+                configurations: n1 * n2,
+                free: a.free_count(),
+                prohibited: n1 * n2 - a.free_count(),
+                joints_wrap: [joints[0].wraps(), joints[1].wraps()],
+                obstacles: a.scene().obstacles.len(),
+            })
+        }
+        _ => None,
+    }
+}
+
 #[derive(serde::Serialize)]
 struct Report {
     schema: &'static str,
     world: String,
     source: &'static str,
     states: usize,
+    /// Grid or configuration-space dimensions and prohibited cells; `null`
+    /// for graphs.
+    geometry: Option<Geometry>,
     state_labels: Option<Vec<String>>,
     actions: Vec<String>,
     transitions_count: u64,
@@ -91,7 +150,7 @@ pub fn run(args: Args) -> Result<String> {
             });
         }
         return Ok(format!(
-            "built-in worlds: {}\n(or give the path of a graph file: one 'FROM ACTION TO [COST]' per line)\n",
+            "built-in worlds: {}\n(or give the path of a world file: a graph, one 'FROM ACTION TO [COST]' per line; a Moving AI .map; an arm scene .toml)\n",
             BUILTIN_WORLDS.join(", ")
         ));
     };
@@ -122,6 +181,7 @@ pub fn run(args: Args) -> Result<String> {
             "built-in"
         },
         states: n,
+        geometry: geometry(w),
         state_labels: list.then(|| order.iter().map(|&s| label(s)).collect()),
         actions: (0..a_count).map(|a| w.action_label(a).into_owned()).collect(),
         transitions_count: (n * a_count) as u64,
@@ -162,6 +222,44 @@ pub fn run(args: Args) -> Result<String> {
     let mut s = String::new();
     let _ = writeln!(s, "world {} ({})", report.world, report.source);
     let _ = writeln!(s, "  states         {n}");
+    match &report.geometry {
+        Some(Geometry::Grid {
+            width,
+            height,
+            cells,
+            prohibited,
+            moves,
+            wraps,
+            ..
+        }) => {
+            let _ = writeln!(
+                s,
+                "  grid           {width} x {height} cells, {prohibited} of {cells} prohibited, {moves}-connected{}",
+                if *wraps { ", torus" } else { "" }
+            );
+        }
+        Some(Geometry::Arm {
+            joint_cells: [n1, n2],
+            configurations,
+            prohibited,
+            joints_wrap,
+            obstacles,
+            ..
+        }) => {
+            let _ = writeln!(
+                s,
+                "  configurations {n1} x {n2} (joint 1 x joint 2), {prohibited} of {configurations} prohibited, {obstacles} obstacle{}, {}",
+                if *obstacles == 1 { "" } else { "s" },
+                match joints_wrap {
+                    [true, true] => "both joints wrap (a torus)",
+                    [false, false] => "both joints have limits",
+                    [true, false] => "joint 1 wraps, joint 2 has limits",
+                    [false, true] => "joint 1 has limits, joint 2 wraps",
+                }
+            );
+        }
+        None => {}
+    }
     let _ = writeln!(s, "  actions        {a_count}: {}", report.actions.join(", "));
     let _ = writeln!(s, "  transitions    {}", report.transitions_count);
     let _ = writeln!(

@@ -58,7 +58,12 @@ impl Image {
     /// # Panics
     /// If `(x, y)` is outside the image.
     pub fn pixel(&self, x: u32, y: u32) -> Rgb {
-        assert!(x < self.width && y < self.height, "pixel ({x}, {y}) outside {}x{}", self.width, self.height);
+        assert!(
+            x < self.width && y < self.height,
+            "pixel ({x}, {y}) outside {}x{}",
+            self.width,
+            self.height
+        );
         let i = 3 * (y as usize * self.width as usize + x as usize);
         [self.data[i], self.data[i + 1], self.data[i + 2]]
     }
@@ -150,7 +155,12 @@ impl Image {
     /// A segment `width` pixels wide with round ends, anti-aliased.
     pub fn stroke_segment(&mut self, a: (f64, f64), b: (f64, f64), width: f64, c: Rgb, alpha: f64) {
         let h = width / 2.0;
-        let bbox = [a.0.min(b.0) - h, a.1.min(b.1) - h, a.0.max(b.0) + h, a.1.max(b.1) + h];
+        let bbox = [
+            a.0.min(b.0) - h,
+            a.1.min(b.1) - h,
+            a.0.max(b.0) + h,
+            a.1.max(b.1) + h,
+        ];
         let (dx, dy) = (b.0 - a.0, b.1 - a.1);
         let len2 = dx * dx + dy * dy;
         self.paint(bbox, c, alpha, |x, y| {
@@ -297,7 +307,10 @@ mod tests {
         let mut reader = dec.read_info().unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
-        assert_eq!((info.width, info.height, info.color_type), (7, 5, png::ColorType::Rgb));
+        assert_eq!(
+            (info.width, info.height, info.color_type),
+            (7, 5, png::ColorType::Rgb)
+        );
         assert_eq!(&buf[..info.buffer_size()], img.data());
     }
 }

@@ -2,7 +2,7 @@
 //! (the paper's Figures 3 and 4b).
 
 use super::frame::{Axis, Frame, Swatch, nice_step, ticks_between};
-use super::{FREE, GOAL, INK, Options, PATH, PROHIBITED, PixelMap, Picture, Route, START, route_lines};
+use super::{FREE, GOAL, INK, Options, PATH, PROHIBITED, Picture, PixelMap, Route, START, route_lines};
 use crate::world::arm::{ArmWorld, JointRange};
 use crate::world::grid::{GridWorld, Moves};
 use crate::world::{Model, StateId};

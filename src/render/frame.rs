@@ -81,15 +81,23 @@ impl Frame {
             Some(_) => MARGIN + LABEL * LINE + 6.0 + tick_w + 4.0 + TICK_LEN,
             None => MARGIN,
         };
-        let right = if self.x_axis.is_some() { MARGIN + 12.0 } else { MARGIN };
+        let right = if self.x_axis.is_some() {
+            MARGIN + 12.0
+        } else {
+            MARGIN
+        };
         let text_w = std::iter::once(text::width(&self.title, TITLE))
             .chain(self.lines.iter().map(|l| text::width(l, SUBTITLE)))
             .max()
             .unwrap_or(0)
             .min(MAX_TEXT_WIDTH) as f64
             + 2.0 * MARGIN;
-        let legend_w: f64 = (0..self.legend.len()).map(|k| self.legend_item_width(k) + ITEM_GAP).sum();
-        let needed = (left + bw + right).max(text_w).max((legend_w + 2.0 * MARGIN).min(MAX_TEXT_WIDTH as f64));
+        let legend_w: f64 = (0..self.legend.len())
+            .map(|k| self.legend_item_width(k) + ITEM_GAP)
+            .sum();
+        let needed = (left + bw + right)
+            .max(text_w)
+            .max((legend_w + 2.0 * MARGIN).min(MAX_TEXT_WIDTH as f64));
         let width = needed.ceil();
         let body_x = left + ((width - left - bw - right) / 2.0).max(0.0);
 
@@ -123,7 +131,8 @@ impl Frame {
             legend_rows: rows,
             legend_top,
             x_label_top,
-            y_label_x: MARGIN + LABEL * LINE / 2.0,
+            // Beside the tick labels, however far the drawing was centred.
+            y_label_x: body_x - left + MARGIN + LABEL * LINE / 2.0,
         }
     }
 
@@ -143,10 +152,26 @@ impl Frame {
         let cx = p.width as f64 / 2.0;
         let max_text = p.width.saturating_sub(2 * MARGIN as u32);
         let mut y = p.title_top;
-        text::draw(img, &text::fit(&self.title, TITLE, max_text), cx, y, TITLE, INK, Align::Center);
+        text::draw(
+            img,
+            &text::fit(&self.title, TITLE, max_text),
+            cx,
+            y,
+            TITLE,
+            INK,
+            Align::Center,
+        );
         y += TITLE * LINE;
         for line in &self.lines {
-            text::draw(img, &text::fit(line, SUBTITLE, max_text), cx, y, SUBTITLE, INK, Align::Center);
+            text::draw(
+                img,
+                &text::fit(line, SUBTITLE, max_text),
+                cx,
+                y,
+                SUBTITLE,
+                INK,
+                Align::Center,
+            );
             y += SUBTITLE * LINE;
         }
         if self.outline {
@@ -156,9 +181,25 @@ impl Frame {
             for (pos, label) in &axis.ticks {
                 let x = (bx + pos).floor() as i64;
                 img.fill_rect(x, (by + bh) as i64 + 1, 1, TICK_LEN as i64, INK);
-                text::draw(img, label, x as f64 + 0.5, by + bh + TICK_LEN + 2.0, TICK, INK, Align::Center);
+                text::draw(
+                    img,
+                    label,
+                    x as f64 + 0.5,
+                    by + bh + TICK_LEN + 2.0,
+                    TICK,
+                    INK,
+                    Align::Center,
+                );
             }
-            text::draw(img, &axis.label, bx + bw / 2.0, p.x_label_top, LABEL, INK, Align::Center);
+            text::draw(
+                img,
+                &axis.label,
+                bx + bw / 2.0,
+                p.x_label_top,
+                LABEL,
+                INK,
+                Align::Center,
+            );
         }
         if let Some(axis) = &self.y_axis {
             for (pos, label) in &axis.ticks {
@@ -195,7 +236,8 @@ fn draw_swatch(img: &mut Image, swatch: Swatch, x: f64, y: f64) {
         Swatch::Fade(from, to) => {
             for k in 0..s {
                 let t = k as f64 / (s - 1) as f64;
-                let c = [0, 1, 2].map(|i| (from[i] as f64 + (to[i] as f64 - from[i] as f64) * t).round() as u8);
+                let c =
+                    [0, 1, 2].map(|i| (from[i] as f64 + (to[i] as f64 - from[i] as f64) * t).round() as u8);
                 img.fill_rect(x + k, y, 1, s, c);
             }
             img.stroke_rect(x, y, s, s, 1, INK);

@@ -6,7 +6,7 @@ use std::f64::consts::TAU;
 
 use super::frame::{Frame, Swatch};
 use super::text::{self, Align, LINE};
-use super::{FREE, GOAL, INK, Options, PATH, PixelMap, Picture, Route, START, number, route_lines};
+use super::{FREE, GOAL, INK, Options, PATH, Picture, PixelMap, Route, START, number, route_lines};
 use crate::error::{Error, Result};
 use crate::world::{Model, StateId};
 
@@ -52,7 +52,10 @@ pub(super) fn draw(world: &dyn Model, route: Option<&Route>, options: &Options) 
         Some(Ok(p)) => p.states.windows(2).map(|w| (w[0], w[1])).collect(),
         _ => Vec::new(),
     };
-    let mut legend = vec![(Swatch::Fill(FREE), "state".to_string()), (Swatch::Line(EDGE), "transition (its actions)".into())];
+    let mut legend = vec![
+        (Swatch::Fill(FREE), "state".to_string()),
+        (Swatch::Line(EDGE), "transition (its actions)".into()),
+    ];
     if let Some(r) = route {
         legend.push((Swatch::Fill(START), "start".into()));
         legend.push((Swatch::Fill(GOAL), "goal".into()));
@@ -99,7 +102,11 @@ pub(super) fn draw(world: &dyn Model, route: Option<&Route>, options: &Options) 
         let len = dx.hypot(dy);
         let (ux, uy) = (dx / len, dy / len);
         // Both directions of a pair get their own side.
-        let off = if edges.contains_key(&(t, s)) { node_r * 0.35 } else { 0.0 };
+        let off = if edges.contains_key(&(t, s)) {
+            node_r * 0.35
+        } else {
+            0.0
+        };
         let (px, py) = (-uy * off, ux * off);
         let start = (a.0 + ux * node_r + px, a.1 + uy * node_r + py);
         let tip = (b.0 - ux * (node_r + 1.0) + px, b.1 - uy * (node_r + 1.0) + py);
@@ -115,7 +122,10 @@ pub(super) fn draw(world: &dyn Model, route: Option<&Route>, options: &Options) 
             color,
             1.0,
         );
-        let m = (start.0 + (tip.0 - start.0) * 0.35, start.1 + (tip.1 - start.1) * 0.35);
+        let m = (
+            start.0 + (tip.0 - start.0) * 0.35,
+            start.1 + (tip.1 - start.1) * 0.35,
+        );
         let side = if off > 0.0 { 1.0 } else { 0.6 };
         labels.push((label, m.0 - uy * 11.0 * side, m.1 + ux * 11.0 * side));
     }
@@ -134,7 +144,15 @@ pub(super) fn draw(world: &dyn Model, route: Option<&Route>, options: &Options) 
         text::draw(&mut img, &name, x, y - fs * LINE / 2.0, fs, INK, Align::Center);
     }
     for (label, x, y) in labels {
-        text::draw(&mut img, &label, x, y - label_size * LINE / 2.0, label_size, INK, Align::Center);
+        text::draw(
+            &mut img,
+            &label,
+            x,
+            y - label_size * LINE / 2.0,
+            label_size,
+            INK,
+            Align::Center,
+        );
     }
     frame.decorate(&mut img);
     Ok(Picture {

@@ -313,7 +313,12 @@ mod tests {
         assert!(e.to_string().contains("no workspace view"), "{e}");
         let mut o = Options::new("g");
         o.size = 10;
-        assert!(draw(&*w, View::Cells, None, &o).unwrap_err().to_string().contains("64..=4096"));
+        assert!(
+            draw(&*w, View::Cells, None, &o)
+                .unwrap_err()
+                .to_string()
+                .contains("64..=4096")
+        );
         let route = Route {
             from: 0,
             to: 99,

@@ -94,7 +94,11 @@ pub fn line_plot_image<S: AsRef<str>>(
     if all().next().is_none() {
         return Err(Error::Invalid(format!(
             "plot '{title}' has no point to draw{}",
-            if log_x { " (a logarithmic x axis shows only x > 0)" } else { "" }
+            if log_x {
+                " (a logarithmic x axis shows only x > 0)"
+            } else {
+                ""
+            }
         )));
     }
     let span = |v: Vec<f64>, log: bool| -> Range<f64> {
@@ -140,6 +144,7 @@ where
     let mut chart = ChartBuilder::on(&root)
         .caption(title, (FAMILY, 22).into_font().color(&BLACK))
         .margin(18)
+        .margin_right(36)
         .x_label_area_size(52)
         .y_label_area_size(72)
         .build_cartesian_2d(x, y)
@@ -148,6 +153,8 @@ where
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
         .label_style((FAMILY, 14))
         .axis_desc_style((FAMILY, 16))
         .light_line_style(RGBColor(236, 236, 240))
@@ -175,6 +182,18 @@ where
     Ok(())
 }
 
+/// A tick label: `10`, `0.25`, `1e6`.
+fn tick(v: f64) -> String {
+    let a = v.abs();
+    if v != 0.0 && !(1e-3..1e6).contains(&a) {
+        let s = format!("{v:e}");
+        return s.replace("e0", "");
+    }
+    let s = format!("{v:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".to_string() } else { s.to_string() }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -198,8 +217,14 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("curves.png");
         let series = vec![
-            ("bellman".to_string(), vec![(10.0, 0.1), (100.0, 0.6), (1000.0, 1.0), (10000.0, 1.0)]),
-            ("paper".to_string(), vec![(0.0, 0.0), (10.0, 0.05), (100.0, 0.3), (10000.0, 0.8)]),
+            (
+                "bellman".to_string(),
+                vec![(10.0, 0.1), (100.0, 0.6), (1000.0, 1.0), (10000.0, 1.0)],
+            ),
+            (
+                "paper".to_string(),
+                vec![(0.0, 0.0), (10.0, 0.05), (100.0, 0.3), (10000.0, 0.8)],
+            ),
         ];
         line_plot(&path, "learning curves", "steps", "fraction exact", &series, true).unwrap();
         let (w, h, data) = decode(&path);
@@ -216,6 +241,15 @@ mod tests {
         // The linear axis draws too, and x = 0 is kept there.
         let img = line_plot_image("t", "x", "y", &series, false, (400, 300)).unwrap();
         assert!(img.count(SERIES_COLORS[1]) > 50);
+    }
+
+    #[test]
+    fn ticks_are_short() {
+        assert_eq!(tick(10000.0), "10000");
+        assert_eq!(tick(0.25), "0.25");
+        assert_eq!(tick(1e6), "1e6");
+        assert_eq!(tick(2.5e-5), "2.5e-5");
+        assert_eq!(tick(-0.0), "0");
     }
 
     #[test]

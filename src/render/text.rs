@@ -92,7 +92,8 @@ fn raster(text: &str, size: f64) -> (u32, u32, Vec<f32>) {
     let baseline = (size * BASELINE) as f32;
     let scale = PxScale::from(size as f32);
     for (id, x) in layout(text, size, 1.0).0 {
-        let Some(outline) = font().outline_glyph(id.with_scale_and_position(scale, point(x, baseline))) else {
+        let Some(outline) = font().outline_glyph(id.with_scale_and_position(scale, point(x, baseline)))
+        else {
             continue; // a space
         };
         let b = outline.px_bounds();
@@ -175,7 +176,11 @@ mod tests {
             .filter(|&(x, y)| img.pixel(x, y) != [255, 255, 255])
             .collect();
         assert!(ink.len() > 50, "{} ink pixels", ink.len());
-        assert!(ink.iter().all(|&(x, y)| (10..36).contains(&y) && (60..140).contains(&x)), "{ink:?}");
+        assert!(
+            ink.iter()
+                .all(|&(x, y)| (10..36).contains(&y) && (60..140).contains(&x)),
+            "{ink:?}"
+        );
         assert!(fit("a long title that does not fit", 16.0, 80).ends_with('…'));
         assert!(width(&fit("a long title that does not fit", 16.0, 80), 16.0) <= 80);
         assert_eq!(fit("short", 16.0, 800), "short");

@@ -3,7 +3,7 @@
 
 use super::frame::{Axis, Frame, Swatch, nice_step, ticks_between};
 use super::{
-    ARM, BACKGROUND, INK, OBSTACLE, Options, PixelMap, Picture, Route, START, WORKSPACE, number, route_lines,
+    ARM, BACKGROUND, INK, OBSTACLE, Options, Picture, PixelMap, Route, START, WORKSPACE, number, route_lines,
 };
 use crate::world::StateId;
 use crate::world::arm::{ArmWorld, Obstacle, Point};
@@ -130,9 +130,15 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pi
             Obstacle::Rectangle(r) => {
                 let corners = [
                     r.min,
-                    Point { x: r.max.x, y: r.min.y },
+                    Point {
+                        x: r.max.x,
+                        y: r.min.y,
+                    },
                     r.max,
-                    Point { x: r.min.x, y: r.max.y },
+                    Point {
+                        x: r.min.x,
+                        y: r.max.y,
+                    },
                 ];
                 img.fill_convex(&corners.map(to_px), OBSTACLE, 1.0);
             }
@@ -170,7 +176,11 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pi
     };
     let k = poses.len();
     for (n, &s) in poses.iter().enumerate().skip(1).take(k.saturating_sub(2)) {
-        let t = if k > 3 { (n - 1) as f64 / (k - 3) as f64 } else { 1.0 };
+        let t = if k > 3 {
+            (n - 1) as f64 / (k - 3) as f64
+        } else {
+            1.0
+        };
         arm_at(&mut img, s, ARM, FADE.0 + (FADE.1 - FADE.0) * t, false);
     }
     if let Some(r) = route {
