@@ -260,6 +260,7 @@ fn learn_reports_and_is_reproducible() {
         assert!(v["seconds"].as_f64().unwrap() >= 0.0);
         v["seconds"] = Value::Null;
         v["steps_per_second"] = Value::Null;
+        v["ns_per_state_step"] = Value::Null;
         v
     };
     assert_eq!(run("9", "paper"), run("9", "paper"));
@@ -524,4 +525,41 @@ fn a_closed_pipe_is_not_a_crash() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(out.status.success(), "{:?}: {err}", out.status);
     assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn eval_checks_moving_ai_scenarios() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("arena.tbl");
+    let table = table.to_str().unwrap();
+    ok(&["solve", "tests/data/arena.map", "-o", table]);
+    let v = json(&[
+        "eval",
+        table,
+        "--no-walks",
+        "--scen",
+        "tests/data/arena.map.scen",
+        "--json",
+    ]);
+    assert_eq!(v["scenarios"]["total"], 160);
+    assert_eq!(v["scenarios"]["matched"], 160);
+    // The 4-connected reading of the same map makes most octile lengths wrong.
+    let four = dir.path().join("arena4.tbl");
+    let four = four.to_str().unwrap();
+    ok(&["solve", "tests/data/arena.map:4", "-o", four]);
+    let v = json(&[
+        "eval",
+        four,
+        "--no-walks",
+        "--scen",
+        "tests/data/arena.map.scen",
+        "--json",
+    ]);
+    assert!(v["scenarios"]["matched"].as_u64().unwrap() < 160);
+    // A scenario file for a table that is not of a map is refused.
+    let graph = dir.path().join("g.tbl");
+    let graph = graph.to_str().unwrap();
+    ok(&["solve", "paper-graph", "-o", graph]);
+    let err = fails(&["eval", graph, "--scen", "tests/data/arena.map.scen"]);
+    assert!(err.contains("Moving AI map"), "{err}");
 }

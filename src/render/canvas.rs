@@ -6,7 +6,6 @@
 //! of a shape's bounding box, fast enough to draw a few hundred arm poses,
 //! and smooth without supersampling.
 
-use std::io::Write as _;
 use std::path::Path;
 
 use crate::error::{Error, Result};
@@ -242,30 +241,8 @@ impl Image {
     /// written.
     pub fn save_png(&self, path: &Path) -> Result<()> {
         let bytes = self.encode_png()?;
-        write_atomically(path, &bytes)
+        crate::persist::write_atomically(path, &bytes)
     }
-}
-
-/// Writes `bytes` to `path` through a temporary file and a rename.
-pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(".asad-").suffix(".tmp");
-    #[cfg(unix)]
-    {
-        // NamedTempFile defaults to 0600; a picture should get the usual
-        // permissions of a new file (0666 less the umask).
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o666));
-    }
-    let mut tmp = builder.tempfile_in(dir).map_err(|e| Error::io(dir, e))?;
-    tmp.write_all(bytes).map_err(|e| Error::io(tmp.path(), e))?;
-    tmp.as_file().sync_all().map_err(|e| Error::io(tmp.path(), e))?;
-    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
-    Ok(())
 }
 
 #[cfg(test)]
