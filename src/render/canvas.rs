@@ -85,9 +85,9 @@ impl Image {
         }
         let i = 3 * (y as usize * self.width as usize + x as usize);
         let a = alpha.min(1.0);
-        for k in 0..3 {
-            let old = self.data[i + k] as f64;
-            self.data[i + k] = (old + (c[k] as f64 - old) * a).round() as u8;
+        for (p, &v) in self.data[i..i + 3].iter_mut().zip(&c) {
+            let old = *p as f64;
+            *p = (old + (v as f64 - old) * a).round() as u8;
         }
     }
 
