@@ -6,6 +6,7 @@ mod compare;
 mod eval;
 mod learn;
 mod query;
+mod render;
 mod solve;
 mod world;
 
@@ -44,6 +45,8 @@ enum Command {
     World(world::Args),
     /// Run several learners on one world and compare their steps to exact.
     Compare(compare::Args),
+    /// Draw a world and a path as a PNG picture (grid, map, arm).
+    Render(render::Args),
 }
 
 /// Runs the parsed command line and returns what to print on standard output.
@@ -56,6 +59,7 @@ pub fn run(cli: Cli) -> Result<String> {
         Command::Solve(a) => solve::run(a, limit),
         Command::World(a) => world::run(a),
         Command::Compare(a) => compare::run(a, limit),
+        Command::Render(a) => render::run(a),
     }
 }
 
