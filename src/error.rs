@@ -44,6 +44,16 @@ pub enum Error {
         /// The built-in names.
         builtins: String,
     },
+    /// The world is an external environment (see
+    /// [`WorldSource::external`](crate::world::WorldSource::external)):
+    /// asad walked through it by its own interface and cannot rebuild it.
+    #[error(
+        "world 'external:{name}' is an external environment that asad walked through but cannot rebuild; use the table with that environment (for Gymnasium: asad.gym.policy in Python)"
+    )]
+    ExternalWorld {
+        /// The environment's name, as stored in the table file.
+        name: String,
+    },
     /// A table file is corrupt, truncated, or of another format.
     #[error("{}: not a valid asad table file: {message}", path.display())]
     CorruptTable {

@@ -261,7 +261,9 @@ pub fn load(path: &Path) -> Result<TableFile> {
 ///
 /// # Errors
 /// As [`load`]; [`Error::CorruptTable`] when the stored world does not load
-/// or does not match the table.
+/// or does not match the table; [`Error::ExternalWorld`] when the table was
+/// learned on an external environment, which cannot be rebuilt
+/// ([`WorldSource::external`]).
 pub fn load_with_world(path: &Path) -> Result<(TableFile, Box<dyn Model + Send + Sync>)> {
     let file = load(path)?;
     let world = check_world(&file, path)?;
@@ -274,11 +276,13 @@ fn check_world(file: &TableFile, path: &Path) -> Result<Box<dyn Model + Send + S
         message,
     };
     let meta = &file.meta;
-    let world = world::from_source(&meta.world).map_err(|e| {
-        corrupt(format!(
+    let world = world::from_source(&meta.world).map_err(|e| match e {
+        // Not corruption: the file is fine, its world is just not ours to build.
+        e @ Error::ExternalWorld { .. } => e,
+        e => corrupt(format!(
             "the world stored in it ('{}') does not load: {e}",
             meta.world.spec
-        ))
+        )),
     })?;
     let actions: Vec<String> = (0..world.action_count())
         .map(|a| world.action_label(a).into_owned())

@@ -179,6 +179,16 @@ impl<D: Distance> Table<D> {
         (d, b, vd, vb)
     }
 
+    /// The storage itself, for zero-copy views (the Python bindings hand it
+    /// to numpy): distances and best actions, goal-major, with `stride`
+    /// entries from one goal row to the next, so that the entry from row
+    /// `from` to row `to` is at `to * stride + from`. Only the first
+    /// [`len`](Self::len) entries of the first `len` goal rows are entries of
+    /// the table; the rest is spare capacity.
+    pub fn storage(&self) -> (&[D], &[u8], usize) {
+        (&self.dist, &self.best, self.capacity)
+    }
+
     /// Column stride between goal rows (for strided, per-source access).
     #[inline]
     pub(crate) fn stride(&self) -> usize {

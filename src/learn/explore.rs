@@ -65,8 +65,10 @@ impl ExplorerKind {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
 
-    /// A boxed explorer of this kind.
-    pub fn build<D: Distance>(self) -> Box<dyn Explorer<D>> {
+    /// A boxed explorer of this kind. It is `Send + Sync`, so that a learner
+    /// and its explorer can be moved to another thread (the Python bindings
+    /// run long walks with the interpreter released).
+    pub fn build<D: Distance>(self) -> Box<dyn Explorer<D> + Send + Sync> {
         match self {
             ExplorerKind::Different => Box::new(Different),
             ExplorerKind::Random => Box::new(Uniform),

@@ -266,8 +266,37 @@ impl<D: Distance> Learner<D> {
         self.last_improvement = self.steps;
     }
 
-    /// Starts (or restarts) a walk in `state`. A restart is a teleport: no
-    /// trajectory is recorded across it, because the agent did not walk it.
+    /// Starts (or restarts) a walk in `state`: an episode boundary.
+    ///
+    /// A restart is a teleport, and the agent did not walk it, so no path is
+    /// recorded across it: every state's time since its last visit is
+    /// forgotten, which keeps the paper update from crediting a walked
+    /// segment that runs through the reset, and the backups of the other
+    /// rules only ever combine observed transitions. Everything learned
+    /// before stays. Episodic environments call this on every reset (for a
+    /// Gymnasium environment: after `terminated` or `truncated`, with the
+    /// observation `reset` returns); [`run`] calls it once, at
+    /// [`World::start_state`], if no walk has begun.
+    ///
+    /// # Examples
+    /// A line `a → b → c` that stays at `c`; after walking it, the agent is
+    /// put back at `a`. Had the reset counted as a step, arriving at `b`
+    /// would record a path `c → b` that the world does not have.
+    /// ```
+    /// use asad::{World, learn::{Learner, Rule}, world::GraphWorld};
+    /// let w = GraphWorld::parse("a go b\nb go c\nc go c\n", "line").unwrap();
+    /// let [a, b, c] = ["a", "b", "c"].map(|s| w.state_by_label(s).unwrap());
+    /// let mut learner = Learner::<u16>::new(Rule::Bellman, 1);
+    /// learner.begin_episode(a);
+    /// for _ in 0..2 {
+    ///     let state = learner.current_state().unwrap();
+    ///     learner.observe(0, w.step(state, 0)).unwrap();
+    /// }
+    /// learner.begin_episode(a); // the teleport c ⇒ a
+    /// learner.observe(0, w.step(a, 0)).unwrap();
+    /// assert_eq!(learner.table().distance(a, c), Some(2));
+    /// assert_eq!(learner.table().distance(c, b), Some(u16::MAX)); // unknown: no such path
+    /// ```
     pub fn begin_episode(&mut self, state: StateId) {
         self.since.fill(D::INFINITY);
         let row = self.arrive(state);

@@ -120,6 +120,46 @@ pub struct WorldSource {
     pub text: Option<String>,
 }
 
+/// Prefix of the [`WorldSource::spec`] of an external environment.
+pub const EXTERNAL_PREFIX: &str = "external:";
+
+impl WorldSource {
+    /// The source of a table learned on an *external* environment: one that
+    /// asad only walked through, by its own interface, and cannot rebuild
+    /// (for example a Gymnasium environment driven from Python). `name`
+    /// names the environment for people (`gymnasium:FrozenLake-v1`).
+    ///
+    /// It is stored as the spec `external:NAME` with no text, so table files
+    /// keep their format: an asad that predates this kind reads such a file
+    /// and reports the world as unknown; this one says that it is external
+    /// ([`Error::ExternalWorld`]).
+    ///
+    /// # Examples
+    /// ```
+    /// use asad::world::{self, WorldSource};
+    /// let source = WorldSource::external("gymnasium:Taxi-v4");
+    /// assert_eq!(source.spec, "external:gymnasium:Taxi-v4");
+    /// assert_eq!(source.external_name(), Some("gymnasium:Taxi-v4"));
+    /// let err = world::from_source(&source).err().unwrap();
+    /// assert!(matches!(err, asad::Error::ExternalWorld { .. }));
+    /// ```
+    pub fn external(name: &str) -> Self {
+        WorldSource {
+            spec: format!("{EXTERNAL_PREFIX}{name}"),
+            text: None,
+        }
+    }
+
+    /// The environment's name if this is an [`external`](Self::external)
+    /// source.
+    pub fn external_name(&self) -> Option<&str> {
+        match self.text {
+            None => self.spec.strip_prefix(EXTERNAL_PREFIX),
+            Some(_) => None,
+        }
+    }
+}
+
 /// A world loaded by [`load`].
 pub struct LoadedWorld {
     /// The world itself.
@@ -149,7 +189,8 @@ pub const PAPER_GRAPH: &str = include_str!("../../examples/paper-graph.txt");
 ///
 /// # Errors
 /// [`Error::UnknownWorld`] when `spec` is neither a built-in nor an existing
-/// file; [`Error::Io`] when the file cannot be read; [`Error::Parse`] or
+/// file; [`Error::ExternalWorld`] for an `external:` spec (see
+/// [`WorldSource::external`]); [`Error::Io`] when the file cannot be read; [`Error::Parse`] or
 /// [`Error::InvalidWorld`] when a spec or file is malformed (naming the file
 /// and line where there is one).
 ///
@@ -160,6 +201,11 @@ pub const PAPER_GRAPH: &str = include_str!("../../examples/paper-graph.txt");
 /// assert_eq!(arm.source.text, None);
 /// ```
 pub fn load(spec: &str) -> Result<LoadedWorld> {
+    if let Some(name) = spec.strip_prefix(EXTERNAL_PREFIX) {
+        return Err(Error::ExternalWorld {
+            name: name.to_string(),
+        });
+    }
     if let Some(world) = builtin(spec) {
         return Ok(LoadedWorld {
             world: world?,
@@ -194,6 +240,11 @@ pub fn load(spec: &str) -> Result<LoadedWorld> {
 /// # Errors
 /// As [`load`].
 pub fn from_source(source: &WorldSource) -> Result<Box<dyn Model + Send + Sync>> {
+    if let Some(name) = source.external_name() {
+        return Err(Error::ExternalWorld {
+            name: name.to_string(),
+        });
+    }
     let Some(text) = &source.text else {
         return builtin(&source.spec).unwrap_or_else(|| {
             Err(Error::UnknownWorld {
