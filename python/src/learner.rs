@@ -1,0 +1,428 @@
+//! `asad.Learner` and `asad.learn`: the crate's learners, step by step or in
+//! long runs with the interpreter released.
+
+use std::time::{Duration, Instant};
+
+use asad::learn::{Explorer, ExplorerKind, Rule};
+use asad::table::{AnyTable, check_size};
+use asad::world::analysis::distance_kind_for;
+use asad::world::{Step, StateId};
+use asad::{Distance, DistanceKind, Model, SeededRng};
+use pyo3::exceptions::{PyIndexError, PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use rand::SeedableRng;
+
+use crate::table::{Naming, Table};
+use crate::world::{SharedWorld, World, action_arg};
+use crate::{distance_named, explorer_named, rule_named, to_py};
+
+/// How often a long run looks for Ctrl-C (and other signals): often enough
+/// to feel immediate, rarely enough that taking the interpreter back costs
+/// nothing measurable.
+const SIGNAL_CHECK: Duration = Duration::from_millis(50);
+
+/// Memory a table may take unless the caller says otherwise (8 GiB), as for
+/// table files.
+const DEFAULT_MEMORY_LIMIT: u128 = asad::persist::DEFAULT_LOAD_LIMIT;
+
+/// State ids a learner without a state count accepts: below 2^24, so that a
+/// stray huge id cannot make the table's id index take gigabytes.
+const DEFAULT_MAX_STATE: u64 = 1 << 24;
+
+/// A learner and its explorer, of one distance type.
+pub(crate) struct Core<D: Distance> {
+    pub(crate) learner: asad::learn::Learner<D>,
+    explorer: Box<dyn Explorer<D> + Send + Sync>,
+}
+
+pub(crate) enum AnyCore {
+    U16(Core<u16>),
+    U32(Core<u32>),
+    F64(Core<f64>),
+}
+
+macro_rules! with_core {
+    ($any:expr, $c:ident => $body:expr) => {
+        match $any {
+            AnyCore::U16($c) => $body,
+            AnyCore::U32($c) => $body,
+            AnyCore::F64($c) => $body,
+        }
+    };
+}
+
+impl<D: Distance> Core<D> {
+    fn new(rule: Rule, explorer: ExplorerKind, actions: usize, consolidate: bool) -> Self {
+        Core {
+            learner: asad::learn::Learner::new(rule, actions).with_consolidation(consolidate),
+            explorer: explorer.build(),
+        }
+    }
+
+    /// Runs `steps` steps in `world`, looking for signals every
+    /// [`SIGNAL_CHECK`] (with the interpreter taken back just for that).
+    /// Returns the steps taken and the signal's exception, if one stopped it.
+    fn run(
+        &mut self,
+        world: &(dyn Model + Send + Sync),
+        rng: &mut SeededRng,
+        steps: u64,
+    ) -> (asad::Result<u64>, Option<PyErr>) {
+        let mut stopped = None;
+        let mut last_check = Instant::now();
+        let taken = asad::learn::run_while(world, &mut self.learner, &mut *self.explorer, rng, steps, |_| {
+            if last_check.elapsed() < SIGNAL_CHECK {
+                return true;
+            }
+            last_check = Instant::now();
+            match Python::attach(|py| py.check_signals()) {
+                Ok(()) => true,
+                Err(e) => {
+                    stopped = Some(e);
+                    false
+                }
+            }
+        });
+        (taken, stopped)
+    }
+}
+
+impl AnyCore {
+    fn new(kind: DistanceKind, rule: Rule, explorer: ExplorerKind, actions: usize, consolidate: bool) -> Self {
+        match kind {
+            DistanceKind::U16 => AnyCore::U16(Core::new(rule, explorer, actions, consolidate)),
+            DistanceKind::U32 => AnyCore::U32(Core::new(rule, explorer, actions, consolidate)),
+            DistanceKind::F64 => AnyCore::F64(Core::new(rule, explorer, actions, consolidate)),
+        }
+    }
+
+    fn kind(&self) -> DistanceKind {
+        match self {
+            AnyCore::U16(_) => DistanceKind::U16,
+            AnyCore::U32(_) => DistanceKind::U32,
+            AnyCore::F64(_) => DistanceKind::F64,
+        }
+    }
+
+    fn check_fits(&self, states: usize, limit: u128) -> PyResult<()> {
+        match self.kind() {
+            DistanceKind::U16 => check_size::<u16>(states, limit),
+            DistanceKind::U32 => check_size::<u32>(states, limit),
+            DistanceKind::F64 => check_size::<f64>(states, limit),
+        }
+        .map_err(to_py)
+    }
+
+    fn into_table(self) -> AnyTable {
+        with_core!(self, c => { let mut l = c.learner; l.refresh(); l.into_table().into() })
+    }
+}
+
+/// A model-free learner: it sees only the transitions of its own walk.
+///
+/// Drive it yourself (`begin_episode`, `choose`, `observe`) for an
+/// environment that only steps from where it is, or let it walk a `World`
+/// with `run`. Every random choice (the explorer's, the start state's) is
+/// drawn from `seed`.
+#[pyclass(name = "Learner", module = "asad")]
+pub struct Learner {
+    core: AnyCore,
+    rng: SeededRng,
+    rule: Rule,
+    explorer: ExplorerKind,
+    seed: u64,
+    /// Largest state id + 1 accepted by `observe` and `begin_episode`.
+    max_state: u64,
+    /// The world it was made for or last ran on: labels its tables.
+    world: Option<Py<World>>,
+}
+
+impl Learner {
+    fn check_state(&self, state: i64) -> PyResult<StateId> {
+        if state < 0 || state as u64 >= self.max_state {
+            return Err(PyIndexError::new_err(format!(
+                "state {state} out of range: this learner takes states 0 to {} (pass states=N to the constructor for more)",
+                self.max_state - 1
+            )));
+        }
+        Ok(state as StateId)
+    }
+
+    fn action_count(&self) -> usize {
+        with_core!(&self.core, c => c.learner.table().action_count())
+    }
+}
+
+#[pymethods]
+impl Learner {
+    /// `actions` is the number of actions, or a `World` (which then also
+    /// fixes the distance type and the states, and labels the tables).
+    ///
+    /// `distance`: `"u16"`, `"u32"` or `"f64"`; by default the smallest that
+    /// the world's costs fit, and for a bare action count `"u16"` if
+    /// `states` is below 65535, else `"u32"` (unit or integer costs: pass
+    /// `"f64"` for fractional ones). `states`: the number of states, if
+    /// known (ids must then be below it). `consolidate`: close the table
+    /// over everything walked each time the last untried (state, action)
+    /// pair is tried, which makes it exact at that moment.
+    #[new]
+    #[pyo3(signature = (actions, *, rule = "bellman", explore = "random", seed = 0, distance = None, states = None, consolidate = false))]
+    fn new(
+        actions: &Bound<'_, PyAny>,
+        rule: &str,
+        explore: &str,
+        seed: u64,
+        distance: Option<&str>,
+        states: Option<u64>,
+        consolidate: bool,
+    ) -> PyResult<Self> {
+        let rule = rule_named(rule)?;
+        let explorer = explorer_named(explore)?;
+        let (action_count, kind, max_state, world) = if let Ok(w) = actions.cast::<World>() {
+            let inner = &w.get().inner;
+            let kind = match distance {
+                Some(d) => distance_named(d)?,
+                None => distance_kind_for(&**inner),
+            };
+            (inner.action_count(), kind, inner.state_count() as u64, Some(w.clone().unbind()))
+        } else {
+            let count: i64 = actions
+                .extract()
+                .map_err(|_| PyTypeError::new_err("actions is an int (the number of actions) or an asad.World"))?;
+            if !(1..=asad::world::MAX_ACTIONS as i64).contains(&count) {
+                return Err(PyValueError::new_err(format!(
+                    "{count} actions: a learner takes 1 to {}",
+                    asad::world::MAX_ACTIONS
+                )));
+            }
+            let max_state = states.unwrap_or(DEFAULT_MAX_STATE);
+            if max_state == 0 || max_state >= u32::MAX as u64 {
+                return Err(PyValueError::new_err(format!(
+                    "states={max_state}: expected 1 to {}",
+                    u32::MAX - 1
+                )));
+            }
+            let kind = match distance {
+                Some(d) => distance_named(d)?,
+                None if states.is_some_and(|n| n < u16::MAX as u64) => DistanceKind::U16,
+                None => DistanceKind::U32,
+            };
+            (count as usize, kind, max_state, None)
+        };
+        Ok(Learner {
+            core: AnyCore::new(kind, rule, explorer, action_count, consolidate),
+            rng: SeededRng::seed_from_u64(seed),
+            rule,
+            explorer,
+            seed,
+            max_state,
+            world,
+        })
+    }
+
+    /// Starts (or restarts) the walk in `state`: an episode boundary. A
+    /// restart is a teleport, and no path is ever recorded across it.
+    fn begin_episode(&mut self, state: i64) -> PyResult<()> {
+        let s = self.check_state(state)?;
+        with_core!(&mut self.core, c => c.learner.begin_episode(s));
+        Ok(())
+    }
+
+    /// The explorer's next action in the current state.
+    fn choose(&mut self) -> PyResult<usize> {
+        let rng = &mut self.rng;
+        with_core!(&mut self.core, c => {
+            if c.learner.current_row().is_none() {
+                return Err(PyRuntimeError::new_err("no walk has begun: call begin_episode(state) first"));
+            }
+            Ok(c.explorer.choose(&c.learner, rng))
+        })
+    }
+
+    /// Records one transition: in the current state, `action` took `cost`
+    /// and led to `state`.
+    #[pyo3(signature = (action, state, cost = 1.0))]
+    fn observe(&mut self, action: i64, state: i64, cost: f64) -> PyResult<()> {
+        let a = action_arg(action, self.action_count())?;
+        let to = self.check_state(state)?;
+        with_core!(&mut self.core, c => c.learner.observe(a, Step { to, cost })).map_err(to_py)
+    }
+
+    /// Walks `world` for `steps` steps (starting at its start state if no
+    /// walk has begun), with the interpreter released, so other Python
+    /// threads run meanwhile. Ctrl-C stops it within a fraction of a second
+    /// with `KeyboardInterrupt`, keeping what was learned until then.
+    /// Returns the steps taken.
+    #[pyo3(signature = (world, steps))]
+    fn run(&mut self, py: Python<'_>, world: &Bound<'_, World>, steps: u64) -> PyResult<u64> {
+        let w: SharedWorld = world.get().inner.clone();
+        if w.action_count() != self.action_count() {
+            return Err(PyValueError::new_err(format!(
+                "the world has {} actions, this learner {}",
+                w.action_count(),
+                self.action_count()
+            )));
+        }
+        let states = w.state_count() as u64;
+        self.max_state = self.max_state.max(states);
+        self.core.check_fits(w.state_count(), DEFAULT_MEMORY_LIMIT)?;
+        self.world = Some(world.clone().unbind());
+        let (core, rng) = (&mut self.core, &mut self.rng);
+        let (taken, stopped) = py.detach(|| with_core!(core, c => c.run(&*w, rng, steps)));
+        if let Some(e) = stopped {
+            return Err(e);
+        }
+        taken.map_err(to_py)
+    }
+
+    /// Relaxes the table through itself: afterwards every entry is the
+    /// shortest path over every transition walked so far. O(N³). Returns
+    /// whether anything improved.
+    fn consolidate(&mut self, py: Python<'_>) -> bool {
+        let core = &mut self.core;
+        py.detach(|| with_core!(core, c => c.learner.consolidate()))
+    }
+
+    /// A copy of the table learned so far. Tables of a learner made for (or
+    /// run on) a `World` carry that world. Others are of an external
+    /// environment called `name`, whose state `s` is labelled
+    /// `str(s + state_offset)` and whose actions are labelled
+    /// `action_labels` (default `"0"`, `"1"`, …).
+    #[pyo3(signature = (*, name = None, state_offset = 0, action_labels = None))]
+    fn table(
+        &mut self,
+        py: Python<'_>,
+        name: Option<String>,
+        state_offset: i64,
+        action_labels: Option<Vec<String>>,
+    ) -> PyResult<Table> {
+        let any: AnyTable = with_core!(&mut self.core, c => {
+            c.learner.refresh();
+            c.learner.table().clone().into()
+        });
+        let steps = with_core!(&self.core, c => c.learner.steps());
+        let naming = match &self.world {
+            Some(w) if name.is_none() => Naming::World(w.bind(py).get()),
+            _ => Naming::External {
+                name: name.unwrap_or_else(|| "python".into()),
+                state_offset,
+                action_labels,
+            },
+        };
+        Table::learned(any, naming, self.rule, self.explorer, self.seed, steps)
+    }
+
+    /// Transitions observed so far.
+    #[getter]
+    fn steps(&self) -> u64 {
+        with_core!(&self.core, c => c.learner.steps())
+    }
+
+    /// States discovered so far.
+    #[getter]
+    fn states(&self) -> usize {
+        with_core!(&self.core, c => c.learner.table().len())
+    }
+
+    /// The current state, once a walk has begun.
+    #[getter]
+    fn current_state(&self) -> Option<StateId> {
+        with_core!(&self.core, c => c.learner.current_state())
+    }
+
+    /// Fraction of (known state, action) pairs tried at least once.
+    #[getter]
+    fn fraction_tried(&self) -> f64 {
+        with_core!(&self.core, c => c.learner.fraction_tried())
+    }
+
+    /// Transitions observed since the table last improved.
+    #[getter]
+    fn steps_since_improvement(&self) -> u64 {
+        with_core!(&self.core, c => c.learner.steps_since_improvement())
+    }
+
+    #[getter]
+    fn rule(&self) -> &'static str {
+        self.rule.name()
+    }
+
+    #[getter]
+    fn explorer(&self) -> &'static str {
+        self.explorer.name()
+    }
+
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    #[getter(action_count)]
+    fn py_action_count(&self) -> usize {
+        self.action_count()
+    }
+
+    #[getter]
+    fn distance_type(&self) -> &'static str {
+        self.core.kind().name()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "asad.Learner(rule={}, explore={}, seed={}, {} distances: {} states, {} steps)",
+            self.rule.name(),
+            self.explorer.name(),
+            self.seed,
+            self.core.kind().name(),
+            self.states(),
+            self.steps()
+        )
+    }
+}
+
+/// Learns `world` model-free: a walk of `steps` steps from `start` (or the
+/// world's start state, drawn from `seed` if it has none), run entirely in
+/// Rust with the interpreter released; Ctrl-C stops it with
+/// `KeyboardInterrupt`. Returns the learned `Table`.
+#[pyfunction]
+#[pyo3(signature = (world, *, rule = "bellman", explore = "random", steps = 100_000, seed = 0, start = None, distance = None, consolidate = false, memory_limit = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn learn(
+    py: Python<'_>,
+    world: &Bound<'_, World>,
+    rule: &str,
+    explore: &str,
+    steps: u64,
+    seed: u64,
+    start: Option<&Bound<'_, PyAny>>,
+    distance: Option<&str>,
+    consolidate: bool,
+    memory_limit: Option<u128>,
+) -> PyResult<Table> {
+    let rule = rule_named(rule)?;
+    let explorer = explorer_named(explore)?;
+    let w = world.get();
+    let inner: SharedWorld = w.inner.clone();
+    let kind = match distance {
+        Some(d) => distance_named(d)?,
+        None => distance_kind_for(&*inner),
+    };
+    let mut core = AnyCore::new(kind, rule, explorer, inner.action_count(), consolidate);
+    // Refuse now rather than abort on an allocation the machine cannot make.
+    core.check_fits(inner.state_count(), memory_limit.unwrap_or(DEFAULT_MEMORY_LIMIT))?;
+    if let Some(s) = start {
+        let s = w.state_arg(s)?;
+        with_core!(&mut core, c => {
+            c.learner.reserve(inner.state_count());
+            c.learner.begin_episode(s);
+        });
+    }
+    let mut rng = SeededRng::seed_from_u64(seed);
+    let (taken, stopped) = py.detach(|| with_core!(&mut core, c => c.run(&*inner, &mut rng, steps)));
+    if let Some(e) = stopped {
+        return Err(e);
+    }
+    taken.map_err(to_py)?;
+    let total = with_core!(&core, c => c.learner.steps());
+    Table::learned(core.into_table(), Naming::World(w), rule, explorer, seed, total)
+}

@@ -1,0 +1,77 @@
+//! `asad._asad`: the Python extension module over the asad crate.
+//!
+//! Thin by design: worlds, learners and tables are the crate's own, and this
+//! module only converts arguments, errors and arrays. The Python package
+//! (`python/asad/`) adds the world builders and the Gymnasium adapter on top.
+
+mod learner;
+mod table;
+mod world;
+
+use pyo3::exceptions::{PyKeyError, PyMemoryError, PyOSError, PyValueError};
+use pyo3::prelude::*;
+
+/// A crate error as the Python exception a Python user would expect: file
+/// trouble is `OSError`, an unknown state `KeyError`, a table too large for
+/// memory `MemoryError`, anything else `ValueError`; always with the
+/// crate's message.
+pub(crate) fn to_py(e: asad::Error) -> PyErr {
+    let message = e.to_string();
+    match e {
+        asad::Error::Io { .. } => PyOSError::new_err(message),
+        asad::Error::UnknownState(_) => PyKeyError::new_err(message),
+        asad::Error::TooLarge { .. } => PyMemoryError::new_err(message),
+        _ => PyValueError::new_err(message),
+    }
+}
+
+/// The rule named `name`, or a `ValueError` listing the rules.
+pub(crate) fn rule_named(name: &str) -> PyResult<asad::learn::Rule> {
+    asad::learn::Rule::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = asad::learn::Rule::ALL.iter().map(|r| r.name()).collect();
+        PyValueError::new_err(format!("unknown rule '{name}': expected one of {}", names.join(", ")))
+    })
+}
+
+/// The explorer named `name`, or a `ValueError` listing the explorers.
+pub(crate) fn explorer_named(name: &str) -> PyResult<asad::learn::ExplorerKind> {
+    asad::learn::ExplorerKind::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = asad::learn::ExplorerKind::ALL.iter().map(|e| e.name()).collect();
+        PyValueError::new_err(format!(
+            "unknown explorer '{name}': expected one of {}",
+            names.join(", ")
+        ))
+    })
+}
+
+/// The distance type named `name`, or a `ValueError` listing them.
+pub(crate) fn distance_named(name: &str) -> PyResult<asad::DistanceKind> {
+    asad::DistanceKind::from_name(name).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "unknown distance type '{name}': expected u16, u32 or f64"
+        ))
+    })
+}
+
+#[pymodule]
+fn _asad(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add(
+        "RULES",
+        asad::learn::Rule::ALL.iter().map(|r| r.name()).collect::<Vec<_>>(),
+    )?;
+    m.add(
+        "EXPLORERS",
+        asad::learn::ExplorerKind::ALL
+            .iter()
+            .map(|e| e.name())
+            .collect::<Vec<_>>(),
+    )?;
+    m.add_class::<world::World>()?;
+    m.add_class::<learner::Learner>()?;
+    m.add_class::<table::Table>()?;
+    m.add_class::<table::Path>()?;
+    m.add_function(wrap_pyfunction!(learner::learn, m)?)?;
+    m.add_function(wrap_pyfunction!(table::load, m)?)?;
+    Ok(())
+}
