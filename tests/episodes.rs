@@ -10,6 +10,10 @@
 //! learner that recorded either would hold an entry below the truth, or a
 //! finite one where the truth is infinite. The control test shows that a
 //! learner that took the reset for a step does exactly that.
+//!
+//! Terminal states (`Learner::mark_terminal`) are the other half of
+//! episodes: a state where the episode ends has no action to try, and must
+//! not look unexplored forever.
 
 use asad::baseline::all_pairs_bfs;
 use asad::eval::same_distance;
@@ -214,4 +218,127 @@ fn run_continues_the_episode_begun() {
     assert_eq!(learner.table().distance(m0, m1), Some(1));
     assert_eq!(learner.table().distance(m0, l0), Some(u16::INFINITY));
     assert_eq!(learner.table().distance(l0, m0), Some(u16::INFINITY));
+}
+
+/// A line `l0 … l5` (`f` forward, `b` back) where `d` dives, from anywhere,
+/// into the hole `h`, which ends the episode, like FrozenLake's holes. The
+/// world's model gives `h` self-loops (as Gymnasium's `P` does), but the
+/// walk can never act there.
+fn lake() -> GraphWorld {
+    let mut text = String::new();
+    for i in 0..6usize {
+        text.push_str(&format!("l{i} f l{}\n", (i + 1).min(5)));
+        text.push_str(&format!("l{i} b l{}\n", i.saturating_sub(1)));
+        text.push_str(&format!("l{i} d h\n"));
+    }
+    text.push_str("h f h\nh b h\nh d h\n");
+    GraphWorld::parse(&text, "lake").unwrap()
+}
+
+/// Episodes from `l0` that end in the hole (terminated) or after 20 steps
+/// (truncated), as `asad.gym.learn` runs them; `mark`: tell the learner the
+/// hole is terminal.
+fn learn_lake(explorer: ExplorerKind, steps: u64, mark: bool, consolidate: bool) -> Learner<u16> {
+    let w = lake();
+    let (l0, h) = (w.state_by_label("l0").unwrap(), w.state_by_label("h").unwrap());
+    let mut rng = SeededRng::seed_from_u64(3);
+    let mut learner = Learner::<u16>::new(Rule::Bellman, w.action_count()).with_consolidation(consolidate);
+    let mut ex = explorer.build::<u16>();
+    learner.begin_episode(l0);
+    let mut in_episode = 0;
+    for _ in 0..steps {
+        let state = learner.current_state().unwrap();
+        let action = ex.choose(&learner, &mut rng);
+        let step = w.step(state, action);
+        learner.observe(action, step).unwrap();
+        in_episode += 1;
+        let terminated = step.to == h;
+        if terminated && mark {
+            learner.mark_terminal().unwrap();
+        }
+        if terminated || in_episode == 20 {
+            learner.begin_episode(l0);
+            in_episode = 0;
+        }
+    }
+    learner
+}
+
+#[test]
+fn terminal_states_are_not_explored_forever() {
+    let w = lake();
+    let h = w.state_by_label("h").unwrap();
+    let truth = all_pairs_bfs::<u16, _>(&w, u128::MAX).unwrap();
+    for explorer in ExplorerKind::ALL {
+        let mut learner = learn_lake(explorer, 3_000, true, false);
+        let what = explorer.name();
+        assert_eq!(learner.table().len(), w.state_count(), "{what}");
+        assert!(learner.is_terminal(learner.table().row_of(h).unwrap()), "{what}");
+        // Every action of every other state was tried: the hole's do not count.
+        assert_eq!(learner.fraction_tried(), 1.0, "{what}");
+        learner.consolidate();
+        for &from in learner.table().states() {
+            for &to in learner.table().states() {
+                let l = learner.table().distance(from, to).unwrap();
+                let t = if from == h {
+                    u16::INFINITY
+                } else {
+                    truth.distance(from, to).unwrap()
+                };
+                assert_eq!(l, t, "{what}: {} -> {}", w.state_label(from), w.state_label(to));
+            }
+        }
+    }
+}
+
+/// The control: unmarked, the hole keeps untried actions forever, and the
+/// frontier explorer dives into it again and again instead of exploring.
+#[test]
+fn an_unmarked_terminal_state_traps_the_frontier_explorer() {
+    let w = lake();
+    let learner = learn_lake(ExplorerKind::Frontier, 3_000, false, false);
+    assert!(
+        learner.table().len() < w.state_count(),
+        "{}",
+        learner.table().len()
+    );
+    assert!(learner.fraction_tried() < 1.0);
+}
+
+#[test]
+fn consolidation_happens_once_the_last_non_terminal_pair_is_tried() {
+    let w = lake();
+    let h = w.state_by_label("h").unwrap();
+    let truth = all_pairs_bfs::<u16, _>(&w, u128::MAX).unwrap();
+    let exact = |l: &Learner<u16>| {
+        let t = l.table();
+        t.len() == w.state_count()
+            && t.states().iter().filter(|&&s| s != h).all(|&f| {
+                t.states()
+                    .iter()
+                    .all(|&g| t.distance(f, g) == truth.distance(f, g))
+            })
+    };
+    // The first step count at which every pair but the hole's has been tried.
+    let covered = (1..1_000)
+        .find(|&k| learn_lake(ExplorerKind::Frontier, k, true, true).fraction_tried() == 1.0)
+        .expect("the frontier explorer tries every pair");
+    assert!(exact(&learn_lake(ExplorerKind::Frontier, covered, true, true)));
+    // Not by luck: the same walk unconsolidated is not exact yet.
+    assert!(!exact(&learn_lake(ExplorerKind::Frontier, covered, true, false)));
+}
+
+/// A state marked terminal that the walk leaves after all is unmarked.
+#[test]
+fn leaving_a_terminal_state_unmarks_it() {
+    let mut learner = Learner::<u16>::new(Rule::Bellman, 1);
+    learner.begin_episode(0);
+    learner.observe(0, Step { to: 1, cost: 1.0 }).unwrap();
+    learner.mark_terminal().unwrap();
+    assert!(learner.is_terminal(1));
+    assert_eq!(learner.fraction_tried(), 1.0);
+    learner.observe(0, Step { to: 0, cost: 1.0 }).unwrap();
+    assert!(!learner.is_terminal(1));
+    assert_eq!(learner.fraction_tried(), 1.0);
+    assert!(Learner::<u16>::new(Rule::Bellman, 1).mark_terminal().is_err());
 }

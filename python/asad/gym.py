@@ -6,7 +6,8 @@ model of the environment. The learner (in Rust) picks every action; every
 random choice comes from ``seed``.
 
 When an episode ends (``terminated`` or ``truncated``) the environment is
-reset. A reset is a teleport, not a walk, so the learner starts a new
+reset; where it terminated is marked terminal (``Learner.mark_terminal``), so
+that explorers do not keep returning there to try actions it does not have. A reset is a teleport, not a walk, so the learner starts a new
 episode there and records no path across it (``Learner.begin_episode``);
 environments whose parts are not connected (Taxi's four destinations) keep
 them apart in the table: between them the distance is ``inf``.
@@ -99,6 +100,10 @@ def learn(
         action = choose()
         obs, _reward, terminated, truncated, _info = step(action + act0)
         observe(action, state(obs))
+        if terminated:
+            # No action can be tried where the episode ended: tell the
+            # explorer, or it would keep heading there to try them.
+            learner.mark_terminal()
         if terminated or truncated:
             obs, _info = env.reset()
             begin(state(obs))

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use asad::learn::{Explorer, ExplorerKind, Rule};
 use asad::table::{AnyTable, check_size};
 use asad::world::analysis::distance_kind_for;
-use asad::world::{Step, StateId};
+use asad::world::{StateId, Step};
 use asad::{Distance, DistanceKind, Model, SeededRng};
 use pyo3::exceptions::{PyIndexError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -88,7 +88,13 @@ impl<D: Distance> Core<D> {
 }
 
 impl AnyCore {
-    fn new(kind: DistanceKind, rule: Rule, explorer: ExplorerKind, actions: usize, consolidate: bool) -> Self {
+    fn new(
+        kind: DistanceKind,
+        rule: Rule,
+        explorer: ExplorerKind,
+        actions: usize,
+        consolidate: bool,
+    ) -> Self {
         match kind {
             DistanceKind::U16 => AnyCore::U16(Core::new(rule, explorer, actions, consolidate)),
             DistanceKind::U32 => AnyCore::U32(Core::new(rule, explorer, actions, consolidate)),
@@ -184,11 +190,16 @@ impl Learner {
                 Some(d) => distance_named(d)?,
                 None => distance_kind_for(&**inner),
             };
-            (inner.action_count(), kind, inner.state_count() as u64, Some(w.clone().unbind()))
+            (
+                inner.action_count(),
+                kind,
+                inner.state_count() as u64,
+                Some(w.clone().unbind()),
+            )
         } else {
-            let count: i64 = actions
-                .extract()
-                .map_err(|_| PyTypeError::new_err("actions is an int (the number of actions) or an asad.World"))?;
+            let count: i64 = actions.extract().map_err(|_| {
+                PyTypeError::new_err("actions is an int (the number of actions) or an asad.World")
+            })?;
             if !(1..=asad::world::MAX_ACTIONS as i64).contains(&count) {
                 return Err(PyValueError::new_err(format!(
                     "{count} actions: a learner takes 1 to {}",
@@ -226,6 +237,15 @@ impl Learner {
         let s = self.check_state(state)?;
         with_core!(&mut self.core, c => c.learner.begin_episode(s));
         Ok(())
+    }
+
+    /// Marks the current state as terminal: the episode ended on arriving
+    /// there (Gymnasium's `terminated`), so it has no action to try.
+    /// Explorers then stop heading for it, and `fraction_tried` (and
+    /// `consolidate=True`) no longer wait for it. Not for `truncated`: a
+    /// time limit says nothing about the state. Call `begin_episode` next.
+    fn mark_terminal(&mut self) -> PyResult<()> {
+        with_core!(&mut self.core, c => c.learner.mark_terminal()).map_err(to_py)
     }
 
     /// The explorer's next action in the current state.

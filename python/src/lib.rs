@@ -29,7 +29,10 @@ pub(crate) fn to_py(e: asad::Error) -> PyErr {
 pub(crate) fn rule_named(name: &str) -> PyResult<asad::learn::Rule> {
     asad::learn::Rule::from_name(name).ok_or_else(|| {
         let names: Vec<&str> = asad::learn::Rule::ALL.iter().map(|r| r.name()).collect();
-        PyValueError::new_err(format!("unknown rule '{name}': expected one of {}", names.join(", ")))
+        PyValueError::new_err(format!(
+            "unknown rule '{name}': expected one of {}",
+            names.join(", ")
+        ))
     })
 }
 
@@ -58,7 +61,10 @@ fn _asad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add(
         "RULES",
-        asad::learn::Rule::ALL.iter().map(|r| r.name()).collect::<Vec<_>>(),
+        asad::learn::Rule::ALL
+            .iter()
+            .map(|r| r.name())
+            .collect::<Vec<_>>(),
     )?;
     m.add(
         "EXPLORERS",

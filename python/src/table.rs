@@ -118,7 +118,11 @@ impl Table {
             .zip(file.table.states())
             .map(|(l, &s)| (l.clone(), s))
             .collect();
-        Table { file, by_label, world }
+        Table {
+            file,
+            by_label,
+            world,
+        }
     }
 
     /// A state given as an id or a label. Ids are checked against the world
@@ -161,7 +165,14 @@ impl Table {
     /// Side of the dense arrays: the world's state count, else one past the
     /// largest state id visited (or `size`, which must cover every id).
     fn dense_size(&self, size: Option<usize>) -> PyResult<usize> {
-        let needed = self.file.table.states().iter().map(|&s| s as usize + 1).max().unwrap_or(0);
+        let needed = self
+            .file
+            .table
+            .states()
+            .iter()
+            .map(|&s| s as usize + 1)
+            .max()
+            .unwrap_or(0);
         let s = match (size, &self.world) {
             (Some(s), _) if s < needed => {
                 return Err(PyValueError::new_err(format!(
@@ -202,7 +213,10 @@ unsafe fn borrowed<'py, T: Element, D: numpy::ndarray::Dimension>(
     arr.into_any()
 }
 
-fn raw_distances<'py, D: Distance + Element>(t: &asad::Table<D>, owner: &Bound<'py, Table>) -> Bound<'py, PyAny> {
+fn raw_distances<'py, D: Distance + Element>(
+    t: &asad::Table<D>,
+    owner: &Bound<'py, Table>,
+) -> Bound<'py, PyAny> {
     let (dist, _, stride) = t.storage();
     let n = t.len();
     // Entry (from, to) lives at to * stride + from: a transposed view.

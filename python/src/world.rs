@@ -2,8 +2,8 @@
 
 use std::sync::Arc;
 
-use asad::world::{self, CostKind, Layout, Model, StateId, WorldSource};
 use asad::SeededRng;
+use asad::world::{self, CostKind, Layout, Model, StateId, WorldSource};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};
 use pyo3::exceptions::{PyIndexError, PyKeyError, PyTypeError, PyValueError};
@@ -11,6 +11,9 @@ use pyo3::prelude::*;
 use rand::SeedableRng;
 
 use crate::to_py;
+
+/// The next state and cost of every (state, action), as numpy arrays.
+type TransitionArrays<'py> = (Bound<'py, PyArray2<StateId>>, Bound<'py, PyArray2<f64>>);
 
 /// The world types tables are shared between: immutable, so sharing needs no lock.
 pub(crate) type SharedWorld = Arc<dyn Model + Send + Sync>;
@@ -170,10 +173,7 @@ impl World {
     /// Every transition as two `(state_count, action_count)` arrays:
     /// the next state (`uint32`) and the cost (`float64`). This is the
     /// world's model; learners never read it.
-    fn transitions<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray2<StateId>>, Bound<'py, PyArray2<f64>>)> {
+    fn transitions<'py>(&self, py: Python<'py>) -> PyResult<TransitionArrays<'py>> {
         let (n, a) = (self.inner.state_count(), self.inner.action_count());
         let mut next = Vec::with_capacity(n * a);
         let mut cost = Vec::with_capacity(n * a);

@@ -34,7 +34,8 @@ pub enum ExplorerKind {
     Anneal,
     /// Ours: try an untried action here if there is one; otherwise head, by
     /// the learned best actions, for the nearest known state that still has
-    /// untried actions; once every action everywhere has been tried, explore
+    /// untried actions (states marked [terminal](Learner::mark_terminal) have
+    /// none); once every action everywhere has been tried, explore
     /// least-tried.
     Frontier,
 }
@@ -185,8 +186,9 @@ pub struct Frontier {
 }
 
 impl Frontier {
+    /// Whether a row has actions left to try; a row marked terminal has none.
     fn has_untried<D: Distance>(learner: &Learner<D>, row: Row) -> bool {
-        (0..learner.table().action_count()).any(|a| learner.tried(row, a) == 0)
+        !learner.is_terminal(row) && (0..learner.table().action_count()).any(|a| learner.tried(row, a) == 0)
     }
 
     /// The known state with untried actions that the table says is nearest.

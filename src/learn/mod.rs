@@ -126,6 +126,10 @@ pub struct Learner<D: Distance> {
     tried: Vec<u32>,
     /// (row, action) pairs tried at least once.
     pairs_tried: u64,
+    /// Rows marked terminal by [`Learner::mark_terminal`] and not left since.
+    terminal: Vec<bool>,
+    /// How many rows are marked terminal.
+    terminal_count: usize,
     /// [`Rule::Model`] only: the observed transition of each (row, action),
     /// `(NO_EDGE, _)` where not yet tried.
     observed: Vec<(u32, D)>,
@@ -148,6 +152,8 @@ impl<D: Distance> Learner<D> {
             backed_up: Vec::new(),
             tried: Vec::new(),
             pairs_tried: 0,
+            terminal: Vec::new(),
+            terminal_count: 0,
             observed: Vec::new(),
             consolidate_when_all_tried: false,
         }
@@ -222,13 +228,57 @@ impl<D: Distance> Learner<D> {
     }
 
     /// Fraction of (known state, action) pairs tried at least once: a
-    /// convergence signal that needs no ground truth.
+    /// convergence signal that needs no ground truth. States marked
+    /// [terminal](Self::mark_terminal) have no actions to try and do not count.
     pub fn fraction_tried(&self) -> f64 {
-        let total = self.table.len() * self.table.action_count();
+        let total = self.pairs_to_try();
         if total == 0 {
             0.0
         } else {
             self.pairs_tried as f64 / total as f64
+        }
+    }
+
+    /// (known state, action) pairs there are to try: those of states not
+    /// marked terminal.
+    fn pairs_to_try(&self) -> u64 {
+        ((self.table.len() - self.terminal_count) * self.table.action_count()) as u64
+    }
+
+    /// Marks the current state as terminal: the episode ended on arriving
+    /// there (a Gymnasium `terminated`, such as FrozenLake's holes), so no
+    /// action can be tried in it. Without this, such a state would look
+    /// unexplored forever: [`ExplorerKind::Frontier`] would keep heading for
+    /// it, and [`fraction_tried`](Self::fraction_tried) (and so
+    /// [consolidation](Self::with_consolidation)) would never reach 1. Call
+    /// [`begin_episode`](Self::begin_episode) next. If the walk does later
+    /// take an action there after all, the mark is dropped.
+    ///
+    /// A truncated episode (a time limit) is not terminal: its last state
+    /// has actions like any other, so just begin the next episode.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] if no walk has begun.
+    pub fn mark_terminal(&mut self) -> Result<()> {
+        let row = self
+            .current
+            .ok_or_else(|| Error::Invalid("mark_terminal called before begin_episode".into()))?;
+        if !self.terminal[row] {
+            self.terminal[row] = true;
+            self.terminal_count += 1;
+            self.consolidate_if_all_tried();
+        }
+        Ok(())
+    }
+
+    /// Whether a row is marked [terminal](Self::mark_terminal).
+    pub fn is_terminal(&self, row: Row) -> bool {
+        self.terminal[row]
+    }
+
+    fn consolidate_if_all_tried(&mut self) {
+        if self.consolidate_when_all_tried && self.pairs_tried == self.pairs_to_try() {
+            self.consolidate();
         }
     }
 
@@ -311,6 +361,7 @@ impl<D: Distance> Learner<D> {
             self.last_action.push(NO_ACTION);
             self.row_changed.push(0);
             self.dirty.push(0);
+            self.terminal.push(false);
             let a_count = self.table.action_count();
             self.backed_up.extend(std::iter::repeat_n(0, a_count));
             self.tried.extend(std::iter::repeat_n(0, a_count));
@@ -352,6 +403,10 @@ impl<D: Distance> Learner<D> {
         })?;
         self.steps += 1;
         self.last_action[from] = action as u8;
+        if self.terminal[from] {
+            self.terminal[from] = false;
+            self.terminal_count -= 1;
+        }
         let to = self.arrive(step.to);
         let edge = from * self.table.action_count() + action;
         let first_try = self.tried[edge] == 0;
@@ -368,11 +423,8 @@ impl<D: Distance> Learner<D> {
             self.bellman_backup(from, action, cost, to);
         }
         self.current = Some(to);
-        if first_try
-            && self.consolidate_when_all_tried
-            && self.pairs_tried == (self.table.len() * self.table.action_count()) as u64
-        {
-            self.consolidate();
+        if first_try {
+            self.consolidate_if_all_tried();
         }
         Ok(())
     }
