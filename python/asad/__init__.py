@@ -7,14 +7,17 @@ look-up. This package is the Python face of the Rust crate of the same name
 (Knudsen, Hendseth, Tufte and Sandvig, *Model-Free All-Source-All-Destination
 Learning as a Model for Biological Reactive Control*).
 
-Build a world, learn it, use the table::
+Build a world, learn it, use the table:
 
-    import asad
-    w = asad.world("paper-graph")
-    table = asad.learn(w, steps=2_000, seed=1)
-    table.distance("C", "E")        # 1.0
-    table.path("C", "E").labels     # ['C', 'E']
-    table.distances()               # numpy array [source, goal]
+>>> import asad
+>>> w = asad.world("paper-graph")
+>>> table = asad.learn(w, steps=2_000, seed=1)
+>>> table.distance("C", "E")
+1.0
+>>> table.path("B", "D").labels
+['B', 'A', 'E', 'D']
+>>> table.distances().shape         # numpy, [source, goal] by state id
+(5, 5)
 
 Gymnasium environments with discrete observations and actions:
 see :mod:`asad.gym`.
