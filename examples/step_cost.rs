@@ -1,7 +1,7 @@
 //! Times learning steps on a world whose states are all known already.
 //! `cargo run --release --example step_cost [WORLD] [STEPS] [REPEATS]`
+use asad::SeededRng;
 use asad::learn::{self, ExplorerKind, Learner, Rule};
-use asad::{SeededRng, World};
 use rand::SeedableRng;
 use std::time::Instant;
 

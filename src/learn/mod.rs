@@ -126,6 +126,10 @@ pub struct Learner<D: Distance> {
     tried: Vec<u32>,
     /// (row, action) pairs tried at least once.
     pairs_tried: u64,
+    /// Rows marked terminal by [`Learner::mark_terminal`] and not left since.
+    terminal: Vec<bool>,
+    /// How many rows are marked terminal.
+    terminal_count: usize,
     /// [`Rule::Model`] only: the observed transition of each (row, action),
     /// `(NO_EDGE, _)` where not yet tried.
     observed: Vec<(u32, D)>,
@@ -153,6 +157,8 @@ impl<D: Distance> Learner<D> {
             backed_up: Vec::new(),
             tried: Vec::new(),
             pairs_tried: 0,
+            terminal: Vec::new(),
+            terminal_count: 0,
             observed: Vec::new(),
             action_cost: Vec::new(),
             all_unit_costs: true,
@@ -229,13 +235,57 @@ impl<D: Distance> Learner<D> {
     }
 
     /// Fraction of (known state, action) pairs tried at least once: a
-    /// convergence signal that needs no ground truth.
+    /// convergence signal that needs no ground truth. States marked
+    /// [terminal](Self::mark_terminal) have no actions to try and do not count.
     pub fn fraction_tried(&self) -> f64 {
-        let total = self.table.len() * self.table.action_count();
+        let total = self.pairs_to_try();
         if total == 0 {
             0.0
         } else {
             self.pairs_tried as f64 / total as f64
+        }
+    }
+
+    /// (known state, action) pairs there are to try: those of states not
+    /// marked terminal.
+    fn pairs_to_try(&self) -> u64 {
+        ((self.table.len() - self.terminal_count) * self.table.action_count()) as u64
+    }
+
+    /// Marks the current state as terminal: the episode ended on arriving
+    /// there (a Gymnasium `terminated`, such as FrozenLake's holes), so no
+    /// action can be tried in it. Without this, such a state would look
+    /// unexplored forever: [`ExplorerKind::Frontier`] would keep heading for
+    /// it, and [`fraction_tried`](Self::fraction_tried) (and so
+    /// [consolidation](Self::with_consolidation)) would never reach 1. Call
+    /// [`begin_episode`](Self::begin_episode) next. If the walk does later
+    /// take an action there after all, the mark is dropped.
+    ///
+    /// A truncated episode (a time limit) is not terminal: its last state
+    /// has actions like any other, so just begin the next episode.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] if no walk has begun.
+    pub fn mark_terminal(&mut self) -> Result<()> {
+        let row = self
+            .current
+            .ok_or_else(|| Error::Invalid("mark_terminal called before begin_episode".into()))?;
+        if !self.terminal[row] {
+            self.terminal[row] = true;
+            self.terminal_count += 1;
+            self.consolidate_if_all_tried();
+        }
+        Ok(())
+    }
+
+    /// Whether a row is marked [terminal](Self::mark_terminal).
+    pub fn is_terminal(&self, row: Row) -> bool {
+        self.terminal[row]
+    }
+
+    fn consolidate_if_all_tried(&mut self) {
+        if self.consolidate_when_all_tried && self.pairs_tried == self.pairs_to_try() {
+            self.consolidate();
         }
     }
 
@@ -294,8 +344,37 @@ impl<D: Distance> Learner<D> {
         self.last_improvement = self.steps;
     }
 
-    /// Starts (or restarts) a walk in `state`. A restart is a teleport: no
-    /// trajectory is recorded across it, because the agent did not walk it.
+    /// Starts (or restarts) a walk in `state`: an episode boundary.
+    ///
+    /// A restart is a teleport, and the agent did not walk it, so no path is
+    /// recorded across it: every state's time since its last visit is
+    /// forgotten, which keeps the paper update from crediting a walked
+    /// segment that runs through the reset, and the backups of the other
+    /// rules only ever combine observed transitions. Everything learned
+    /// before stays. Episodic environments call this on every reset (for a
+    /// Gymnasium environment: after `terminated` or `truncated`, with the
+    /// observation `reset` returns); [`run`] calls it once, at
+    /// [`World::start_state`], if no walk has begun.
+    ///
+    /// # Examples
+    /// A line `a → b → c` that stays at `c`; after walking it, the agent is
+    /// put back at `a`. Had the reset counted as a step, arriving at `b`
+    /// would record a path `c → b` that the world does not have.
+    /// ```
+    /// use asad::{World, learn::{Learner, Rule}, world::GraphWorld};
+    /// let w = GraphWorld::parse("a go b\nb go c\nc go c\n", "line").unwrap();
+    /// let [a, b, c] = ["a", "b", "c"].map(|s| w.state_by_label(s).unwrap());
+    /// let mut learner = Learner::<u16>::new(Rule::Bellman, 1);
+    /// learner.begin_episode(a);
+    /// for _ in 0..2 {
+    ///     let state = learner.current_state().unwrap();
+    ///     learner.observe(0, w.step(state, 0)).unwrap();
+    /// }
+    /// learner.begin_episode(a); // the teleport c ⇒ a
+    /// learner.observe(0, w.step(a, 0)).unwrap();
+    /// assert_eq!(learner.table().distance(a, c), Some(2));
+    /// assert_eq!(learner.table().distance(c, b), Some(u16::MAX)); // unknown: no such path
+    /// ```
     pub fn begin_episode(&mut self, state: StateId) {
         self.since.fill(D::INFINITY);
         let row = self.arrive(state);
@@ -310,6 +389,7 @@ impl<D: Distance> Learner<D> {
             self.last_action.push(NO_ACTION);
             self.row_changed.push(0);
             self.dirty.push(0);
+            self.terminal.push(false);
             let a_count = self.table.action_count();
             self.backed_up.extend(std::iter::repeat_n(0, a_count));
             self.tried.extend(std::iter::repeat_n(0, a_count));
@@ -352,6 +432,10 @@ impl<D: Distance> Learner<D> {
         })?;
         self.steps += 1;
         self.last_action[from] = action as u8;
+        if self.terminal[from] {
+            self.terminal[from] = false;
+            self.terminal_count -= 1;
+        }
         let to = self.arrive(step.to);
         let edge = from * self.table.action_count() + action;
         let first_try = self.tried[edge] == 0;
@@ -370,11 +454,8 @@ impl<D: Distance> Learner<D> {
             self.bellman_backup(from, action, cost, to);
         }
         self.current = Some(to);
-        if first_try
-            && self.consolidate_when_all_tried
-            && self.pairs_tried == (self.table.len() * self.table.action_count()) as u64
-        {
-            self.consolidate();
+        if first_try {
+            self.consolidate_if_all_tried();
         }
         Ok(())
     }
