@@ -563,3 +563,51 @@ fn eval_checks_moving_ai_scenarios() {
     let err = fails(&["eval", graph, "--scen", "tests/data/arena.map.scen"]);
     assert!(err.contains("Moving AI map"), "{err}");
 }
+
+#[test]
+fn compare_reports_steps_to_exact_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("cmp.png");
+    let png = png.to_str().unwrap();
+    let v = json(&[
+        "compare",
+        "paper-graph",
+        "--rules",
+        "paper,bellman,model",
+        "--explore",
+        "random,different",
+        "--seeds",
+        "3",
+        "--max-steps",
+        "20000",
+        "-o",
+        png,
+        "--json",
+    ]);
+    assert_eq!(v["schema"], "asad.compare.v1");
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 6);
+    let row = |rule: &str, ex: &str| {
+        rows.iter()
+            .find(|r| r["rule"] == rule && r["explorer"] == ex)
+            .unwrap()
+            .clone()
+    };
+    // The paper's explorer locks the paper rule into a cycle on this graph.
+    assert!(row("paper", "different")["median_steps_to_exact"].is_null());
+    // The oracle is never later than a model-free learner on the same walk.
+    let oracle = row("model", "random")["steps_to_exact"]
+        .as_array()
+        .unwrap()
+        .clone();
+    let bellman = row("bellman", "random")["steps_to_exact"]
+        .as_array()
+        .unwrap()
+        .clone();
+    for (o, b) in oracle.iter().zip(&bellman) {
+        assert!(o.as_u64().unwrap() <= b.as_u64().unwrap());
+    }
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(png).unwrap()));
+    let info = decoder.read_info().unwrap().info().clone();
+    assert!(info.width >= 400 && info.height >= 300);
+}

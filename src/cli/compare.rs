@@ -36,6 +36,10 @@ pub struct Args {
     /// Write every checkpoint of every run as CSV.
     #[arg(long, value_name = "FILE.csv")]
     csv: Option<PathBuf>,
+    /// Plot the fraction of pairs exact against steps (log axis), averaged
+    /// over seeds, one line per rule and explorer, as a PNG.
+    #[arg(short, long, value_name = "PLOT.png")]
+    output: Option<PathBuf>,
     /// Print the results as one JSON object (schema asad.compare.v1).
     #[arg(long)]
     json: bool,
@@ -107,6 +111,7 @@ fn compare_as<D: Distance>(
     let consolidate = !args.no_consolidate;
     let mut rows = Vec::new();
     let mut csv = String::from("rule,explorer,seed,steps,fraction_exact,mean_excess\n");
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     for &rule in rules {
         for &explorer in explorers {
             let mut runs: Vec<UntilExact> = Vec::new();
@@ -139,11 +144,24 @@ fn compare_as<D: Distance>(
                 }
                 runs.push(run);
             }
+            series.push((
+                format!("{} / {}", rule.name(), explorer.name()),
+                mean_curve(&runs),
+            ));
             rows.push(summarise(rule, explorer, &runs));
         }
     }
     if let Some(path) = &args.csv {
         asad::persist::write_atomically(path, csv.as_bytes())?;
+    }
+    if let Some(path) = &args.output {
+        let title = format!(
+            "{} ({} states): fraction of pairs exact, mean of {} seeds",
+            args.world,
+            w.state_count(),
+            args.seeds
+        );
+        asad::render::plot::line_plot(path, &title, "steps", "fraction of pairs exact", &series, true)?;
     }
     let report = Report {
         schema: "asad.compare.v1",
@@ -158,6 +176,27 @@ fn compare_as<D: Distance>(
         return to_json(&report);
     }
     Ok(text(&report))
+}
+
+/// Fraction exact at each checkpoint, averaged over runs. Checkpoints are
+/// the same for every run; a run that stopped because it was exact counts
+/// as exact afterwards (an exact table stays exact: entries only decrease and
+/// never fall below the truth).
+fn mean_curve(runs: &[UntilExact]) -> Vec<(f64, f64)> {
+    let longest = runs.iter().map(|r| r.curve.len()).max().unwrap_or(0);
+    (0..longest)
+        .map(|i| {
+            let steps = runs.iter().find_map(|r| r.curve.get(i)).map_or(0, |p| p.steps);
+            let sum: f64 = runs
+                .iter()
+                .map(|r| match r.curve.get(i) {
+                    Some(p) => p.eval.fraction_exact(),
+                    None => r.curve.last().map_or(0.0, |p| p.eval.fraction_exact()),
+                })
+                .sum();
+            (steps as f64, sum / runs.len() as f64)
+        })
+        .collect()
 }
 
 fn median_f64(mut v: Vec<f64>) -> f64 {
