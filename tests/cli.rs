@@ -225,7 +225,8 @@ fn learn_then_query_and_eval() {
     let e = json(&["eval", s(&t), "--json"]);
     assert_eq!(e["schema"], "asad.eval.v1");
     assert_eq!(e["method"], "learn");
-    assert_eq!(e["rule"], "bellman");
+    assert_eq!(e["rule"], "forward", "the default rule");
+    assert_eq!(e["explorer"], "frontier", "the default explorer");
     assert_eq!(e["seed"], 1);
     let ev = &e["evaluation"];
     assert_eq!(

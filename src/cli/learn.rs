@@ -29,12 +29,12 @@ pub struct Args {
     /// exactly), bellman (plus the one-step backward Bellman backup), forward
     /// (plus the forward relaxation), both, or model (model-based oracle:
     /// stores every observed transition).
-    #[arg(long, default_value = "bellman", value_parser = parse_rule)]
+    #[arg(long, default_value = "forward", value_parser = parse_rule)]
     rule: Rule,
     /// How the next action is chosen: different (the paper's: not the last
     /// action taken here), random, least-tried, anneal, or frontier (head for
     /// the nearest state with untried actions).
-    #[arg(long, default_value = "random", value_parser = parse_explorer)]
+    #[arg(long, default_value = "frontier", value_parser = parse_explorer)]
     explore: ExplorerKind,
     /// Number of exploration steps (the most, with --until-exact or --until-stable).
     #[arg(long, default_value_t = 100_000)]

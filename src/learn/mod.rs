@@ -30,14 +30,14 @@ pub enum Rule {
     Paper,
     /// The paper's rule, then the one-step Bellman backup over the transition
     /// `s —a→ s'`: for every goal `g`, `d[s][g] ← min(d[s][g], c + d[s'][g])`.
-    /// Converges to the exact table. The default.
+    /// Converges to the exact table.
     Bellman,
     /// The paper's rule fused with the *forward* one-step relaxation over
     /// `s —a→ s'`: for every source `x`, `d[x][s'] ← min(d[x][s'],
     /// d[x][s] + c)`, keeping `x`'s first action toward `s`. The same
     /// principle of optimality applied at a path's last edge instead of its
     /// first; it reads one more contiguous row, so it costs little more than
-    /// the paper rule.
+    /// the paper rule. The command line's default.
     Forward,
     /// Both backups: [`Rule::Bellman`]'s and [`Rule::Forward`]'s.
     Both,
