@@ -17,7 +17,24 @@
 //! | 4 | CRC-32 of every preceding byte |
 //!
 //! `N` is the number of state labels in the header and `B` the width of its
-//! distance type. The header carries the world itself ([`WorldSource`]: the
+//! distance type.
+//!
+//! # Format version 2: checkpoints
+//!
+//! A checkpoint ([`crate::learn::checkpoint`]) is a version-1 file with the
+//! version field (and the header's `format_version`) set to 2 and one more
+//! section between the row ids and the CRC:
+//!
+//! | bytes | content |
+//! |---|---|
+//! | 8 | length `S` of the learner-state section, `u64` |
+//! | `S` | the learner, explorer and random-generator state, and the run's plan |
+//!
+//! Everything before it is a complete table, so `query` and `eval` use a
+//! checkpoint like any table file ([`load`] checks the whole CRC and ignores
+//! the section). Plain tables are still written as version 1, which every
+//! reader of this crate reads; a reader that knows only version 1 refuses a
+//! checkpoint by its version number. The header carries the world itself ([`WorldSource`]: the
 //! file's text for file worlds), so a table can be used after the world file
 //! has moved or changed.
 //!
@@ -39,8 +56,16 @@ use crate::world::{self, MAX_ACTIONS, Model, StateId, World, WorldSource};
 /// The first 8 bytes of every table file.
 pub const MAGIC: &[u8; 8] = b"ASADTBL\n";
 
-/// The format version this crate writes and reads.
+/// The format version of plain table files: the version this crate writes
+/// for tables, and the oldest it reads.
 pub const FORMAT_VERSION: u32 = 1;
+
+/// The format version of checkpoints: a table plus a learner-state section
+/// (see the [module docs](self)). The newest version this crate reads.
+pub const CHECKPOINT_VERSION: u32 = 2;
+
+/// Bytes of the state-section length field in version-2 files.
+const SECTION_LEN_LEN: usize = 8;
 
 /// Memory [`load`] allows a table to take once loaded (8 GiB).
 pub const DEFAULT_LOAD_LIMIT: u128 = 8 << 30;
@@ -146,6 +171,24 @@ pub struct TableFile {
 /// [`Error::Invalid`] when the metadata does not describe the table (number
 /// of states or actions, distance type).
 pub fn encode(file: &TableFile) -> Result<Vec<u8>> {
+    encode_parts(file, None)
+}
+
+/// Serialises a checkpoint: the table file and, after it, the opaque
+/// learner-state section `state` (format version 2).
+///
+/// # Errors
+/// As [`encode`].
+pub fn encode_with_state(file: &TableFile, state: &[u8]) -> Result<Vec<u8>> {
+    encode_parts(file, Some(state))
+}
+
+fn encode_parts(file: &TableFile, state: Option<&[u8]>) -> Result<Vec<u8>> {
+    let version = if state.is_some() {
+        CHECKPOINT_VERSION
+    } else {
+        FORMAT_VERSION
+    };
     let meta = &file.meta;
     let n = file.table.len();
     let action_count = with_table!(&file.table, t => t.action_count());
@@ -169,18 +212,24 @@ pub fn encode(file: &TableFile) -> Result<Vec<u8>> {
         )));
     }
     let mut header_meta = meta.clone();
-    header_meta.format_version = FORMAT_VERSION;
+    header_meta.format_version = version;
     let header = serde_json::to_vec(&header_meta)
         .map_err(|e| Error::Invalid(format!("table metadata cannot be written as JSON: {e}")))?;
     let header_len = u32::try_from(header.len())
         .map_err(|_| Error::Invalid(format!("table header of {} bytes exceeds 4 GiB", header.len())))?;
     let bytes = distance_bytes(meta.distance);
-    let mut out = Vec::with_capacity(PREFIX_LEN + header.len() + n * n * (bytes + 1) + 4 * n + CRC_LEN);
+    let extra = state.map_or(0, |s| SECTION_LEN_LEN + s.len());
+    let mut out =
+        Vec::with_capacity(PREFIX_LEN + header.len() + n * n * (bytes + 1) + 4 * n + extra + CRC_LEN);
     out.extend_from_slice(MAGIC);
-    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&version.to_le_bytes());
     out.extend_from_slice(&header_len.to_le_bytes());
     out.extend_from_slice(&header);
     with_table!(&file.table, t => write_payload(t, &mut out));
+    if let Some(state) = state {
+        out.extend_from_slice(&(state.len() as u64).to_le_bytes());
+        out.extend_from_slice(state);
+    }
     let crc = crc32fast::hash(&out);
     out.extend_from_slice(&crc.to_le_bytes());
     Ok(out)
@@ -220,6 +269,14 @@ fn distance_bytes(kind: DistanceKind) -> usize {
 /// [`Error::Io`] naming the path; as [`encode`].
 pub fn save(path: &Path, file: &TableFile) -> Result<()> {
     write_atomically(path, &encode(file)?)
+}
+
+/// [`save`] for a checkpoint: [`encode_with_state`], written atomically.
+///
+/// # Errors
+/// As [`save`].
+pub fn save_with_state(path: &Path, file: &TableFile, state: &[u8]) -> Result<()> {
+    write_atomically(path, &encode_with_state(file, state)?)
 }
 
 /// Writes `bytes` to `path` atomically: to a temporary file in the same
@@ -265,6 +322,17 @@ pub fn load(path: &Path) -> Result<TableFile> {
     decode(&bytes, path, DEFAULT_LOAD_LIMIT)
 }
 
+/// [`load`], also returning a checkpoint's learner-state section (`None`
+/// for a plain version-1 table). `limit` caps the table's memory.
+///
+/// # Errors
+/// As [`load`].
+pub fn load_with_state(path: &Path, limit: u128) -> Result<(TableFile, Option<Vec<u8>>)> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let (file, state) = decode_with_state(&bytes, path, limit)?;
+    Ok((file, state.map(<[u8]>::to_vec)))
+}
+
 /// [`load`], then rebuilds the table's world from the source stored in it
 /// and checks that the table belongs to it: the same action labels, and each
 /// row's state id carrying the row's label.
@@ -278,12 +346,26 @@ pub fn load_with_world(path: &Path) -> Result<(TableFile, Box<dyn Model + Send +
     Ok((file, world))
 }
 
-fn check_world(file: &TableFile, path: &Path) -> Result<Box<dyn Model + Send + Sync>> {
+/// Rebuilds the world stored in a table file and checks that the table
+/// belongs to it (see [`load_with_world`]).
+///
+/// # Errors
+/// [`Error::CorruptTable`] when the stored world does not load or does not
+/// match the table.
+pub fn check_world(file: &TableFile, path: &Path) -> Result<Box<dyn Model + Send + Sync>> {
+    check_world_of(&file.meta, file.table.states(), path)
+}
+
+/// [`check_world`] from the metadata and the state id of each row.
+pub(crate) fn check_world_of(
+    meta: &TableMeta,
+    ids: &[StateId],
+    path: &Path,
+) -> Result<Box<dyn Model + Send + Sync>> {
     let corrupt = |message: String| Error::CorruptTable {
         path: path.to_path_buf(),
         message,
     };
-    let meta = &file.meta;
     let world = world::from_source(&meta.world).map_err(|e| {
         corrupt(format!(
             "the world stored in it ('{}') does not load: {e}",
@@ -302,7 +384,7 @@ fn check_world(file: &TableFile, path: &Path) -> Result<Box<dyn Model + Send + S
         )));
     }
     let n = world.state_count();
-    for (row, (&id, label)) in file.table.states().iter().zip(&meta.states).enumerate() {
+    for (row, (&id, label)) in ids.iter().zip(&meta.states).enumerate() {
         if id as usize >= n {
             return Err(corrupt(format!(
                 "row {row} is state id {id}, but world '{}' has only {n} states",
@@ -326,12 +408,57 @@ fn check_world(file: &TableFile, path: &Path) -> Result<Box<dyn Model + Send + S
 /// Checks, in order: the length, the magic, the format version, the CRC,
 /// the header length, the JSON header, that the payload has exactly the
 /// length the header implies, then every value (distances positive, actions
-/// in range, state ids distinct).
+/// in range, state ids distinct). A checkpoint (version 2) loads as its
+/// table; its learner-state section is checked by the CRC and then ignored.
 ///
 /// # Errors
 /// [`Error::CorruptTable`] saying which check failed; [`Error::TooLarge`]
 /// when the table would need more than `limit` bytes. Never panics.
 pub fn decode(bytes: &[u8], path: &Path, limit: u128) -> Result<TableFile> {
+    decode_with_state(bytes, path, limit).map(|(file, _)| file)
+}
+
+/// [`decode`], also returning a checkpoint's learner-state section (`None`
+/// for a version-1 file).
+///
+/// # Errors
+/// As [`decode`].
+pub fn decode_with_state<'a>(bytes: &'a [u8], path: &Path, limit: u128) -> Result<(TableFile, Option<&'a [u8]>)> {
+    let corrupt = |message: String| Error::CorruptTable {
+        path: path.to_path_buf(),
+        message,
+    };
+    let layout = parse_layout(bytes, path, true)?;
+    let meta = layout.meta;
+    let payload = &bytes[layout.payload.clone()];
+    let n = meta.states.len();
+    let action_count = meta.actions.len();
+    let table = match meta.distance {
+        DistanceKind::U16 => AnyTable::U16(read_table(payload, n, action_count, limit, &corrupt)?),
+        DistanceKind::U32 => AnyTable::U32(read_table(payload, n, action_count, limit, &corrupt)?),
+        DistanceKind::F64 => AnyTable::F64(read_table(payload, n, action_count, limit, &corrupt)?),
+    };
+    let state = layout.state.map(|r| &bytes[r]);
+    Ok((TableFile { meta, table }, state))
+}
+
+/// Where the parts of a table file lie, once its framing has been checked.
+pub(crate) struct Layout {
+    /// The parsed header.
+    pub meta: TableMeta,
+    /// The format version (1 or 2).
+    pub version: u32,
+    /// Byte range of the table payload: distances, best actions, row ids.
+    pub payload: std::ops::Range<usize>,
+    /// Byte range of a checkpoint's learner-state section.
+    pub state: Option<std::ops::Range<usize>>,
+}
+
+/// Checks a file's framing and parses its header: length, magic, version,
+/// CRC (unless `verify_crc` is false), header length, JSON header, and the
+/// exact payload length the header implies. Nothing is allocated from a
+/// size field before it has been checked against the file's real length.
+pub(crate) fn parse_layout(bytes: &[u8], path: &Path, verify_crc: bool) -> Result<Layout> {
     let corrupt = |message: String| Error::CorruptTable {
         path: path.to_path_buf(),
         message,
@@ -355,14 +482,20 @@ pub fn decode(bytes: &[u8], path: &Path, limit: u128) -> Result<TableFile> {
         ));
     }
     let version = read_u32(bytes, 8);
-    if version != FORMAT_VERSION {
-        return Err(corrupt(format!(
-            "format version {version}; this asad reads version {FORMAT_VERSION}"
-        )));
+    if version != FORMAT_VERSION && version != CHECKPOINT_VERSION {
+        return Err(corrupt(if version > CHECKPOINT_VERSION {
+            format!(
+                "format version {version}, written by a newer asad; this asad reads versions {FORMAT_VERSION} (tables) and {CHECKPOINT_VERSION} (checkpoints)"
+            )
+        } else {
+            format!(
+                "format version {version}; this asad reads versions {FORMAT_VERSION} (tables) and {CHECKPOINT_VERSION} (checkpoints)"
+            )
+        }));
     }
     let body_end = len - CRC_LEN;
     let stored_crc = read_u32(bytes, body_end);
-    if crc32fast::hash(&bytes[..body_end]) != stored_crc {
+    if verify_crc && crc32fast::hash(&bytes[..body_end]) != stored_crc {
         return Err(corrupt(
             "checksum mismatch: the file is corrupted or truncated".to_string(),
         ));
@@ -383,22 +516,45 @@ pub fn decode(bytes: &[u8], path: &Path, limit: u128) -> Result<TableFile> {
             meta.format_version
         )));
     }
-    let payload = &bytes[header_end..body_end];
     let n = meta.states.len();
     let width = distance_bytes(meta.distance);
     let expected = n
         .checked_mul(n)
         .and_then(|nn| nn.checked_mul(width + 1))
         .and_then(|p| p.checked_add(n.checked_mul(4)?));
-    if expected != Some(payload.len()) {
+    let after_header = body_end - header_end;
+    // A checkpoint's payload is followed by the state section and its length.
+    let (payload_len, state) = match expected {
+        Some(e) if version == CHECKPOINT_VERSION && e <= after_header.saturating_sub(SECTION_LEN_LEN) => {
+            let at = header_end + e;
+            let mut b = [0u8; 8];
+            b.copy_from_slice(&bytes[at..at + SECTION_LEN_LEN]);
+            let stated = u64::from_le_bytes(b);
+            let actual = (after_header - e - SECTION_LEN_LEN) as u64;
+            if stated != actual {
+                return Err(corrupt(format!(
+                    "the learner-state section says it is {stated} bytes, but {actual} bytes follow the table"
+                )));
+            }
+            (e, Some(at + SECTION_LEN_LEN..body_end))
+        }
+        _ if version == CHECKPOINT_VERSION => (after_header.saturating_sub(SECTION_LEN_LEN), None),
+        _ => (after_header, None),
+    };
+    if expected != Some(payload_len) || (version == CHECKPOINT_VERSION && state.is_none()) {
         return Err(corrupt(format!(
-            "the payload is {} bytes, but {n} states with {} distances need {}",
-            payload.len(),
+            "the payload is {} bytes, but {n} states with {} distances need {}{}",
+            payload_len,
             meta.distance.name(),
             expected.map_or_else(
                 || "more than this machine can address".to_string(),
                 |e| e.to_string()
-            )
+            ),
+            if version == CHECKPOINT_VERSION {
+                " and a checkpoint needs a learner-state section after them"
+            } else {
+                ""
+            }
         )));
     }
     let action_count = meta.actions.len();
@@ -407,12 +563,12 @@ pub fn decode(bytes: &[u8], path: &Path, limit: u128) -> Result<TableFile> {
             "the header lists {action_count} actions; a world has 1 to {MAX_ACTIONS}"
         )));
     }
-    let table = match meta.distance {
-        DistanceKind::U16 => AnyTable::U16(read_table(payload, n, action_count, limit, &corrupt)?),
-        DistanceKind::U32 => AnyTable::U32(read_table(payload, n, action_count, limit, &corrupt)?),
-        DistanceKind::F64 => AnyTable::F64(read_table(payload, n, action_count, limit, &corrupt)?),
-    };
-    Ok(TableFile { meta, table })
+    Ok(Layout {
+        meta,
+        version,
+        payload: header_end..header_end + payload_len,
+        state,
+    })
 }
 
 fn read_u32(bytes: &[u8], at: usize) -> u32 {
@@ -609,10 +765,10 @@ mod tests {
     #[test]
     fn other_versions_and_files_are_refused() {
         let mut bytes = small_file();
-        bytes[8..12].copy_from_slice(&2u32.to_le_bytes());
+        bytes[8..12].copy_from_slice(&3u32.to_le_bytes());
         assert_eq!(
-            expect_corrupt(&reseal(bytes), "version 2"),
-            "format version 2; this asad reads version 1"
+            expect_corrupt(&reseal(bytes), "version 3"),
+            "format version 3, written by a newer asad; this asad reads versions 1 (tables) and 2 (checkpoints)"
         );
         assert!(expect_corrupt(b"A 1 A\nA 2 E\nB 1 A\n", "graph text").starts_with("not an asad table file"));
         assert!(expect_corrupt(b"", "empty").starts_with("not an asad table file"));

@@ -12,6 +12,40 @@ use rand::RngExt;
 pub trait Explorer<D: Distance> {
     /// The action to take in the learner's current state.
     fn choose(&mut self, learner: &Learner<D>, rng: &mut SeededRng) -> ActionId;
+
+    /// The explorer's internal state as words, for checkpoints
+    /// ([`crate::learn::checkpoint`]); empty for explorers without state.
+    fn state_words(&self) -> Vec<u64> {
+        Vec::new()
+    }
+
+    /// Restores what [`state_words`](Self::state_words) returned, for a
+    /// learner whose table has `rows` rows.
+    ///
+    /// # Errors
+    /// A message saying what is wrong with the words.
+    fn restore_words(&mut self, words: &[u64], rows: usize) -> Result<(), String> {
+        let _ = rows;
+        if words.is_empty() {
+            Ok(())
+        } else {
+            Err(format!("this explorer has no state, but {} words were given", words.len()))
+        }
+    }
+}
+
+/// `None` as `u64::MAX`, for [`Explorer::state_words`].
+fn row_word(row: Option<Row>) -> u64 {
+    row.map_or(u64::MAX, |r| r as u64)
+}
+
+/// The inverse of [`row_word`], checking the row against the table's `rows`.
+fn word_row(word: u64, rows: usize, what: &str) -> Result<Option<Row>, String> {
+    match word {
+        u64::MAX => Ok(None),
+        w if w < rows as u64 => Ok(Some(w as Row)),
+        w => Err(format!("{what} row {w} is not below the table's {rows} rows")),
+    }
 }
 
 /// The built-in explorers.
@@ -174,6 +208,32 @@ impl<D: Distance> Explorer<D> for Anneal {
         }
         least_tried(learner, rng)
     }
+
+    fn state_words(&self) -> Vec<u64> {
+        vec![
+            self.max_exploit.to_bits(),
+            self.tau_per_state.to_bits(),
+            row_word(self.goal),
+        ]
+    }
+
+    fn restore_words(&mut self, words: &[u64], rows: usize) -> Result<(), String> {
+        let &[max_exploit, tau, goal] = words else {
+            return Err(format!("anneal keeps 3 words of state, not {}", words.len()));
+        };
+        let (max_exploit, tau) = (f64::from_bits(max_exploit), f64::from_bits(tau));
+        if !(0.0..=1.0).contains(&max_exploit) || !(tau.is_finite() && tau > 0.0) {
+            return Err(format!(
+                "anneal schedule max_exploit {max_exploit}, tau_per_state {tau}: expected a probability and a positive time"
+            ));
+        }
+        *self = Anneal {
+            max_exploit,
+            tau_per_state: tau,
+            goal: word_row(goal, rows, "anneal goal")?,
+        };
+        Ok(())
+    }
 }
 
 /// See [`ExplorerKind::Frontier`].
@@ -222,5 +282,17 @@ impl<D: Distance> Explorer<D> for Frontier {
                 least_tried(learner, rng)
             }
         }
+    }
+
+    fn state_words(&self) -> Vec<u64> {
+        vec![row_word(self.target)]
+    }
+
+    fn restore_words(&mut self, words: &[u64], rows: usize) -> Result<(), String> {
+        let &[target] = words else {
+            return Err(format!("frontier keeps 1 word of state, not {}", words.len()));
+        };
+        self.target = word_row(target, rows, "frontier target")?;
+        Ok(())
     }
 }

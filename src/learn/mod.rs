@@ -5,6 +5,7 @@
 //! an action *would* do. Its memory beyond the N×N [`Table`] is O(N): per
 //! state, the clock reading at the last visit and the last action taken.
 
+pub mod checkpoint;
 pub mod explore;
 pub mod until;
 

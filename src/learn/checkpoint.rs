@@ -1,0 +1,597 @@
+//! Checkpoints: the complete state of a learning run, in a table file, so
+//! that a run stopped at any tick continues exactly where it stopped.
+//!
+//! A checkpoint is a table file of format version 2 ([`crate::persist`]):
+//! the learner's table as a normal, usable table (refreshed first for
+//! [`Rule::Model`]), followed by a learner-state section holding everything
+//! else the run depends on:
+//!
+//! - the learner: its per-state "time since last visit" counters and last
+//!   actions, its Bellman bookkeeping (`dirty`, `row_changed`, `backed_up`),
+//!   the per-(state, action) try counts and observed costs, the step
+//!   counters, the current state, and for [`Rule::Model`] its stored
+//!   transitions and its table as maintained between refreshes;
+//! - the explorer's kind and internal state ([`Explorer::state_words`]);
+//! - the random generator's state (both 128-bit words of the PCG);
+//! - a plan: any JSON value the caller wants back on resume (the CLI keeps
+//!   its stopping rules, output paths and learning curve there).
+//!
+//! # Bit-identical resumption
+//!
+//! [`run_ticked`] calls back at every step count that is a multiple of
+//! [`TICK`] *without touching the learner* (unlike [`crate::learn::run_while`],
+//! it does not refresh a model learner when it stops), so a checkpoint taken
+//! at a tick captures exactly the state the uninterrupted run goes on from.
+//! Loading it and running the remaining steps gives a table bit for bit equal
+//! to the table of the run that was never stopped.
+//!
+//! # Section layout
+//!
+//! All integers little-endian; `n` rows, `A` actions, `B` bytes per distance.
+//!
+//! | bytes | content |
+//! |---|---|
+//! | 4 | length `J` of the JSON part, `u32` |
+//! | `J` | scalars, explorer, random generator and plan, as JSON |
+//! | `n·B` | time since each row's last visit |
+//! | `n` | last action in each row (255 = none) |
+//! | `n` | `dirty` flag of each row |
+//! | `8n` | `row_changed` step of each row, `u64` |
+//! | `8nA` | `backed_up` step of each (row, action), `u64` |
+//! | `4nA` | times each (row, action) was tried, `u32` |
+//! | `nA·B` | cost each (row, action) took (unknown if untried) |
+//! | `nA·(4+B)` | [`Rule::Model`] only: observed successor row (`u32`, `u32::MAX` = none) and cost |
+//! | `n·n·(B+1)` | [`Rule::Model`] only: the unrefreshed table, goal-major distances then actions |
+//!
+//! # Examples
+//! ```
+//! use asad::learn::{checkpoint, ExplorerKind, Learner, Rule};
+//! use asad::{world, SeededRng};
+//! use rand::SeedableRng;
+//!
+//! let w = world::load("paper-graph").unwrap();
+//! let mut learner = Learner::<u16>::new(Rule::Bellman, w.world.action_count());
+//! let mut explorer = ExplorerKind::Random.build();
+//! let mut rng = SeededRng::seed_from_u64(1);
+//! checkpoint::run_ticked(&*w.world, &mut learner, &mut *explorer, &mut rng, 5_000, |_| true).unwrap();
+//!
+//! let dir = tempfile::tempdir().unwrap();
+//! let path = dir.path().join("run.ckpt");
+//! let run = checkpoint::Run { learner: &learner, explorer_kind: ExplorerKind::Random, explorer: &*explorer, rng: &rng };
+//! checkpoint::save(&path, &*w.world, w.source.clone(), run, 1, &serde_json::Value::Null).unwrap();
+//!
+//! let (resumed, _world) = checkpoint::load(&path, u128::MAX).unwrap();
+//! let checkpoint::AnyCheckpoint::U16(c) = resumed else { panic!("a u16 table") };
+//! assert_eq!(c.learner.steps(), 5_000);
+//! assert_eq!(c.learner.table(), learner.table());
+//! ```
+
+use std::any::Any;
+use std::path::Path;
+
+use crate::SeededRng;
+use crate::baseline::bfs::NO_EDGE;
+use crate::distance::{Distance, DistanceKind};
+use crate::error::{Error, Result};
+use crate::learn::{Explorer, ExplorerKind, Learner, Rule};
+use crate::persist::{self, Method, TableFile, TableMeta};
+use crate::table::{AnyTable, NO_ACTION, Table};
+use crate::world::{Model, World, WorldSource};
+
+/// Step counts at which [`run_ticked`] calls back: every multiple of this.
+pub const TICK: u64 = 4096;
+
+/// Identifies the JSON part of the learner-state section.
+const SCHEMA: &str = "asad.learner-state.v1";
+
+/// What [`run_ticked`] shows its callback: everything a checkpoint needs.
+pub struct Tick<'a, D: Distance> {
+    /// The learner, after [`Learner::steps`] steps in all.
+    pub learner: &'a Learner<D>,
+    /// The explorer.
+    pub explorer: &'a dyn Explorer<D>,
+    /// The random generator.
+    pub rng: &'a SeededRng,
+    /// Steps taken in this call so far.
+    pub steps: u64,
+}
+
+/// Explores `world` for `steps` steps like [`crate::learn::run_while`], but
+/// calls `on_tick` whenever the learner's total step count is a multiple of
+/// [`TICK`] (except after the last step), and stops early when it returns
+/// false. It never refreshes or consolidates on its own: the learner, the
+/// explorer and the generator are left exactly as the steps made them, so a
+/// checkpoint taken at a tick resumes bit-identically. Call
+/// [`Learner::refresh`] before reading a [`Rule::Model`] learner's table.
+///
+/// Ticks depend on the total step count, not on where this call began, so a
+/// resumed run ticks at the same steps as a run that was never stopped.
+///
+/// Returns the steps taken.
+///
+/// # Errors
+/// As [`Learner::observe`].
+pub fn run_ticked<W, D, F>(
+    world: &W,
+    learner: &mut Learner<D>,
+    explorer: &mut dyn Explorer<D>,
+    rng: &mut SeededRng,
+    steps: u64,
+    mut on_tick: F,
+) -> Result<u64>
+where
+    W: World + ?Sized,
+    D: Distance,
+    F: FnMut(Tick<'_, D>) -> bool,
+{
+    if learner.current.is_none() {
+        if let Some(n) = world.state_count_hint() {
+            learner.reserve(n);
+        }
+        let start = world.start_state(rng);
+        learner.begin_episode(start);
+    }
+    for done in 0..steps {
+        let state = learner.current_state().expect("walk has begun");
+        let action = explorer.choose(learner, rng);
+        let step = world.step(state, action);
+        learner.observe(action, step)?;
+        if learner.steps % TICK == 0
+            && done + 1 < steps
+            && !on_tick(Tick {
+                learner,
+                explorer,
+                rng,
+                steps: done + 1,
+            })
+        {
+            return Ok(done + 1);
+        }
+    }
+    Ok(steps)
+}
+
+/// The parts of a run that a checkpoint saves.
+pub struct Run<'a, D: Distance> {
+    /// The learner.
+    pub learner: &'a Learner<D>,
+    /// Which built-in explorer `explorer` is (only those can be restored).
+    pub explorer_kind: ExplorerKind,
+    /// The explorer, for its internal state.
+    pub explorer: &'a dyn Explorer<D>,
+    /// The random generator.
+    pub rng: &'a SeededRng,
+}
+
+/// A run restored from a checkpoint.
+pub struct Checkpoint<D: Distance> {
+    /// The table file's metadata (world, rule, explorer, seed, steps...).
+    pub meta: TableMeta,
+    /// The learner, as it was.
+    pub learner: Learner<D>,
+    /// The explorer's kind.
+    pub explorer_kind: ExplorerKind,
+    /// The explorer, with its internal state restored.
+    pub explorer: Box<dyn Explorer<D>>,
+    /// The random generator, as it was.
+    pub rng: SeededRng,
+    /// The plan the checkpoint was saved with.
+    pub plan: serde_json::Value,
+}
+
+/// A [`Checkpoint`] of the distance type stored in the file.
+#[non_exhaustive]
+pub enum AnyCheckpoint {
+    /// `u16` distances.
+    U16(Checkpoint<u16>),
+    /// `u32` distances.
+    U32(Checkpoint<u32>),
+    /// `f64` distances.
+    F64(Checkpoint<f64>),
+}
+
+impl AnyCheckpoint {
+    /// The checkpoint's table-file metadata.
+    pub fn meta(&self) -> &TableMeta {
+        match self {
+            AnyCheckpoint::U16(c) => &c.meta,
+            AnyCheckpoint::U32(c) => &c.meta,
+            AnyCheckpoint::F64(c) => &c.meta,
+        }
+    }
+}
+
+/// The JSON part of the learner-state section.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StateHeader {
+    schema: String,
+    distance: DistanceKind,
+    rule: Rule,
+    rows: usize,
+    actions: usize,
+    steps: u64,
+    last_improvement: u64,
+    pairs_tried: u64,
+    all_unit_costs: bool,
+    consolidate: bool,
+    current: Option<usize>,
+    explorer: ExplorerKind,
+    explorer_state: Vec<u64>,
+    rng: SeededRng,
+    plan: serde_json::Value,
+}
+
+/// The learner-state section for `run` (layout in the [module docs](self)).
+///
+/// # Errors
+/// [`Error::Invalid`] if the plan cannot be written as JSON.
+pub fn encode_state<D: Distance>(run: &Run<'_, D>, plan: &serde_json::Value) -> Result<Vec<u8>> {
+    let l = run.learner;
+    let header = StateHeader {
+        schema: SCHEMA.to_string(),
+        distance: kind_of::<D>(),
+        rule: l.rule,
+        rows: l.table.len(),
+        actions: l.table.action_count(),
+        steps: l.steps,
+        last_improvement: l.last_improvement,
+        pairs_tried: l.pairs_tried,
+        all_unit_costs: l.all_unit_costs,
+        consolidate: l.consolidate_when_all_tried,
+        current: l.current,
+        explorer: run.explorer_kind,
+        explorer_state: run.explorer.state_words(),
+        rng: run.rng.clone(),
+        plan: plan.clone(),
+    };
+    let json = serde_json::to_vec(&header)
+        .map_err(|e| Error::Invalid(format!("the learner state cannot be written as JSON: {e}")))?;
+    let json_len = u32::try_from(json.len())
+        .map_err(|_| Error::Invalid(format!("learner-state JSON of {} bytes exceeds 4 GiB", json.len())))?;
+    let (n, a) = (l.table.len(), l.table.action_count());
+    let mut out = Vec::with_capacity(4 + json.len() + arrays_len::<D>(n, a, l.rule).unwrap_or(0));
+    out.extend_from_slice(&json_len.to_le_bytes());
+    out.extend_from_slice(&json);
+    for &d in &l.since {
+        d.write_le(&mut out);
+    }
+    out.extend_from_slice(&l.last_action);
+    out.extend_from_slice(&l.dirty);
+    for &x in &l.row_changed {
+        out.extend_from_slice(&x.to_le_bytes());
+    }
+    for &x in &l.backed_up {
+        out.extend_from_slice(&x.to_le_bytes());
+    }
+    for &x in &l.tried {
+        out.extend_from_slice(&x.to_le_bytes());
+    }
+    for &d in &l.action_cost {
+        d.write_le(&mut out);
+    }
+    if l.rule == Rule::Model {
+        for &(to, d) in &l.observed {
+            out.extend_from_slice(&to.to_le_bytes());
+            d.write_le(&mut out);
+        }
+        for g in 0..n {
+            for &d in l.table.goal_row(g).0 {
+                d.write_le(&mut out);
+            }
+        }
+        for g in 0..n {
+            out.extend_from_slice(l.table.goal_row(g).1);
+        }
+    }
+    Ok(out)
+}
+
+/// Bytes of the section's arrays for `n` rows and `a` actions.
+fn arrays_len<D: Distance>(n: usize, a: usize, rule: Rule) -> Option<usize> {
+    let b = D::BYTES;
+    let na = n.checked_mul(a)?;
+    let mut total = n.checked_mul(b + 2 + 8)?;
+    total = total.checked_add(na.checked_mul(8 + 4 + b)?)?;
+    if rule == Rule::Model {
+        total = total.checked_add(na.checked_mul(4 + b)?)?;
+        total = total.checked_add(n.checked_mul(n)?.checked_mul(b + 1)?)?;
+    }
+    Some(total)
+}
+
+fn kind_of<D: Distance>() -> DistanceKind {
+    DistanceKind::from_name(D::NAME).expect("every Distance type has a DistanceKind")
+}
+
+/// The learner's table as a usable table: refreshed first for
+/// [`Rule::Model`] (on a copy: the learner itself is left as it is).
+fn usable_table<D: Distance>(learner: &Learner<D>) -> Table<D> {
+    if learner.rule == Rule::Model {
+        let mut copy = learner.clone();
+        copy.refresh();
+        copy.table
+    } else {
+        learner.table.clone()
+    }
+}
+
+/// Writes a checkpoint of `run` to `path`, atomically (a crash leaves the
+/// previous file intact). `source` is how to load `world` again, `seed` the
+/// run's seed, and `plan` any JSON the caller wants back from [`load`].
+/// Returns the file's size in bytes.
+///
+/// # Errors
+/// [`Error::Io`] naming the path; [`Error::Invalid`] when the learner has
+/// not begun a walk.
+pub fn save<D: Distance, W: World + ?Sized>(
+    path: &Path,
+    world: &W,
+    source: WorldSource,
+    run: Run<'_, D>,
+    seed: u64,
+    plan: &serde_json::Value,
+) -> Result<u64>
+where
+    Table<D>: Into<AnyTable>,
+{
+    let learner = run.learner;
+    if learner.table.is_empty() {
+        return Err(Error::Invalid(
+            "a checkpoint needs a learner that has begun its walk".into(),
+        ));
+    }
+    let table: AnyTable = usable_table(learner).into();
+    let mut meta = TableMeta::new(world, source, Method::Learn, &table);
+    meta.rule = Some(learner.rule);
+    meta.explorer = Some(run.explorer_kind);
+    meta.seed = Some(seed);
+    meta.steps = Some(learner.steps);
+    meta.start = Some(world.state_label(learner.table.state(0)).into_owned());
+    let state = encode_state(&run, plan)?;
+    let bytes = persist::encode_with_state(&TableFile { meta, table }, &state)?;
+    persist::write_atomically(path, &bytes)?;
+    Ok(bytes.len() as u64)
+}
+
+/// Reads a checkpoint, rebuilds its world from the source stored in it, and
+/// checks everything: the file as [`persist::load_with_world`] does, then
+/// every field of the learner state against the table (lengths, rows,
+/// actions, step counters, costs), so that a restored run cannot index out
+/// of bounds or reach a state the learner could not have been in.
+///
+/// # Errors
+/// As [`persist::load_with_world`]; [`Error::CorruptTable`] for a plain
+/// table (not a checkpoint) or a learner state that does not check out.
+pub fn load(path: &Path, limit: u128) -> Result<(AnyCheckpoint, Box<dyn Model + Send + Sync>)> {
+    let (file, state) = persist::load_with_state(path, limit)?;
+    let Some(state) = state else {
+        return Err(Error::CorruptTable {
+            path: path.to_path_buf(),
+            message: format!(
+                "it is a plain table (format version {}), not a checkpoint: only a file written by `asad learn --checkpoint` (or an interrupted learn) can be resumed",
+                persist::FORMAT_VERSION
+            ),
+        });
+    };
+    let world = persist::check_world(&file, path)?;
+    let TableFile { meta, table } = file;
+    let any = match table {
+        AnyTable::U16(t) => AnyCheckpoint::U16(restore(meta, t, &state, path)?),
+        AnyTable::U32(t) => AnyCheckpoint::U32(restore(meta, t, &state, path)?),
+        AnyTable::F64(t) => AnyCheckpoint::F64(restore(meta, t, &state, path)?),
+    };
+    Ok((any, world))
+}
+
+/// Reads `n` values of `width` bytes each from the front of `bytes`.
+fn take<'a>(bytes: &mut &'a [u8], n: usize, width: usize) -> &'a [u8] {
+    let (head, rest) = bytes.split_at(n * width);
+    *bytes = rest;
+    head
+}
+
+fn u64s(b: &[u8]) -> impl Iterator<Item = u64> + '_ {
+    b.chunks_exact(8)
+        .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+}
+
+fn u32s(b: &[u8]) -> impl Iterator<Item = u32> + '_ {
+    b.chunks_exact(4)
+        .map(|c| u32::from_le_bytes(c.try_into().expect("4 bytes")))
+}
+
+/// Rebuilds a run from a checkpoint's table and learner-state section.
+///
+/// # Errors
+/// [`Error::CorruptTable`] naming `path` and the check that failed.
+pub fn restore<D: Distance>(meta: TableMeta, table: Table<D>, section: &[u8], path: &Path) -> Result<Checkpoint<D>> {
+    let corrupt = |message: String| Error::CorruptTable {
+        path: path.to_path_buf(),
+        message: format!("learner state: {message}"),
+    };
+    if section.len() < 4 {
+        return Err(corrupt(format!("{} bytes, too short for its length field", section.len())));
+    }
+    let json_len = u32::from_le_bytes(section[..4].try_into().expect("4 bytes")) as usize;
+    if json_len > section.len() - 4 {
+        return Err(corrupt(format!(
+            "JSON length {json_len} exceeds the {} bytes that follow it",
+            section.len() - 4
+        )));
+    }
+    let h: StateHeader = serde_json::from_slice(&section[4..4 + json_len])
+        .map_err(|e| corrupt(format!("not valid learner-state JSON: {e}")))?;
+    if h.schema != SCHEMA {
+        return Err(corrupt(format!("schema '{}', expected '{SCHEMA}'", h.schema)));
+    }
+    let (n, a) = (table.len(), table.action_count());
+    if h.distance != kind_of::<D>() || h.rows != n || h.actions != a {
+        return Err(corrupt(format!(
+            "it describes {} rows, {} actions and {} distances, but the table has {n}, {a} and {}",
+            h.rows,
+            h.actions,
+            h.distance.name(),
+            D::NAME
+        )));
+    }
+    if meta.rule != Some(h.rule) || meta.explorer != Some(h.explorer) || meta.steps != Some(h.steps) {
+        return Err(corrupt(
+            "its rule, explorer or step count differ from the table header's".into(),
+        ));
+    }
+    let mut rest = &section[4 + json_len..];
+    let expected = arrays_len::<D>(n, a, h.rule);
+    if expected != Some(rest.len()) {
+        return Err(corrupt(format!(
+            "{} bytes of arrays, but {n} rows and {a} actions need {}",
+            rest.len(),
+            expected.map_or_else(|| "more than can be addressed".into(), |e| e.to_string())
+        )));
+    }
+    let na = n * a;
+    let b = D::BYTES;
+    let dists = |bytes: &[u8]| -> Vec<D> { bytes.chunks_exact(b).map(D::read_le).collect() };
+    let since = dists(take(&mut rest, n, b));
+    let last_action = take(&mut rest, n, 1).to_vec();
+    let dirty = take(&mut rest, n, 1).to_vec();
+    let row_changed: Vec<u64> = u64s(take(&mut rest, n, 8)).collect();
+    let backed_up: Vec<u64> = u64s(take(&mut rest, na, 8)).collect();
+    let tried: Vec<u32> = u32s(take(&mut rest, na, 4)).collect();
+    let action_cost = dists(take(&mut rest, na, b));
+
+    // The values: nothing here may later index out of bounds or put the
+    // learner somewhere its own steps could not have.
+    let valid_time = |d: D| !d.to_f64().is_nan() && d.to_f64() >= 0.0;
+    if let Some(i) = since.iter().position(|&d| !valid_time(d)) {
+        return Err(corrupt(format!("row {i}'s time since its last visit is {:?}", since[i])));
+    }
+    if let Some(i) = last_action
+        .iter()
+        .position(|&x| x != NO_ACTION && x as usize >= a)
+    {
+        return Err(corrupt(format!(
+            "row {i}'s last action is {}, but the world has {a} actions",
+            last_action[i]
+        )));
+    }
+    if dirty.iter().any(|&x| x > 1) {
+        return Err(corrupt("a dirty flag is neither 0 nor 1".into()));
+    }
+    if h.last_improvement > h.steps
+        || row_changed.iter().any(|&x| x > h.steps)
+        || backed_up.iter().any(|&x| x > h.steps + 1)
+    {
+        return Err(corrupt(format!(
+            "a step counter is beyond the {} steps taken",
+            h.steps
+        )));
+    }
+    let tried_pairs = tried.iter().filter(|&&t| t > 0).count() as u64;
+    if tried_pairs != h.pairs_tried {
+        return Err(corrupt(format!(
+            "{tried_pairs} (row, action) pairs have been tried, but it says {}",
+            h.pairs_tried
+        )));
+    }
+    for (i, (&t, &c)) in tried.iter().zip(&action_cost).enumerate() {
+        let cost_ok = if t == 0 {
+            !c.is_finite()
+        } else {
+            c.is_finite() && D::from_cost(c.to_f64()) == Some(c)
+        };
+        if !cost_ok || (h.all_unit_costs && t > 0 && c.to_f64() != 1.0) {
+            return Err(corrupt(format!(
+                "row {} action {} was tried {t} times with cost {c:?}",
+                i / a.max(1),
+                i % a.max(1)
+            )));
+        }
+    }
+    match h.current {
+        Some(r) if r < n => {}
+        None if n == 0 && h.steps == 0 => {}
+        other => {
+            return Err(corrupt(format!(
+                "current row {other:?} is not one of the table's {n} rows"
+            )));
+        }
+    }
+    let mut observed = Vec::new();
+    let mut table = table;
+    if h.rule == Rule::Model {
+        let raw = take(&mut rest, na, 4 + b);
+        for (i, c) in raw.chunks_exact(4 + b).enumerate() {
+            let to = u32::from_le_bytes(c[..4].try_into().expect("4 bytes"));
+            let d = D::read_le(&c[4..]);
+            let ok = if to == NO_EDGE {
+                tried[i] == 0 && !d.is_finite()
+            } else {
+                (to as usize) < n && tried[i] > 0 && d == action_cost[i]
+            };
+            if !ok {
+                return Err(corrupt(format!(
+                    "observed transition {i} leads to row {to} with cost {d:?}"
+                )));
+            }
+            observed.push((to, d));
+        }
+        let raw_dist = dists(take(&mut rest, n * n, b));
+        let raw_best = take(&mut rest, n * n, 1);
+        let mut t = Table::<D>::with_states(a, table.states(), u128::MAX)?;
+        for g in 0..n {
+            for s in 0..n {
+                let i = g * n + s;
+                let d = raw_dist[i];
+                if d.to_f64().is_nan() || d.to_f64() <= 0.0 {
+                    return Err(corrupt(format!("unrefreshed distance {d:?} from row {s} to row {g}")));
+                }
+                let action = match raw_best[i] {
+                    NO_ACTION => None,
+                    x if (x as usize) < a => Some(x as usize),
+                    x => return Err(corrupt(format!("unrefreshed best action {x} from row {s} to row {g}"))),
+                };
+                t.set(s, g, d, action);
+            }
+        }
+        table = t;
+    }
+    let mut explorer = h.explorer.build::<D>();
+    explorer.restore_words(&h.explorer_state, n).map_err(corrupt)?;
+    let learner = Learner {
+        rule: h.rule,
+        table,
+        since,
+        last_action,
+        current: h.current,
+        steps: h.steps,
+        last_improvement: h.last_improvement,
+        dirty,
+        row_changed,
+        backed_up,
+        tried,
+        pairs_tried: h.pairs_tried,
+        observed,
+        action_cost,
+        all_unit_costs: h.all_unit_costs,
+        consolidate_when_all_tried: h.consolidate,
+    };
+    Ok(Checkpoint {
+        meta,
+        learner,
+        explorer_kind: h.explorer,
+        explorer,
+        rng: h.rng,
+        plan: h.plan,
+    })
+}
+
+/// The concrete table inside an [`AnyTable`], if it has distance type `D`.
+pub fn typed_table<D: Distance>(any: AnyTable) -> Option<Table<D>> {
+    let boxed: Box<dyn Any> = match any {
+        AnyTable::U16(t) => Box::new(t),
+        AnyTable::U32(t) => Box::new(t),
+        AnyTable::F64(t) => Box::new(t),
+    };
+    boxed.downcast::<Table<D>>().ok().map(|b| *b)
+}
