@@ -1,6 +1,7 @@
 //! The `asad` command-line tool: parses arguments, runs one subcommand of
 //! [`cli`], prints its output. Failures print the whole error chain and exit
-//! with status 1; usage errors exit with status 2 (from clap).
+//! with status 1; usage errors exit with status 2 (from clap); a `learn`
+//! stopped by SIGINT or SIGTERM saves a checkpoint and exits with 130 or 143.
 
 mod cli;
 
@@ -23,6 +24,13 @@ fn main() -> ExitCode {
                     ExitCode::FAILURE
                 }
             }
+        }
+        // SIGINT/SIGTERM during `learn`: the checkpoint is saved; say how
+        // to resume, and exit with 128 + the signal number, as shells do.
+        Err(e) if e.is::<cli::Interrupted>() => {
+            let i = e.downcast_ref::<cli::Interrupted>().expect("checked");
+            eprintln!("{i}");
+            ExitCode::from(i.code)
         }
         Err(e) => {
             eprintln!("error: {e:#}");

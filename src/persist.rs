@@ -446,8 +446,6 @@ pub fn decode_with_state<'a>(bytes: &'a [u8], path: &Path, limit: u128) -> Resul
 pub(crate) struct Layout {
     /// The parsed header.
     pub meta: TableMeta,
-    /// The format version (1 or 2).
-    pub version: u32,
     /// Byte range of the table payload: distances, best actions, row ids.
     pub payload: std::ops::Range<usize>,
     /// Byte range of a checkpoint's learner-state section.
@@ -565,7 +563,6 @@ pub(crate) fn parse_layout(bytes: &[u8], path: &Path, verify_crc: bool) -> Resul
     }
     Ok(Layout {
         meta,
-        version,
         payload: header_end..header_end + payload_len,
         state,
     })

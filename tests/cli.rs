@@ -440,10 +440,11 @@ fn truncated_and_foreign_files_are_refused() {
             "length {len}: {err}"
         );
     }
-    let mut v2 = good.clone();
-    v2[8] = 2;
-    std::fs::write(&bad, &v2).unwrap();
-    assert!(assert_refused(&bad, "version").contains("format version 2; this asad reads version 1"));
+    // Version 2 is a checkpoint; 3 is from the future.
+    let mut v3 = good.clone();
+    v3[8] = 3;
+    std::fs::write(&bad, &v3).unwrap();
+    assert!(assert_refused(&bad, "version").contains("format version 3, written by a newer asad"));
     let text = write(dir.path(), "graph.txt", "A x A\n");
     assert!(assert_refused(&text, "text").contains("not an asad table file"));
     let err = fails(&["eval", s(&dir.path().join("none.tbl"))]);

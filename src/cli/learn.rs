@@ -3,13 +3,16 @@
 use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use asad::baseline::all_pairs_bfs;
 use asad::eval::{Evaluation, evaluate, evaluate_sampled};
-use asad::learn::until::{Checkpoints, CurvePoint};
-use asad::learn::{self, ExplorerKind, Learner, Rule};
+use asad::learn::checkpoint::{self, AnyCheckpoint, Checkpoint, Run};
+use asad::learn::until::Checkpoints;
+use asad::learn::{Explorer, ExplorerKind, Learner, Rule};
 use asad::persist::{self, Method, TableFile, TableMeta};
 use asad::table::{AnyTable, Table, check_size};
 use asad::world::{self, StateId, analysis::distance_kind_for};
@@ -24,26 +27,30 @@ use super::{
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// A built-in world name (e.g. paper-graph) or the path of a graph file.
-    world: String,
+    #[arg(required_unless_present = "resume")]
+    world: Option<String>,
     /// How the table is updated on each step: paper (the paper's rule
     /// exactly), bellman (plus the one-step backward Bellman backup), forward
     /// (plus the forward relaxation), both, or model (model-based oracle:
-    /// stores every observed transition).
-    #[arg(long, default_value = "bellman", value_parser = parse_rule)]
-    rule: Rule,
+    /// stores every observed transition). [default: bellman]
+    #[arg(long, value_parser = parse_rule)]
+    rule: Option<Rule>,
     /// How the next action is chosen: different (the paper's: not the last
     /// action taken here), random, least-tried, anneal, or frontier (head for
-    /// the nearest state with untried actions).
-    #[arg(long, default_value = "random", value_parser = parse_explorer)]
-    explore: ExplorerKind,
-    /// Number of exploration steps (the most, with --until-exact or --until-stable).
-    #[arg(long, default_value_t = 100_000)]
-    steps: u64,
+    /// the nearest state with untried actions). [default: random]
+    #[arg(long, value_parser = parse_explorer)]
+    explore: Option<ExplorerKind>,
+    /// Number of exploration steps (the most, with --until-exact or
+    /// --until-stable). With --resume: the new total, counted from the
+    /// start of the original run. [default: 100000]
+    #[arg(long)]
+    steps: Option<u64>,
     /// Stop as soon as the table equals the ground truth, checked at
     /// checkpoints 5% apart; report the step.
     #[arg(long)]
     until_exact: bool,
-    /// Stop once the table has not improved for K steps (no ground truth needed).
+    /// Stop once the table has not improved for K steps (no ground truth
+    /// needed; checked every 4096 steps).
     #[arg(long, value_name = "K")]
     until_stable: Option<u64>,
     /// Do not consolidate. By default the model-free rules (all but paper and
@@ -55,9 +62,9 @@ pub struct Args {
     /// exploit walks optimal, mean excess) at checkpoints 5% apart.
     #[arg(long, value_name = "FILE.csv")]
     curve: Option<PathBuf>,
-    /// Seed of every random choice (start state, actions).
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Seed of every random choice (start state, actions). [default: 0]
+    #[arg(long)]
+    seed: Option<u64>,
     /// State label to start the walk in (default: drawn from the seed).
     #[arg(long, value_name = "STATE")]
     start: Option<String>,
@@ -67,7 +74,56 @@ pub struct Args {
     /// Print the summary as one JSON object (schema asad.learn.v1).
     #[arg(long)]
     json: bool,
+    /// Write checkpoints to FILE while learning (atomically: a crash leaves
+    /// the previous one intact), every --checkpoint-secs seconds and, with
+    /// --checkpoint-every, every K steps, and once more at the end. A
+    /// checkpoint is a table file that `query` and `eval` read, and that
+    /// `learn --resume FILE` continues from. Without this option, an
+    /// interrupted run still saves one, to OUTPUT.ckpt (with -o) or
+    /// asad-learn.ckpt.
+    #[arg(long, value_name = "FILE")]
+    checkpoint: Option<PathBuf>,
+    /// Also checkpoint every K steps (rounded up to a multiple of 4096).
+    #[arg(long, value_name = "K")]
+    checkpoint_every: Option<u64>,
+    /// Checkpoint every this many seconds (checked every 4096 steps). [default: 60]
+    #[arg(long, value_name = "SECONDS")]
+    checkpoint_secs: Option<f64>,
+    /// Continue the run saved in checkpoint FILE exactly where it stopped:
+    /// same world, rule, explorer, seed and stopping rules, all read from the
+    /// file. The result is bit for bit the table of a run that was never
+    /// stopped. Further checkpoints go to FILE unless --checkpoint says
+    /// otherwise.
+    #[arg(
+        long,
+        value_name = "FILE",
+        conflicts_with_all = ["world", "rule", "explore", "until_exact", "until_stable", "no_consolidate", "curve", "seed", "start"]
+    )]
+    resume: Option<PathBuf>,
 }
+
+/// Exploration steps when --steps is not given.
+const DEFAULT_STEPS: u64 = 100_000;
+/// Seconds between checkpoints when --checkpoint-secs is not given.
+const DEFAULT_CHECKPOINT_SECS: f64 = 60.0;
+
+/// A run stopped by SIGINT or SIGTERM after saving a checkpoint: `main`
+/// prints the message and exits with `code` (128 + the signal number).
+#[derive(Debug)]
+pub struct Interrupted {
+    /// Exit status: 130 for SIGINT, 143 for SIGTERM.
+    pub code: u8,
+    /// What happened and how to resume.
+    pub message: String,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for Interrupted {}
 
 fn parse_rule(name: &str) -> Result<Rule, String> {
     Rule::from_name(name).ok_or_else(|| {
@@ -102,7 +158,36 @@ struct Plan {
     kind: DistanceKind,
     limit: u128,
     json: bool,
+    /// Where periodic checkpoints go (`None`: only on interrupt).
+    checkpoint: Option<PathBuf>,
+    checkpoint_every: Option<u64>,
+    checkpoint_secs: f64,
+    /// The checkpoint this run continues, and its file.
+    resume: Option<(AnyCheckpoint, PathBuf)>,
 }
+
+/// What the CLI keeps in a checkpoint's plan, besides what the table
+/// header and learner state hold already (world, rule, explorer, seed,
+/// consolidation, steps done).
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StoredPlan {
+    schema: String,
+    steps_total: u64,
+    until_exact: bool,
+    until_stable: Option<u64>,
+    curve: Option<PathBuf>,
+    /// The learning curve so far, as CSV lines.
+    curve_rows: Vec<String>,
+    exact_at: Option<u64>,
+    output: Option<PathBuf>,
+    checkpoint_every: Option<u64>,
+    checkpoint_secs: f64,
+    /// Learning time so far (not part of the result: timing only).
+    seconds: f64,
+}
+
+const PLAN_SCHEMA: &str = "asad.learn-plan.v1";
 
 #[derive(serde::Serialize)]
 struct Report {
@@ -130,10 +215,18 @@ struct Report {
     evaluation: Option<EvaluationJson>,
     evaluation_skipped: Option<String>,
     saved_to: Option<String>,
+    /// The checkpoint this run was resumed from, and its step.
+    resumed_from: Option<String>,
+    resumed_at: Option<u64>,
+    /// Where the final checkpoint was written.
+    checkpoint: Option<String>,
 }
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
-    let plan = validate(args, limit)?;
+    let plan = match &args.resume {
+        Some(path) => resume_plan(path.clone(), args, limit)?,
+        None => validate(args, limit)?,
+    };
     match plan.kind {
         DistanceKind::U16 => learn_as::<u16>(plan),
         DistanceKind::U32 => learn_as::<u32>(plan),
@@ -141,8 +234,28 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     }
 }
 
+fn check_checkpoint_args(args: &Args) -> Result<()> {
+    if let Some(secs) = args.checkpoint_secs
+        && !(secs.is_finite() && secs >= 0.0)
+    {
+        bail!("--checkpoint-secs {secs}: expected a number of seconds, 0 or more");
+    }
+    if args.checkpoint_every == Some(0) {
+        bail!("--checkpoint-every 0: expected a number of steps, 1 or more");
+    }
+    if let Some(c) = &args.checkpoint {
+        check_output(c).context("--checkpoint")?;
+    }
+    Ok(())
+}
+
 fn validate(args: Args, limit: u128) -> Result<Plan> {
-    let loaded = world::load(&args.world)?;
+    check_checkpoint_args(&args)?;
+    let spec = args
+        .world
+        .as_deref()
+        .context("a world is needed (or --resume FILE)")?;
+    let loaded = world::load(spec)?;
     let w = &*loaded.world;
     let start = match &args.start {
         Some(label) => Some(state_by_label(w, &loaded.source.spec, label)?),
@@ -152,29 +265,102 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
         check_output(out)?;
     }
     let kind = distance_kind_for(w);
-    // Refuse now rather than after a long walk that would outgrow memory.
+    check_memory(w, kind, limit)?;
+    let rule = args.rule.unwrap_or(Rule::Bellman);
+    Ok(Plan {
+        rule,
+        explorer: args.explore.unwrap_or(ExplorerKind::Random),
+        steps: args.steps.unwrap_or(DEFAULT_STEPS),
+        until_exact: args.until_exact,
+        until_stable: args.until_stable,
+        consolidate: !args.no_consolidate && !matches!(rule, Rule::Paper | Rule::Model),
+        curve: args.curve,
+        seed: args.seed.unwrap_or(0),
+        start,
+        output: args.output,
+        kind,
+        limit,
+        json: args.json,
+        checkpoint: args.checkpoint,
+        checkpoint_every: args.checkpoint_every,
+        checkpoint_secs: args.checkpoint_secs.unwrap_or(DEFAULT_CHECKPOINT_SECS),
+        resume: None,
+        loaded,
+    })
+}
+
+/// Refuses now, rather than after a long walk, a table that would outgrow memory.
+fn check_memory(w: &dyn Model, kind: DistanceKind, limit: u128) -> Result<()> {
     let n = w.state_count();
     match kind {
         DistanceKind::U16 => check_size::<u16>(n, limit),
         DistanceKind::U32 => check_size::<u32>(n, limit),
         DistanceKind::F64 => check_size::<f64>(n, limit),
     }
-    .map_err(memory_hint)?;
+    .map_err(memory_hint)
+}
+
+/// The plan of a run resumed from a checkpoint: everything from the file,
+/// except what the command line may change (total steps, output, JSON,
+/// checkpoint file and cadence).
+fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
+    check_checkpoint_args(&args)?;
+    let (ckpt, world) = checkpoint::load(&path, limit).map_err(memory_hint)?;
+    let meta = ckpt.meta().clone();
+    let bad = |what: &str| anyhow::anyhow!("{}: cannot resume: {what}", path.display());
+    let (plan, consolidate) = match &ckpt {
+        AnyCheckpoint::U16(c) => (&c.plan, c.learner.consolidates()),
+        AnyCheckpoint::U32(c) => (&c.plan, c.learner.consolidates()),
+        AnyCheckpoint::F64(c) => (&c.plan, c.learner.consolidates()),
+        _ => return Err(bad("its distance type is not supported")),
+    };
+    let stored: StoredPlan = serde_json::from_value(plan.clone())
+        .map_err(|e| bad(&format!("it holds no learn plan that this asad reads ({e})")))?;
+    if stored.schema != PLAN_SCHEMA {
+        return Err(bad(&format!(
+            "plan schema '{}', expected '{PLAN_SCHEMA}'",
+            stored.schema
+        )));
+    }
+    let done = meta.steps.unwrap_or(0);
+    let steps = args.steps.unwrap_or(stored.steps_total);
+    if steps < done {
+        bail!(
+            "{}: the checkpoint is at step {done} already; --steps (the total, counted from the start of the run) must be at least {done}",
+            path.display()
+        );
+    }
+    let output = args.output.or(stored.output);
+    if let Some(out) = &output {
+        check_output(out)?;
+    }
+    let kind = meta.distance;
+    check_memory(&*world, kind, limit)?;
+    let (Some(rule), Some(explorer), Some(seed)) = (meta.rule, meta.explorer, meta.seed) else {
+        return Err(bad("its header has no rule, explorer or seed"));
+    };
     Ok(Plan {
-        rule: args.rule,
-        explorer: args.explore,
-        steps: args.steps,
-        until_exact: args.until_exact,
-        until_stable: args.until_stable,
-        consolidate: !args.no_consolidate && !matches!(args.rule, Rule::Paper | Rule::Model),
-        curve: args.curve,
-        seed: args.seed,
-        start,
-        output: args.output,
+        loaded: world::LoadedWorld {
+            world,
+            source: meta.world.clone(),
+        },
+        rule,
+        explorer,
+        steps,
+        until_exact: stored.until_exact,
+        until_stable: stored.until_stable,
+        consolidate,
+        curve: stored.curve,
+        seed,
+        start: None,
+        output,
         kind,
         limit,
         json: args.json,
-        loaded,
+        checkpoint: Some(args.checkpoint.unwrap_or_else(|| path.clone())),
+        checkpoint_every: args.checkpoint_every.or(stored.checkpoint_every),
+        checkpoint_secs: args.checkpoint_secs.unwrap_or(stored.checkpoint_secs),
+        resume: Some((ckpt, path)),
     })
 }
 
@@ -200,18 +386,157 @@ pub(super) fn check_output(out: &Path) -> Result<()> {
     Ok(())
 }
 
-fn learn_as<D: Distance>(plan: Plan) -> Result<String>
+/// The signal that asked the run to stop (0: none yet). SIGINT and SIGTERM
+/// set it; a second one ends the process at once with 128 + its number
+/// (every checkpoint is written atomically, so the last one survives).
+fn stop_on_signals() -> Arc<AtomicUsize> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let which = Arc::new(AtomicUsize::new(0));
+    let armed = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        // Registration order matters: the shutdown check must see the flag
+        // as the previous signal left it.
+        let ok = signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(&armed))
+            .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&armed)))
+            .and_then(|_| signal_hook::flag::register_usize(sig, Arc::clone(&which), sig as usize));
+        if let Err(e) = ok {
+            eprintln!("warning: cannot catch signal {sig} ({e}): an interrupt will lose the work since the last checkpoint");
+        }
+    }
+    which
+}
+
+fn signal_name(sig: usize) -> &'static str {
+    match sig as i32 {
+        signal_hook::consts::SIGINT => "SIGINT",
+        signal_hook::consts::SIGTERM => "SIGTERM",
+        _ => "a signal",
+    }
+}
+
+/// The end of the evaluation segment that contains step `done`: the first
+/// geometric checkpoint after it. Computed from the start, so that a resumed
+/// run evaluates (and refreshes a model learner) at exactly the steps the
+/// uninterrupted run does.
+fn segment_end(checkpoints: &Checkpoints, done: u64) -> u64 {
+    let mut end = 0;
+    while end <= done {
+        end = checkpoints.next(end);
+    }
+    end
+}
+
+/// One line of the learning curve CSV.
+fn curve_row(steps: u64, ev: &Evaluation) -> String {
+    format!(
+        "{},{},{},{},{},{}",
+        steps,
+        ev.fraction_exact(),
+        ev.fraction_walks_optimal(),
+        ev.mean_excess,
+        ev.reached,
+        ev.pairs
+    )
+}
+
+/// Writes a checkpoint; `seconds` is the learning time so far.
+#[allow(clippy::too_many_arguments)]
+fn save_checkpoint<D: Distance>(
+    path: &Path,
+    plan: &Plan,
+    learner: &Learner<D>,
+    explorer: &dyn Explorer<D>,
+    rng: &SeededRng,
+    curve_rows: &[String],
+    exact_at: Option<u64>,
+    seconds: f64,
+) -> Result<u64>
 where
     Table<D>: Into<AnyTable>,
 {
+    let stored = StoredPlan {
+        schema: PLAN_SCHEMA.to_string(),
+        steps_total: plan.steps,
+        until_exact: plan.until_exact,
+        until_stable: plan.until_stable,
+        curve: plan.curve.clone(),
+        curve_rows: curve_rows.to_vec(),
+        exact_at,
+        output: plan.output.clone(),
+        checkpoint_every: plan.checkpoint_every,
+        checkpoint_secs: plan.checkpoint_secs,
+        seconds,
+    };
+    let run = Run {
+        learner,
+        explorer_kind: plan.explorer,
+        explorer,
+        rng,
+    };
     let w: &dyn Model = &*plan.loaded.world;
-    let mut learner = Learner::<D>::new(plan.rule, w.action_count()).with_consolidation(plan.consolidate);
-    let mut explorer = plan.explorer.build::<D>();
-    let mut rng = SeededRng::seed_from_u64(plan.seed);
+    checkpoint::save(
+        path,
+        w,
+        plan.loaded.source.clone(),
+        run,
+        plan.seed,
+        &serde_json::to_value(&stored)?,
+    )
+    .with_context(|| format!("writing the checkpoint {}", path.display()))
+}
+
+/// Where an interrupted run saves its final checkpoint when no
+/// --checkpoint was given.
+fn default_checkpoint(plan: &Plan) -> PathBuf {
+    match &plan.output {
+        Some(out) => {
+            let mut s = out.clone().into_os_string();
+            s.push(".ckpt");
+            PathBuf::from(s)
+        }
+        None => PathBuf::from("asad-learn.ckpt"),
+    }
+}
+
+fn learn_as<D: Distance>(mut plan: Plan) -> Result<String>
+where
+    Table<D>: Into<AnyTable>,
+{
+    let resume = plan.resume.take();
+    let resumed_from = resume.as_ref().map(|(_, p)| p.display().to_string());
+    let (mut learner, mut explorer, mut rng, stored) = match resume {
+        Some((any, path)) => {
+            let c: Checkpoint<D> = match any {
+                AnyCheckpoint::U16(c) => checkpoint_as(c),
+                AnyCheckpoint::U32(c) => checkpoint_as(c),
+                AnyCheckpoint::F64(c) => checkpoint_as(c),
+                _ => None,
+            }
+            .with_context(|| format!("{}: distance type changed while loading", path.display()))?;
+            let stored: StoredPlan = serde_json::from_value(c.plan)?;
+            let mut learner = c.learner;
+            // Room for every state now, as a fresh run reserves it: only the
+            // speed depends on it, never a result.
+            learner.reserve(plan.loaded.world.state_count());
+            (learner, c.explorer, c.rng, Some(stored))
+        }
+        None => {
+            let learner = Learner::<D>::new(plan.rule, plan.loaded.world.action_count())
+                .with_consolidation(plan.consolidate);
+            (
+                learner,
+                plan.explorer.build::<D>(),
+                SeededRng::seed_from_u64(plan.seed),
+                None,
+            )
+        }
+    };
+    let w: &dyn Model = &*plan.loaded.world;
     if let Some(s) = plan.start {
         learner.reserve(w.state_count());
         learner.begin_episode(s);
     }
+    let resumed_at = resumed_from.as_ref().map(|_| learner.steps());
 
     // Ground truth, when a stopping rule or a curve needs it during the walk.
     let truth = if plan.until_exact || plan.curve.is_some() {
@@ -219,55 +544,130 @@ where
     } else {
         None
     };
+    let stop = stop_on_signals();
     let checkpoints = Checkpoints::default();
     let interactive = std::io::stderr().is_terminal();
     let began = Instant::now();
+    let earlier_seconds = stored.as_ref().map_or(0.0, |s| s.seconds);
     let mut checking = Duration::ZERO;
     let mut bar: Option<ProgressBar> = None;
-    let mut done = 0u64;
-    let mut exact_at = None;
+    let mut done = learner.steps();
+    let mut exact_at = stored.as_ref().and_then(|s| s.exact_at);
+    let mut curve_rows = stored.map(|s| s.curve_rows).unwrap_or_default();
     let mut stable = false;
-    let mut curve = Vec::new();
-    while done < plan.steps {
+    let mut last_checkpoint = (Instant::now(), done);
+    let every = plan.checkpoint_every;
+    let secs = Duration::from_secs_f64(plan.checkpoint_secs);
+    // A run that already reached its stopping rule before it was saved ends
+    // at once; so does one resumed with no steps left.
+    let finished_before = plan.until_exact && exact_at.is_some()
+        || plan
+            .until_stable
+            .is_some_and(|k| learner.steps_since_improvement() >= k && done > 0);
+    while done < plan.steps && !finished_before {
         let target = match truth {
-            Some(_) => checkpoints.next(done).min(plan.steps),
+            Some(_) => segment_end(&checkpoints, done).min(plan.steps),
             None => plan.steps,
         };
         let offset = done;
-        let taken = learn::run_while(w, &mut learner, &mut *explorer, &mut rng, target - done, |p| {
+        let mut failed = None;
+        let learning_so_far = |checking: Duration| earlier_seconds + (began.elapsed() - checking).as_secs_f64();
+        let taken = checkpoint::run_ticked(w, &mut learner, &mut *explorer, &mut rng, target - done, |t| {
             // Short runs get no bar: it would only flicker.
             if bar.is_none() && interactive && began.elapsed() > Duration::from_millis(500) {
                 bar = Some(progress_bar(plan.steps));
             }
             if let Some(b) = &bar {
-                b.set_position(offset + p.steps);
+                b.set_position(offset + t.steps);
                 b.set_message(format!(
                     "{} states, {:.1}% of actions tried, {} steps since the table last improved",
-                    p.states,
-                    100.0 * p.fraction_tried,
-                    p.steps_since_improvement
+                    t.learner.table().len(),
+                    100.0 * t.learner.fraction_tried(),
+                    t.learner.steps_since_improvement()
                 ));
             }
-            plan.until_stable.is_none_or(|k| p.steps_since_improvement < k)
+            if stop.load(Ordering::SeqCst) != 0 {
+                return false;
+            }
+            if let Some(path) = &plan.checkpoint {
+                let steps = t.learner.steps();
+                let due = every.is_some_and(|k| steps - last_checkpoint.1 >= k)
+                    || last_checkpoint.0.elapsed() >= secs;
+                if due {
+                    let seconds = learning_so_far(checking);
+                    let t0 = Instant::now();
+                    if let Err(e) = save_checkpoint(
+                        path,
+                        &plan,
+                        t.learner,
+                        t.explorer,
+                        t.rng,
+                        &curve_rows,
+                        exact_at,
+                        seconds,
+                    ) {
+                        failed = Some(e);
+                        return false;
+                    }
+                    // Writing is not learning.
+                    checking += t0.elapsed();
+                    last_checkpoint = (Instant::now(), steps);
+                }
+            }
+            plan.until_stable
+                .is_none_or(|k| t.learner.steps_since_improvement() < k)
         })?;
         done += taken;
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        let sig = stop.load(Ordering::SeqCst);
+        if sig != 0 && done < target {
+            if let Some(b) = bar.take() {
+                b.finish_and_clear();
+            }
+            let seconds = learning_so_far(checking);
+            let path = plan.checkpoint.clone().unwrap_or_else(|| default_checkpoint(&plan));
+            let bytes = save_checkpoint(
+                &path,
+                &plan,
+                &learner,
+                &*explorer,
+                &rng,
+                &curve_rows,
+                exact_at,
+                seconds,
+            )
+            .context("the run was interrupted, and its checkpoint could not be saved")?;
+            return Err(Interrupted {
+                code: 128 + sig as u8,
+                message: format!(
+                    "interrupted by {} at step {done} of {}: checkpoint saved to {} ({bytes} bytes)\nresume with: asad learn --resume {}",
+                    signal_name(sig),
+                    plan.steps,
+                    path.display(),
+                    path.display()
+                ),
+            }
+            .into());
+        }
         if plan
             .until_stable
             .is_some_and(|k| learner.steps_since_improvement() >= k)
         {
             stable = true;
         }
-        if let Some(truth) = &truth {
+        if (done == target || stable)
+            && let Some(truth) = &truth
+        {
             let t0 = Instant::now();
+            learner.refresh();
             let max_walks = if plan.curve.is_some() { 2_000 } else { 0 };
             let ev = evaluate_sampled(w, learner.table(), truth, max_walks);
             if ev.is_exact() && exact_at.is_none() {
                 exact_at = Some(done);
             }
-            curve.push(CurvePoint {
-                steps: done,
-                eval: ev,
-            });
+            curve_rows.push(curve_row(done, &ev));
             checking += t0.elapsed();
         }
         if stable || (plan.until_exact && exact_at.is_some()) {
@@ -275,12 +675,32 @@ where
         }
     }
     // Learning time only: the checkpoint evaluations are not the learner's.
-    let seconds = (began.elapsed() - checking).as_secs_f64();
+    let seconds = earlier_seconds + (began.elapsed() - checking).as_secs_f64();
+    let session_seconds = (began.elapsed() - checking).as_secs_f64();
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    // The final checkpoint, so that the run can be extended with --steps:
+    // taken before the final refresh, which a longer run would not do here.
+    let final_checkpoint = match &plan.checkpoint {
+        Some(path) => {
+            save_checkpoint(
+                path,
+                &plan,
+                &learner,
+                &*explorer,
+                &rng,
+                &curve_rows,
+                exact_at,
+                seconds,
+            )?;
+            Some(path.display().to_string())
+        }
+        None => None,
+    };
+    learner.refresh();
     if let Some(path) = &plan.curve {
-        write_curve(path, &curve)?;
+        write_curve(path, &curve_rows)?;
     }
 
     let table = learner.table();
@@ -294,6 +714,8 @@ where
     };
     let start = w.state_label(table.states()[0]).into_owned();
     let source = plan.loaded.source.clone();
+    // Rates are of this session's steps.
+    let session_steps = done - resumed_at.unwrap_or(0);
     let report = Report {
         schema: "asad.learn.v1",
         world: source.spec.clone(),
@@ -306,7 +728,7 @@ where
         max_steps: plan.steps,
         stopped: if exact_at.is_some() && plan.until_exact {
             "exact"
-        } else if stable {
+        } else if stable || finished_before {
             "stable"
         } else {
             "steps"
@@ -319,12 +741,15 @@ where
         states_discovered: table.len(),
         steps_since_improvement: learner.steps_since_improvement(),
         seconds,
-        steps_per_second: done as f64 / seconds,
-        ns_per_state_step: seconds * 1e9 / (done as f64 * table.len() as f64),
+        steps_per_second: session_steps as f64 / session_seconds,
+        ns_per_state_step: session_seconds * 1e9 / (session_steps as f64 * table.len() as f64),
         table_bytes: table.memory_bytes(),
         evaluation: evaluation.as_ref().map(|e| EvaluationJson::new(e, false)),
         evaluation_skipped: skipped.clone(),
         saved_to: plan.output.as_ref().map(|p| p.display().to_string()),
+        resumed_from,
+        resumed_at,
+        checkpoint: final_checkpoint,
     };
 
     let mut saved = None;
@@ -347,21 +772,19 @@ where
     Ok(text(&report, evaluation.as_ref(), &plan, saved))
 }
 
+/// The checkpoint as `Checkpoint<D>` when its type is `D`.
+fn checkpoint_as<E: Distance, D: Distance>(c: Checkpoint<E>) -> Option<Checkpoint<D>> {
+    let boxed: Box<dyn std::any::Any> = Box::new(c);
+    boxed.downcast::<Checkpoint<D>>().ok().map(|b| *b)
+}
+
 /// The learning curve as CSV, written atomically.
-fn write_curve(path: &Path, curve: &[CurvePoint]) -> Result<()> {
+fn write_curve(path: &Path, rows: &[String]) -> Result<()> {
     let mut csv =
         String::from("steps,fraction_exact,fraction_walks_optimal,mean_excess,pairs_reached,pairs\n");
-    for p in curve {
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{},{}",
-            p.steps,
-            p.eval.fraction_exact(),
-            p.eval.fraction_walks_optimal(),
-            p.eval.mean_excess,
-            p.eval.reached,
-            p.eval.pairs
-        );
+    for row in rows {
+        csv.push_str(row);
+        csv.push('\n');
     }
     asad::persist::write_atomically(path, csv.as_bytes())
         .with_context(|| format!("writing the curve to {}", path.display()))
@@ -436,6 +859,15 @@ fn text(r: &Report, ev: Option<&Evaluation>, plan: &Plan, saved: Option<u64>) ->
             let _ = writeln!(s, "not evaluated: {why}");
         }
         (None, None) => {}
+    }
+    if let (Some(from), Some(at)) = (&r.resumed_from, r.resumed_at) {
+        let _ = writeln!(s, "resumed from {from} at step {at}");
+    }
+    if let Some(c) = &r.checkpoint {
+        let _ = writeln!(
+            s,
+            "checkpoint saved to {c} (continue with: asad learn --resume {c} --steps N)"
+        );
     }
     match (&plan.output, saved) {
         (Some(p), Some(bytes)) => {

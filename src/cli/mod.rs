@@ -8,6 +8,8 @@ mod query;
 mod solve;
 mod world;
 
+pub use learn::Interrupted;
+
 use std::fmt::Write as _;
 
 use anyhow::{Result, bail};
