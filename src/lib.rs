@@ -38,6 +38,7 @@ pub mod distance;
 pub mod error;
 pub mod eval;
 pub mod exploit;
+pub mod export;
 pub mod learn;
 pub mod persist;
 pub mod table;

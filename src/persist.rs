@@ -42,6 +42,8 @@
 //! the header is parsed, and the payload length must equal exactly what the
 //! header implies before anything is allocated from it.
 
+pub mod mapped;
+
 use std::fs::File;
 use std::io::Write;
 use std::path::Path;

@@ -3,6 +3,7 @@
 //! and returns the text for standard output; `main` prints it.
 
 mod eval;
+mod export;
 mod learn;
 mod query;
 mod solve;
@@ -43,6 +44,8 @@ enum Command {
     Solve(solve::Args),
     /// Describe a world: states, actions, transitions, components, diameter.
     World(world::Args),
+    /// Write a table file as NumPy arrays (.npy) and JSON labels.
+    Export(export::Args),
 }
 
 /// Runs the parsed command line and returns what to print on standard output.
@@ -54,6 +57,7 @@ pub fn run(cli: Cli) -> Result<String> {
         Command::Eval(a) => eval::run(a, limit),
         Command::Solve(a) => solve::run(a, limit),
         Command::World(a) => world::run(a),
+        Command::Export(a) => export::run(a, limit),
     }
 }
 

@@ -4,9 +4,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use asad::exploit;
-use asad::persist;
-use asad::with_table;
+use asad::persist::mapped::MappedTable;
 
 use super::{distance_json, distance_text, number_text, state_by_label, to_json};
 
@@ -21,6 +19,12 @@ pub struct Args {
     /// Print the answer as one JSON object (schema asad.query.v1).
     #[arg(long)]
     json: bool,
+    /// Skip the whole-file checksum. The table is memory-mapped and only
+    /// the header, the row ids and the goal's row are read, so a query on a
+    /// large table costs O(N) instead of a full read; values read are still
+    /// range-checked, but corruption elsewhere in the file goes unnoticed.
+    #[arg(long)]
+    no_checksum: bool,
 }
 
 #[derive(serde::Serialize)]
@@ -39,24 +43,27 @@ struct Answer {
 }
 
 pub fn run(args: Args) -> Result<String> {
-    let (file, world) = persist::load_with_world(&args.file)?;
-    let spec = &file.meta.world.spec;
+    // Mapped, not read: a query needs one goal row of an N×N table.
+    let table = MappedTable::open(&args.file, !args.no_checksum)?;
+    let world = table.world()?;
+    let meta = table.meta();
+    let spec = &meta.world.spec;
     let from = state_by_label(&*world, spec, &args.from)?;
     let to = state_by_label(&*world, spec, &args.to)?;
     for (label, state) in [(&args.from, from), (&args.to, to)] {
-        if file.table.row_of(state).is_none() {
+        if table.row_of(state).is_none() {
             bail!(
                 "state '{label}' is in world '{spec}' but was never visited while this table was made ({} of {} states known); learn longer or start elsewhere",
-                file.table.len(),
+                table.len(),
                 world.state_count()
             );
         }
     }
     let (f, t) = (
-        file.table.row_of(from).expect("checked"),
-        file.table.row_of(to).expect("checked"),
+        table.row_of(from).expect("checked"),
+        table.row_of(to).expect("checked"),
     );
-    let distance = file.table.get_f64(f, t);
+    let distance = table.get_f64(f, t)?;
     if !distance.is_finite() {
         bail!(
             "no path from '{}' to '{}' has been learned in {}",
@@ -65,9 +72,10 @@ pub fn run(args: Args) -> Result<String> {
             args.file.display()
         );
     }
-    let path = with_table!(&file.table, tab => exploit::walk(&*world, tab, from, to))
+    let path = table
+        .walk(&*world, from, to)
         .with_context(|| format!("following the table from '{}' to '{}'", args.from, args.to))?;
-    let kind = file.table.kind();
+    let kind = meta.distance;
     let answer = Answer {
         schema: "asad.query.v1",
         table: args.file.display().to_string(),
