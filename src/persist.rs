@@ -335,6 +335,19 @@ pub fn load_with_state(path: &Path, limit: u128) -> Result<(TableFile, Option<Ve
     Ok((file, state.map(<[u8]>::to_vec)))
 }
 
+/// [`load_with_state`] and [`load_with_world`] in one: the table, a
+/// checkpoint's learner-state section, and the world, checked against each
+/// other before the table is allocated.
+///
+/// # Errors
+/// As [`load_with_world`].
+#[allow(clippy::type_complexity)]
+pub fn load_all(path: &Path, limit: u128) -> Result<(TableFile, Option<Vec<u8>>, Box<dyn Model + Send + Sync>)> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let (file, state, world) = decode_with_world(&bytes, path, limit)?;
+    Ok((file, state.map(<[u8]>::to_vec), world))
+}
+
 /// [`load`], then rebuilds the table's world from the source stored in it
 /// and checks that the table belongs to it: the same action labels, and each
 /// row's state id carrying the row's label.
@@ -343,9 +356,32 @@ pub fn load_with_state(path: &Path, limit: u128) -> Result<(TableFile, Option<Ve
 /// As [`load`]; [`Error::CorruptTable`] when the stored world does not load
 /// or does not match the table.
 pub fn load_with_world(path: &Path) -> Result<(TableFile, Box<dyn Model + Send + Sync>)> {
-    let file = load(path)?;
-    let world = check_world(&file, path)?;
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let (file, _, world) = decode_with_world(&bytes, path, DEFAULT_LOAD_LIMIT)?;
     Ok((file, world))
+}
+
+/// [`decode_with_state`], but rebuilds the stored world and checks the row
+/// ids against it *before* the table is allocated: the table's row index
+/// takes memory in proportion to the largest state id, so an id must be
+/// known to be one of the world's before anything is sized by it.
+///
+/// # Errors
+/// As [`decode`] and [`check_world`].
+pub fn decode_with_world<'a>(
+    bytes: &'a [u8],
+    path: &Path,
+    limit: u128,
+) -> Result<(TableFile, Option<&'a [u8]>, Box<dyn Model + Send + Sync>)> {
+    let layout = parse_layout(bytes, path, true)?;
+    let n = layout.meta.states.len();
+    let ids: Vec<StateId> = bytes[layout.payload.end - 4 * n..layout.payload.end]
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    let world = check_world_of(&layout.meta, &ids, path)?;
+    let (file, state) = decode_with_state(bytes, path, limit)?;
+    Ok((file, state, world))
 }
 
 /// Rebuilds the world stored in a table file and checks that the table

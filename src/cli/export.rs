@@ -42,7 +42,7 @@ struct Summary {
 }
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
-    let (file, _) = persist::load_with_state(&args.file, limit)?;
+    let (file, _, _world) = persist::load_all(&args.file, limit)?;
     if args.output.exists() && !args.output.is_dir() {
         bail!("{}: exists and is not a directory; -o takes a directory", args.output.display());
     }

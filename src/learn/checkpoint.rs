@@ -364,7 +364,7 @@ where
 /// As [`persist::load_with_world`]; [`Error::CorruptTable`] for a plain
 /// table (not a checkpoint) or a learner state that does not check out.
 pub fn load(path: &Path, limit: u128) -> Result<(AnyCheckpoint, Box<dyn Model + Send + Sync>)> {
-    let (file, state) = persist::load_with_state(path, limit)?;
+    let (file, state, world) = persist::load_all(path, limit)?;
     let Some(state) = state else {
         return Err(Error::CorruptTable {
             path: path.to_path_buf(),
@@ -374,7 +374,6 @@ pub fn load(path: &Path, limit: u128) -> Result<(AnyCheckpoint, Box<dyn Model + 
             ),
         });
     };
-    let world = persist::check_world(&file, path)?;
     let TableFile { meta, table } = file;
     let any = match table {
         AnyTable::U16(t) => AnyCheckpoint::U16(restore(meta, t, &state, path)?),

@@ -129,16 +129,13 @@ impl GraphWorld {
             });
         }
         let a_count = actions.len();
-        let mut next = vec![0; states.len() * a_count];
-        let mut cost = vec![0.0; states.len() * a_count];
-        for (s, s_name) in states.iter().enumerate() {
-            for (a, a_name) in actions.iter().enumerate() {
-                match edges.get(&(s as StateId, a)) {
-                    Some(&(to, c, _)) => {
-                        next[s * a_count + a] = to;
-                        cost[s * a_count + a] = c;
-                    }
-                    None => {
+        // Complete before anything is allocated from states × actions: a few
+        // lines naming many states and many actions must not allocate their
+        // product.
+        if edges.len() != states.len() * a_count {
+            for (s, s_name) in states.iter().enumerate() {
+                for (a, a_name) in actions.iter().enumerate() {
+                    if !edges.contains_key(&(s as StateId, a)) {
                         return Err(Error::InvalidWorld {
                             file: file.to_string(),
                             message: format!(
@@ -148,6 +145,12 @@ impl GraphWorld {
                     }
                 }
             }
+        }
+        let mut next = vec![0; states.len() * a_count];
+        let mut cost = vec![0.0; states.len() * a_count];
+        for (&(s, a), &(to, c, _)) in &edges {
+            next[s as usize * a_count + a] = to;
+            cost[s as usize * a_count + a] = c;
         }
         let cost_kind = cost_kind_of(&cost);
         Ok(GraphWorld {

@@ -143,7 +143,9 @@ pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
                 ),
             )
         })?;
-    let mut blocked = Vec::with_capacity(cells);
+    // Each cell takes a character of the text: a header announcing more
+    // cells than that is refused below, without allocating for them first.
+    let mut blocked = Vec::with_capacity(cells.min(text.len()));
     for row in 0..height {
         let Some((n, line)) = lines.next() else {
             return Err(err(
