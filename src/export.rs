@@ -83,7 +83,8 @@ pub fn export_npy(file: &TableFile, dir: &Path) -> Result<Exported> {
         return Err(Error::Invalid(format!("{}: not a directory", dir.display())));
     }
     let n = file.table.len();
-    let distance_bytes = with_table!(&file.table, t => write_streamed(&dir.join("distances.npy"), |w| write_distances(t, w)))?;
+    let distance_bytes =
+        with_table!(&file.table, t => write_streamed(&dir.join("distances.npy"), |w| write_distances(t, w)))?;
     let action_bytes = with_table!(&file.table, t => write_streamed(&dir.join("best_actions.npy"), |w| write_actions(t, w)))?;
     let meta = &file.meta;
     let labels = serde_json::json!({
@@ -182,7 +183,10 @@ mod tests {
         let out = export_npy(&TableFile { meta, table: any }, dir.path()).unwrap();
         assert_eq!(out.states, 5);
         let (h, data) = read_npy(&std::fs::read(dir.path().join("distances.npy")).unwrap());
-        assert!(h.contains("'descr': '<f8'") && h.contains("'shape': (5, 5)"), "{h}");
+        assert!(
+            h.contains("'descr': '<f8'") && h.contains("'shape': (5, 5)"),
+            "{h}"
+        );
         assert_eq!(data.len(), 25 * 8);
         let (h, acts) = read_npy(&std::fs::read(dir.path().join("best_actions.npy")).unwrap());
         assert!(h.contains("'descr': '<i2'"), "{h}");
@@ -196,7 +200,10 @@ mod tests {
         assert_eq!(at(idx("B"), idx("A")), 1.0);
         assert_eq!(at(idx("A"), idx("A")), 1.0);
         let act = |s: usize, g: usize| i16::from_le_bytes([acts[(s * 5 + g) * 2], acts[(s * 5 + g) * 2 + 1]]);
-        assert_eq!(act(idx("A"), idx("B")), t.best(idx("A"), idx("B")).unwrap() as i16);
+        assert_eq!(
+            act(idx("A"), idx("B")),
+            t.best(idx("A"), idx("B")).unwrap() as i16
+        );
     }
 
     #[test]
@@ -208,7 +215,10 @@ mod tests {
         let mut d = Vec::new();
         write_distances(&t, &mut d).unwrap();
         let (_, d) = read_npy(&d);
-        let v: Vec<f64> = d.chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+        let v: Vec<f64> = d
+            .chunks(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect();
         assert_eq!(v, vec![f64::INFINITY, 7.0, f64::INFINITY, f64::INFINITY]);
         let mut a = Vec::new();
         write_actions(&t, &mut a).unwrap();

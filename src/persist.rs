@@ -342,7 +342,10 @@ pub fn load_with_state(path: &Path, limit: u128) -> Result<(TableFile, Option<Ve
 /// # Errors
 /// As [`load_with_world`].
 #[allow(clippy::type_complexity)]
-pub fn load_all(path: &Path, limit: u128) -> Result<(TableFile, Option<Vec<u8>>, Box<dyn Model + Send + Sync>)> {
+pub fn load_all(
+    path: &Path,
+    limit: u128,
+) -> Result<(TableFile, Option<Vec<u8>>, Box<dyn Model + Send + Sync>)> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let (file, state, world) = decode_with_world(&bytes, path, limit)?;
     Ok((file, state.map(<[u8]>::to_vec), world))
@@ -461,7 +464,11 @@ pub fn decode(bytes: &[u8], path: &Path, limit: u128) -> Result<TableFile> {
 ///
 /// # Errors
 /// As [`decode`].
-pub fn decode_with_state<'a>(bytes: &'a [u8], path: &Path, limit: u128) -> Result<(TableFile, Option<&'a [u8]>)> {
+pub fn decode_with_state<'a>(
+    bytes: &'a [u8],
+    path: &Path,
+    limit: u128,
+) -> Result<(TableFile, Option<&'a [u8]>)> {
     let corrupt = |message: String| Error::CorruptTable {
         path: path.to_path_buf(),
         message,

@@ -29,7 +29,12 @@ fn real_graph() -> LoadedWorld {
 
 /// The whole learner state as bytes: the table file's payload and the
 /// learner-state section (the plan is left out).
-fn state_bytes<D: Distance>(l: &Learner<D>, kind: ExplorerKind, e: &dyn learn::Explorer<D>, rng: &SeededRng) -> Vec<u8>
+fn state_bytes<D: Distance>(
+    l: &Learner<D>,
+    kind: ExplorerKind,
+    e: &dyn learn::Explorer<D>,
+    rng: &SeededRng,
+) -> Vec<u8>
 where
     Table<D>: Into<AnyTable>,
 {
@@ -58,13 +63,21 @@ fn unwrap<D: Distance + 'static>(c: AnyCheckpoint) -> Checkpoint<D> {
         AnyCheckpoint::F64(c) => Box::new(c),
         _ => unreachable!(),
     };
-    *any.downcast::<Checkpoint<D>>().expect("the expected distance type")
+    *any.downcast::<Checkpoint<D>>()
+        .expect("the expected distance type")
 }
 
 /// Runs `steps` straight, and again stopped after `stop_tick` ticks,
 /// checkpointed to disk, loaded and continued; asserts that both end in the
 /// same state. Returns the stopped run's step count.
-fn straight_vs_resumed<D: Distance>(w: &LoadedWorld, rule: Rule, kind: ExplorerKind, seed: u64, steps: u64, stop_tick: u64) -> u64
+fn straight_vs_resumed<D: Distance>(
+    w: &LoadedWorld,
+    rule: Rule,
+    kind: ExplorerKind,
+    seed: u64,
+    steps: u64,
+    stop_tick: u64,
+) -> u64
 where
     Table<D>: Into<AnyTable>,
 {
@@ -105,7 +118,15 @@ where
     assert_eq!(c.plan, plan);
     assert_eq!(c.meta.steps, Some(first));
     assert_eq!(c.meta.seed, Some(seed));
-    let rest = checkpoint::run_ticked(&*w.world, &mut c.learner, &mut *c.explorer, &mut c.rng, steps - first, |_| true).unwrap();
+    let rest = checkpoint::run_ticked(
+        &*w.world,
+        &mut c.learner,
+        &mut *c.explorer,
+        &mut c.rng,
+        steps - first,
+        |_| true,
+    )
+    .unwrap();
     assert_eq!(first + rest, steps);
 
     let what = format!("{} {rule:?} {kind:?} seed {seed}", w.source.spec);
@@ -117,7 +138,11 @@ where
     );
     a.refresh();
     c.learner.refresh();
-    assert_eq!(payload(w, c.learner.table()), payload(w, a.table()), "{what}: table");
+    assert_eq!(
+        payload(w, c.learner.table()),
+        payload(w, a.table()),
+        "{what}: table"
+    );
     first
 }
 
@@ -138,7 +163,11 @@ fn every_distance_type_resumes_bit_identically() {
     let paper = world::load("paper-graph").unwrap();
     let real = real_graph();
     for rule in Rule::ALL {
-        for kind in [ExplorerKind::Anneal, ExplorerKind::Frontier, ExplorerKind::Different] {
+        for kind in [
+            ExplorerKind::Anneal,
+            ExplorerKind::Frontier,
+            ExplorerKind::Different,
+        ] {
             straight_vs_resumed::<u16>(&paper, rule, kind, 3, 3 * TICK + 5, 2);
             straight_vs_resumed::<u32>(&paper, rule, kind, 4, 3 * TICK + 5, 1);
             straight_vs_resumed::<f64>(&real, rule, kind, 5, 3 * TICK + 5, 2);
@@ -178,7 +207,15 @@ fn a_checkpoint_is_a_usable_table() {
         explorer: &*e,
         rng: &rng,
     };
-    checkpoint::save(&path, &*w.world, w.source.clone(), run, 1, &serde_json::Value::Null).unwrap();
+    checkpoint::save(
+        &path,
+        &*w.world,
+        w.source.clone(),
+        run,
+        1,
+        &serde_json::Value::Null,
+    )
+    .unwrap();
     // Loads as a plain table, the model learner's table refreshed.
     let (file, _) = persist::load_with_world(&path).unwrap();
     let mut refreshed = l.clone();
@@ -196,10 +233,13 @@ fn a_plain_table_is_not_a_checkpoint() {
     let t = asad::baseline::all_pairs_bfs::<u16, _>(&*w.world, u128::MAX).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("t.tbl");
-    persist::save(&path, &TableFile {
-        meta: TableMeta::new(&*w.world, w.source.clone(), Method::Bfs, &t.clone().into()),
-        table: t.into(),
-    })
+    persist::save(
+        &path,
+        &TableFile {
+            meta: TableMeta::new(&*w.world, w.source.clone(), Method::Bfs, &t.clone().into()),
+            table: t.into(),
+        },
+    )
     .unwrap();
     let err = checkpoint::load(&path, u128::MAX).err().unwrap();
     assert!(err.to_string().contains("not a checkpoint"), "{err}");
@@ -226,7 +266,15 @@ fn small_checkpoint(dir: &Path, rule: Rule, kind: ExplorerKind) -> Vec<u8> {
         explorer: &*e,
         rng: &rng,
     };
-    checkpoint::save(&path, &*w.world, w.source.clone(), run, 1, &serde_json::Value::Null).unwrap();
+    checkpoint::save(
+        &path,
+        &*w.world,
+        w.source.clone(),
+        run,
+        1,
+        &serde_json::Value::Null,
+    )
+    .unwrap();
     std::fs::read(&path).unwrap()
 }
 
@@ -237,7 +285,10 @@ fn small_checkpoint(dir: &Path, rule: Rule, kind: ExplorerKind) -> Vec<u8> {
 fn a_tampered_learner_state_is_refused_or_harmless() {
     let dir = tempfile::tempdir().unwrap();
     let w = world::load("paper-graph").unwrap();
-    for (rule, kind) in [(Rule::Model, ExplorerKind::Frontier), (Rule::Both, ExplorerKind::Anneal)] {
+    for (rule, kind) in [
+        (Rule::Model, ExplorerKind::Frontier),
+        (Rule::Both, ExplorerKind::Anneal),
+    ] {
         let good = small_checkpoint(dir.path(), rule, kind);
         let file = persist::decode_with_state(&good, Path::new("c"), u128::MAX).unwrap();
         let section_len = file.1.unwrap().len();
@@ -258,15 +309,25 @@ fn a_tampered_learner_state_is_refused_or_harmless() {
                     Ok((c, _)) => {
                         accepted += 1;
                         let mut c = unwrap::<u16>(c);
-                        checkpoint::run_ticked(&*w.world, &mut c.learner, &mut *c.explorer, &mut c.rng, 500, |_| true)
-                            .unwrap();
+                        checkpoint::run_ticked(
+                            &*w.world,
+                            &mut c.learner,
+                            &mut *c.explorer,
+                            &mut c.rng,
+                            500,
+                            |_| true,
+                        )
+                        .unwrap();
                         c.learner.refresh();
                         c.learner.consolidate();
                     }
                 }
             }
         }
-        assert!(refused > 0 && accepted > 0, "{refused} refused, {accepted} accepted");
+        assert!(
+            refused > 0 && accepted > 0,
+            "{refused} refused, {accepted} accepted"
+        );
         // Cut short by one byte (length fields adjusted): refused.
         let mut b = good.clone();
         b.remove(good.len() - 5);

@@ -22,12 +22,57 @@ fn env_u64(name: &str, default: u64) -> u64 {
 /// No large step counts: a run of 10^18 steps is a legitimate long run, not
 /// a hang.
 const TOKENS: &[&str] = &[
-    "", "-", "--", "-o", "--json", "--steps", "--seed", "--rule", "--explore", "--memory-limit", "0", "-1", "1e3",
-    "nan", "99999999999999999999999", "paper-graph", "paper-arm:0", "paper-arm:x", "grid:0x0", "grid:3x3:2",
-    "grid:3x3:0.5:1:wrap", "grid:99999x99999", "no-such.map", "x.map:7", "x.scen", "/dev/null", "/", ".",
-    "A", "Z", "é", "--resume", "--checkpoint", "--checkpoint-every", "--checkpoint-secs", "-5", "inf",
-    "--until-stable", "--until-exact", "--start", "--format", "csv", "--no-checksum", "learn", "query", "eval",
-    "solve", "world", "export", "@table", "@checkpoint",
+    "",
+    "-",
+    "--",
+    "-o",
+    "--json",
+    "--steps",
+    "--seed",
+    "--rule",
+    "--explore",
+    "--memory-limit",
+    "0",
+    "-1",
+    "1e3",
+    "nan",
+    "99999999999999999999999",
+    "paper-graph",
+    "paper-arm:0",
+    "paper-arm:x",
+    "grid:0x0",
+    "grid:3x3:2",
+    "grid:3x3:0.5:1:wrap",
+    "grid:99999x99999",
+    "no-such.map",
+    "x.map:7",
+    "x.scen",
+    "/dev/null",
+    "/",
+    ".",
+    "A",
+    "Z",
+    "é",
+    "--resume",
+    "--checkpoint",
+    "--checkpoint-every",
+    "--checkpoint-secs",
+    "-5",
+    "inf",
+    "--until-stable",
+    "--until-exact",
+    "--start",
+    "--format",
+    "csv",
+    "--no-checksum",
+    "learn",
+    "query",
+    "eval",
+    "solve",
+    "world",
+    "export",
+    "@table",
+    "@checkpoint",
 ];
 
 #[test]
@@ -37,10 +82,21 @@ fn fuzz_command_lines() {
     let bin = env!("CARGO_BIN_EXE_asad");
     let made = |args: &[&str]| {
         let o = Command::new(bin).args(args).current_dir(d).output().unwrap();
-        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     };
     made(&["learn", "paper-graph", "--steps", "2000", "-o", "t.tbl"]);
-    made(&["learn", "paper-graph", "--steps", "5000", "--checkpoint", "c.ckpt"]);
+    made(&[
+        "learn",
+        "paper-graph",
+        "--steps",
+        "5000",
+        "--checkpoint",
+        "c.ckpt",
+    ]);
 
     let corpus_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/cli");
     let mut seeds: Vec<Vec<String>> = std::fs::read_dir(&corpus_dir)
@@ -126,7 +182,10 @@ fn fuzz_command_lines() {
         };
         let mut err = String::new();
         std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
-        assert!(!err.contains("panicked"), "case {case}: asad {args:?} panicked:\n{err}");
+        assert!(
+            !err.contains("panicked"),
+            "case {case}: asad {args:?} panicked:\n{err}"
+        );
         match status.code() {
             Some(c @ 0..=2) => codes[c as usize] += 1,
             other => panic!("case {case}: asad {args:?} exited with {other:?}:\n{err}"),
@@ -136,7 +195,14 @@ fn fuzz_command_lines() {
         }
         // The checkpoint may have been resumed into: keep the fixture.
         if !d.join("c.ckpt").exists() {
-            made(&["learn", "paper-graph", "--steps", "5000", "--checkpoint", "c.ckpt"]);
+            made(&[
+                "learn",
+                "paper-graph",
+                "--steps",
+                "5000",
+                "--checkpoint",
+                "c.ckpt",
+            ]);
         }
     }
     eprintln!(

@@ -61,7 +61,9 @@ fn env_u64(name: &str, default: u64) -> u64 {
 }
 
 fn corpus(target: &str) -> Vec<(String, Vec<u8>)> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus").join(target);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fuzz/corpus")
+        .join(target);
     let mut files: Vec<_> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap().path())
@@ -69,7 +71,12 @@ fn corpus(target: &str) -> Vec<(String, Vec<u8>)> {
     files.sort();
     let out: Vec<_> = files
         .into_iter()
-        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
         .collect();
     assert!(!out.is_empty(), "empty corpus {}", dir.display());
     out
@@ -80,11 +87,45 @@ type Rng = asad::SeededRng;
 /// Tokens worth splicing into text inputs: separators, numbers at the
 /// edges of every type, and the words the formats use.
 const TEXT_TOKENS: &[&str] = &[
-    "\n", " ", "\t", "#", "\r\n", "0", "-1", "1", "65535", "65536", "4294967295", "4294967296",
-    "18446744073709551616", "1e308", "1e309", "inf", "NaN", "0.5", "1e-320", "map", "type octile",
-    "height 100000", "width 100000", "height 4096", "version 1", "version 2", "[[joint]]",
-    "cells = 4096", "cells = 0", "[[obstacle]]", "type = \"polygon\"", "points = []", "=", "[", "]",
-    "\"", "é", "\u{0}", "\u{FEFF}",
+    "\n",
+    " ",
+    "\t",
+    "#",
+    "\r\n",
+    "0",
+    "-1",
+    "1",
+    "65535",
+    "65536",
+    "4294967295",
+    "4294967296",
+    "18446744073709551616",
+    "1e308",
+    "1e309",
+    "inf",
+    "NaN",
+    "0.5",
+    "1e-320",
+    "map",
+    "type octile",
+    "height 100000",
+    "width 100000",
+    "height 4096",
+    "version 1",
+    "version 2",
+    "[[joint]]",
+    "cells = 4096",
+    "cells = 0",
+    "[[obstacle]]",
+    "type = \"polygon\"",
+    "points = []",
+    "=",
+    "[",
+    "]",
+    "\"",
+    "é",
+    "\u{0}",
+    "\u{FEFF}",
 ];
 
 /// One input derived from a corpus entry by 1 to 8 random edits.
@@ -255,11 +296,16 @@ fn fuzz_scene_files() {
     // A scene's world is as large as its joints say (at most
     // MAX_CONFIGURATIONS): its size is what the file asks for, not a header
     // to distrust; the bound is per configuration.
-    fuzz("scene", TEXT_TOKENS, |len| (1 << 20) + 256 * len + 64 * (1 << 24), |b| {
-        if let Ok(w) = world::ArmWorld::from_toml(&text(b), "fuzz.toml") {
-            exercise(&w);
-        }
-    });
+    fuzz(
+        "scene",
+        TEXT_TOKENS,
+        |len| (1 << 20) + 256 * len + 64 * (1 << 24),
+        |b| {
+            if let Ok(w) = world::ArmWorld::from_toml(&text(b), "fuzz.toml") {
+                exercise(&w);
+            }
+        },
+    );
 }
 
 /// Recomputes a table file's CRC, so that mutations reach the checks behind it.
@@ -278,7 +324,11 @@ fn reseal(mut b: Vec<u8>) -> Vec<u8> {
 fn table_inputs(rng: &mut Rng, seeds: &[(String, Vec<u8>)]) -> Vec<u8> {
     match rng.random_range(0..3) {
         0 => mutate(rng, seeds, &[]),
-        1 => reseal(mutate(rng, seeds, &["\u{0}\u{0}\u{0}\u{0}", "\u{ff}\u{ff}\u{ff}\u{ff}"])),
+        1 => reseal(mutate(
+            rng,
+            seeds,
+            &["\u{0}\u{0}\u{0}\u{0}", "\u{ff}\u{ff}\u{ff}\u{ff}"],
+        )),
         _ => {
             let b = &seeds[rng.random_range(0..seeds.len())].1;
             let h = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
@@ -365,8 +415,15 @@ fn fuzz_table_files_and_checkpoints() {
                     accepted += 1;
                     if let checkpoint::AnyCheckpoint::U16(mut c) = c {
                         let w = world::from_source(&c.meta.world).unwrap();
-                        checkpoint::run_ticked(&*w, &mut c.learner, &mut *c.explorer, &mut c.rng, 300, |_| true)
-                            .unwrap();
+                        checkpoint::run_ticked(
+                            &*w,
+                            &mut c.learner,
+                            &mut *c.explorer,
+                            &mut c.rng,
+                            300,
+                            |_| true,
+                        )
+                        .unwrap();
                         c.learner.refresh();
                     }
                 }
@@ -386,11 +443,17 @@ fn fuzz_table_files_and_checkpoints() {
             std::fs::create_dir_all(&dir).unwrap();
             let file = dir.join(format!("table-{seed}-{done}"));
             std::fs::write(&file, &input).unwrap();
-            panic!("table case {done} (seed {seed}) {why}; input saved to {}", file.display());
+            panic!(
+                "table case {done} (seed {seed}) {why}; input saved to {}",
+                file.display()
+            );
         }
     }
     assert!(accepted >= 2, "the corpus checkpoints load");
-    eprintln!("table: {done} cases ({accepted} checkpoints accepted, {refused} refused) in {:?}", began.elapsed());
+    eprintln!(
+        "table: {done} cases ({accepted} checkpoints accepted, {refused} refused) in {:?}",
+        began.elapsed()
+    );
 }
 
 /// A world stored in a table header is rebuilt from its text: the same
@@ -425,7 +488,11 @@ fn regressions_size_fields_do_not_drive_allocation() {
     let map = "type octile\nheight 4096\nwidth 4096\nmap\n....\n";
     let a = largest_allocation(|| {
         let err = movingai::parse_map(map, "huge.map", Moves::Octile).unwrap_err();
-        assert!(err.to_string().contains("huge.map:5: map row 0 has 4 cells, expected width 4096"), "{err}");
+        assert!(
+            err.to_string()
+                .contains("huge.map:5: map row 0 has 4 cells, expected width 4096"),
+            "{err}"
+        );
     });
     assert!(a < 4096, "{a} bytes");
 

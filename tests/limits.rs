@@ -42,15 +42,30 @@ fn a_world_too_large_for_memory_is_refused_before_learning() {
     // 800,000 free cells: a u32 table needs 800000² · 5 bytes.
     let err = fails(&["learn", "grid:1000x1000", "--steps", "10"], d);
     assert!(
-        err.contains("a table for 800000 states needs 3200000000000 bytes, more than the limit of 8589934592 bytes"),
+        err.contains(
+            "a table for 800000 states needs 3200000000000 bytes, more than the limit of 8589934592 bytes"
+        ),
         "{err}"
     );
     assert!(err.contains("raise --memory-limit"), "{err}");
     // The limit is the option's: 1 MiB refuses paper-arm:36 (1064 states).
     let err = fails(&["learn", "paper-arm:36", "--memory-limit", "1"], d);
-    assert!(err.contains("1064 states needs 3396288 bytes, more than the limit of 1048576"), "{err}");
+    assert!(
+        err.contains("1064 states needs 3396288 bytes, more than the limit of 1048576"),
+        "{err}"
+    );
     // ... and it is also checked when a run is resumed.
-    let o = asad(&["learn", "paper-arm:36", "--steps", "5000", "--checkpoint", "c.ckpt"], d);
+    let o = asad(
+        &[
+            "learn",
+            "paper-arm:36",
+            "--steps",
+            "5000",
+            "--checkpoint",
+            "c.ckpt",
+        ],
+        d,
+    );
     assert!(o.status.success());
     let err = fails(&["learn", "--resume", "c.ckpt", "--memory-limit", "1"], d);
     assert!(err.contains("more than the limit of 1048576"), "{err}");
@@ -81,7 +96,15 @@ fn huge_costs_pick_f64_and_overflowing_sums_are_unknown() {
     let w = GraphWorld::parse("A x B 1e308\nB x A 1e308\nA y A 1\nB y B 1\n", "g").unwrap();
     let mut l = Learner::<f64>::new(Rule::Bellman, 2);
     let mut rng = SeededRng::seed_from_u64(1);
-    asad::learn::run(&w, &mut l, &mut *ExplorerKind::Random.build(), &mut rng, 2_000, |_| {}).unwrap();
+    asad::learn::run(
+        &w,
+        &mut l,
+        &mut *ExplorerKind::Random.build(),
+        &mut rng,
+        2_000,
+        |_| {},
+    )
+    .unwrap();
     let (a, b) = (w.state_by_label("A").unwrap(), w.state_by_label("B").unwrap());
     assert_eq!(l.table().distance(a, b), Some(1e308));
     assert_eq!(l.table().distance(a, a), Some(1.0));
@@ -93,7 +116,10 @@ fn huge_costs_pick_f64_and_overflowing_sums_are_unknown() {
     let mut l = Learner::<u16>::new(Rule::Bellman, 2);
     l.begin_episode(a);
     let err = l.observe(0, w.step(a, 0)).unwrap_err();
-    assert!(err.to_string().contains("cannot be stored in a u16 table"), "{err}");
+    assert!(
+        err.to_string().contains("cannot be stored in a u16 table"),
+        "{err}"
+    );
 }
 
 /// Integer sums past the type's range saturate to unknown.
@@ -105,7 +131,15 @@ fn integer_sums_saturate_to_unknown() {
     let mut l = Learner::<u16>::new(Rule::Both, 1);
     let mut rng = SeededRng::seed_from_u64(0);
     l.begin_episode(w.state_by_label("A").unwrap());
-    asad::learn::run(&w, &mut l, &mut *ExplorerKind::Random.build(), &mut rng, 100, |_| {}).unwrap();
+    asad::learn::run(
+        &w,
+        &mut l,
+        &mut *ExplorerKind::Random.build(),
+        &mut rng,
+        100,
+        |_| {},
+    )
+    .unwrap();
     let s = |x| w.state_by_label(x).unwrap();
     assert_eq!(l.table().distance(s("A"), s("B")), Some(30000));
     assert_eq!(l.table().distance(s("A"), s("C")), Some(60000));
@@ -205,7 +239,11 @@ fn with_steps(bytes: &[u8], steps: u64, plan_total: bool) -> Vec<u8> {
         |s| {
             let s = edit_field(s, "steps", |_| steps);
             let s = edit_field(&s, "last_improvement", |x| x + steps - old);
-            if plan_total { edit_field(&s, "steps_total", |_| steps) } else { s }
+            if plan_total {
+                edit_field(&s, "steps_total", |_| steps)
+            } else {
+                s
+            }
         },
     )
 }
@@ -236,10 +274,17 @@ fn runs_continue_past_two_to_the_32_steps() {
     let AnyCheckpoint::U16(mut c) = c else { panic!() };
     assert_eq!(c.learner.steps(), near);
     let mut ticks = Vec::new();
-    checkpoint::run_ticked(&*w.world, &mut c.learner, &mut *c.explorer, &mut c.rng, 3 * 4096 + 1, |t| {
-        ticks.push(t.learner.steps());
-        true
-    })
+    checkpoint::run_ticked(
+        &*w.world,
+        &mut c.learner,
+        &mut *c.explorer,
+        &mut c.rng,
+        3 * 4096 + 1,
+        |t| {
+            ticks.push(t.learner.steps());
+            true
+        },
+    )
     .unwrap();
     assert_eq!(c.learner.steps(), (1 << 32) + 2 * 4096 + 1);
     assert_eq!(ticks, vec![1 << 32, (1 << 32) + 4096, (1 << 32) + 2 * 4096]);
@@ -257,16 +302,36 @@ fn the_cli_counts_past_two_to_the_32_steps() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     assert!(
-        asad(&["learn", "paper-graph", "--steps", "8192", "--checkpoint", "c.ckpt"], d)
-            .status
-            .success()
+        asad(
+            &[
+                "learn",
+                "paper-graph",
+                "--steps",
+                "8192",
+                "--checkpoint",
+                "c.ckpt"
+            ],
+            d
+        )
+        .status
+        .success()
     );
     let near = (1u64 << 32) - 100;
     let bytes = with_steps(&std::fs::read(d.join("c.ckpt")).unwrap(), near, true);
     std::fs::write(d.join("c.ckpt"), bytes).unwrap();
 
     let total = (1u64 << 32) + 5000;
-    let o = asad(&["learn", "--resume", "c.ckpt", "--steps", &total.to_string(), "--json"], d);
+    let o = asad(
+        &[
+            "learn",
+            "--resume",
+            "c.ckpt",
+            "--steps",
+            &total.to_string(),
+            "--json",
+        ],
+        d,
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["steps"], total);

@@ -56,7 +56,10 @@ fn wait_for(path: &Path, child: &mut Child) {
         if let Some(status) = child.try_wait().unwrap() {
             panic!("asad exited ({status}) before writing {}", path.display());
         }
-        assert!(t0.elapsed() < Duration::from_secs(120), "no checkpoint after 2 minutes");
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "no checkpoint after 2 minutes"
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
 }
@@ -79,7 +82,14 @@ fn interrupted_equals_straight(learn: &[&str], sig: i32, code: i32) {
     ok(&straight, d);
 
     let mut args = learn.to_vec();
-    args.extend(["-o", "resumed.tbl", "--checkpoint", "run.ckpt", "--checkpoint-every", "4096"]);
+    args.extend([
+        "-o",
+        "resumed.tbl",
+        "--checkpoint",
+        "run.ckpt",
+        "--checkpoint-every",
+        "4096",
+    ]);
     let mut child = spawn(&args, d);
     wait_for(&d.join("run.ckpt"), &mut child);
     signal(&child, sig);
@@ -89,7 +99,10 @@ fn interrupted_equals_straight(learn: &[&str], sig: i32, code: i32) {
     assert!(err.contains("checkpoint saved to run.ckpt"), "{err}");
     assert!(err.contains("resume with: asad learn --resume run.ckpt"), "{err}");
     assert!(out.stdout.is_empty());
-    assert!(!d.join("resumed.tbl").exists(), "an interrupted run writes no table");
+    assert!(
+        !d.join("resumed.tbl").exists(),
+        "an interrupted run writes no table"
+    );
     let at: u64 = err
         .split("at step ")
         .nth(1)
@@ -106,13 +119,19 @@ fn interrupted_equals_straight(learn: &[&str], sig: i32, code: i32) {
     assert_eq!(v["resumed_from"], "run.ckpt");
     let a = std::fs::read(d.join("straight.tbl")).unwrap();
     let b = std::fs::read(d.join("resumed.tbl")).unwrap();
-    assert!(a == b, "{learn:?}: the resumed table differs from the straight one");
+    assert!(
+        a == b,
+        "{learn:?}: the resumed table differs from the straight one"
+    );
     if let Some(i) = learn.iter().position(|&a| a == "--curve") {
         // The straight run's curve was overwritten by the resumed run: compare
         // the resumed curve with a third, straight run's.
         let resumed_curve = std::fs::read_to_string(d.join(learn[i + 1])).unwrap();
         ok(learn, d);
-        assert_eq!(resumed_curve, std::fs::read_to_string(d.join(learn[i + 1])).unwrap());
+        assert_eq!(
+            resumed_curve,
+            std::fs::read_to_string(d.join(learn[i + 1])).unwrap()
+        );
     }
 }
 
@@ -128,12 +147,38 @@ fn sigint_then_resume_is_bit_identical() {
 #[test]
 fn sigterm_then_resume_is_bit_identical_for_stateful_explorers_and_the_model_rule() {
     interrupted_equals_straight(
-        &["learn", "paper-arm:16", "--steps", "150000", "--seed", "2", "--rule", "model", "--explore", "anneal", "--curve", "c.csv"],
+        &[
+            "learn",
+            "paper-arm:16",
+            "--steps",
+            "150000",
+            "--seed",
+            "2",
+            "--rule",
+            "model",
+            "--explore",
+            "anneal",
+            "--curve",
+            "c.csv",
+        ],
         libc::SIGTERM,
         143,
     );
     interrupted_equals_straight(
-        &["learn", "paper-arm:16", "--steps", "150000", "--seed", "3", "--rule", "both", "--explore", "frontier", "--until-stable", "100000"],
+        &[
+            "learn",
+            "paper-arm:16",
+            "--steps",
+            "150000",
+            "--seed",
+            "3",
+            "--rule",
+            "both",
+            "--explore",
+            "frontier",
+            "--until-stable",
+            "100000",
+        ],
         libc::SIGINT,
         130,
     );
@@ -143,9 +188,48 @@ fn sigterm_then_resume_is_bit_identical_for_stateful_explorers_and_the_model_rul
 fn a_finished_run_extends_like_a_longer_one() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    ok(&["learn", "paper-arm:12", "--steps", "40000", "--explore", "anneal", "--rule", "model", "-o", "long.tbl"], d);
-    ok(&["learn", "paper-arm:12", "--steps", "16000", "--explore", "anneal", "--rule", "model", "--checkpoint", "c.ckpt"], d);
-    let out = ok(&["learn", "--resume", "c.ckpt", "--steps", "40000", "-o", "extended.tbl"], d);
+    ok(
+        &[
+            "learn",
+            "paper-arm:12",
+            "--steps",
+            "40000",
+            "--explore",
+            "anneal",
+            "--rule",
+            "model",
+            "-o",
+            "long.tbl",
+        ],
+        d,
+    );
+    ok(
+        &[
+            "learn",
+            "paper-arm:12",
+            "--steps",
+            "16000",
+            "--explore",
+            "anneal",
+            "--rule",
+            "model",
+            "--checkpoint",
+            "c.ckpt",
+        ],
+        d,
+    );
+    let out = ok(
+        &[
+            "learn",
+            "--resume",
+            "c.ckpt",
+            "--steps",
+            "40000",
+            "-o",
+            "extended.tbl",
+        ],
+        d,
+    );
     assert!(out.contains("resumed from c.ckpt at step 16000"), "{out}");
     assert!(std::fs::read(d.join("long.tbl")).unwrap() == std::fs::read(d.join("extended.tbl")).unwrap());
     // Resuming a finished run with no steps left only reports and saves.
@@ -157,7 +241,19 @@ fn a_finished_run_extends_like_a_longer_one() {
 fn resume_refuses_what_it_cannot_do() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    ok(&["learn", "paper-graph", "--steps", "5000", "-o", "t.tbl", "--checkpoint", "c.ckpt"], d);
+    ok(
+        &[
+            "learn",
+            "paper-graph",
+            "--steps",
+            "5000",
+            "-o",
+            "t.tbl",
+            "--checkpoint",
+            "c.ckpt",
+        ],
+        d,
+    );
     let fails = |args: &[&str], code: i32| {
         let o = run(args, d);
         assert_eq!(o.status.code(), Some(code), "{args:?}");
@@ -194,7 +290,14 @@ fn sigkill_during_checkpoint_writes_never_loses_the_checkpoint() {
     let learn = ["learn", "paper-arm:36", "--steps", "200000", "--seed", "11"];
     let ckpt = d.join("run.ckpt");
     let mut first: Vec<&str> = learn.to_vec();
-    first.extend(["--checkpoint", "run.ckpt", "--checkpoint-every", "1", "-o", "killed.tbl"]);
+    first.extend([
+        "--checkpoint",
+        "run.ckpt",
+        "--checkpoint-every",
+        "1",
+        "-o",
+        "killed.tbl",
+    ]);
     let resume = ["learn", "--resume", "run.ckpt"];
 
     // Deterministic "random" delays.
@@ -240,12 +343,21 @@ fn sigkill_during_checkpoint_writes_never_loses_the_checkpoint() {
         let (c, _world) = checkpoint::load(&ckpt, u128::MAX)
             .unwrap_or_else(|e| panic!("after kill {kills}: the checkpoint does not load: {e}"));
         let step = c.meta().steps.unwrap();
-        assert!(step >= last_step, "the checkpoint went back from step {last_step} to {step}");
+        assert!(
+            step >= last_step,
+            "the checkpoint went back from step {last_step} to {step}"
+        );
         last_step = step;
     }
     assert!(kills >= 5, "only {kills} kills landed before the run finished");
-    assert!(mid_write >= 1, "no kill landed during a checkpoint write ({kills} kills)");
-    assert!(last_step > checkpoint::TICK, "no resumed run got as far as a checkpoint");
+    assert!(
+        mid_write >= 1,
+        "no kill landed during a checkpoint write ({kills} kills)"
+    );
+    assert!(
+        last_step > checkpoint::TICK,
+        "no resumed run got as far as a checkpoint"
+    );
     eprintln!("{kills} kills, {mid_write} during a checkpoint write, last checkpoint at step {last_step}");
     ok(&resume, d);
     let mut straight: Vec<&str> = learn.to_vec();

@@ -44,7 +44,10 @@ struct Summary {
 pub fn run(args: Args, limit: u128) -> Result<String> {
     let (file, _, _world) = persist::load_all(&args.file, limit)?;
     if args.output.exists() && !args.output.is_dir() {
-        bail!("{}: exists and is not a directory; -o takes a directory", args.output.display());
+        bail!(
+            "{}: exists and is not a directory; -o takes a directory",
+            args.output.display()
+        );
     }
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("creating the directory {}", args.output.display()))?;
@@ -64,9 +67,23 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         });
     }
     let mut s = String::new();
-    let _ = writeln!(s, "exported {} ({} states) to {}:", args.file.display(), out.states, args.output.display());
-    let _ = writeln!(s, "  {}  float64 [source, goal], inf = unknown ({} bytes)", files[0], out.distance_bytes);
-    let _ = writeln!(s, "  {}  int16 [source, goal], -1 = none ({} bytes)", files[1], out.action_bytes);
+    let _ = writeln!(
+        s,
+        "exported {} ({} states) to {}:",
+        args.file.display(),
+        out.states,
+        args.output.display()
+    );
+    let _ = writeln!(
+        s,
+        "  {}  float64 [source, goal], inf = unknown ({} bytes)",
+        files[0], out.distance_bytes
+    );
+    let _ = writeln!(
+        s,
+        "  {}  int16 [source, goal], -1 = none ({} bytes)",
+        files[1], out.action_bytes
+    );
     let _ = writeln!(s, "  {}  state and action labels", files[2]);
     Ok(s)
 }

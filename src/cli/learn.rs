@@ -400,7 +400,9 @@ fn stop_on_signals() -> Arc<AtomicUsize> {
             .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&armed)))
             .and_then(|_| signal_hook::flag::register_usize(sig, Arc::clone(&which), sig as usize));
         if let Err(e) = ok {
-            eprintln!("warning: cannot catch signal {sig} ({e}): an interrupt will lose the work since the last checkpoint");
+            eprintln!(
+                "warning: cannot catch signal {sig} ({e}): an interrupt will lose the work since the last checkpoint"
+            );
         }
     }
     which
@@ -571,7 +573,8 @@ where
         };
         let offset = done;
         let mut failed = None;
-        let learning_so_far = |checking: Duration| earlier_seconds + (began.elapsed() - checking).as_secs_f64();
+        let learning_so_far =
+            |checking: Duration| earlier_seconds + (began.elapsed() - checking).as_secs_f64();
         let taken = checkpoint::run_ticked(w, &mut learner, &mut *explorer, &mut rng, target - done, |t| {
             // Short runs get no bar: it would only flicker.
             if bar.is_none() && interactive && began.elapsed() > Duration::from_millis(500) {
@@ -627,7 +630,10 @@ where
                 b.finish_and_clear();
             }
             let seconds = learning_so_far(checking);
-            let path = plan.checkpoint.clone().unwrap_or_else(|| default_checkpoint(&plan));
+            let path = plan
+                .checkpoint
+                .clone()
+                .unwrap_or_else(|| default_checkpoint(&plan));
             let bytes = save_checkpoint(
                 &path,
                 &plan,

@@ -247,8 +247,12 @@ pub fn encode_state<D: Distance>(run: &Run<'_, D>, plan: &serde_json::Value) -> 
     };
     let json = serde_json::to_vec(&header)
         .map_err(|e| Error::Invalid(format!("the learner state cannot be written as JSON: {e}")))?;
-    let json_len = u32::try_from(json.len())
-        .map_err(|_| Error::Invalid(format!("learner-state JSON of {} bytes exceeds 4 GiB", json.len())))?;
+    let json_len = u32::try_from(json.len()).map_err(|_| {
+        Error::Invalid(format!(
+            "learner-state JSON of {} bytes exceeds 4 GiB",
+            json.len()
+        ))
+    })?;
     let (n, a) = (l.table.len(), l.table.action_count());
     let mut out = Vec::with_capacity(4 + json.len() + arrays_len::<D>(n, a, l.rule).unwrap_or(0));
     out.extend_from_slice(&json_len.to_le_bytes());
@@ -404,13 +408,21 @@ fn u32s(b: &[u8]) -> impl Iterator<Item = u32> + '_ {
 ///
 /// # Errors
 /// [`Error::CorruptTable`] naming `path` and the check that failed.
-pub fn restore<D: Distance>(meta: TableMeta, table: Table<D>, section: &[u8], path: &Path) -> Result<Checkpoint<D>> {
+pub fn restore<D: Distance>(
+    meta: TableMeta,
+    table: Table<D>,
+    section: &[u8],
+    path: &Path,
+) -> Result<Checkpoint<D>> {
     let corrupt = |message: String| Error::CorruptTable {
         path: path.to_path_buf(),
         message: format!("learner state: {message}"),
     };
     if section.len() < 4 {
-        return Err(corrupt(format!("{} bytes, too short for its length field", section.len())));
+        return Err(corrupt(format!(
+            "{} bytes, too short for its length field",
+            section.len()
+        )));
     }
     let json_len = u32::from_le_bytes(section[..4].try_into().expect("4 bytes")) as usize;
     if json_len > section.len() - 4 {
@@ -463,7 +475,10 @@ pub fn restore<D: Distance>(meta: TableMeta, table: Table<D>, section: &[u8], pa
     // learner somewhere its own steps could not have.
     let valid_time = |d: D| !d.to_f64().is_nan() && d.to_f64() >= 0.0;
     if let Some(i) = since.iter().position(|&d| !valid_time(d)) {
-        return Err(corrupt(format!("row {i}'s time since its last visit is {:?}", since[i])));
+        return Err(corrupt(format!(
+            "row {i}'s time since its last visit is {:?}",
+            since[i]
+        )));
     }
     if let Some(i) = last_action
         .iter()
@@ -543,12 +558,18 @@ pub fn restore<D: Distance>(meta: TableMeta, table: Table<D>, section: &[u8], pa
                 let i = g * n + s;
                 let d = raw_dist[i];
                 if d.to_f64().is_nan() || d.to_f64() <= 0.0 {
-                    return Err(corrupt(format!("unrefreshed distance {d:?} from row {s} to row {g}")));
+                    return Err(corrupt(format!(
+                        "unrefreshed distance {d:?} from row {s} to row {g}"
+                    )));
                 }
                 let action = match raw_best[i] {
                     NO_ACTION => None,
                     x if (x as usize) < a => Some(x as usize),
-                    x => return Err(corrupt(format!("unrefreshed best action {x} from row {s} to row {g}"))),
+                    x => {
+                        return Err(corrupt(format!(
+                            "unrefreshed best action {x} from row {s} to row {g}"
+                        )));
+                    }
                 };
                 t.set(s, g, d, action);
             }

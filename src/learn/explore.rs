@@ -29,7 +29,10 @@ pub trait Explorer<D: Distance> {
         if words.is_empty() {
             Ok(())
         } else {
-            Err(format!("this explorer has no state, but {} words were given", words.len()))
+            Err(format!(
+                "this explorer has no state, but {} words were given",
+                words.len()
+            ))
         }
     }
 }

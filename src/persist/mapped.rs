@@ -92,7 +92,10 @@ impl MappedTable {
                 return Err(corrupt(path, format!("state id {id} is reserved")));
             }
             if let Some(first) = rows.insert(id, row) {
-                return Err(corrupt(path, format!("rows {first} and {row} are both state id {id}")));
+                return Err(corrupt(
+                    path,
+                    format!("rows {first} and {row} are both state id {id}"),
+                ));
             }
         }
         Ok(MappedTable {
@@ -322,7 +325,12 @@ mod tests {
         let err = MappedTable::open(&path, true).err().unwrap();
         assert!(err.to_string().contains("checksum mismatch"), "{err}");
         let m = MappedTable::open(&path, false).unwrap();
-        assert!(m.get_f64(0, 0).unwrap_err().to_string().contains("distances are positive"));
+        assert!(
+            m.get_f64(0, 0)
+                .unwrap_err()
+                .to_string()
+                .contains("distances are positive")
+        );
         assert!(m.best(1, 0).unwrap_err().to_string().contains("best action 9"));
         assert!(m.get_f64(0, m.len()).is_err());
     }
