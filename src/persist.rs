@@ -371,6 +371,7 @@ pub fn load_with_world(path: &Path) -> Result<(TableFile, Box<dyn Model + Send +
 ///
 /// # Errors
 /// As [`decode`] and [`check_world`].
+#[allow(clippy::type_complexity)]
 pub fn decode_with_world<'a>(
     bytes: &'a [u8],
     path: &Path,

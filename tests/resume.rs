@@ -109,7 +109,7 @@ fn interrupted_equals_straight(learn: &[&str], sig: i32, code: i32) {
         .and_then(|r| r.split_whitespace().next())
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("no step in: {err}"));
-    assert!(at > 0 && at % checkpoint::TICK == 0, "{err}");
+    assert!(at > 0 && at.is_multiple_of(checkpoint::TICK), "{err}");
 
     // The checkpoint is itself a table that eval reads.
     ok(&["eval", "run.ckpt", "--no-walks"], d);

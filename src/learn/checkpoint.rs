@@ -136,7 +136,7 @@ where
         let action = explorer.choose(learner, rng);
         let step = world.step(state, action);
         learner.observe(action, step)?;
-        if learner.steps % TICK == 0
+        if learner.steps.is_multiple_of(TICK)
             && done + 1 < steps
             && !on_tick(Tick {
                 learner,

@@ -225,7 +225,7 @@ impl<D: Distance> Explorer<D> for Anneal {
             return Err(format!("anneal keeps 3 words of state, not {}", words.len()));
         };
         let (max_exploit, tau) = (f64::from_bits(max_exploit), f64::from_bits(tau));
-        if !(0.0..=1.0).contains(&max_exploit) || !(tau.is_finite() && tau > 0.0) {
+        if !((0.0..=1.0).contains(&max_exploit) && tau.is_finite() && tau > 0.0) {
             return Err(format!(
                 "anneal schedule max_exploit {max_exploit}, tau_per_state {tau}: expected a probability and a positive time"
             ));
