@@ -4,11 +4,14 @@
 
 mod compare;
 mod eval;
+mod export;
 mod learn;
 mod query;
 mod render;
 mod solve;
 mod world;
+
+pub use learn::Interrupted;
 
 use std::fmt::Write as _;
 
@@ -47,6 +50,8 @@ enum Command {
     Compare(compare::Args),
     /// Draw a world and a path as a PNG picture (grid, map, arm).
     Render(render::Args),
+    /// Write a table file as NumPy arrays (.npy) and JSON labels.
+    Export(export::Args),
 }
 
 /// Runs the parsed command line and returns what to print on standard output.
@@ -60,6 +65,7 @@ pub fn run(cli: Cli) -> Result<String> {
         Command::World(a) => world::run(a),
         Command::Compare(a) => compare::run(a, limit),
         Command::Render(a) => render::run(a),
+        Command::Export(a) => export::run(a, limit),
     }
 }
 
