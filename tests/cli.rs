@@ -8,23 +8,8 @@ use serde_json::Value;
 
 const LABELS: [&str; 5] = ["A", "B", "C", "D", "E"];
 
-/// Table 3 of the paper (rows sources, columns goals), as in tests/paper_graph.rs.
-const TABLE3: [[u64; 5]; 5] = [
-    [1, 4, 3, 2, 1],
-    [1, 1, 4, 3, 2],
-    [2, 1, 3, 2, 1],
-    [3, 2, 1, 2, 1],
-    [4, 3, 2, 1, 1],
-];
-
-/// Table 4 of the paper: best action labels.
-const TABLE4: [[&str; 5]; 5] = [
-    ["1", "2", "2", "2", "2"],
-    ["1", "2", "1", "1", "1"],
-    ["1", "1", "2", "2", "2"],
-    ["1", "1", "1", "2", "2"],
-    ["1", "1", "1", "1", "2"],
-];
+mod common;
+use common::{TABLE3, TABLE4};
 
 fn asad(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_asad"))
@@ -127,7 +112,8 @@ fn solve_gives_tables_3_and_4_by_both_methods() {
             for (j, to) in LABELS.iter().enumerate() {
                 let (f, t) = (at(from), at(to));
                 assert_eq!(
-                    v["distances"][f][t], TABLE3[i][j],
+                    v["distances"][f][t],
+                    u64::from(TABLE3[i][j]),
                     "{method}: distance {from}->{to}"
                 );
                 assert_eq!(
@@ -151,7 +137,7 @@ fn solve_prints_the_tables_like_the_paper() {
     let dist = lines.iter().position(|l| l.starts_with("shortest time")).unwrap();
     assert_eq!(lines[dist + 1], "A B C D E");
     for (i, row) in TABLE3.iter().enumerate() {
-        let cells: Vec<String> = row.iter().map(u64::to_string).collect();
+        let cells: Vec<String> = row.iter().map(u16::to_string).collect();
         assert_eq!(lines[dist + 2 + i], format!("{} {}", LABELS[i], cells.join(" ")));
     }
     let act = lines

@@ -8,23 +8,8 @@ use rand::SeedableRng;
 
 const LABELS: [&str; 5] = ["A", "B", "C", "D", "E"];
 
-/// Table 3 of the paper: rows are sources, columns goals.
-const TABLE3: [[u16; 5]; 5] = [
-    [1, 4, 3, 2, 1],
-    [1, 1, 4, 3, 2],
-    [2, 1, 3, 2, 1],
-    [3, 2, 1, 2, 1],
-    [4, 3, 2, 1, 1],
-];
-
-/// Table 4 of the paper: best action labels.
-const TABLE4: [[&str; 5]; 5] = [
-    ["1", "2", "2", "2", "2"],
-    ["1", "2", "1", "1", "1"],
-    ["1", "1", "2", "2", "2"],
-    ["1", "1", "1", "2", "2"],
-    ["1", "1", "1", "1", "2"],
-];
+mod common;
+use common::{TABLE3, TABLE4};
 
 fn paper_graph() -> Box<dyn Model + Send + Sync> {
     world::load("paper-graph").unwrap().world

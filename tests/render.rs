@@ -11,35 +11,7 @@ use asad::{persist, with_table};
 
 /// The tiny scene of the arm module's tests: unit links, 4 cells per joint,
 /// prohibited configurations (0,0), (1,0), (2,0), (2,1) and (3,3).
-const TINY: &str = r#"
-[workspace]
-x = [-1.5, 10]
-y = [-10, 10]
-
-[arm]
-base = [0, 0]
-links = [1, 1]
-
-[[joint]]
-cells = 4
-
-[[joint]]
-cells = 4
-
-[[obstacle]]
-type = "rectangle"
-x = [1.5, 2.5]
-y = [0, 1]
-
-[[obstacle]]
-type = "circle"
-center = [0, 2]
-radius = 0.25
-
-[[obstacle]]
-type = "polygon"
-points = [[-1.2, -1.2], [-0.8, -1.2], [-1.0, -0.8]]
-"#;
+const TINY: &str = include_str!("data/tiny-arm.toml");
 
 fn decode(bytes: &[u8]) -> Image {
     let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))

@@ -542,7 +542,8 @@ pub struct Progress {
 
 /// Explores `world` for `steps` steps, feeding every transition to `learner`.
 /// If the learner has not begun a walk, it begins one at
-/// [`World::start_state`]. `on_progress` is called every 4096 steps and at
+/// [`World::start_state`]. `on_progress` is called whenever the learner's step count is a multiple of
+/// [`checkpoint::TICK`] (4096) and at
 /// the end.
 ///
 /// # Errors
@@ -585,32 +586,22 @@ where
     D: Distance,
     F: FnMut(Progress) -> bool,
 {
-    if learner.current.is_none() {
-        if let Some(n) = world.state_count_hint() {
-            learner.reserve(n);
-        }
-        let start = world.start_state(rng);
-        learner.begin_episode(start);
-    }
     let progress = |l: &Learner<D>, done: u64| Progress {
         steps: done,
         states: l.table.len(),
         steps_since_improvement: l.steps_since_improvement(),
         fraction_tried: l.fraction_tried(),
     };
-    for done in 0..steps {
-        let state = learner.current_state().expect("walk has begun");
-        let action = explorer.choose(learner, rng);
-        let step = world.step(state, action);
-        learner.observe(action, step)?;
-        if done % 4096 == 4095 && done + 1 < steps && !keep_going(progress(learner, done + 1)) {
-            learner.refresh();
-            return Ok(done + 1);
-        }
-    }
+    // One step loop for every driver: checkpoint::run_ticked, which also
+    // begins the walk if needed.
+    let taken = checkpoint::run_ticked(world, learner, explorer, rng, steps, |t| {
+        keep_going(progress(t.learner, t.steps))
+    })?;
     learner.refresh();
-    keep_going(progress(learner, steps));
-    Ok(steps)
+    if taken == steps {
+        keep_going(progress(learner, steps));
+    }
+    Ok(taken)
 }
 
 /// The paper's update of one goal row (see [`Learner::paper_update`]), using

@@ -852,35 +852,7 @@ mod tests {
     ///   leaves.
     ///
     /// Every other segment is at least 0.2 away from every obstacle.
-    const TINY: &str = r#"
-[workspace]
-x = [-1.5, 10]
-y = [-10, 10]
-
-[arm]
-base = [0, 0]
-links = [1, 1]
-
-[[joint]]
-cells = 4
-
-[[joint]]
-cells = 4
-
-[[obstacle]]
-type = "rectangle"
-x = [1.5, 2.5]
-y = [0, 1]
-
-[[obstacle]]
-type = "circle"
-center = [0, 2]
-radius = 0.25
-
-[[obstacle]]
-type = "polygon"
-points = [[-1.2, -1.2], [-0.8, -1.2], [-1.0, -0.8]]
-"#;
+    const TINY: &str = include_str!("../../tests/data/tiny-arm.toml");
 
     fn prohibited(w: &ArmWorld) -> Vec<(usize, usize)> {
         let (n1, n2) = w.resolution();
