@@ -118,7 +118,8 @@ fn backward_bfs<D: Distance>(
     }
 }
 
-struct Entry<D>(D, usize);
+/// Min-heap entry for Dijkstra: (distance, state), smallest first.
+pub(crate) struct Entry<D>(pub(crate) D, pub(crate) usize);
 impl<D: PartialOrd> PartialEq for Entry<D> {
     fn eq(&self, other: &Self) -> bool {
         self.cmp(other) == Ordering::Equal

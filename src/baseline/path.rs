@@ -1,7 +1,7 @@
 //! One exact shortest path, without an N×N table: for drawing a path in a
 //! world too big for [`all_pairs_bfs`](super::all_pairs_bfs).
 
-use std::cmp::Ordering;
+use crate::baseline::bfs::Entry;
 use std::collections::{BinaryHeap, VecDeque};
 
 use crate::exploit::Path;
@@ -113,26 +113,6 @@ pub fn shortest_path<W: Model + ?Sized>(world: &W, from: StateId, goal: StateId)
             return None;
         }
         s = next as usize;
-    }
-}
-
-/// Min-heap entry for Dijkstra.
-struct Entry(f64, usize);
-impl PartialEq for Entry {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Entry {
-    // Reversed: BinaryHeap pops the largest.
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
     }
 }
 

@@ -3,7 +3,7 @@
 //!
 //! These read the whole model ([`Model`]); learners never call them.
 
-use std::cmp::Ordering;
+use crate::baseline::bfs::Entry;
 use std::collections::{BinaryHeap, VecDeque};
 
 use super::{CostKind, Model, StateId, World};
@@ -205,26 +205,6 @@ pub fn diameter<W: Model + ?Sized>(world: &W) -> Option<Diameter> {
         }
     }
     best
-}
-
-/// Min-heap entry for Dijkstra over `f64` times.
-struct Entry(f64, usize);
-impl PartialEq for Entry {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Entry {
-    // Reversed, because BinaryHeap pops the largest.
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
-    }
 }
 
 /// The most compact distance type that can hold every shortest time of
