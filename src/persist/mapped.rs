@@ -204,60 +204,29 @@ impl MappedTable {
         Ok(to * self.n + from)
     }
 
-    /// Follows best actions from `from` to `goal`, exactly as
-    /// [`crate::exploit::walk`] does on a loaded table (the same checks and
-    /// errors), reading only the goal's row of the file.
+    /// Follows best actions from `from` to `goal` ([`crate::exploit::walk`]),
+    /// reading only the goal's row of the file.
     ///
     /// # Errors
     /// As [`crate::exploit::walk`]; [`Error::CorruptTable`] for an invalid
     /// stored value.
     pub fn walk<W: World + ?Sized>(&self, world: &W, from: StateId, goal: StateId) -> Result<Walk> {
-        let label = |s: StateId| world.state_label(s).into_owned();
-        let unknown = |s: StateId| Error::UnknownState(label(s));
-        let g = self.row_of(goal).ok_or_else(|| unknown(goal))?;
-        let mut row = self.row_of(from).ok_or_else(|| unknown(from))?;
-        let mut path = Walk {
-            states: vec![from],
-            actions: Vec::new(),
-            cost: 0.0,
-        };
-        let mut state = from;
-        let mut remaining = self.get_f64(row, g)?;
-        if !remaining.is_finite() {
-            return Err(Error::Invalid(format!(
-                "no path from '{}' to '{}' has been learned yet",
-                label(from),
-                label(goal)
-            )));
-        }
-        loop {
-            let action = self.best(row, g)?.ok_or_else(|| {
-                Error::Invalid(format!(
-                    "table has a distance but no action from '{}' to '{}'",
-                    label(state),
-                    label(goal)
-                ))
-            })?;
-            let step = world.step(state, action);
-            path.actions.push(action);
-            path.states.push(step.to);
-            path.cost += step.cost;
-            if step.to == goal {
-                return Ok(path);
-            }
-            let next = self.row_of(step.to).ok_or_else(|| unknown(step.to))?;
-            let d = self.get_f64(next, g)?;
-            if d >= remaining || path.actions.len() > self.n {
-                return Err(Error::Invalid(format!(
-                    "the table breaks its Lyapunov property at '{}' toward '{}' (distance {d} does not decrease from {remaining}); was it learned on another world?",
-                    label(step.to),
-                    label(goal),
-                )));
-            }
-            remaining = d;
-            row = next;
-            state = step.to;
-        }
+        crate::exploit::walk(world, self, from, goal)
+    }
+}
+
+impl crate::exploit::TableView for MappedTable {
+    fn view_row(&self, state: StateId) -> Option<Row> {
+        self.row_of(state)
+    }
+    fn view_distance(&self, from: Row, to: Row) -> Result<f64> {
+        self.get_f64(from, to)
+    }
+    fn view_best(&self, from: Row, to: Row) -> Result<Option<ActionId>> {
+        self.best(from, to)
+    }
+    fn view_len(&self) -> usize {
+        self.n
     }
 }
 
