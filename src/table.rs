@@ -263,7 +263,7 @@ impl<D: Distance> Table<D> {
 
 /// `data[m..m + n]` mutably and `data[v..v + n]` shared; the shared slice is
 /// empty if `v == m`. The ranges must not otherwise overlap.
-fn split_rows<T>(data: &mut [T], m: usize, v: usize, n: usize) -> (&mut [T], &[T]) {
+pub(crate) fn split_rows<T>(data: &mut [T], m: usize, v: usize, n: usize) -> (&mut [T], &[T]) {
     if v == m {
         (&mut data[m..m + n], &[])
     } else if v < m {

@@ -12,9 +12,9 @@ use asad::baseline::all_pairs_bfs;
 use asad::eval::{Evaluation, evaluate, evaluate_sampled};
 use asad::learn::checkpoint::{self, AnyCheckpoint, Checkpoint, Run};
 use asad::learn::until::Checkpoints;
-use asad::learn::{Explorer, ExplorerKind, Learner, Rule};
+use asad::learn::{self, Explorer, ExplorerKind, Learner, Rule};
 use asad::persist::{self, Method, TableFile, TableMeta};
-use asad::table::{AnyTable, Table, check_size};
+use asad::table::{AnyTable, Table};
 use asad::world::{self, StateId, analysis::distance_kind_for};
 use asad::{Distance, DistanceKind, Model, SeededRng};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -265,8 +265,8 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
         check_output(out)?;
     }
     let kind = distance_kind_for(w);
-    check_memory(w, kind, limit)?;
     let rule = args.rule.unwrap_or(Rule::Forward);
+    check_memory(w, kind, rule, limit)?;
     Ok(Plan {
         rule,
         explorer: args.explore.unwrap_or(ExplorerKind::Frontier),
@@ -289,15 +289,19 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
     })
 }
 
-/// Refuses now, rather than after a long walk, a table that would outgrow memory.
-fn check_memory(w: &dyn Model, kind: DistanceKind, limit: u128) -> Result<()> {
-    let n = w.state_count();
-    match kind {
-        DistanceKind::U16 => check_size::<u16>(n, limit),
-        DistanceKind::U32 => check_size::<u32>(n, limit),
-        DistanceKind::F64 => check_size::<f64>(n, limit),
+/// Refuses now, rather than after a long walk, a table that would outgrow
+/// memory, counting the extra source-major copy the backward rules keep.
+fn check_memory(w: &dyn Model, kind: DistanceKind, rule: Rule, limit: u128) -> Result<()> {
+    let states = w.state_count();
+    let bytes = match kind {
+        DistanceKind::U16 => learn::learner_bytes::<u16>(rule, states),
+        DistanceKind::U32 => learn::learner_bytes::<u32>(rule, states),
+        DistanceKind::F64 => learn::learner_bytes::<f64>(rule, states),
+    };
+    if bytes > limit {
+        return Err(memory_hint(asad::Error::TooLarge { states, bytes, limit }));
     }
-    .map_err(memory_hint)
+    Ok(())
 }
 
 /// The plan of a run resumed from a checkpoint: everything from the file,
@@ -335,10 +339,10 @@ fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
         check_output(out)?;
     }
     let kind = meta.distance;
-    check_memory(&*world, kind, limit)?;
     let (Some(rule), Some(explorer), Some(seed)) = (meta.rule, meta.explorer, meta.seed) else {
         return Err(bad("its header has no rule, explorer or seed"));
     };
+    check_memory(&*world, kind, rule, limit)?;
     Ok(Plan {
         loaded: world::LoadedWorld {
             world,

@@ -589,7 +589,7 @@ pub fn restore<D: Distance>(
     }
     let mut explorer = h.explorer.build::<D>();
     explorer.restore_words(&h.explorer_state, n).map_err(corrupt)?;
-    let learner = Learner {
+    let mut learner = Learner {
         rule: h.rule,
         table,
         since,
@@ -600,6 +600,8 @@ pub fn restore<D: Distance>(
         dirty,
         row_changed,
         backed_up,
+        mirror: Vec::new(),
+        mirror_stride: 0,
         tried,
         terminal,
         terminal_count,
@@ -609,6 +611,7 @@ pub fn restore<D: Distance>(
         all_unit_costs: h.all_unit_costs,
         consolidate_when_all_tried: h.consolidate,
     };
+    learner.rebuild_mirror();
     Ok(Checkpoint {
         meta,
         learner,

@@ -123,6 +123,16 @@ pub struct Learner<D: Distance> {
     row_changed: Vec<u64>,
     /// ...and per (row, action), one past the step of the last backup.
     backed_up: Vec<u64>,
+    /// Backward rules only: the table's distances again, source-major
+    /// (`mirror[from * mirror_stride + goal]`), kept equal to the table entry
+    /// for entry. In the goal-major table the backup over an edge is a
+    /// strided column, a cache line per goal; here it is two contiguous rows
+    /// that vectorise like the paper's update. It costs `D::BYTES` more per
+    /// pair, and every improvement is written twice — rare once the table
+    /// settles.
+    mirror: Vec<D>,
+    /// Row stride of `mirror`: the table's stride when it was last rebuilt.
+    mirror_stride: usize,
     /// Times each (row, action) has been tried, saturating.
     tried: Vec<u32>,
     /// (row, action) pairs tried at least once.
@@ -156,6 +166,8 @@ impl<D: Distance> Learner<D> {
             dirty: Vec::new(),
             row_changed: Vec::new(),
             backed_up: Vec::new(),
+            mirror: Vec::new(),
+            mirror_stride: 0,
             tried: Vec::new(),
             pairs_tried: 0,
             terminal: Vec::new(),
@@ -338,8 +350,35 @@ impl<D: Distance> Learner<D> {
         }
     }
 
+    /// Rebuilds the backward rules' source-major copy of the distances from
+    /// the table, at the table's current stride.
+    pub(crate) fn rebuild_mirror(&mut self) {
+        if !self.rule.backward() {
+            return;
+        }
+        let stride = self.table.stride();
+        let n = self.table.len();
+        let (dist, _, _) = self.table.storage();
+        let mut mirror = Vec::new();
+        mirror.resize(stride * stride, D::INFINITY);
+        // In tiles, so that both the reads and the writes stay in cache.
+        const TILE: usize = 64;
+        for g0 in (0..n).step_by(TILE) {
+            for s0 in (0..n).step_by(TILE) {
+                for g in g0..(g0 + TILE).min(n) {
+                    for s in s0..(s0 + TILE).min(n) {
+                        mirror[s * stride + g] = dist[g * stride + s];
+                    }
+                }
+            }
+        }
+        self.mirror = mirror;
+        self.mirror_stride = stride;
+    }
+
     /// After a wholesale rewrite every row may have changed.
     fn table_rewritten(&mut self) {
+        self.rebuild_mirror();
         self.row_changed.fill(self.steps);
         self.dirty.fill(0);
         self.last_improvement = self.steps;
@@ -395,6 +434,9 @@ impl<D: Distance> Learner<D> {
             self.backed_up.extend(std::iter::repeat_n(0, a_count));
             self.tried.extend(std::iter::repeat_n(0, a_count));
             self.action_cost.extend(std::iter::repeat_n(D::INFINITY, a_count));
+            if self.rule.backward() && self.table.stride() != self.mirror_stride {
+                self.rebuild_mirror();
+            }
             if self.rule == Rule::Model {
                 self.observed
                     .extend(std::iter::repeat_n((NO_EDGE, D::INFINITY), a_count));
@@ -474,13 +516,24 @@ impl<D: Distance> Learner<D> {
         let since = &mut self.since[..n];
         let last = &self.last_action[..n];
         let dirty = &mut self.dirty[..];
+        let m = Mirror {
+            rows: &mut self.mirror,
+            stride: self.mirror_stride,
+            column: goal,
+        };
         let improved = match (self.rule.backward(), forward) {
             (false, false) => {
-                update_row::<D, false, false>(dist, best, since, last, dirty, via_d, via_b, cost)
+                update_row::<D, false, false>(dist, best, since, last, dirty, m, via_d, via_b, cost)
             }
-            (true, false) => update_row::<D, true, false>(dist, best, since, last, dirty, via_d, via_b, cost),
-            (false, true) => update_row::<D, false, true>(dist, best, since, last, dirty, via_d, via_b, cost),
-            (true, true) => update_row::<D, true, true>(dist, best, since, last, dirty, via_d, via_b, cost),
+            (true, false) => {
+                update_row::<D, true, false>(dist, best, since, last, dirty, m, via_d, via_b, cost)
+            }
+            (false, true) => {
+                update_row::<D, false, true>(dist, best, since, last, dirty, m, via_d, via_b, cost)
+            }
+            (true, true) => {
+                update_row::<D, true, true>(dist, best, since, last, dirty, m, via_d, via_b, cost)
+            }
         };
         if improved {
             self.last_improvement = self.steps;
@@ -498,33 +551,34 @@ impl<D: Distance> Learner<D> {
         if self.row_changed[to] < self.backed_up[edge] {
             return;
         }
-        let n = self.table.len();
-        let stride = self.table.stride();
-        let (dist, best) = self.table.raw_mut();
-        assert!(from < stride && to < stride);
-        let mut improved = false;
-        // One entry per goal row: strided, so each goal costs a cache line or
-        // two; the skip above is what keeps this affordable.
-        for (drow, brow) in dist
-            .chunks_exact_mut(stride)
-            .zip(best.chunks_exact_mut(stride))
-            .take(n)
-        {
-            let cand = cost.add(drow[to]);
-            // A conditional store: most entries do not change, and writing
-            // them anyway would dirty one cache line per goal.
-            if cand < drow[from] {
-                drow[from] = cand;
-                brow[from] = action as u8;
-                improved = true;
-            }
-        }
+        // A self-loop cannot shorten anything: costs are positive.
+        let improved = from != to && {
+            let n = self.table.len();
+            let stride = self.table.stride();
+            let ms = self.mirror_stride;
+            let (dist, best) = self.table.raw_mut();
+            let (m_from, m_to) = crate::table::split_rows(&mut self.mirror, from * ms, to * ms, n);
+            backup_row(m_from, m_to, dist, best, stride, from, action as u8, cost)
+        };
         self.backed_up[edge] = self.steps + 1;
         if improved {
             self.dirty[from] = 1;
             self.last_improvement = self.steps;
         }
     }
+}
+
+/// Bytes a learner's tables need for `states` states under `rule`: the
+/// table ([`crate::table::table_bytes`]), plus the source-major copy of the
+/// distances that the backward rules keep.
+pub fn learner_bytes<D: Distance>(rule: Rule, states: usize) -> u128 {
+    let pairs = (states as u128) * (states as u128);
+    crate::table::table_bytes::<D>(states)
+        + if rule.backward() {
+            pairs * D::BYTES as u128
+        } else {
+            0
+        }
 }
 
 /// Progress of a [`run`], passed to its callback.
@@ -604,11 +658,22 @@ where
     Ok(taken)
 }
 
+/// The backward rules' source-major copy of the distances
+/// ([`Learner::mirror`]), as the paper update of goal row `column` sees it:
+/// each improved entry from source `s` is also written at
+/// `rows[s * stride + column]`.
+struct Mirror<'a, D> {
+    rows: &'a mut [D],
+    stride: usize,
+    column: usize,
+}
+
 /// The paper's update of one goal row (see [`Learner::paper_update`]), using
 /// AVX2 where the processor has it: the same code, compiled twice.
-/// `DIRTY`: also flag improved source rows for the backward backup's
-/// skipping (the paper rule does not pay for that store stream). `VIA`:
-/// also relax through the row `via_*` (the forward backup).
+/// `DIRTY` (the backward rules): also flag improved source rows for the
+/// backup's skipping, and copy improvements into the mirror (the paper rule
+/// pays for neither). `VIA`: also relax through the row `via_*` (the forward
+/// backup).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn update_row<D: Distance, const DIRTY: bool, const VIA: bool>(
@@ -617,6 +682,7 @@ fn update_row<D: Distance, const DIRTY: bool, const VIA: bool>(
     since: &mut [D],
     last: &[u8],
     dirty: &mut [u8],
+    mirror: Mirror<'_, D>,
     via_d: &[D],
     via_b: &[u8],
     cost: D,
@@ -626,11 +692,11 @@ fn update_row<D: Distance, const DIRTY: bool, const VIA: bool>(
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor supports AVX2, checked just above.
             return unsafe {
-                update_row_avx2::<D, DIRTY, VIA>(dist, best, since, last, dirty, via_d, via_b, cost)
+                update_row_avx2::<D, DIRTY, VIA>(dist, best, since, last, dirty, mirror, via_d, via_b, cost)
             };
         }
     }
-    update_row_portable::<D, DIRTY, VIA>(dist, best, since, last, dirty, via_d, via_b, cost)
+    update_row_portable::<D, DIRTY, VIA>(dist, best, since, last, dirty, mirror, via_d, via_b, cost)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -642,16 +708,21 @@ fn update_row_avx2<D: Distance, const DIRTY: bool, const VIA: bool>(
     since: &mut [D],
     last: &[u8],
     dirty: &mut [u8],
+    mirror: Mirror<'_, D>,
     via_d: &[D],
     via_b: &[u8],
     cost: D,
 ) -> bool {
-    update_row_portable::<D, DIRTY, VIA>(dist, best, since, last, dirty, via_d, via_b, cost)
+    update_row_portable::<D, DIRTY, VIA>(dist, best, since, last, dirty, mirror, via_d, via_b, cost)
 }
 
-/// Branch-free: an unconditional min and mask blends over slices all cut to
-/// one length, so the loop vectorises without bounds checks. (Written as
-/// `if` selects, LLVM emits per-lane conditional stores instead.)
+/// Lanes per block of the row kernels: two AVX2 registers of u16.
+const BLOCK: usize = 32;
+
+/// Block by block (see [`relax_block`]), so that a block whose lanes do not
+/// improve stores nothing but its time-since counters. Once the table has
+/// settled, improvements are rare, and the pass over the goal row becomes
+/// read-only and leaves its cache lines clean.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
@@ -660,11 +731,71 @@ fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
     since: &mut [D],
     last: &[u8],
     dirty: &mut [u8],
+    mirror: Mirror<'_, D>,
     via_d: &[D],
     via_b: &[u8],
     cost: D,
 ) -> bool {
     let n = dist.len();
+    let mut improved = false;
+    let mut start = 0;
+    // Full blocks get a constant length, so that their loops unroll into a
+    // few whole registers; then the tail.
+    while start < n {
+        let len = if n - start >= BLOCK { BLOCK } else { n - start };
+        let r = start..start + len;
+        let mut block = |len| {
+            relax_block::<D, DIRTY, VIA>(
+                len,
+                &mut dist[r.clone()],
+                &mut best[r.clone()],
+                &mut since[r.clone()],
+                &last[r.clone()],
+                if DIRTY {
+                    &mut dirty[r.clone()]
+                } else {
+                    &mut dirty[..0]
+                },
+                if VIA { &via_d[r.clone()] } else { &via_d[..0] },
+                if VIA { &via_b[r.clone()] } else { &via_b[..0] },
+                cost,
+            )
+        };
+        let mut lanes = if len == BLOCK { block(BLOCK) } else { block(len) };
+        if lanes != 0 {
+            improved = true;
+            if DIRTY {
+                while lanes != 0 {
+                    let s = start + lanes.trailing_zeros() as usize;
+                    mirror.rows[s * mirror.stride + mirror.column] = dist[s];
+                    lanes &= lanes - 1;
+                }
+            }
+        }
+        start += len;
+    }
+    improved
+}
+
+/// One block of [`update_row_portable`]: returns a bit per improved lane
+/// (with `DIRTY`; otherwise just whether any improved).
+/// Both passes are branch-free loops over slices all cut to one length, so
+/// they vectorise without bounds checks. (Written as `if` selects, LLVM
+/// emits per-lane conditional stores instead.)
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn relax_block<D: Distance, const DIRTY: bool, const VIA: bool>(
+    n: usize,
+    dist: &mut [D],
+    best: &mut [u8],
+    since: &mut [D],
+    last: &[u8],
+    dirty: &mut [u8],
+    via_d: &[D],
+    via_b: &[u8],
+    cost: D,
+) -> u64 {
+    let dist = &mut dist[..n];
     let (best, since, last) = (&mut best[..n], &mut since[..n], &last[..n]);
     let dirty = if DIRTY { &mut dirty[..n] } else { &mut dirty[..0] };
     let (via_d, via_b) = if VIA {
@@ -672,10 +803,22 @@ fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
     } else {
         (&via_d[..0], &via_b[..0])
     };
-    let mut improved = false;
+    let mut any = false;
     for i in 0..n {
         let e = since[i].add(cost);
         since[i] = e;
+        let cand = if VIA { e.min_of(via_d[i].add(cost)) } else { e };
+        any |= cand < dist[i];
+    }
+    if !any {
+        return 0;
+    }
+    let mut old = [D::ZERO; BLOCK];
+    if DIRTY {
+        old[..n].copy_from_slice(dist);
+    }
+    for i in 0..n {
+        let e = since[i];
         let (cand, cand_action) = if VIA {
             let f = via_d[i].add(cost);
             // A walked segment wins ties: it is the paper's own record.
@@ -685,12 +828,114 @@ fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
         };
         let old = dist[i];
         let better = cand < old;
-        improved |= better;
         dist[i] = cand.min_of(old);
         best[i] = crate::table::blend(better, cand_action, best[i]);
         if DIRTY {
             dirty[i] |= better as u8;
         }
+    }
+    if DIRTY {
+        (0..n).fold(0, |lanes, i| lanes | (u64::from(dist[i] != old[i]) << i))
+    } else {
+        1
+    }
+}
+
+/// The backward backup over the edge `from --action--> to` (see
+/// [`Learner::bellman_backup`]) on the mirror's contiguous source rows:
+/// `m_from[g] ← min(m_from[g], cost + m_to[g])` for every goal `g`, each
+/// improvement copied into the goal-major table at `(g, from)`. AVX2 where
+/// the processor has it.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn backup_row<D: Distance>(
+    m_from: &mut [D],
+    m_to: &[D],
+    dist: &mut [D],
+    best: &mut [u8],
+    stride: usize,
+    from: Row,
+    action: u8,
+    cost: D,
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2, checked just above.
+            return unsafe { backup_row_avx2(m_from, m_to, dist, best, stride, from, action, cost) };
+        }
+    }
+    backup_row_portable(m_from, m_to, dist, best, stride, from, action, cost)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn backup_row_avx2<D: Distance>(
+    m_from: &mut [D],
+    m_to: &[D],
+    dist: &mut [D],
+    best: &mut [u8],
+    stride: usize,
+    from: Row,
+    action: u8,
+    cost: D,
+) -> bool {
+    backup_row_portable(m_from, m_to, dist, best, stride, from, action, cost)
+}
+
+/// Blocks as in [`update_row_portable`]: a block is stored only if a lane
+/// improves, so a settled table is only read.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn backup_row_portable<D: Distance>(
+    m_from: &mut [D],
+    m_to: &[D],
+    dist: &mut [D],
+    best: &mut [u8],
+    stride: usize,
+    from: Row,
+    action: u8,
+    cost: D,
+) -> bool {
+    let n = m_from.len();
+    let m_to = &m_to[..n];
+    let mut improved = false;
+    let mut start = 0;
+    while start < n {
+        let len = if n - start >= BLOCK { BLOCK } else { n - start };
+        let r = start..start + len;
+        let block = |len: usize, m_from: &mut [D], m_to: &[D]| {
+            let (m_from, m_to) = (&mut m_from[..len], &m_to[..len]);
+            let mut any = false;
+            for i in 0..len {
+                any |= cost.add(m_to[i]) < m_from[i];
+            }
+            if !any {
+                return 0u64;
+            }
+            let mut lanes = 0;
+            for i in 0..len {
+                let cand = cost.add(m_to[i]);
+                lanes |= u64::from(cand < m_from[i]) << i;
+                m_from[i] = cand.min_of(m_from[i]);
+            }
+            lanes
+        };
+        let (f, t) = (&mut m_from[r.clone()], &m_to[r.clone()]);
+        let mut lanes = if len == BLOCK {
+            block(BLOCK, f, t)
+        } else {
+            block(len, f, t)
+        };
+        improved |= lanes != 0;
+        while lanes != 0 {
+            let g = start + lanes.trailing_zeros() as usize;
+            dist[g * stride + from] = m_from[g];
+            best[g * stride + from] = action;
+            lanes &= lanes - 1;
+        }
+        start += len;
     }
     improved
 }
