@@ -1,9 +1,16 @@
-//! Times learning steps on a world whose states are all known already.
-//! `cargo run --release --example step_cost [WORLD] [STEPS] [REPEATS] [RULES]`
+//! Times learning steps, per rule, in two regimes:
+//! - `fresh`: a new learner explores from nothing for STEPS steps, as
+//!   `asad learn WORLD --steps STEPS` does (the table is built as it goes);
+//! - `settled`: a learner that has already explored for 400,000 steps (every
+//!   state known, few entries still improving) takes STEPS more.
+//!
+//! `cargo run --release --example step_cost [WORLD] [STEPS] [REPEATS] [RULES] [EXPLORER]`
 //!
 //! Times are this thread's CPU time (`CLOCK_THREAD_CPUTIME_ID`), so that
-//! other jobs on a shared machine inflate them less than wall-clock time;
-//! RULES is a comma-separated list (default `paper,bellman,forward,both`).
+//! other jobs on a shared machine inflate them less than wall-clock time.
+//! Nanoseconds per state-step divide by STEPS × the world's states. RULES is
+//! a comma-separated list (default `paper,bellman,forward,both`), EXPLORER
+//! defaults to `random`. No consolidation: this times the update rules.
 use asad::SeededRng;
 use asad::learn::{self, ExplorerKind, Learner, Rule};
 use rand::SeedableRng;
@@ -12,38 +19,58 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let spec = args.first().map_or("paper-arm:64", String::as_str);
     let steps: u64 = args.get(1).map_or(60_000, |s| s.parse().unwrap());
-    let reps: usize = args.get(2).map_or(5, |s| s.parse().unwrap());
+    let reps: u64 = args.get(2).map_or(5, |s| s.parse().unwrap());
     let rules: Vec<Rule> = args
         .get(3)
         .map_or("paper,bellman,forward,both", String::as_str)
         .split(',')
         .map(|r| Rule::from_name(r).expect("a rule name"))
         .collect();
+    let explorer: ExplorerKind = args.get(4).map_or(ExplorerKind::Random, |e| {
+        serde_json::from_value(serde_json::Value::String(e.clone())).expect("an explorer name")
+    });
     let loaded = asad::world::load(spec).unwrap();
     let w = &*loaded.world;
-    eprintln!("world states {}", w.state_count());
+    let n = w.state_count() as f64;
+    println!("{spec}: {n} states, {steps} steps, explorer {explorer:?}, medians of {reps} (min)");
+    let ns = |t: f64| t * 1e9 / (steps as f64 * n);
     for rule in rules {
-        // Warm: discover every state first so each timed step scans all N.
+        let mut fresh = vec![];
+        for seed in 0..reps {
+            let mut learner = Learner::<u16>::new(rule, w.action_count());
+            let mut rng = SeededRng::seed_from_u64(seed);
+            let mut ex = explorer.build();
+            let t = thread_cpu_seconds();
+            learn::run(w, &mut learner, &mut *ex, &mut rng, steps, |_| {}).unwrap();
+            fresh.push(thread_cpu_seconds() - t);
+        }
         let mut learner = Learner::<u16>::new(rule, w.action_count());
         let mut rng = SeededRng::seed_from_u64(1);
-        let mut ex = ExplorerKind::Random.build();
+        let mut ex = explorer.build();
         learn::run(w, &mut learner, &mut *ex, &mut rng, 400_000, |_| {}).unwrap();
-        let mut times = vec![];
+        let mut settled = vec![];
         for _ in 0..reps {
             let t = thread_cpu_seconds();
             learn::run(w, &mut learner, &mut *ex, &mut rng, steps, |_| {}).unwrap();
-            times.push(thread_cpu_seconds() - t);
+            settled.push(thread_cpu_seconds() - t);
         }
-        times.sort_by(|a, b| a.partial_cmp(b).unwrap());
-        let med = times[times.len() / 2];
-        let states = learner.table().len();
+        let (f, s) = (median_min(&mut fresh), median_min(&mut settled));
         println!(
-            "{:8} N={states} {steps} steps: median {:.2} ms, {:.3} ns per state-step",
+            "{:8} fresh {:7.2} ms {:.3} ns/state-step (min {:.3}) | settled {:7.2} ms {:.3} ns/state-step (min {:.3})",
             rule.name(),
-            med * 1e3,
-            med * 1e9 / (steps as f64 * states as f64)
+            f.0 * 1e3,
+            ns(f.0),
+            ns(f.1),
+            s.0 * 1e3,
+            ns(s.0),
+            ns(s.1)
         );
     }
+}
+
+fn median_min(times: &mut [f64]) -> (f64, f64) {
+    times.sort_by(f64::total_cmp);
+    (times[times.len() / 2], times[0])
 }
 
 fn thread_cpu_seconds() -> f64 {

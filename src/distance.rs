@@ -25,6 +25,21 @@ pub trait Distance: Copy + PartialOrd + PartialEq + Debug + Send + Sync + 'stati
     fn add(self, other: Self) -> Self;
     /// The smaller of two values.
     fn min_of(self, other: Self) -> Self;
+    /// Something other than `ZERO` exactly when `cand < self`. The row
+    /// kernels add these up over a block to learn whether any lane improves:
+    /// for integers it is a saturating subtraction, one vector instruction,
+    /// where a comparison and mask would take three.
+    #[inline(always)]
+    fn shortfall(self, cand: Self) -> Self {
+        if cand < self { Self::INFINITY } else { Self::ZERO }
+    }
+    /// Combines two [`shortfall`](Self::shortfall)s: `ZERO` only if both
+    /// are. (A bitwise or for integers, which LLVM vectorises as a
+    /// reduction; a saturating add it would not.)
+    #[inline(always)]
+    fn either(self, other: Self) -> Self {
+        if self == Self::ZERO { other } else { self }
+    }
     /// Converts an action cost. `None` when the cost cannot be represented
     /// exactly (a fraction in an integer type, or too large).
     fn from_cost(cost: f64) -> Option<Self>;
@@ -57,6 +72,14 @@ macro_rules! integer_distance {
             #[inline(always)]
             fn min_of(self, other: Self) -> Self {
                 Ord::min(self, other)
+            }
+            #[inline(always)]
+            fn shortfall(self, cand: Self) -> Self {
+                self.saturating_sub(cand)
+            }
+            #[inline(always)]
+            fn either(self, other: Self) -> Self {
+                self | other
             }
             fn from_cost(cost: f64) -> Option<Self> {
                 if cost.fract() == 0.0 && cost >= 1.0 && cost < <$t>::MAX as f64 {

@@ -287,7 +287,7 @@ fn resume_refuses_what_it_cannot_do() {
 fn sigkill_during_checkpoint_writes_never_loses_the_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let learn = ["learn", "paper-arm:36", "--steps", "200000", "--seed", "11"];
+    let learn = ["learn", "paper-arm:36", "--steps", "1000000", "--seed", "11"];
     let ckpt = d.join("run.ckpt");
     let mut first: Vec<&str> = learn.to_vec();
     first.extend([

@@ -602,6 +602,10 @@ pub fn restore<D: Distance>(
         backed_up,
         mirror: Vec::new(),
         mirror_stride: 0,
+        block_max: Vec::new(),
+        block_stride: 0,
+        derived_stride: 0,
+        since_min: Vec::new(),
         tried,
         terminal,
         terminal_count,
@@ -611,7 +615,7 @@ pub fn restore<D: Distance>(
         all_unit_costs: h.all_unit_costs,
         consolidate_when_all_tried: h.consolidate,
     };
-    learner.rebuild_mirror();
+    learner.rebuild_derived();
     Ok(Checkpoint {
         meta,
         learner,

@@ -133,6 +133,21 @@ pub struct Learner<D: Distance> {
     mirror: Vec<D>,
     /// Row stride of `mirror`: the table's stride when it was last rebuilt.
     mirror_stride: usize,
+    /// Per goal row and block of [`BLOCK`] sources, an upper bound on the
+    /// block's distances (`block_max[goal * block_stride + block]`). The
+    /// paper update skips a block whose smallest time-since is at least this
+    /// bound: none of its entries can improve. Entries only ever decrease, so
+    /// a bound stays valid until it is tightened, when its block improves.
+    block_max: Vec<D>,
+    /// Blocks per goal row of `block_max`.
+    block_stride: usize,
+    /// The table's stride when `block_max` and `mirror` were last rebuilt.
+    derived_stride: usize,
+    /// The smallest of `since` per block of [`BLOCK`] rows. Every counter
+    /// advances by the same cost, so a block's smallest does too; knowing it
+    /// before the counters advance lets the update ask for the blocks it
+    /// will read before it reads any.
+    since_min: Vec<D>,
     /// Times each (row, action) has been tried, saturating.
     tried: Vec<u32>,
     /// (row, action) pairs tried at least once.
@@ -168,6 +183,10 @@ impl<D: Distance> Learner<D> {
             backed_up: Vec::new(),
             mirror: Vec::new(),
             mirror_stride: 0,
+            block_max: Vec::new(),
+            block_stride: 0,
+            derived_stride: 0,
+            since_min: Vec::new(),
             tried: Vec::new(),
             pairs_tried: 0,
             terminal: Vec::new(),
@@ -350,9 +369,31 @@ impl<D: Distance> Learner<D> {
         }
     }
 
+    /// Rebuilds what the learner derives from the table (the block bounds,
+    /// and the backward rules' mirror) at the table's current stride.
+    pub(crate) fn rebuild_derived(&mut self) {
+        let stride = self.table.stride();
+        let n = self.table.len();
+        let blocks = stride.div_ceil(BLOCK);
+        let mut block_max = Vec::new();
+        block_max.resize(stride * blocks, D::INFINITY);
+        let (dist, _, _) = self.table.storage();
+        for g in 0..n {
+            let row = &dist[g * stride..g * stride + n];
+            for (b, chunk) in row.chunks(BLOCK).enumerate() {
+                block_max[g * blocks + b] = max_of(chunk);
+            }
+        }
+        self.block_max = block_max;
+        self.block_stride = blocks;
+        self.derived_stride = stride;
+        self.since_min = self.since.chunks(BLOCK).map(min_of).collect();
+        self.rebuild_mirror();
+    }
+
     /// Rebuilds the backward rules' source-major copy of the distances from
     /// the table, at the table's current stride.
-    pub(crate) fn rebuild_mirror(&mut self) {
+    fn rebuild_mirror(&mut self) {
         if !self.rule.backward() {
             return;
         }
@@ -378,7 +419,7 @@ impl<D: Distance> Learner<D> {
 
     /// After a wholesale rewrite every row may have changed.
     fn table_rewritten(&mut self) {
-        self.rebuild_mirror();
+        self.rebuild_derived();
         self.row_changed.fill(self.steps);
         self.dirty.fill(0);
         self.last_improvement = self.steps;
@@ -417,8 +458,10 @@ impl<D: Distance> Learner<D> {
     /// ```
     pub fn begin_episode(&mut self, state: StateId) {
         self.since.fill(D::INFINITY);
+        self.since_min.fill(D::INFINITY);
         let row = self.arrive(state);
         self.since[row] = D::ZERO;
+        self.since_min[row / BLOCK] = D::ZERO;
         self.current = Some(row);
     }
 
@@ -426,6 +469,9 @@ impl<D: Distance> Learner<D> {
         let row = self.table.insert(state);
         if row == self.since.len() {
             self.since.push(D::INFINITY);
+            if row.is_multiple_of(BLOCK) {
+                self.since_min.push(D::INFINITY);
+            }
             self.last_action.push(NO_ACTION);
             self.row_changed.push(0);
             self.dirty.push(0);
@@ -434,8 +480,14 @@ impl<D: Distance> Learner<D> {
             self.backed_up.extend(std::iter::repeat_n(0, a_count));
             self.tried.extend(std::iter::repeat_n(0, a_count));
             self.action_cost.extend(std::iter::repeat_n(D::INFINITY, a_count));
-            if self.rule.backward() && self.table.stride() != self.mirror_stride {
-                self.rebuild_mirror();
+            if self.table.stride() != self.derived_stride {
+                self.rebuild_derived();
+            } else {
+                // The new source's entries are unknown in every goal row.
+                let b = row / BLOCK;
+                for g in 0..row {
+                    self.block_max[g * self.block_stride + b] = D::INFINITY;
+                }
             }
             if self.rule == Rule::Model {
                 self.observed
@@ -493,6 +545,7 @@ impl<D: Distance> Learner<D> {
         }
         self.paper_update(from, to, cost);
         self.since[to] = D::ZERO;
+        self.since_min[to / BLOCK] = D::ZERO;
         if self.rule.backward() {
             self.bellman_backup(from, action, cost, to);
         }
@@ -513,27 +566,29 @@ impl<D: Distance> Learner<D> {
         let n = self.table.len();
         let forward = self.rule.forward() && from != goal;
         let (dist, best, via_d, via_b) = self.table.goal_rows_mut(goal, if forward { from } else { goal });
-        let since = &mut self.since[..n];
-        let last = &self.last_action[..n];
-        let dirty = &mut self.dirty[..];
-        let m = Mirror {
-            rows: &mut self.mirror,
-            stride: self.mirror_stride,
-            column: goal,
+        let bs = self.block_stride;
+        let pass = RowPass {
+            dist,
+            best,
+            since: &mut self.since[..n],
+            last: &self.last_action[..n],
+            dirty: &mut self.dirty[..],
+            via_d,
+            via_b,
+            goal,
+            block_max: &mut self.block_max[goal * bs..goal * bs + bs],
+            since_min: &mut self.since_min[..],
+            mirror: Mirror {
+                rows: &mut self.mirror,
+                stride: self.mirror_stride,
+                column: goal,
+            },
         };
         let improved = match (self.rule.backward(), forward) {
-            (false, false) => {
-                update_row::<D, false, false>(dist, best, since, last, dirty, m, via_d, via_b, cost)
-            }
-            (true, false) => {
-                update_row::<D, true, false>(dist, best, since, last, dirty, m, via_d, via_b, cost)
-            }
-            (false, true) => {
-                update_row::<D, false, true>(dist, best, since, last, dirty, m, via_d, via_b, cost)
-            }
-            (true, true) => {
-                update_row::<D, true, true>(dist, best, since, last, dirty, m, via_d, via_b, cost)
-            }
+            (false, false) => update_row::<D, false, false>(pass, cost),
+            (true, false) => update_row::<D, true, false>(pass, cost),
+            (false, true) => update_row::<D, false, true>(pass, cost),
+            (true, true) => update_row::<D, true, true>(pass, cost),
         };
         if improved {
             self.last_improvement = self.steps;
@@ -668,88 +723,137 @@ struct Mirror<'a, D> {
     column: usize,
 }
 
+/// What the paper update of one goal row works on. `dirty` only with
+/// `DIRTY` and `via_*` only with `VIA` (see [`update_row`]); the others are
+/// cut to the row's length or its number of blocks.
+struct RowPass<'a, D> {
+    dist: &'a mut [D],
+    best: &'a mut [u8],
+    since: &'a mut [D],
+    last: &'a [u8],
+    dirty: &'a mut [u8],
+    via_d: &'a [D],
+    via_b: &'a [u8],
+    /// The goal's own row (its column in `dist` is the cycle through it).
+    goal: Row,
+    /// This goal row's block bounds ([`Learner::block_max`]).
+    block_max: &'a mut [D],
+    since_min: &'a mut [D],
+    mirror: Mirror<'a, D>,
+}
+
 /// The paper's update of one goal row (see [`Learner::paper_update`]), using
 /// AVX2 where the processor has it: the same code, compiled twice.
 /// `DIRTY` (the backward rules): also flag improved source rows for the
 /// backup's skipping, and copy improvements into the mirror (the paper rule
 /// pays for neither). `VIA`: also relax through the row `via_*` (the forward
 /// backup).
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn update_row<D: Distance, const DIRTY: bool, const VIA: bool>(
-    dist: &mut [D],
-    best: &mut [u8],
-    since: &mut [D],
-    last: &[u8],
-    dirty: &mut [u8],
-    mirror: Mirror<'_, D>,
-    via_d: &[D],
-    via_b: &[u8],
-    cost: D,
-) -> bool {
+fn update_row<D: Distance, const DIRTY: bool, const VIA: bool>(pass: RowPass<'_, D>, cost: D) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor supports AVX2, checked just above.
-            return unsafe {
-                update_row_avx2::<D, DIRTY, VIA>(dist, best, since, last, dirty, mirror, via_d, via_b, cost)
-            };
+            return unsafe { update_row_avx2::<D, DIRTY, VIA>(pass, cost) };
         }
     }
-    update_row_portable::<D, DIRTY, VIA>(dist, best, since, last, dirty, mirror, via_d, via_b, cost)
+    update_row_portable::<D, DIRTY, VIA>(pass, cost)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-fn update_row_avx2<D: Distance, const DIRTY: bool, const VIA: bool>(
-    dist: &mut [D],
-    best: &mut [u8],
-    since: &mut [D],
-    last: &[u8],
-    dirty: &mut [u8],
-    mirror: Mirror<'_, D>,
-    via_d: &[D],
-    via_b: &[u8],
-    cost: D,
-) -> bool {
-    update_row_portable::<D, DIRTY, VIA>(dist, best, since, last, dirty, mirror, via_d, via_b, cost)
+fn update_row_avx2<D: Distance, const DIRTY: bool, const VIA: bool>(pass: RowPass<'_, D>, cost: D) -> bool {
+    update_row_portable::<D, DIRTY, VIA>(pass, cost)
 }
 
-/// Lanes per block of the row kernels: two AVX2 registers of u16.
-const BLOCK: usize = 32;
+/// Lanes per block of the row kernels: four AVX2 registers of u16, and
+/// one bit each in a `u64` of improved lanes.
+const BLOCK: usize = 64;
 
-/// Block by block (see [`relax_block`]), so that a block whose lanes do not
-/// improve stores nothing but its time-since counters. Once the table has
-/// settled, improvements are rare, and the pass over the goal row becomes
-/// read-only and leaves its cache lines clean.
-#[allow(clippy::too_many_arguments)]
+/// Runs `$body` once per block of `0..$n` with `$r` the block's range and
+/// `$len` its length — a constant for full blocks, so that their loops
+/// unroll into whole registers. (A macro, not a closure: closures do not
+/// inherit `target_feature`, and would not be inlined into the AVX2 copies.)
+macro_rules! for_blocks {
+    ($n:expr, |$b:ident, $r:ident, $len:ident| $body:block) => {{
+        let n = $n;
+        let mut start = 0;
+        let mut $b = 0;
+        while start < n {
+            if n - start >= BLOCK {
+                let $len = BLOCK;
+                let $r = start..start + BLOCK;
+                $body
+            } else {
+                let $len = n - start;
+                let $r = start..n;
+                $body
+            }
+            start += BLOCK;
+            $b += 1;
+        }
+    }};
+}
+
+/// Two passes. First every time-since counter advances (a contiguous pass
+/// over a row that stays in L1), noting each block's smallest. Then, block
+/// by block, [`relax_block`] — except where no entry can improve: without
+/// the forward relaxation a candidate is a time-since, so a block whose
+/// smallest time-since is at least its bound on the distances is skipped
+/// without reading it. A block that does not improve stores nothing, so a
+/// settled table is mostly not even read.
 #[inline(always)]
 fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
-    dist: &mut [D],
-    best: &mut [u8],
-    since: &mut [D],
-    last: &[u8],
-    dirty: &mut [u8],
-    mirror: Mirror<'_, D>,
-    via_d: &[D],
-    via_b: &[u8],
+    pass: RowPass<'_, D>,
     cost: D,
 ) -> bool {
+    let RowPass {
+        dist,
+        best,
+        since,
+        last,
+        dirty,
+        via_d,
+        via_b,
+        goal,
+        block_max,
+        since_min,
+        mirror,
+    } = pass;
     let n = dist.len();
+    let since = &mut since[..n];
+    // Only states visited since the goal's previous visit can improve: for
+    // any other, that visit recorded a time shorter than today's by the
+    // time since. So a block is read only if one of its states is that
+    // recent (`<=`: the goal's own entry, the cycle, counts) and its
+    // smallest time-since is below its bound on the distances.
+    let recent = since[goal].add(cost);
+    macro_rules! wanted {
+        ($b:expr) => {
+            VIA || (since_min[$b] <= recent && since_min[$b] < block_max[$b])
+        };
+    }
+    // Ask for every block that will be read before reading any, so that
+    // the goal row's cache misses overlap with each other and with the
+    // counters' pass.
+    for_blocks!(n, |b, r, _len| {
+        since_min[b] = since_min[b].add(cost);
+        #[cfg(target_arch = "x86_64")]
+        if wanted!(b) {
+            prefetch(&dist[r]);
+        }
+    });
+    for_blocks!(n, |_b, r, len| {
+        advance_block(len, &mut since[r], cost);
+    });
     let mut improved = false;
-    let mut start = 0;
-    // Full blocks get a constant length, so that their loops unroll into a
-    // few whole registers; then the tail.
-    while start < n {
-        let len = if n - start >= BLOCK { BLOCK } else { n - start };
-        let r = start..start + len;
-        let mut block = |len| {
-            relax_block::<D, DIRTY, VIA>(
+    for_blocks!(n, |b, r, len| {
+        if wanted!(b) {
+            let mut lanes = relax_block::<D, DIRTY, VIA>(
                 len,
                 &mut dist[r.clone()],
                 &mut best[r.clone()],
-                &mut since[r.clone()],
+                &since[r.clone()],
                 &last[r.clone()],
                 if DIRTY {
                     &mut dirty[r.clone()]
@@ -759,22 +863,54 @@ fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
                 if VIA { &via_d[r.clone()] } else { &via_d[..0] },
                 if VIA { &via_b[r.clone()] } else { &via_b[..0] },
                 cost,
-            )
-        };
-        let mut lanes = if len == BLOCK { block(BLOCK) } else { block(len) };
-        if lanes != 0 {
-            improved = true;
-            if DIRTY {
-                while lanes != 0 {
-                    let s = start + lanes.trailing_zeros() as usize;
-                    mirror.rows[s * mirror.stride + mirror.column] = dist[s];
-                    lanes &= lanes - 1;
+            );
+            if lanes != 0 {
+                improved = true;
+                block_max[b] = max_of(&dist[r.clone()]);
+                if DIRTY {
+                    while lanes != 0 {
+                        let s = r.start + lanes.trailing_zeros() as usize;
+                        mirror.rows[s * mirror.stride + mirror.column] = dist[s];
+                        lanes &= lanes - 1;
+                    }
                 }
             }
         }
-        start += len;
-    }
+    });
     improved
+}
+
+/// Starts loading `values` into cache.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn prefetch<T>(values: &[T]) {
+    use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+    let bytes = std::mem::size_of_val(values);
+    let base = values.as_ptr().cast::<i8>();
+    for offset in (0..bytes).step_by(64) {
+        // SAFETY: a prefetch only hints; the address lies within `values`.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(base.add(offset)) };
+    }
+}
+
+/// Adds `cost` to each of a block's time-since counters.
+#[inline(always)]
+fn advance_block<D: Distance>(n: usize, since: &mut [D], cost: D) {
+    for e in since[..n].iter_mut() {
+        *e = e.add(cost);
+    }
+}
+
+/// The smallest of some distances (`INFINITY` for none).
+#[inline(always)]
+fn min_of<D: Distance>(values: &[D]) -> D {
+    values.iter().fold(D::INFINITY, |m, &v| m.min_of(v))
+}
+
+/// The largest of some distances (`ZERO` for none).
+#[inline(always)]
+fn max_of<D: Distance>(values: &[D]) -> D {
+    values.iter().fold(D::ZERO, |m, &v| if v > m { v } else { m })
 }
 
 /// One block of [`update_row_portable`]: returns a bit per improved lane
@@ -788,7 +924,7 @@ fn relax_block<D: Distance, const DIRTY: bool, const VIA: bool>(
     n: usize,
     dist: &mut [D],
     best: &mut [u8],
-    since: &mut [D],
+    since: &[D],
     last: &[u8],
     dirty: &mut [u8],
     via_d: &[D],
@@ -796,49 +932,51 @@ fn relax_block<D: Distance, const DIRTY: bool, const VIA: bool>(
     cost: D,
 ) -> u64 {
     let dist = &mut dist[..n];
-    let (best, since, last) = (&mut best[..n], &mut since[..n], &last[..n]);
+    let (best, since, last) = (&mut best[..n], &since[..n], &last[..n]);
     let dirty = if DIRTY { &mut dirty[..n] } else { &mut dirty[..0] };
     let (via_d, via_b) = if VIA {
         (&via_d[..n], &via_b[..n])
     } else {
         (&via_d[..0], &via_b[..0])
     };
-    let mut any = false;
-    for i in 0..n {
-        let e = since[i].add(cost);
-        since[i] = e;
-        let cand = if VIA { e.min_of(via_d[i].add(cost)) } else { e };
-        any |= cand < dist[i];
-    }
-    if !any {
-        return 0;
-    }
-    let mut old = [D::ZERO; BLOCK];
-    if DIRTY {
-        old[..n].copy_from_slice(dist);
-    }
+    let mut short = D::ZERO;
     for i in 0..n {
         let e = since[i];
-        let (cand, cand_action) = if VIA {
-            let f = via_d[i].add(cost);
-            // A walked segment wins ties: it is the paper's own record.
-            (e.min_of(f), crate::table::blend(f < e, via_b[i], last[i]))
+        let cand = if VIA { e.min_of(via_d[i].add(cost)) } else { e };
+        short = short.either(dist[i].shortfall(cand));
+    }
+    if short == D::ZERO {
+        return 0;
+    }
+    let mut before = [D::ZERO; BLOCK];
+    before[..n].copy_from_slice(dist);
+    for i in 0..n {
+        let cand = if VIA {
+            since[i].min_of(via_d[i].add(cost))
         } else {
-            (e, last[i])
+            since[i]
         };
-        let old = dist[i];
-        let better = cand < old;
-        dist[i] = cand.min_of(old);
-        best[i] = crate::table::blend(better, cand_action, best[i]);
+        dist[i] = cand.min_of(dist[i]);
+    }
+    let lanes = (0..n).fold(0, |lanes, i| lanes | (u64::from(dist[i] != before[i]) << i));
+    // Actions lane by lane, only where the distance improved: a vector blend
+    // would have to read the whole block's actions, a cache miss for a few
+    // stores.
+    let mut rest = lanes;
+    while rest != 0 {
+        let i = rest.trailing_zeros() as usize;
+        // A walked segment wins ties: it is the paper's own record.
+        best[i] = if VIA && via_d[i].add(cost) < since[i] {
+            via_b[i]
+        } else {
+            last[i]
+        };
         if DIRTY {
-            dirty[i] |= better as u8;
+            dirty[i] = 1;
         }
+        rest &= rest - 1;
     }
-    if DIRTY {
-        (0..n).fold(0, |lanes, i| lanes | (u64::from(dist[i] != old[i]) << i))
-    } else {
-        1
-    }
+    lanes
 }
 
 /// The backward backup over the edge `from --action--> to` (see
@@ -884,6 +1022,26 @@ fn backup_row_avx2<D: Distance>(
     backup_row_portable(m_from, m_to, dist, best, stride, from, action, cost)
 }
 
+/// One block of [`backup_row_portable`]: a bit per improved lane.
+#[inline(always)]
+fn backup_block<D: Distance>(n: usize, m_from: &mut [D], m_to: &[D], cost: D) -> u64 {
+    let (m_from, m_to) = (&mut m_from[..n], &m_to[..n]);
+    let mut short = D::ZERO;
+    for i in 0..n {
+        short = short.either(m_from[i].shortfall(cost.add(m_to[i])));
+    }
+    if short == D::ZERO {
+        return 0;
+    }
+    let mut lanes = 0;
+    for i in 0..n {
+        let cand = cost.add(m_to[i]);
+        lanes |= u64::from(cand < m_from[i]) << i;
+        m_from[i] = cand.min_of(m_from[i]);
+    }
+    lanes
+}
+
 /// Blocks as in [`update_row_portable`]: a block is stored only if a lane
 /// improves, so a settled table is only read.
 #[allow(clippy::too_many_arguments)]
@@ -905,28 +1063,11 @@ fn backup_row_portable<D: Distance>(
     while start < n {
         let len = if n - start >= BLOCK { BLOCK } else { n - start };
         let r = start..start + len;
-        let block = |len: usize, m_from: &mut [D], m_to: &[D]| {
-            let (m_from, m_to) = (&mut m_from[..len], &m_to[..len]);
-            let mut any = false;
-            for i in 0..len {
-                any |= cost.add(m_to[i]) < m_from[i];
-            }
-            if !any {
-                return 0u64;
-            }
-            let mut lanes = 0;
-            for i in 0..len {
-                let cand = cost.add(m_to[i]);
-                lanes |= u64::from(cand < m_from[i]) << i;
-                m_from[i] = cand.min_of(m_from[i]);
-            }
-            lanes
-        };
         let (f, t) = (&mut m_from[r.clone()], &m_to[r.clone()]);
         let mut lanes = if len == BLOCK {
-            block(BLOCK, f, t)
+            backup_block(BLOCK, f, t, cost)
         } else {
-            block(len, f, t)
+            backup_block(len, f, t, cost)
         };
         improved |= lanes != 0;
         while lanes != 0 {
