@@ -1080,3 +1080,62 @@ fn backup_row_portable<D: Distance>(
     }
     improved
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world;
+    use rand::SeedableRng;
+
+    /// What the learner derives from its table and counters must agree with
+    /// them: the mirror entry for entry, the block bounds from above, the
+    /// per-block smallest time-since exactly.
+    fn assert_derived_consistent<D: Distance>(l: &Learner<D>, what: &str) {
+        let n = l.table.len();
+        for g in 0..n {
+            let (dist, _) = l.table.goal_row(g);
+            for (b, chunk) in dist.chunks(BLOCK).enumerate() {
+                let bound = l.block_max[g * l.block_stride + b];
+                assert!(
+                    chunk.iter().all(|&d| d <= bound),
+                    "{what}: goal {g} block {b} above its bound"
+                );
+            }
+            if l.rule.backward() {
+                for (s, &d) in dist.iter().enumerate() {
+                    assert_eq!(
+                        l.mirror[s * l.mirror_stride + g],
+                        d,
+                        "{what}: mirror of {s} -> {g}"
+                    );
+                }
+            }
+        }
+        for (b, chunk) in l.since.chunks(BLOCK).enumerate() {
+            assert_eq!(
+                l.since_min[b],
+                min_of(chunk),
+                "{what}: smallest time-since of block {b}"
+            );
+        }
+    }
+
+    #[test]
+    fn derived_state_follows_growth_episodes_and_consolidation() {
+        let w = world::load("grid:20x20:0.25:3").unwrap().world;
+        for rule in [Rule::Paper, Rule::Forward, Rule::Bellman, Rule::Both, Rule::Model] {
+            for consolidate in [false, true] {
+                let what = format!("{} consolidate={consolidate}", rule.name());
+                let mut l = Learner::<u16>::new(rule, w.action_count()).with_consolidation(consolidate);
+                let mut rng = SeededRng::seed_from_u64(5);
+                let mut ex = ExplorerKind::Frontier.build();
+                for episode in 0..6 {
+                    run(&*w, &mut l, &mut *ex, &mut rng, 1_500, |_| {}).unwrap();
+                    assert_derived_consistent(&l, &format!("{what} episode {episode}"));
+                    l.begin_episode(w.start_state(&mut rng));
+                    assert_derived_consistent(&l, &format!("{what} after reset {episode}"));
+                }
+            }
+        }
+    }
+}
