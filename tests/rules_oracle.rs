@@ -9,7 +9,7 @@
 
 use asad::learn::{Learner, Rule};
 use asad::world::{GraphWorld, StateId};
-use asad::{Model, SeededRng, World, world};
+use asad::{Model, SeededRng, world};
 use rand::{RngExt, SeedableRng};
 
 const INF: u16 = u16::MAX;
