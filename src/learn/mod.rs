@@ -138,6 +138,8 @@ pub struct Learner<D: Distance> {
     /// paper update skips a block whose smallest time-since is at least this
     /// bound: none of its entries can improve. Entries only ever decrease, so
     /// a bound stays valid until it is tightened, when its block improves.
+    /// Only full blocks' bounds are used: a block still gaining sources would
+    /// need its bound raised in every goal row at each discovery.
     block_max: Vec<D>,
     /// Blocks per goal row of `block_max`.
     block_stride: usize,
@@ -482,8 +484,10 @@ impl<D: Distance> Learner<D> {
             self.action_cost.extend(std::iter::repeat_n(D::INFINITY, a_count));
             if self.table.stride() != self.derived_stride {
                 self.rebuild_derived();
-            } else {
-                // The new source's entries are unknown in every goal row.
+            } else if (row + 1).is_multiple_of(BLOCK) {
+                // The last block just filled up. Bounds on it were taken
+                // over fewer sources (and ignored, see `update_row_portable`);
+                // from now on they count.
                 let b = row / BLOCK;
                 for g in 0..row {
                     self.block_max[g * self.block_stride + b] = D::INFINITY;
@@ -828,9 +832,10 @@ fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
     // recent (`<=`: the goal's own entry, the cycle, counts) and its
     // smallest time-since is below its bound on the distances.
     let recent = since[goal].add(cost);
+    let full = n / BLOCK;
     macro_rules! wanted {
         ($b:expr) => {
-            VIA || (since_min[$b] <= recent && since_min[$b] < block_max[$b])
+            VIA || (since_min[$b] <= recent && ($b >= full || since_min[$b] < block_max[$b]))
         };
     }
     // Ask for every block that will be read before reading any, so that
@@ -959,9 +964,25 @@ fn relax_block<D: Distance, const DIRTY: bool, const VIA: bool>(
         dist[i] = cand.min_of(dist[i]);
     }
     let lanes = (0..n).fold(0, |lanes, i| lanes | (u64::from(dist[i] != before[i]) << i));
-    // Actions lane by lane, only where the distance improved: a vector blend
-    // would have to read the whole block's actions, a cache miss for a few
-    // stores.
+    if lanes.count_ones() as usize * 4 > n {
+        // Dense, as while the table is being built: one vector blend.
+        for i in 0..n {
+            let better = dist[i] != before[i];
+            let action = if VIA {
+                crate::table::blend(via_d[i].add(cost) < since[i], via_b[i], last[i])
+            } else {
+                last[i]
+            };
+            best[i] = crate::table::blend(better, action, best[i]);
+            if DIRTY {
+                dirty[i] |= better as u8;
+            }
+        }
+        return lanes;
+    }
+    // Sparse: actions lane by lane, only where the distance improved; a
+    // vector blend would read the whole block's actions, a cache miss for a
+    // few stores.
     let mut rest = lanes;
     while rest != 0 {
         let i = rest.trailing_zeros() as usize;
@@ -1094,7 +1115,8 @@ mod tests {
         let n = l.table.len();
         for g in 0..n {
             let (dist, _) = l.table.goal_row(g);
-            for (b, chunk) in dist.chunks(BLOCK).enumerate() {
+            // Only full blocks' bounds are kept (and used).
+            for (b, chunk) in dist.chunks_exact(BLOCK).enumerate() {
                 let bound = l.block_max[g * l.block_stride + b];
                 assert!(
                     chunk.iter().all(|&d| d <= bound),
