@@ -11,7 +11,7 @@ use std::collections::{BTreeSet, HashMap};
 use asad::baseline::all_pairs_bfs;
 use asad::eval::evaluate;
 use asad::learn::explore::different_from;
-use asad::learn::{self, Explorer, ExplorerKind, Learner, Rule};
+use asad::learn::{self, AgentView, Explorer, ExplorerKind, Learner, Rule};
 use asad::world::{ActionId, StateId};
 use asad::{Distance, Model, SeededRng, Table, world};
 use rand::SeedableRng;
@@ -24,11 +24,11 @@ struct Replay {
 }
 
 impl<D: Distance> Explorer<D> for Replay {
-    fn choose(&mut self, learner: &Learner<D>, rng: &mut SeededRng) -> ActionId {
+    fn choose(&mut self, learner: &dyn AgentView<D>, rng: &mut SeededRng) -> ActionId {
         let row = learner.current_row().expect("walk has begun");
         match learner.last_action(row) {
             None => self.first[learner.current_state().unwrap() as usize],
-            last => different_from(last, learner.table().action_count(), rng),
+            last => different_from(last, learner.action_count(), rng),
         }
     }
 }

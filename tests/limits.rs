@@ -13,7 +13,7 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
 use asad::learn::checkpoint::{self, AnyCheckpoint, Run};
-use asad::learn::{Explorer, ExplorerKind, Learner, Rule};
+use asad::learn::{AgentView, Explorer, ExplorerKind, Learner, Rule};
 use asad::world::{self, ActionId, GraphWorld, World};
 use asad::{Distance, SeededRng};
 use rand::SeedableRng;
@@ -151,7 +151,7 @@ fn integer_sums_saturate_to_unknown() {
 /// Takes the actions of a script, in order.
 struct Script(Vec<ActionId>, usize);
 impl<D: Distance> Explorer<D> for Script {
-    fn choose(&mut self, _: &Learner<D>, _: &mut SeededRng) -> ActionId {
+    fn choose(&mut self, _: &dyn AgentView<D>, _: &mut SeededRng) -> ActionId {
         self.1 += 1;
         self.0[self.1 - 1]
     }

@@ -12,11 +12,11 @@ use asad::baseline::all_pairs_bfs;
 use asad::eval::{Evaluation, evaluate, evaluate_sampled};
 use asad::learn::checkpoint::{self, AnyCheckpoint, Checkpoint, Run};
 use asad::learn::until::Checkpoints;
-use asad::learn::{Explorer, ExplorerKind, Learner, Rule};
+use asad::learn::{Explorer, ExplorerKind, Learner, Rule, parallel};
 use asad::persist::{self, Method, TableFile, TableMeta};
 use asad::table::{AnyTable, Table, check_size};
 use asad::world::{self, StateId, analysis::distance_kind_for};
-use asad::{Distance, DistanceKind, Model, SeededRng};
+use asad::{Distance, DistanceKind, Model, SeededRng, with_table};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 
@@ -97,9 +97,17 @@ pub struct Args {
     #[arg(
         long,
         value_name = "FILE",
-        conflicts_with_all = ["world", "rule", "explore", "until_exact", "until_stable", "no_consolidate", "curve", "seed", "start"]
+        conflicts_with_all = ["world", "rule", "explore", "until_exact", "until_stable", "no_consolidate", "curve", "seed", "start", "threads"]
     )]
     resume: Option<PathBuf>,
+    /// Run T agents at once, one thread each, sharing one table. --steps is
+    /// then the total over all agents, split evenly; agent i's random
+    /// choices derive from --seed and i. With T > 1 the result depends on
+    /// how the threads interleave; --rule model, real-valued costs,
+    /// checkpoints, --until-exact, --until-stable and --curve are not
+    /// supported. [default: 1]
+    #[arg(long, value_name = "T")]
+    threads: Option<usize>,
 }
 
 /// Exploration steps when --steps is not given.
@@ -164,6 +172,8 @@ struct Plan {
     checkpoint_secs: f64,
     /// The checkpoint this run continues, and its file.
     resume: Option<(AnyCheckpoint, PathBuf)>,
+    /// Agents sharing one table (1: a single [`Learner`]).
+    threads: usize,
 }
 
 /// What the CLI keeps in a checkpoint's plan, besides what the table
@@ -193,6 +203,8 @@ const PLAN_SCHEMA: &str = "asad.learn-plan.v1";
 struct Report {
     schema: &'static str,
     world: String,
+    /// Agents sharing the table; rates are of all of them together.
+    threads: usize,
     world_states: usize,
     actions: usize,
     rule: &'static str,
@@ -227,6 +239,9 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         Some(path) => resume_plan(path.clone(), args, limit)?,
         None => validate(args, limit)?,
     };
+    if plan.threads > 1 {
+        return learn_shared(plan);
+    }
     match plan.kind {
         DistanceKind::U16 => learn_as::<u16>(plan),
         DistanceKind::U32 => learn_as::<u32>(plan),
@@ -267,7 +282,10 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
     let kind = distance_kind_for(w);
     check_memory(w, kind, limit)?;
     let rule = args.rule.unwrap_or(Rule::Forward);
+    let threads = args.threads.unwrap_or(1);
+    check_threads(&args, threads, rule)?;
     Ok(Plan {
+        threads,
         rule,
         explorer: args.explore.unwrap_or(ExplorerKind::Frontier),
         steps: args.steps.unwrap_or(DEFAULT_STEPS),
@@ -287,6 +305,35 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
         resume: None,
         loaded,
     })
+}
+
+/// Refuses what a shared-table run does not support, naming the flag.
+fn check_threads(args: &Args, threads: usize, rule: Rule) -> Result<()> {
+    if threads == 0 {
+        bail!("--threads 0: expected a number of agents, 1 or more");
+    }
+    if threads == 1 {
+        return Ok(());
+    }
+    let unsupported = [
+        (args.checkpoint.is_some(), "--checkpoint"),
+        (args.checkpoint_every.is_some(), "--checkpoint-every"),
+        (args.checkpoint_secs.is_some(), "--checkpoint-secs"),
+        (args.until_exact, "--until-exact"),
+        (args.until_stable.is_some(), "--until-stable"),
+        (args.curve.is_some(), "--curve"),
+    ];
+    if let Some((_, flag)) = unsupported.iter().find(|(set, _)| *set) {
+        bail!(
+            "{flag} is not supported with --threads {threads}: the agents run without pausing until their steps are done (drop {flag}, or use --threads 1)"
+        );
+    }
+    if rule == Rule::Model {
+        bail!(
+            "--threads {threads}: rule model cannot share a table (it keeps every observed transition per learner); use --threads 1"
+        );
+    }
+    Ok(())
 }
 
 /// Refuses now, rather than after a long walk, a table that would outgrow memory.
@@ -361,6 +408,7 @@ fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
         checkpoint_every: args.checkpoint_every.or(stored.checkpoint_every),
         checkpoint_secs: args.checkpoint_secs.unwrap_or(stored.checkpoint_secs),
         resume: Some((ckpt, path)),
+        threads: 1,
     })
 }
 
@@ -705,7 +753,92 @@ where
         write_curve(path, &curve_rows)?;
     }
 
-    let table = learner.table();
+    let stopped = if exact_at.is_some() && plan.until_exact {
+        "exact"
+    } else if stable || finished_before {
+        "stable"
+    } else {
+        "steps"
+    };
+    let walked = Walked {
+        steps: done,
+        stopped,
+        exact_at,
+        fraction_tried: learner.fraction_tried(),
+        steps_since_improvement: learner.steps_since_improvement(),
+        seconds,
+        // Rates are of this session's steps.
+        session_steps: done - resumed_at.unwrap_or(0),
+        session_seconds,
+        resumed_from,
+        resumed_at,
+        checkpoint: final_checkpoint,
+    };
+    finish(&plan, learner.into_table(), walked, truth)
+}
+
+/// What a finished walk reports besides its table.
+struct Walked {
+    steps: u64,
+    stopped: &'static str,
+    exact_at: Option<u64>,
+    fraction_tried: f64,
+    steps_since_improvement: u64,
+    /// Learning time in all, resumed sessions included.
+    seconds: f64,
+    session_steps: u64,
+    session_seconds: f64,
+    resumed_from: Option<String>,
+    resumed_at: Option<u64>,
+    checkpoint: Option<String>,
+}
+
+/// `asad learn --threads T` with T > 1: agents sharing one table
+/// ([`asad::learn::parallel`]).
+fn learn_shared(plan: Plan) -> Result<String> {
+    let config = parallel::Config {
+        rule: plan.rule,
+        explorer: plan.explorer,
+        threads: plan.threads,
+        steps: plan.steps,
+        seed: plan.seed,
+        consolidate: plan.consolidate,
+        start: plan.start,
+        limit: plan.limit,
+    };
+    let out = parallel::learn_any(&*plan.loaded.world, plan.kind, &config).map_err(memory_hint)?;
+    let steps = out.steps();
+    let walked = Walked {
+        steps,
+        stopped: "steps",
+        exact_at: None,
+        fraction_tried: out.fraction_tried,
+        steps_since_improvement: out.steps_since_improvement,
+        seconds: out.seconds,
+        session_steps: steps,
+        session_seconds: out.seconds,
+        resumed_from: None,
+        resumed_at: None,
+        checkpoint: None,
+    };
+    with_table!(out.table, t => finish(&plan, t, walked, None))
+}
+
+/// Evaluates, reports and saves a learned table.
+/// `truth`: the ground truth, if the walk computed it already.
+fn finish<D: Distance>(
+    plan: &Plan,
+    owned: Table<D>,
+    walked: Walked,
+    truth: Option<Table<D>>,
+) -> Result<String>
+where
+    Table<D>: Into<AnyTable>,
+{
+    let w: &dyn Model = &*plan.loaded.world;
+    let done = walked.steps;
+    let (resumed_from, resumed_at) = (walked.resumed_from.clone(), walked.resumed_at);
+    let table = &owned;
     let (evaluation, skipped) = match &truth {
         Some(truth) => (Some(evaluate(w, table, truth, false)), None),
         None => match all_pairs_bfs::<D, _>(w, plan.limit) {
@@ -716,11 +849,11 @@ where
     };
     let start = w.state_label(table.states()[0]).into_owned();
     let source = plan.loaded.source.clone();
-    // Rates are of this session's steps.
-    let session_steps = done - resumed_at.unwrap_or(0);
+    let (session_steps, session_seconds) = (walked.session_steps, walked.session_seconds);
     let report = Report {
         schema: "asad.learn.v1",
         world: source.spec.clone(),
+        threads: plan.threads,
         world_states: w.state_count(),
         actions: w.action_count(),
         rule: plan.rule.name(),
@@ -728,21 +861,15 @@ where
         seed: plan.seed,
         steps: done,
         max_steps: plan.steps,
-        stopped: if exact_at.is_some() && plan.until_exact {
-            "exact"
-        } else if stable || finished_before {
-            "stable"
-        } else {
-            "steps"
-        },
-        exact_at,
+        stopped: walked.stopped,
+        exact_at: walked.exact_at,
         consolidate: plan.consolidate,
-        fraction_tried: learner.fraction_tried(),
+        fraction_tried: walked.fraction_tried,
         start: start.clone(),
         distance_type: D::NAME,
         states_discovered: table.len(),
-        steps_since_improvement: learner.steps_since_improvement(),
-        seconds,
+        steps_since_improvement: walked.steps_since_improvement,
+        seconds: walked.seconds,
         steps_per_second: session_steps as f64 / session_seconds,
         ns_per_state_step: session_seconds * 1e9 / (session_steps as f64 * table.len() as f64),
         table_bytes: table.memory_bytes(),
@@ -751,12 +878,12 @@ where
         saved_to: plan.output.as_ref().map(|p| p.display().to_string()),
         resumed_from,
         resumed_at,
-        checkpoint: final_checkpoint,
+        checkpoint: walked.checkpoint,
     };
 
     let mut saved = None;
     if let Some(path) = &plan.output {
-        let any: AnyTable = learner.into_table().into();
+        let any: AnyTable = owned.into();
         let mut meta = TableMeta::new(w, source, Method::Learn, &any);
         meta.rule = Some(plan.rule);
         meta.explorer = Some(plan.explorer);
@@ -771,7 +898,7 @@ where
     if plan.json {
         return to_json(&report);
     }
-    Ok(text(&report, evaluation.as_ref(), &plan, saved))
+    Ok(text(&report, evaluation.as_ref(), plan, saved))
 }
 
 /// The checkpoint as `Checkpoint<D>` when its type is `D`.
@@ -816,6 +943,13 @@ fn text(r: &Report, ev: Option<&Evaluation>, plan: &Plan, saved: Option<u64>) ->
         _ => String::new(),
     };
     let _ = writeln!(s, "  steps           {}{stop}", r.steps);
+    if r.threads > 1 {
+        let _ = writeln!(
+            s,
+            "  threads         {} threads sharing one table (steps and rates: all agents together)",
+            r.threads
+        );
+    }
     if plan.until_exact || plan.curve.is_some() {
         match r.exact_at {
             Some(at) => {

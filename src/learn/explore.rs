@@ -4,14 +4,80 @@ use crate::SeededRng;
 use crate::distance::Distance;
 use crate::learn::Learner;
 use crate::table::Row;
-use crate::world::ActionId;
+use crate::world::{ActionId, StateId};
 use rand::RngExt;
+
+/// What an explorer may look at: one agent's walk (where it is, what it
+/// did and tried) and the table it learns. [`Learner`] is one; so is each
+/// agent of a [shared-table run](crate::learn::parallel), whose table other
+/// agents update at the same time. Rows are table rows.
+pub trait AgentView<D: Distance> {
+    /// Number of actions of the world.
+    fn action_count(&self) -> usize;
+    /// Number of known states (table rows).
+    fn rows(&self) -> usize;
+    /// The current state's row, once a walk has begun.
+    fn current_row(&self) -> Option<Row>;
+    /// The world state the agent is in, once a walk has begun.
+    fn current_state(&self) -> Option<StateId>;
+    /// The action this agent last took in a row's state.
+    fn last_action(&self, row: Row) -> Option<ActionId>;
+    /// Times this agent has tried `action` in a row's state.
+    fn tried(&self, row: Row, action: ActionId) -> u32;
+    /// Fraction of (known state, action) pairs this agent has tried.
+    fn fraction_tried(&self) -> f64;
+    /// Transitions this agent has observed.
+    fn steps(&self) -> u64;
+    /// Whether a row is marked terminal ([`Learner::mark_terminal`]).
+    fn is_terminal(&self, row: Row) -> bool;
+    /// The table's distance from row `from` to row `to` (`D::INFINITY` if unknown).
+    fn distance(&self, from: Row, to: Row) -> D;
+    /// The table's best action from row `from` toward row `to`.
+    fn best(&self, from: Row, to: Row) -> Option<ActionId>;
+}
+
+impl<D: Distance> AgentView<D> for Learner<D> {
+    fn action_count(&self) -> usize {
+        self.table().action_count()
+    }
+    fn rows(&self) -> usize {
+        self.table().len()
+    }
+    fn current_row(&self) -> Option<Row> {
+        Learner::current_row(self)
+    }
+    fn current_state(&self) -> Option<StateId> {
+        Learner::current_state(self)
+    }
+    fn last_action(&self, row: Row) -> Option<ActionId> {
+        Learner::last_action(self, row)
+    }
+    fn tried(&self, row: Row, action: ActionId) -> u32 {
+        Learner::tried(self, row, action)
+    }
+    fn fraction_tried(&self) -> f64 {
+        Learner::fraction_tried(self)
+    }
+    fn steps(&self) -> u64 {
+        Learner::steps(self)
+    }
+    fn is_terminal(&self, row: Row) -> bool {
+        Learner::is_terminal(self, row)
+    }
+    fn distance(&self, from: Row, to: Row) -> D {
+        self.table().get(from, to)
+    }
+    fn best(&self, from: Row, to: Row) -> Option<ActionId> {
+        self.table().best(from, to)
+    }
+}
 
 /// Picks the next action during exploration. Every random choice must come
 /// from the `rng` passed in, so that a seed reproduces a run.
 pub trait Explorer<D: Distance> {
-    /// The action to take in the learner's current state.
-    fn choose(&mut self, learner: &Learner<D>, rng: &mut SeededRng) -> ActionId;
+    /// The action to take in the agent's current state. A `&Learner<D>`
+    /// coerces to the view.
+    fn choose(&mut self, learner: &dyn AgentView<D>, rng: &mut SeededRng) -> ActionId;
 
     /// The explorer's internal state as words, for checkpoints
     /// ([`crate::learn::checkpoint`]); empty for explorers without state.
@@ -138,15 +204,15 @@ pub fn different_from(last: Option<ActionId>, action_count: usize, rng: &mut See
 }
 
 impl<D: Distance> Explorer<D> for Different {
-    fn choose(&mut self, learner: &Learner<D>, rng: &mut SeededRng) -> ActionId {
+    fn choose(&mut self, learner: &dyn AgentView<D>, rng: &mut SeededRng) -> ActionId {
         let row = learner.current_row().expect("walk has begun");
-        different_from(learner.last_action(row), learner.table().action_count(), rng)
+        different_from(learner.last_action(row), learner.action_count(), rng)
     }
 }
 
 impl<D: Distance> Explorer<D> for Uniform {
-    fn choose(&mut self, learner: &Learner<D>, rng: &mut SeededRng) -> ActionId {
-        rng.random_range(0..learner.table().action_count())
+    fn choose(&mut self, learner: &dyn AgentView<D>, rng: &mut SeededRng) -> ActionId {
+        rng.random_range(0..learner.action_count())
     }
 }
 
@@ -155,9 +221,9 @@ impl<D: Distance> Explorer<D> for Uniform {
 pub struct LeastTried;
 
 /// The least-tried action in the learner's current state, ties at random.
-fn least_tried<D: Distance>(learner: &Learner<D>, rng: &mut SeededRng) -> ActionId {
+fn least_tried<D: Distance>(learner: &dyn AgentView<D>, rng: &mut SeededRng) -> ActionId {
     let row = learner.current_row().expect("walk has begun");
-    let a_count = learner.table().action_count();
+    let a_count = learner.action_count();
     let fewest = (0..a_count).map(|a| learner.tried(row, a)).min().unwrap_or(0);
     let ties = (0..a_count).filter(|&a| learner.tried(row, a) == fewest).count();
     let pick = rng.random_range(0..ties);
@@ -168,7 +234,7 @@ fn least_tried<D: Distance>(learner: &Learner<D>, rng: &mut SeededRng) -> Action
 }
 
 impl<D: Distance> Explorer<D> for LeastTried {
-    fn choose(&mut self, learner: &Learner<D>, rng: &mut SeededRng) -> ActionId {
+    fn choose(&mut self, learner: &dyn AgentView<D>, rng: &mut SeededRng) -> ActionId {
         least_tried(learner, rng)
     }
 }
@@ -199,16 +265,15 @@ impl Default for Anneal {
 }
 
 impl<D: Distance> Explorer<D> for Anneal {
-    fn choose(&mut self, learner: &Learner<D>, rng: &mut SeededRng) -> ActionId {
-        let table = learner.table();
+    fn choose(&mut self, learner: &dyn AgentView<D>, rng: &mut SeededRng) -> ActionId {
         let row = learner.current_row().expect("walk has begun");
-        let tau = self.tau_per_state * table.len() as f64;
+        let tau = self.tau_per_state * learner.rows() as f64;
         let p = self.max_exploit * (1.0 - (-(learner.steps() as f64) / tau).exp());
         if rng.random_bool(p.clamp(0.0, 1.0)) {
-            if self.goal == Some(row) || self.goal.is_none_or(|g| table.best(row, g).is_none()) {
-                self.goal = Some(rng.random_range(0..table.len()));
+            if self.goal == Some(row) || self.goal.is_none_or(|g| learner.best(row, g).is_none()) {
+                self.goal = Some(rng.random_range(0..learner.rows()));
             }
-            if let Some(a) = self.goal.and_then(|g| table.best(row, g)) {
+            if let Some(a) = self.goal.and_then(|g| learner.best(row, g)) {
                 return a;
             }
         }
@@ -250,26 +315,25 @@ pub struct Frontier {
 
 impl Frontier {
     /// Whether a row has actions left to try; a row marked terminal has none.
-    fn has_untried<D: Distance>(learner: &Learner<D>, row: Row) -> bool {
-        !learner.is_terminal(row) && (0..learner.table().action_count()).any(|a| learner.tried(row, a) == 0)
+    fn has_untried<D: Distance>(learner: &dyn AgentView<D>, row: Row) -> bool {
+        !learner.is_terminal(row) && (0..learner.action_count()).any(|a| learner.tried(row, a) == 0)
     }
 
     /// The known state with untried actions that the table says is nearest.
-    fn nearest_untried<D: Distance>(learner: &Learner<D>, from: Row) -> Option<Row> {
-        let table = learner.table();
-        (0..table.len())
-            .filter(|&g| table.get(from, g).is_finite() && Self::has_untried(learner, g))
+    fn nearest_untried<D: Distance>(learner: &dyn AgentView<D>, from: Row) -> Option<Row> {
+        (0..learner.rows())
+            .filter(|&g| learner.distance(from, g).is_finite() && Self::has_untried(learner, g))
             .min_by(|&a, &b| {
-                table
-                    .get(from, a)
-                    .partial_cmp(&table.get(from, b))
+                learner
+                    .distance(from, a)
+                    .partial_cmp(&learner.distance(from, b))
                     .expect("finite distances")
             })
     }
 }
 
 impl<D: Distance> Explorer<D> for Frontier {
-    fn choose(&mut self, learner: &Learner<D>, rng: &mut SeededRng) -> ActionId {
+    fn choose(&mut self, learner: &dyn AgentView<D>, rng: &mut SeededRng) -> ActionId {
         let row = learner.current_row().expect("walk has begun");
         if Self::has_untried(learner, row) {
             self.target = None;
@@ -279,14 +343,13 @@ impl<D: Distance> Explorer<D> for Frontier {
             // Nothing left to head for: don't rescan the table every step.
             return least_tried(learner, rng);
         }
-        let table = learner.table();
         let stale = self
             .target
             .is_none_or(|t| t == row || !Self::has_untried(learner, t));
         if stale {
             self.target = Self::nearest_untried(learner, row);
         }
-        match self.target.and_then(|t| table.best(row, t)) {
+        match self.target.and_then(|t| learner.best(row, t)) {
             Some(a) => a,
             None => {
                 self.target = None;

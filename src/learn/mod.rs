@@ -7,6 +7,7 @@
 
 pub mod checkpoint;
 pub mod explore;
+pub mod parallel;
 pub mod until;
 
 use crate::SeededRng;
@@ -16,7 +17,7 @@ use crate::error::{Error, Result};
 use crate::table::{NO_ACTION, Row, Table};
 use crate::world::{ActionId, StateId, Step, World};
 
-pub use explore::{Explorer, ExplorerKind};
+pub use explore::{AgentView, Explorer, ExplorerKind};
 
 /// How the table is updated on each transition.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
