@@ -81,6 +81,19 @@ use crate::world::{ActionId, StateId, Step, World};
 pub trait Packed: Distance {
     /// One table entry.
     type Cell: Send + Sync;
+    /// A packed `(distance << 8) | action`, as a cell holds it.
+    type Word: Copy + Send + Sync + 'static;
+    /// Packs a distance and an action.
+    fn pack(distance: Self, action: u8) -> Self::Word;
+    /// [`pack`](Self::pack) of a step of `cost` more than `word`'s
+    /// distance (saturating at `INFINITY`), with `word`'s action.
+    fn extend(word: Self::Word, cost: Self) -> Self::Word;
+    /// The cell's word (relaxed).
+    fn load(cell: &Self::Cell) -> Self::Word;
+    /// Whether `new`'s distance is strictly below `old`'s.
+    fn beats(new: Self::Word, old: Self::Word) -> bool;
+    /// [`lower`](Self::lower) with a packed word.
+    fn lower_word(cell: &Self::Cell, new: Self::Word) -> bool;
     /// Bytes of one [`Cell`](Self::Cell).
     const CELL_BYTES: usize;
     /// An unknown entry: distance `INFINITY`, no action.
@@ -100,7 +113,38 @@ macro_rules! packed {
     ($d:ty, $atomic:ty, $word:ty) => {
         impl Packed for $d {
             type Cell = $atomic;
+            type Word = $word;
             const CELL_BYTES: usize = std::mem::size_of::<$word>();
+            #[inline(always)]
+            fn pack(distance: $d, action: u8) -> $word {
+                pack(distance as $word, action)
+            }
+            #[inline(always)]
+            fn extend(word: $word, cost: $d) -> $word {
+                pack(((word >> 8) as $d).add(cost) as $word, word as u8)
+            }
+            #[inline(always)]
+            fn load(cell: &$atomic) -> $word {
+                cell.load(Ordering::Relaxed)
+            }
+            #[inline(always)]
+            fn beats(new: $word, old: $word) -> bool {
+                // With the action bits of `new` all set, the words compare
+                // as their distances do, strictly: an equal distance with a
+                // smaller action does not win.
+                (new | 0xFF) < old
+            }
+            #[inline]
+            fn lower_word(cell: &$atomic, new: $word) -> bool {
+                let mut old = cell.load(Ordering::Relaxed);
+                while Self::beats(new, old) {
+                    match cell.compare_exchange_weak(old, new, Ordering::Relaxed, Ordering::Relaxed) {
+                        Ok(_) => return true,
+                        Err(now) => old = now,
+                    }
+                }
+                false
+            }
             #[inline]
             fn unknown() -> $atomic {
                 <$atomic>::new(pack(<$d>::INFINITY as $word, NO_ACTION))
@@ -120,17 +164,7 @@ macro_rules! packed {
             }
             #[inline]
             fn lower(cell: &$atomic, distance: $d, action: u8) -> bool {
-                let new = pack(distance as $word, action);
-                let mut old = cell.load(Ordering::Relaxed);
-                // Comparing packed words would compare distances first, but
-                // an equal distance with a smaller action must not win.
-                while distance < (old >> 8) as $d {
-                    match cell.compare_exchange_weak(old, new, Ordering::Relaxed, Ordering::Relaxed) {
-                        Ok(_) => return true,
-                        Err(now) => old = now,
-                    }
-                }
-                false
+                Self::lower_word(cell, pack(distance as $word, action))
             }
         }
     };
@@ -390,6 +424,103 @@ pub fn learn<D: Packed, W: World + Sync + ?Sized>(world: &W, config: &Config) ->
     })
 }
 
+/// The paper update of one shared goal row (see [`Agent::paper_update`]),
+/// using AVX2 for the private pass where the processor has it.
+#[inline(always)]
+fn update_goal_row<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
+    since: &mut [D],
+    last: &[u8],
+    cand: &mut [D::Word],
+    goal_cells: &[D::Cell],
+    via: &[D::Cell],
+    version: &[AtomicU64],
+    cost: D,
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2, checked just above.
+            return unsafe {
+                update_goal_row_avx2::<D, BACKWARD, FORWARD>(
+                    since, last, cand, goal_cells, via, version, cost,
+                )
+            };
+        }
+    }
+    update_goal_row_portable::<D, BACKWARD, FORWARD>(since, last, cand, goal_cells, via, version, cost)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn update_goal_row_avx2<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
+    since: &mut [D],
+    last: &[u8],
+    cand: &mut [D::Word],
+    goal_cells: &[D::Cell],
+    via: &[D::Cell],
+    version: &[AtomicU64],
+    cost: D,
+) -> bool {
+    update_goal_row_portable::<D, BACKWARD, FORWARD>(since, last, cand, goal_cells, via, version, cost)
+}
+
+/// Entries compared, branch-free, before a block's improvements are stored.
+const BLOCK: usize = 16;
+
+#[inline(always)]
+fn update_goal_row_portable<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
+    since: &mut [D],
+    last: &[u8],
+    cand: &mut [D::Word],
+    goal_cells: &[D::Cell],
+    via: &[D::Cell],
+    version: &[AtomicU64],
+    cost: D,
+) -> bool {
+    let n = goal_cells.len();
+    let (since, last, cand) = (&mut since[..n], &last[..n], &mut cand[..n]);
+    // Pass 1, private memory only, so it vectorises: every counter
+    // advances, and the walked segments become packed candidates.
+    for i in 0..n {
+        let e = since[i].add(cost);
+        since[i] = e;
+        cand[i] = D::pack(e, last[i]);
+    }
+    // Pass 2, one relaxed load per shared entry. Most entries do not
+    // improve: a block is tested without branches, and only a block with
+    // an improvement takes the compare-and-swap path.
+    let mut improved = false;
+    for (b, (cands, cells)) in cand.chunks_mut(BLOCK).zip(goal_cells.chunks(BLOCK)).enumerate() {
+        let mut any = false;
+        if FORWARD {
+            let vias = &via[b * BLOCK..b * BLOCK + cells.len()];
+            for ((c, cell), v) in cands.iter_mut().zip(cells).zip(vias) {
+                let f = D::extend(D::load(v), cost);
+                // A walked segment wins ties: it is the paper's own record.
+                if D::beats(f, *c) {
+                    *c = f;
+                }
+                any |= D::beats(*c, D::load(cell));
+            }
+        } else {
+            for (c, cell) in cands.iter().zip(cells) {
+                any |= D::beats(*c, D::load(cell));
+            }
+        }
+        if any {
+            for (j, (c, cell)) in cands.iter().zip(cells).enumerate() {
+                if D::lower_word(cell, *c) {
+                    improved = true;
+                    if BACKWARD {
+                        version[b * BLOCK + j].fetch_add(1, Ordering::Release);
+                    }
+                }
+            }
+        }
+    }
+    improved
+}
+
 /// [`Learner::consolidate`]'s pass over `table`, with `cost` the observed
 /// cost of each (row, action). Returns whether anything changed.
 fn consolidate<D: Distance>(table: &mut Table<D>, cost: &[D], unit: bool) -> bool {
@@ -515,6 +646,8 @@ struct Agent<'s, D: Packed> {
     rule: Rule,
     /// Time since each row's last visit (saturating), as in [`Learner`].
     since: Vec<D>,
+    /// Scratch: the paper update's packed candidates.
+    cand: Vec<D::Word>,
     /// Action this agent last took in each row (`NO_ACTION` if none).
     last: Vec<u8>,
     /// Times this agent tried each (row, action), saturating.
@@ -542,6 +675,7 @@ impl<'s, D: Packed> Agent<'s, D> {
             shared,
             rule,
             since: vec![D::INFINITY; cap],
+            cand: vec![D::pack(D::INFINITY, NO_ACTION); cap],
             last: vec![NO_ACTION; cap],
             tried: vec![0; cap * a],
             pairs_tried: 0,
@@ -662,27 +796,8 @@ impl<'s, D: Packed> Agent<'s, D> {
         };
         let since = &mut self.since[..n];
         let last = &self.last[..n];
-        let mut improved = false;
-        for i in 0..n {
-            let e = since[i].add(cost);
-            since[i] = e;
-            let (cand, action) = if FORWARD {
-                let (vd, vb) = D::read(&via[i]);
-                let f = vd.add(cost);
-                // A walked segment wins ties: it is the paper's own record.
-                if f < e { (f, vb) } else { (e, last[i]) }
-            } else {
-                (e, last[i])
-            };
-            let cell = &goal_cells[i];
-            if cand < D::read_distance(cell) && D::lower(cell, cand, action) {
-                improved = true;
-                if BACKWARD {
-                    sh.version[i].fetch_add(1, Ordering::Release);
-                }
-            }
-        }
-        improved
+        let cand = &mut self.cand[..n];
+        update_goal_row::<D, BACKWARD, FORWARD>(since, last, cand, goal_cells, via, &sh.version, cost)
     }
 
     /// One-step backup `d[from][g] ← min(d[from][g], cost + d[to][g])` for
