@@ -82,7 +82,7 @@ pub trait Packed: Distance {
     /// One table entry.
     type Cell: Send + Sync;
     /// A packed `(distance << 8) | action`, as a cell holds it.
-    type Word: Copy + Send + Sync + 'static;
+    type Word: Copy + Default + Send + Sync + 'static;
     /// Packs a distance and an action.
     fn pack(distance: Self, action: u8) -> Self::Word;
     /// [`pack`](Self::pack) of a step of `cost` more than `word`'s
@@ -467,6 +467,27 @@ fn update_goal_row_avx2<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
 /// Entries compared, branch-free, before a block's improvements are stored.
 const BLOCK: usize = 16;
 
+/// Stores each of `cands` that beats its cell (the lock-free minimum);
+/// `first` is the first cell's source row. Returns whether any was stored.
+#[inline(always)]
+fn store_block<D: Packed, const BACKWARD: bool>(
+    cands: &[D::Word],
+    cells: &[D::Cell],
+    version: &[AtomicU64],
+    first: Row,
+) -> bool {
+    let mut improved = false;
+    for (j, (&c, cell)) in cands.iter().zip(cells).enumerate() {
+        if D::lower_word(cell, c) {
+            improved = true;
+            if BACKWARD {
+                version[first + j].fetch_add(1, Ordering::Release);
+            }
+        }
+    }
+    improved
+}
+
 #[inline(always)]
 fn update_goal_row_portable<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
     since: &mut [D],
@@ -486,38 +507,48 @@ fn update_goal_row_portable<D: Packed, const BACKWARD: bool, const FORWARD: bool
         since[i] = e;
         cand[i] = D::pack(e, last[i]);
     }
-    // Pass 2, one relaxed load per shared entry. Most entries do not
-    // improve: a block is tested without branches, and only a block with
-    // an improvement takes the compare-and-swap path.
+    // Pass 2, block by block: the shared words are copied with one relaxed
+    // load each (atomics do not vectorise), everything else runs on the
+    // private copies, so it does. Most entries do not improve: only a block
+    // with an improvement takes the compare-and-swap path, which reloads.
     let mut improved = false;
-    for (b, (cands, cells)) in cand.chunks_mut(BLOCK).zip(goal_cells.chunks(BLOCK)).enumerate() {
-        let mut any = false;
+    let mut blocks = cand.chunks_exact_mut(BLOCK).zip(goal_cells.chunks_exact(BLOCK));
+    for (b, (cands, cells)) in blocks.by_ref().enumerate() {
+        let cands: &mut [D::Word; BLOCK] = cands.try_into().expect("a whole block");
+        let mut cur = [D::Word::default(); BLOCK];
+        for (w, cell) in cur.iter_mut().zip(cells) {
+            *w = D::load(cell);
+        }
         if FORWARD {
-            let vias = &via[b * BLOCK..b * BLOCK + cells.len()];
-            for ((c, cell), v) in cands.iter_mut().zip(cells).zip(vias) {
-                let f = D::extend(D::load(v), cost);
-                // A walked segment wins ties: it is the paper's own record.
-                if D::beats(f, *c) {
-                    *c = f;
-                }
-                any |= D::beats(*c, D::load(cell));
+            let mut vias = [D::Word::default(); BLOCK];
+            for (w, cell) in vias.iter_mut().zip(&via[b * BLOCK..(b + 1) * BLOCK]) {
+                *w = D::load(cell);
             }
-        } else {
-            for (c, cell) in cands.iter().zip(cells) {
-                any |= D::beats(*c, D::load(cell));
+            for (c, &v) in cands.iter_mut().zip(&vias) {
+                let f = D::extend(v, cost);
+                // A walked segment wins ties: it is the paper's own record.
+                *c = if D::beats(f, *c) { f } else { *c };
             }
         }
+        let mut any = false;
+        for (&c, &w) in cands.iter().zip(&cur) {
+            any |= D::beats(c, w);
+        }
         if any {
-            for (j, (c, cell)) in cands.iter().zip(cells).enumerate() {
-                if D::lower_word(cell, *c) {
-                    improved = true;
-                    if BACKWARD {
-                        version[b * BLOCK + j].fetch_add(1, Ordering::Release);
-                    }
-                }
+            improved |= store_block::<D, BACKWARD>(cands, cells, version, b * BLOCK);
+        }
+    }
+    // The last, partial block, entry by entry.
+    let done = n - n % BLOCK;
+    for (j, c) in cand[done..].iter_mut().enumerate() {
+        if FORWARD {
+            let f = D::extend(D::load(&via[done + j]), cost);
+            if D::beats(f, *c) {
+                *c = f;
             }
         }
     }
+    improved |= store_block::<D, BACKWARD>(&cand[done..], &goal_cells[done..], version, done);
     improved
 }
 
