@@ -285,7 +285,7 @@ pub fn learn_any<W: World + Sync + ?Sized>(
 /// # Examples
 /// ```
 /// use asad::learn::{parallel, ExplorerKind, Rule};
-/// let w = asad::world::load("grid:6x6").unwrap().world;
+/// let w = asad::world::load("grid:6x6:0").unwrap().world;
 /// let config = parallel::Config {
 ///     rule: Rule::Forward,
 ///     explorer: ExplorerKind::Random,
