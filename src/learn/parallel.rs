@@ -515,24 +515,28 @@ fn update_goal_row_portable<D: Packed, const BACKWARD: bool, const FORWARD: bool
     let mut blocks = cand.chunks_exact_mut(BLOCK).zip(goal_cells.chunks_exact(BLOCK));
     for (b, (cands, cells)) in blocks.by_ref().enumerate() {
         let cands: &mut [D::Word; BLOCK] = cands.try_into().expect("a whole block");
-        let mut cur = [D::Word::default(); BLOCK];
-        for (w, cell) in cur.iter_mut().zip(cells) {
-            *w = D::load(cell);
-        }
+        let mut any = false;
         if FORWARD {
+            // Copied first, so that the relaxation vectorises.
+            let mut cur = [D::Word::default(); BLOCK];
+            for (w, cell) in cur.iter_mut().zip(cells) {
+                *w = D::load(cell);
+            }
             let mut vias = [D::Word::default(); BLOCK];
             for (w, cell) in vias.iter_mut().zip(&via[b * BLOCK..(b + 1) * BLOCK]) {
                 *w = D::load(cell);
             }
-            for (c, &v) in cands.iter_mut().zip(&vias) {
+            for ((c, &v), &w) in cands.iter_mut().zip(&vias).zip(&cur) {
                 let f = D::extend(v, cost);
                 // A walked segment wins ties: it is the paper's own record.
                 *c = if D::beats(f, *c) { f } else { *c };
+                any |= D::beats(*c, w);
             }
-        }
-        let mut any = false;
-        for (&c, &w) in cands.iter().zip(&cur) {
-            any |= D::beats(c, w);
+        } else {
+            // Compared as loaded: a copy would only add stores.
+            for (&c, cell) in cands.iter().zip(cells) {
+                any |= D::beats(c, D::load(cell));
+            }
         }
         if any {
             improved |= store_block::<D, BACKWARD>(cands, cells, version, b * BLOCK);
