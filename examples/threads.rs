@@ -1,10 +1,22 @@
 //! Steps per second of a single `Learner` and of `learn::parallel` with 1, 2,
-//! ... agents sharing one table, each timed over the walk only.
+//! ... agents sharing one table, each timed over the walk only; and steps
+//! per CPU-second of the process (the whole call: allocation and conversion
+//! included), which shows whether the agents got a core each on a shared
+//! machine.
 //! `cargo run --release --example threads [WORLD] [RULE] [EXPLORER] [STEPS] [REPEATS] [MAX_THREADS]`
 use asad::SeededRng;
 use asad::learn::{self, ExplorerKind, Learner, Rule, parallel};
 use rand::SeedableRng;
 use std::time::Instant;
+
+/// User + system CPU seconds of this process so far.
+fn cpu_seconds() -> f64 {
+    // SAFETY: getrusage only writes the struct it is given.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
 
 fn median(mut xs: Vec<f64>) -> f64 {
     xs.sort_by(|a, b| a.partial_cmp(b).unwrap());
@@ -28,19 +40,25 @@ fn main() {
         rule.name(),
         explorer.name()
     );
+    let mut cpu = vec![];
     let single = median(
         (0..reps)
             .map(|_| {
                 let mut learner = Learner::<u16>::new(rule, w.action_count());
                 let mut rng = SeededRng::seed_from_u64(0);
                 let mut ex = explorer.build();
-                let t = Instant::now();
+                let (t, c) = (Instant::now(), cpu_seconds());
                 learn::run(w, &mut learner, &mut *ex, &mut rng, steps, |_| {}).unwrap();
+                cpu.push(steps as f64 / (cpu_seconds() - c));
                 steps as f64 / t.elapsed().as_secs_f64()
             })
             .collect(),
     );
-    println!("Learner          {:>12.0} steps/s", single);
+    println!(
+        "Learner          {:>12.0} steps/s, {:>9.0} steps per CPU-second",
+        single,
+        median(cpu)
+    );
     let mut one = None;
     for threads in 1..=max_threads {
         let config = parallel::Config {
@@ -53,18 +71,22 @@ fn main() {
             start: None,
             limit: u128::MAX,
         };
+        let mut cpu = vec![];
         let rate = median(
             (0..reps)
                 .map(|_| {
+                    let c = cpu_seconds();
                     let out = parallel::learn::<u16, _>(w, &config).unwrap();
+                    cpu.push(out.steps() as f64 / (cpu_seconds() - c));
                     out.steps() as f64 / out.seconds
                 })
                 .collect(),
         );
         let base = *one.get_or_insert(rate);
         println!(
-            "shared, {threads} agents {:>12.0} steps/s  ({:.2}x shared 1 agent, {:.2}x Learner)",
+            "shared, {threads} agents {:>12.0} steps/s, {:>9.0} steps per CPU-second  ({:.2}x shared 1 agent, {:.2}x Learner)",
             rate,
+            median(cpu),
             rate / base,
             rate / single
         );
