@@ -187,7 +187,9 @@ pub struct Config {
     pub explorer: ExplorerKind,
     /// Number of agents, one thread each; at least 1.
     pub threads: usize,
-    /// Steps in total over all agents, split evenly between them.
+    /// Steps in total over all agents, split evenly between them (the
+    /// first `steps % threads` take one more). An agent with no steps still
+    /// begins its walk, so its start state is in the table.
     pub steps: u64,
     /// Seed of every random choice; agent `i` derives its own from it (see
     /// the [module](self) documentation).
@@ -324,7 +326,9 @@ pub fn learn<D: Packed, W: World + Sync + ?Sized>(world: &W, config: &Config) ->
         )));
     }
     let actions = world.action_count();
-    let per_agent = (cap as u128) * (D::BYTES as u128 + 1)
+    // Counters, last actions and a scratch row, and per (state, action)
+    // the try count, the observed cost and the backup mark.
+    let per_agent = (cap as u128) * (D::BYTES as u128 + 1 + D::CELL_BYTES as u128)
         + (cap as u128) * (actions as u128) * (4 + D::BYTES as u128 + 8);
     let bytes = (cap as u128) * (cap as u128) * D::CELL_BYTES as u128
         + table_bytes::<D>(cap)
