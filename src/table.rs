@@ -229,8 +229,8 @@ impl<D: Distance> Table<D> {
     }
 
     fn regrow(&mut self, capacity: usize) {
-        let mut dist = vec![D::INFINITY; capacity * capacity];
-        let mut best = vec![NO_ACTION; capacity * capacity];
+        let mut dist = filled_large(capacity * capacity, D::INFINITY);
+        let mut best = filled_large(capacity * capacity, NO_ACTION);
         let n = self.len();
         for g in 0..n {
             let old = g * self.capacity;
@@ -273,6 +273,41 @@ pub(crate) fn split_rows<T>(data: &mut [T], m: usize, v: usize, n: usize) -> (&m
         let (lo, hi) = data.split_at_mut(v);
         (&mut lo[m..m + n], &hi[..n])
     }
+}
+
+/// `vec![value; len]` for the table's large arrays, backed by huge pages
+/// where the system offers them. The learner reads one goal row at a random
+/// place each step and, for the backward rules, writes a column; with 4 KiB
+/// pages nearly every such access also misses the TLB.
+pub(crate) fn filled_large<T: Copy>(len: usize, value: T) -> Vec<T> {
+    let mut v = Vec::with_capacity(len);
+    advise_huge_pages(v.spare_capacity_mut());
+    v.resize(len, value);
+    v
+}
+
+/// Asks the kernel to back `memory` with transparent huge pages. Must come
+/// before the memory is first touched; only a hint, silently ignored where
+/// unsupported.
+fn advise_huge_pages<T>(memory: &mut [std::mem::MaybeUninit<T>]) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let start = memory.as_mut_ptr() as usize;
+        let end = start + std::mem::size_of_val(memory);
+        // Only whole huge pages inside the allocation.
+        let (first, last) = (start.div_ceil(HUGE) * HUGE, end / HUGE * HUGE);
+        if first < last {
+            // SAFETY: the range lies within `memory`, which this process
+            // owns; MADV_HUGEPAGE changes no contents and cannot fail in a
+            // way that matters (the result is a hint's).
+            unsafe {
+                libc::madvise(first as *mut libc::c_void, last - first, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = memory;
 }
 
 /// `if pick { new } else { old }` as mask arithmetic, which vectorises to a

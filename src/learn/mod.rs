@@ -403,8 +403,7 @@ impl<D: Distance> Learner<D> {
         let stride = self.table.stride();
         let n = self.table.len();
         let (dist, _, _) = self.table.storage();
-        let mut mirror = Vec::new();
-        mirror.resize(stride * stride, D::INFINITY);
+        let mut mirror = crate::table::filled_large(stride * stride, D::INFINITY);
         // In tiles, so that both the reads and the writes stay in cache.
         const TILE: usize = 64;
         for g0 in (0..n).step_by(TILE) {
