@@ -77,6 +77,24 @@ fn per_step(c: &mut Criterion) {
     g.finish();
 }
 
+/// The figure as `asad learn paper-arm:64 --steps 60000` would run it:
+/// a new learner, nothing known, 60,000 steps of the random explorer, no
+/// consolidation (so that the rule's own cost is timed). Includes allocating
+/// the table for the world's 3333 states.
+fn fresh(c: &mut Criterion) {
+    let w = paper_arm();
+    let mut g = c.benchmark_group("paper-arm-64-fresh");
+    g.sample_size(10).measurement_time(Duration::from_secs(6));
+    let steps = 60_000;
+    g.throughput(Throughput::Elements(steps));
+    for rule in [Rule::Paper, Rule::Bellman, Rule::Forward, Rule::Both] {
+        g.bench_function(BenchmarkId::new("60k-steps", rule.name()), |b| {
+            b.iter(|| learn_steps::<u16>(&*w, rule, steps, 3))
+        });
+    }
+    g.finish();
+}
+
 fn baselines(c: &mut Criterion) {
     let mut g = c.benchmark_group("baselines");
     g.sample_size(10);
@@ -94,5 +112,5 @@ fn baselines(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, paper_graph, per_step, baselines);
+criterion_group!(benches, paper_graph, per_step, fresh, baselines);
 criterion_main!(benches);
