@@ -320,15 +320,16 @@ impl Frontier {
     }
 
     /// The known state with untried actions that the table says is nearest.
+    /// (Ties: the first row. Untried actions are checked first: they are
+    /// contiguous per row, while each distance from `from` is in another
+    /// goal row, a cache miss; late in exploration few rows qualify.)
     fn nearest_untried<D: Distance>(learner: &dyn AgentView<D>, from: Row) -> Option<Row> {
         (0..learner.rows())
-            .filter(|&g| learner.distance(from, g).is_finite() && Self::has_untried(learner, g))
-            .min_by(|&a, &b| {
-                learner
-                    .distance(from, a)
-                    .partial_cmp(&learner.distance(from, b))
-                    .expect("finite distances")
-            })
+            .filter(|&g| Self::has_untried(learner, g))
+            .map(|g| (learner.distance(from, g), g))
+            .filter(|(d, _)| d.is_finite())
+            .min_by(|(a, _), (b, _)| a.partial_cmp(b).expect("finite distances"))
+            .map(|(_, g)| g)
     }
 }
 
