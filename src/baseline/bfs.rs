@@ -65,35 +65,63 @@ pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(
         pred[fill[to as usize]] = ((i / a_count) as StateId, cost);
         fill[to as usize] += 1;
     }
-    let mut to_goal = vec![D::INFINITY; n];
-    let mut queue = VecDeque::new();
-    let mut heap = BinaryHeap::new();
-    for goal in 0..n {
-        to_goal.fill(D::INFINITY);
-        if unit {
-            backward_bfs(goal, &start, &pred, &mut to_goal, &mut queue);
-        } else {
-            backward_dijkstra(goal, &start, &pred, &mut to_goal, &mut heap);
-        }
-        // d(goal, goal) = 0 here; the table's diagonal is the best cycle.
-        let (dist, best) = table.goal_row_mut(goal);
-        for s in 0..n {
-            let mut best_d = D::INFINITY;
-            let mut best_a = crate::table::NO_ACTION;
-            for (a, &(next, cost)) in succ[s * a_count..(s + 1) * a_count].iter().enumerate() {
-                if next == NO_EDGE {
-                    continue;
-                }
-                let d = cost.add(to_goal[next as usize]);
-                if d < best_d {
-                    best_d = d;
-                    best_a = a as u8;
-                }
+    let stride = table.stride();
+    let (dist, best) = table.raw_mut();
+    let (dist, best) = (&mut dist[..n * stride], &mut best[..n * stride]);
+    // Goals are independent: split them over the cores, in contiguous runs
+    // of goal rows, each with its own search buffers. The result does not
+    // depend on the split. Small tables stay on one thread (spawning costs
+    // more than they do).
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .min(n / 256)
+        .max(1);
+    let per = n.div_ceil(threads).max(1);
+    let solve_goals = |first: usize, dist: &mut [D], best: &mut [u8]| {
+        let mut to_goal = vec![D::INFINITY; n];
+        let mut queue = VecDeque::new();
+        let mut heap = BinaryHeap::new();
+        for (i, (dist, best)) in dist.chunks_mut(stride).zip(best.chunks_mut(stride)).enumerate() {
+            let goal = first + i;
+            to_goal.fill(D::INFINITY);
+            if unit {
+                backward_bfs(goal, &start, &pred, &mut to_goal, &mut queue);
+            } else {
+                backward_dijkstra(goal, &start, &pred, &mut to_goal, &mut heap);
             }
-            dist[s] = best_d;
-            best[s] = best_a;
+            // d(goal, goal) = 0 here; the table's diagonal is the best cycle.
+            for s in 0..n {
+                let mut best_d = D::INFINITY;
+                let mut best_a = crate::table::NO_ACTION;
+                for (a, &(next, cost)) in succ[s * a_count..(s + 1) * a_count].iter().enumerate() {
+                    if next == NO_EDGE {
+                        continue;
+                    }
+                    let d = cost.add(to_goal[next as usize]);
+                    if d < best_d {
+                        best_d = d;
+                        best_a = a as u8;
+                    }
+                }
+                dist[s] = best_d;
+                best[s] = best_a;
+            }
         }
+    };
+    if threads == 1 {
+        solve_goals(0, dist, best);
+        return;
     }
+    std::thread::scope(|scope| {
+        for (k, (dist, best)) in dist
+            .chunks_mut(per * stride)
+            .zip(best.chunks_mut(per * stride))
+            .enumerate()
+        {
+            let solve_goals = &solve_goals;
+            scope.spawn(move || solve_goals(k * per, dist, best));
+        }
+    });
 }
 
 fn backward_bfs<D: Distance>(
