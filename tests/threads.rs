@@ -67,10 +67,15 @@ fn one_thread_is_bit_identical_to_a_learner() {
     let grid = world::load("grid:7x6:0.2:3").unwrap().world;
     let arm = world::load("paper-arm:12").unwrap().world;
     let graph = world::load("paper-graph").unwrap().world;
+    // More than three blocks of 64 rows, so that the paper update's gap
+    // test (skipping blocks with no state visited since the goal's
+    // previous visit) skips some blocks and reads others.
+    let big_arm = world::load("paper-arm:16").unwrap().world;
     let weighted = GraphWorld::parse(WEIGHTED, "weighted").unwrap();
-    let worlds: [(&str, &(dyn Model + Sync), u64); 4] = [
+    let worlds: [(&str, &(dyn Model + Sync), u64); 5] = [
         ("grid", &*grid, 6_000),
         ("arm", &*arm, 9_000),
+        ("big arm", &*big_arm, 12_000),
         ("graph", &*graph, 300),
         ("weighted", &weighted, 700),
     ];

@@ -326,9 +326,11 @@ pub fn learn<D: Packed, W: World + Sync + ?Sized>(world: &W, config: &Config) ->
         )));
     }
     let actions = world.action_count();
-    // Counters, last actions and a scratch row, and per (state, action)
+    // Counters, last actions and a scratch row (and the counters' block
+    // minima), and per (state, action)
     // the try count, the observed cost and the backup mark.
     let per_agent = (cap as u128) * (D::BYTES as u128 + 1 + D::CELL_BYTES as u128)
+        + (cap.div_ceil(SPAN) as u128) * D::BYTES as u128
         + (cap as u128) * (actions as u128) * (4 + D::BYTES as u128 + 8);
     let bytes = (cap as u128) * (cap as u128) * D::CELL_BYTES as u128
         + table_bytes::<D>(cap)
@@ -428,48 +430,56 @@ pub fn learn<D: Packed, W: World + Sync + ?Sized>(world: &W, config: &Config) ->
     })
 }
 
+/// What the paper update of one shared goal row works on: the agent's own
+/// counters, their block minima, last actions and scratch row (cut to the
+/// row count `goal_cells.len()`, or its number of blocks), and the shared
+/// cells. `via` only with the forward relaxation, `version` only with the
+/// backward rules.
+struct GoalPass<'a, D: Packed> {
+    since: &'a mut [D],
+    since_min: &'a mut [D],
+    last: &'a [u8],
+    cand: &'a mut [D::Word],
+    /// The goal's own row (its column is the cycle through it).
+    goal: Row,
+    goal_cells: &'a [D::Cell],
+    via: &'a [D::Cell],
+    version: &'a [AtomicU64],
+}
+
 /// The paper update of one shared goal row (see [`Agent::paper_update`]),
-/// using AVX2 for the private pass where the processor has it.
+/// using AVX2 for the private passes where the processor has it.
 #[inline(always)]
 fn update_goal_row<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
-    since: &mut [D],
-    last: &[u8],
-    cand: &mut [D::Word],
-    goal_cells: &[D::Cell],
-    via: &[D::Cell],
-    version: &[AtomicU64],
+    pass: GoalPass<'_, D>,
     cost: D,
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor supports AVX2, checked just above.
-            return unsafe {
-                update_goal_row_avx2::<D, BACKWARD, FORWARD>(
-                    since, last, cand, goal_cells, via, version, cost,
-                )
-            };
+            return unsafe { update_goal_row_avx2::<D, BACKWARD, FORWARD>(pass, cost) };
         }
     }
-    update_goal_row_portable::<D, BACKWARD, FORWARD>(since, last, cand, goal_cells, via, version, cost)
+    update_goal_row_portable::<D, BACKWARD, FORWARD>(pass, cost)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn update_goal_row_avx2<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
-    since: &mut [D],
-    last: &[u8],
-    cand: &mut [D::Word],
-    goal_cells: &[D::Cell],
-    via: &[D::Cell],
-    version: &[AtomicU64],
+    pass: GoalPass<'_, D>,
     cost: D,
 ) -> bool {
-    update_goal_row_portable::<D, BACKWARD, FORWARD>(since, last, cand, goal_cells, via, version, cost)
+    update_goal_row_portable::<D, BACKWARD, FORWARD>(pass, cost)
 }
 
+/// Rows per block of the gap test: each agent keeps the smallest of its
+/// time-since counters per block ([`Agent::since_min`]), and a block with
+/// no recent enough state is not read at all.
+const SPAN: usize = 64;
+
 /// Entries compared, branch-free, before a block's improvements are stored.
-const BLOCK: usize = 16;
+const LANES: usize = 16;
 
 /// Stores each of `cands` that beats its cell (the lock-free minimum);
 /// `first` is the first cell's source row. Returns whether any was stored.
@@ -492,42 +502,111 @@ fn store_block<D: Packed, const BACKWARD: bool>(
     improved
 }
 
+/// Every counter advances (a pass over private memory, so it vectorises),
+/// then block by block [`relax_span`] — except, without the forward
+/// relaxation, where no entry can improve.
+///
+/// Only a state this agent visited since *its own* previous visit to the
+/// goal can improve: for any other, this agent's update at that visit
+/// already lowered the entry to at most the time-since of that moment,
+/// which is shorter than today's by the time since; entries only ever
+/// decrease (other agents, backups and consolidation only lower them). So
+/// a block whose smallest counter exceeds the goal's own (which counts: it
+/// is the cycle) is skipped without one atomic load. If the goal was not
+/// visited before in this walk, its counter is `INFINITY` and nothing is
+/// skipped. With the forward relaxation the candidate through the via row
+/// can improve anywhere, so every block is read.
 #[inline(always)]
 fn update_goal_row_portable<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
-    since: &mut [D],
+    pass: GoalPass<'_, D>,
+    cost: D,
+) -> bool {
+    let GoalPass {
+        since,
+        since_min,
+        last,
+        cand,
+        goal,
+        goal_cells,
+        via,
+        version,
+    } = pass;
+    let n = goal_cells.len();
+    let (since, last, cand) = (&mut since[..n], &last[..n], &mut cand[..n]);
+    let since_min = &mut since_min[..n.div_ceil(SPAN)];
+    // Saturating additions of one cost keep the minima exact.
+    for m in since_min.iter_mut() {
+        *m = m.add(cost);
+    }
+    for e in since.iter_mut() {
+        *e = e.add(cost);
+    }
+    let recent = since[goal];
+    // Ask for every block that will be read before reading any, so that
+    // the goal row's cache misses overlap.
+    #[cfg(target_arch = "x86_64")]
+    if !FORWARD {
+        for (b, &m) in since_min.iter().enumerate() {
+            if m <= recent {
+                prefetch(&goal_cells[b * SPAN..n.min(b * SPAN + SPAN)]);
+            }
+        }
+    }
+    let mut improved = false;
+    for (b, &m) in since_min.iter().enumerate() {
+        if FORWARD || m <= recent {
+            let r = b * SPAN..n.min(b * SPAN + SPAN);
+            improved |= relax_span::<D, BACKWARD, FORWARD>(
+                &since[r.clone()],
+                &last[r.clone()],
+                &mut cand[r.clone()],
+                &goal_cells[r.clone()],
+                if FORWARD { &via[r.clone()] } else { &via[..0] },
+                version,
+                r.start,
+                cost,
+            );
+        }
+    }
+    improved
+}
+
+/// One block of [`update_goal_row_portable`], whose first row is `first`:
+/// the walked segments become packed candidates, then, `LANES` at a time,
+/// the shared words are copied with one relaxed load each (atomics do not
+/// vectorise) and everything else runs on the private copies, so it does.
+/// Most entries do not improve: only lanes with an improvement take the
+/// compare-and-swap path, which reloads.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn relax_span<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
+    since: &[D],
     last: &[u8],
     cand: &mut [D::Word],
     goal_cells: &[D::Cell],
     via: &[D::Cell],
     version: &[AtomicU64],
+    first: Row,
     cost: D,
 ) -> bool {
     let n = goal_cells.len();
-    let (since, last, cand) = (&mut since[..n], &last[..n], &mut cand[..n]);
-    // Pass 1, private memory only, so it vectorises: every counter
-    // advances, and the walked segments become packed candidates.
+    let (since, last, cand) = (&since[..n], &last[..n], &mut cand[..n]);
     for i in 0..n {
-        let e = since[i].add(cost);
-        since[i] = e;
-        cand[i] = D::pack(e, last[i]);
+        cand[i] = D::pack(since[i], last[i]);
     }
-    // Pass 2, block by block: the shared words are copied with one relaxed
-    // load each (atomics do not vectorise), everything else runs on the
-    // private copies, so it does. Most entries do not improve: only a block
-    // with an improvement takes the compare-and-swap path, which reloads.
     let mut improved = false;
-    let mut blocks = cand.chunks_exact_mut(BLOCK).zip(goal_cells.chunks_exact(BLOCK));
+    let mut blocks = cand.chunks_exact_mut(LANES).zip(goal_cells.chunks_exact(LANES));
     for (b, (cands, cells)) in blocks.by_ref().enumerate() {
-        let cands: &mut [D::Word; BLOCK] = cands.try_into().expect("a whole block");
+        let cands: &mut [D::Word; LANES] = cands.try_into().expect("a whole block");
         let mut any = false;
         if FORWARD {
             // Copied first, so that the relaxation vectorises.
-            let mut cur = [D::Word::default(); BLOCK];
+            let mut cur = [D::Word::default(); LANES];
             for (w, cell) in cur.iter_mut().zip(cells) {
                 *w = D::load(cell);
             }
-            let mut vias = [D::Word::default(); BLOCK];
-            for (w, cell) in vias.iter_mut().zip(&via[b * BLOCK..(b + 1) * BLOCK]) {
+            let mut vias = [D::Word::default(); LANES];
+            for (w, cell) in vias.iter_mut().zip(&via[b * LANES..(b + 1) * LANES]) {
                 *w = D::load(cell);
             }
             for ((c, &v), &w) in cands.iter_mut().zip(&vias).zip(&cur) {
@@ -543,11 +622,11 @@ fn update_goal_row_portable<D: Packed, const BACKWARD: bool, const FORWARD: bool
             }
         }
         if any {
-            improved |= store_block::<D, BACKWARD>(cands, cells, version, b * BLOCK);
+            improved |= store_block::<D, BACKWARD>(cands, cells, version, first + b * LANES);
         }
     }
-    // The last, partial block, entry by entry.
-    let done = n - n % BLOCK;
+    // The last, partial group, entry by entry.
+    let done = n - n % LANES;
     for (j, c) in cand[done..].iter_mut().enumerate() {
         if FORWARD {
             let f = D::extend(D::load(&via[done + j]), cost);
@@ -556,8 +635,21 @@ fn update_goal_row_portable<D: Packed, const BACKWARD: bool, const FORWARD: bool
             }
         }
     }
-    improved |= store_block::<D, BACKWARD>(&cand[done..], &goal_cells[done..], version, done);
+    improved |= store_block::<D, BACKWARD>(&cand[done..], &goal_cells[done..], version, first + done);
     improved
+}
+
+/// Starts loading `values` into cache.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn prefetch<T>(values: &[T]) {
+    use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+    let bytes = std::mem::size_of_val(values);
+    let base = values.as_ptr().cast::<i8>();
+    for offset in (0..bytes).step_by(64) {
+        // SAFETY: a prefetch only hints; the address lies within `values`.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(base.add(offset)) };
+    }
 }
 
 /// [`Learner::consolidate`]'s pass over `table`, with `cost` the observed
@@ -685,6 +777,9 @@ struct Agent<'s, D: Packed> {
     rule: Rule,
     /// Time since each row's last visit (saturating), as in [`Learner`].
     since: Vec<D>,
+    /// The smallest of `since` in each block of [`SPAN`] rows, kept exact:
+    /// the paper update skips a block none of whose states is recent enough.
+    since_min: Vec<D>,
     /// Scratch: the paper update's packed candidates.
     cand: Vec<D::Word>,
     /// Action this agent last took in each row (`NO_ACTION` if none).
@@ -714,6 +809,7 @@ impl<'s, D: Packed> Agent<'s, D> {
             shared,
             rule,
             since: vec![D::INFINITY; cap],
+            since_min: vec![D::INFINITY; cap.div_ceil(SPAN)],
             cand: vec![D::pack(D::INFINITY, NO_ACTION); cap],
             last: vec![NO_ACTION; cap],
             tried: vec![0; cap * a],
@@ -737,7 +833,9 @@ impl<'s, D: Packed> Agent<'s, D> {
     fn begin(&mut self, state: StateId) -> Result<()> {
         let row = self.shared.claim(state)?;
         self.since.fill(D::INFINITY);
+        self.since_min.fill(D::INFINITY);
         self.since[row] = D::ZERO;
+        self.since_min[row / SPAN] = D::ZERO;
         self.current = row;
         self.current_state = state;
         Ok(())
@@ -797,6 +895,7 @@ impl<'s, D: Packed> Agent<'s, D> {
             (true, true) => self.paper_update::<true, true>(from, to, cost),
         };
         self.since[to] = D::ZERO;
+        self.since_min[to / SPAN] = D::ZERO;
         if self.rule.backward() {
             improved |= self.bellman_backup(from, action, cost, to);
         }
@@ -833,10 +932,17 @@ impl<'s, D: Packed> Agent<'s, D> {
         } else {
             &sh.cells[..0]
         };
-        let since = &mut self.since[..n];
-        let last = &self.last[..n];
-        let cand = &mut self.cand[..n];
-        update_goal_row::<D, BACKWARD, FORWARD>(since, last, cand, goal_cells, via, &sh.version, cost)
+        let pass = GoalPass {
+            since: &mut self.since[..n],
+            since_min: &mut self.since_min[..n.div_ceil(SPAN)],
+            last: &self.last[..n],
+            cand: &mut self.cand[..n],
+            goal,
+            goal_cells,
+            via,
+            version: &sh.version,
+        };
+        update_goal_row::<D, BACKWARD, FORWARD>(pass, cost)
     }
 
     /// One-step backup `d[from][g] ← min(d[from][g], cost + d[to][g])` for
