@@ -82,7 +82,8 @@ pub trait Packed: Distance {
     /// One table entry.
     type Cell: Send + Sync;
     /// A packed `(distance << 8) | action`, as a cell holds it.
-    type Word: Copy + Default + Send + Sync + 'static;
+    /// Words order as their distances do (ties by action).
+    type Word: Copy + Default + Ord + Send + Sync + 'static;
     /// Packs a distance and an action.
     fn pack(distance: Self, action: u8) -> Self::Word;
     /// [`pack`](Self::pack) of a step of `cost` more than `word`'s
@@ -102,6 +103,8 @@ pub trait Packed: Distance {
     fn read(cell: &Self::Cell) -> (Self, u8);
     /// The entry's distance (relaxed).
     fn read_distance(cell: &Self::Cell) -> Self;
+    /// A packed word's distance.
+    fn distance_of(word: Self::Word) -> Self;
     /// Overwrites the entry (used only while no other agent runs).
     fn write(cell: &Self::Cell, distance: Self, action: u8);
     /// Lock-free minimum: stores `(distance, action)` if `distance` is
@@ -157,6 +160,10 @@ macro_rules! packed {
             #[inline]
             fn read_distance(cell: &$atomic) -> $d {
                 (cell.load(Ordering::Relaxed) >> 8) as $d
+            }
+            #[inline(always)]
+            fn distance_of(word: $word) -> $d {
+                (word >> 8) as $d
             }
             #[inline]
             fn write(cell: &$atomic, distance: $d, action: u8) {
@@ -331,6 +338,11 @@ pub fn learn<D: Packed, W: World + Sync + ?Sized>(world: &W, config: &Config) ->
     // the try count, the observed cost and the backup mark.
     let per_agent = (cap as u128) * (D::BYTES as u128 + 1 + D::CELL_BYTES as u128)
         + (cap.div_ceil(SPAN) as u128) * D::BYTES as u128
+        + if config.rule.forward() {
+            0
+        } else {
+            (cap as u128) * (cap.div_ceil(SPAN) as u128) * D::BYTES as u128
+        }
         + (cap as u128) * (actions as u128) * (4 + D::BYTES as u128 + 8);
     let bytes = (cap as u128) * (cap as u128) * D::CELL_BYTES as u128
         + table_bytes::<D>(cap)
@@ -438,6 +450,9 @@ pub fn learn<D: Packed, W: World + Sync + ?Sized>(world: &W, config: &Config) ->
 struct GoalPass<'a, D: Packed> {
     since: &'a mut [D],
     since_min: &'a mut [D],
+    /// This goal row's block bounds ([`Agent::bound`]; empty for the
+    /// forward rules).
+    bound: &'a mut [D],
     last: &'a [u8],
     cand: &'a mut [D::Word],
     /// The goal's own row (its column is the cycle through it).
@@ -516,6 +531,10 @@ fn store_block<D: Packed, const BACKWARD: bool>(
 /// visited before in this walk, its counter is `INFINITY` and nothing is
 /// skipped. With the forward relaxation the candidate through the via row
 /// can improve anywhere, so every block is read.
+///
+/// A candidate is a time-since, so also a block whose smallest counter is
+/// at least its [bound](Agent::bound) cannot improve (ties keep the stored
+/// action) and is skipped. A settled table is then mostly not even read.
 #[inline(always)]
 fn update_goal_row_portable<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
     pass: GoalPass<'_, D>,
@@ -524,6 +543,7 @@ fn update_goal_row_portable<D: Packed, const BACKWARD: bool, const FORWARD: bool
     let GoalPass {
         since,
         since_min,
+        bound,
         last,
         cand,
         goal,
@@ -542,21 +562,32 @@ fn update_goal_row_portable<D: Packed, const BACKWARD: bool, const FORWARD: bool
         *e = e.add(cost);
     }
     let recent = since[goal];
+    let bounded = !FORWARD && !bound.is_empty();
+    let bound = if bounded {
+        &mut bound[..since_min.len()]
+    } else {
+        &mut bound[..0]
+    };
+    macro_rules! wanted {
+        ($b:expr, $m:expr) => {
+            FORWARD || ($m <= recent && (!bounded || $m < bound[$b]))
+        };
+    }
     // Ask for every block that will be read before reading any, so that
     // the goal row's cache misses overlap.
     #[cfg(target_arch = "x86_64")]
     if !FORWARD {
         for (b, &m) in since_min.iter().enumerate() {
-            if m <= recent {
+            if wanted!(b, m) {
                 prefetch(&goal_cells[b * SPAN..n.min(b * SPAN + SPAN)]);
             }
         }
     }
     let mut improved = false;
     for (b, &m) in since_min.iter().enumerate() {
-        if FORWARD || m <= recent {
+        if wanted!(b, m) {
             let r = b * SPAN..n.min(b * SPAN + SPAN);
-            improved |= relax_span::<D, BACKWARD, FORWARD>(
+            let (better, top) = relax_span::<D, BACKWARD, FORWARD>(
                 &since[r.clone()],
                 &last[r.clone()],
                 &mut cand[r.clone()],
@@ -566,6 +597,10 @@ fn update_goal_row_portable<D: Packed, const BACKWARD: bool, const FORWARD: bool
                 r.start,
                 cost,
             );
+            improved |= better;
+            if bounded && r.len() == SPAN {
+                bound[b] = D::distance_of(top);
+            }
         }
     }
     improved
@@ -577,6 +612,12 @@ fn update_goal_row_portable<D: Packed, const BACKWARD: bool, const FORWARD: bool
 /// vectorise) and everything else runs on the private copies, so it does.
 /// Most entries do not improve: only lanes with an improvement take the
 /// compare-and-swap path, which reloads.
+///
+/// Also returns, without the forward relaxation and for a block of whole
+/// groups, a word whose distance bounds every entry of the block from now
+/// on: the largest over the lanes of the smaller of the candidate and the
+/// word loaded (an entry only decreases, and one that the candidate beats
+/// is lowered to it).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn relax_span<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
@@ -588,9 +629,10 @@ fn relax_span<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
     version: &[AtomicU64],
     first: Row,
     cost: D,
-) -> bool {
+) -> (bool, D::Word) {
     let n = goal_cells.len();
     let (since, last, cand) = (&since[..n], &last[..n], &mut cand[..n]);
+    let mut top = D::Word::default();
     for i in 0..n {
         cand[i] = D::pack(since[i], last[i]);
     }
@@ -618,7 +660,9 @@ fn relax_span<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
         } else {
             // Compared as loaded: a copy would only add stores.
             for (&c, cell) in cands.iter().zip(cells) {
-                any |= D::beats(c, D::load(cell));
+                let w = D::load(cell);
+                any |= D::beats(c, w);
+                top = top.max(c.min(w));
             }
         }
         if any {
@@ -636,7 +680,7 @@ fn relax_span<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
         }
     }
     improved |= store_block::<D, BACKWARD>(&cand[done..], &goal_cells[done..], version, first + done);
-    improved
+    (improved, top)
 }
 
 /// Starts loading `values` into cache.
@@ -780,6 +824,12 @@ struct Agent<'s, D: Packed> {
     /// The smallest of `since` in each block of [`SPAN`] rows, kept exact:
     /// the paper update skips a block none of whose states is recent enough.
     since_min: Vec<D>,
+    /// Without the forward relaxation: per goal row and block of [`SPAN`]
+    /// source rows, a bound on the block's largest distance as this agent
+    /// last read it (`INFINITY`: none). Entries only decrease, so a bound
+    /// stays true however stale; it is taken only over whole blocks, whose
+    /// rows are fixed.
+    bound: Vec<D>,
     /// Scratch: the paper update's packed candidates.
     cand: Vec<D::Word>,
     /// Action this agent last took in each row (`NO_ACTION` if none).
@@ -810,6 +860,11 @@ impl<'s, D: Packed> Agent<'s, D> {
             rule,
             since: vec![D::INFINITY; cap],
             since_min: vec![D::INFINITY; cap.div_ceil(SPAN)],
+            bound: if rule.forward() {
+                Vec::new()
+            } else {
+                vec![D::INFINITY; cap * cap.div_ceil(SPAN)]
+            },
             cand: vec![D::pack(D::INFINITY, NO_ACTION); cap],
             last: vec![NO_ACTION; cap],
             tried: vec![0; cap * a],
@@ -932,9 +987,18 @@ impl<'s, D: Packed> Agent<'s, D> {
         } else {
             &sh.cells[..0]
         };
+        let blocks = n.div_ceil(SPAN);
+        // Forward rules keep no bounds, also on a self-loop (no relaxation).
+        let bound = if self.bound.is_empty() {
+            &mut self.bound[..]
+        } else {
+            let at = goal * cap.div_ceil(SPAN);
+            &mut self.bound[at..at + blocks]
+        };
         let pass = GoalPass {
             since: &mut self.since[..n],
-            since_min: &mut self.since_min[..n.div_ceil(SPAN)],
+            since_min: &mut self.since_min[..blocks],
+            bound,
             last: &self.last[..n],
             cand: &mut self.cand[..n],
             goal,
@@ -983,6 +1047,9 @@ impl<'s, D: Packed> Agent<'s, D> {
             self.all_unit_costs,
         ) {
             self.shared.load_table(&table);
+            // Consolidation makes entries exact, so it only lowers them; but
+            // the bounds are cheap to forget and then certainly true.
+            self.bound.fill(D::INFINITY);
             for v in &self.shared.version {
                 v.fetch_add(1, Ordering::Release);
             }
