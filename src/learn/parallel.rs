@@ -43,6 +43,17 @@
 //! same rule, explorer, seed, steps and consolidation setting
 //! (`tests/threads.rs` checks this for every supported rule and explorer).
 //!
+//! # What an update reads
+//!
+//! As in a [`Learner`], the paper update of a goal row skips, without the
+//! forward relaxation, every block of 64 source rows that cannot improve:
+//! those with no state the *same agent* visited since its own previous
+//! visit to the goal (that visit already recorded a shorter time for each
+//! of them), and those whose smallest time-since is at least the agent's
+//! bound on the block's distances. Both tests are exact because entries
+//! only ever decrease, whatever the other agents do; a bound is private to
+//! its agent and stays true however stale.
+//!
 //! # Consolidation
 //!
 //! With one agent, [`Learner::consolidate`]'s pass runs at the same moment a
