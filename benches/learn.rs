@@ -61,17 +61,14 @@ fn per_step(c: &mut Criterion) {
     let steps = 60_000;
     g.throughput(Throughput::Elements(steps));
     for rule in [Rule::Paper, Rule::Bellman, Rule::Forward, Rule::Both] {
-        let (learner, rng) = warmed::<u16>(&*w, rule, 300_000);
+        // One walk goes on from sample to sample (a clone would land in
+        // fresh memory, without the table's huge pages).
+        let (mut learner, mut rng) = warmed::<u16>(&*w, rule, 300_000);
+        let mut ex = ExplorerKind::Random.build::<u16>();
         g.bench_function(BenchmarkId::new("60k-steps", rule.name()), |b| {
-            b.iter_batched(
-                || (learner.clone(), rng.clone()),
-                |(mut l, mut r)| {
-                    let mut ex = ExplorerKind::Random.build::<u16>();
-                    learn::run(&*w, &mut l, &mut *ex, &mut r, steps, |_| {}).expect("learning runs");
-                    l
-                },
-                criterion::BatchSize::LargeInput,
-            )
+            b.iter(|| {
+                learn::run(&*w, &mut learner, &mut *ex, &mut rng, steps, |_| {}).expect("learning runs");
+            })
         });
     }
     g.finish();

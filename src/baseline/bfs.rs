@@ -72,10 +72,13 @@ pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(
     // of goal rows, each with its own search buffers. The result does not
     // depend on the split. Small tables stay on one thread (spawning costs
     // more than they do).
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |t| t.get())
-        .min(n / 256)
-        .max(1);
+    let threads = if n < 512 {
+        1 // (and no system call to count the cores)
+    } else {
+        std::thread::available_parallelism()
+            .map_or(1, |t| t.get())
+            .min(n / 256)
+    };
     let per = n.div_ceil(threads).max(1);
     let solve_goals = |first: usize, dist: &mut [D], best: &mut [u8]| {
         let mut to_goal = vec![D::INFINITY; n];
