@@ -26,8 +26,8 @@ fn main() {
         .split(',')
         .map(|r| Rule::from_name(r).expect("a rule name"))
         .collect();
-    let explorer: ExplorerKind = args.get(4).map_or(ExplorerKind::Random, |e| {
-        serde_json::from_value(serde_json::Value::String(e.clone())).expect("an explorer name")
+    let explorer = args.get(4).map_or(ExplorerKind::Random, |e| {
+        ExplorerKind::from_name(e).expect("an explorer name")
     });
     let loaded = asad::world::load(spec).unwrap();
     let w = &*loaded.world;
