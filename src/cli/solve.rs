@@ -98,14 +98,23 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         .map(|s| table.row_of(s).expect("a state of the table"))
         .collect();
     let label = |row: usize| w.state_label(table.states()[row]).into_owned();
+    // One pass in storage order (goal-major: contiguous), keeping of the
+    // longest entries the first in display order.
+    let mut rank = vec![0; n];
+    for (i, &r) in rows.iter().enumerate() {
+        rank[r] = i;
+    }
     let mut with_path = 0u64;
     let mut max: Option<(f64, usize, usize)> = None;
-    for &f in &rows {
-        for &t in &rows {
+    for t in 0..n {
+        for f in 0..n {
             let d = table.get_f64(f, t);
             if d.is_finite() {
                 with_path += 1;
-                if max.is_none_or(|(m, _, _)| d > m) {
+                let first = |(m, mf, mt): (f64, usize, usize)| {
+                    d > m || (d == m && (rank[f], rank[t]) < (rank[mf], rank[mt]))
+                };
+                if max.is_none_or(first) {
                     max = Some((d, f, t));
                 }
             }
