@@ -33,6 +33,9 @@
 //! assert_eq!(path.cost, 1.0); // C --2--> E, as in the paper's Table 4
 //! ```
 
+#[macro_use]
+mod simd;
+
 pub mod baseline;
 pub mod distance;
 pub mod error;

@@ -79,29 +79,11 @@ pub fn close<D: Distance>(table: &mut Table<D>) -> bool {
     improved
 }
 
-/// `d(i, j) ← min(d(i, j), d(i, k) + d(k, j))` over all `i` of one goal row,
-/// with AVX2 where the processor has it (the same code, compiled twice).
-fn relax_row<D: Distance>(row_j: &mut [D], act_j: &mut [u8], row_k: &[D], act_k: &[u8], d_kj: D) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor supports AVX2, checked just above.
-            return unsafe { relax_row_avx2(row_j, act_j, row_k, act_k, d_kj) };
-        }
-    }
-    relax_row_portable(row_j, act_j, row_k, act_k, d_kj)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn relax_row_avx2<D: Distance>(
-    row_j: &mut [D],
-    act_j: &mut [u8],
-    row_k: &[D],
-    act_k: &[u8],
-    d_kj: D,
-) -> bool {
-    relax_row_portable(row_j, act_j, row_k, act_k, d_kj)
+avx2_dispatch! {
+    /// `d(i, j) ← min(d(i, j), d(i, k) + d(k, j))` over all `i` of one goal row,
+    /// with AVX2 where the processor has it (the same code, compiled twice).
+    fn relax_row[D: Distance](row_j: &mut [D], act_j: &mut [u8], row_k: &[D], act_k: &[u8], d_kj: D) -> bool
+        => relax_row_portable;
 }
 
 /// Branch-free, so that it vectorises (see `learn::update_row_portable`).

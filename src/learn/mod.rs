@@ -746,28 +746,15 @@ struct RowPass<'a, D> {
     mirror: Mirror<'a, D>,
 }
 
-/// The paper's update of one goal row (see [`Learner::paper_update`]), using
-/// AVX2 where the processor has it: the same code, compiled twice.
-/// `DIRTY` (the backward rules): also flag improved source rows for the
-/// backup's skipping, and copy improvements into the mirror (the paper rule
-/// pays for neither). `VIA`: also relax through the row `via_*` (the forward
-/// backup).
-#[inline(always)]
-fn update_row<D: Distance, const DIRTY: bool, const VIA: bool>(pass: RowPass<'_, D>, cost: D) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor supports AVX2, checked just above.
-            return unsafe { update_row_avx2::<D, DIRTY, VIA>(pass, cost) };
-        }
-    }
-    update_row_portable::<D, DIRTY, VIA>(pass, cost)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn update_row_avx2<D: Distance, const DIRTY: bool, const VIA: bool>(pass: RowPass<'_, D>, cost: D) -> bool {
-    update_row_portable::<D, DIRTY, VIA>(pass, cost)
+avx2_dispatch! {
+    /// The paper's update of one goal row (see [`Learner::paper_update`]), using
+    /// AVX2 where the processor has it: the same code, compiled twice.
+    /// `DIRTY` (the backward rules): also flag improved source rows for the
+    /// backup's skipping, and copy improvements into the mirror (the paper rule
+    /// pays for neither). `VIA`: also relax through the row `via_*` (the forward
+    /// backup).
+    fn update_row[D: Distance, const DIRTY: bool, const VIA: bool](pass: RowPass<'_, D>, cost: D) -> bool
+        => update_row_portable::<D, DIRTY, VIA>;
 }
 
 /// Lanes per block of the row kernels: four AVX2 registers of u16, and
@@ -1000,47 +987,23 @@ fn relax_block<D: Distance, const DIRTY: bool, const VIA: bool>(
     lanes
 }
 
-/// The backward backup over the edge `from --action--> to` (see
-/// [`Learner::bellman_backup`]) on the mirror's contiguous source rows:
-/// `m_from[g] ← min(m_from[g], cost + m_to[g])` for every goal `g`, each
-/// improvement copied into the goal-major table at `(g, from)`. AVX2 where
-/// the processor has it.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn backup_row<D: Distance>(
-    m_from: &mut [D],
-    m_to: &[D],
-    dist: &mut [D],
-    best: &mut [u8],
-    stride: usize,
-    from: Row,
-    action: u8,
-    cost: D,
-) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor supports AVX2, checked just above.
-            return unsafe { backup_row_avx2(m_from, m_to, dist, best, stride, from, action, cost) };
-        }
-    }
-    backup_row_portable(m_from, m_to, dist, best, stride, from, action, cost)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-fn backup_row_avx2<D: Distance>(
-    m_from: &mut [D],
-    m_to: &[D],
-    dist: &mut [D],
-    best: &mut [u8],
-    stride: usize,
-    from: Row,
-    action: u8,
-    cost: D,
-) -> bool {
-    backup_row_portable(m_from, m_to, dist, best, stride, from, action, cost)
+avx2_dispatch! {
+    /// The backward backup over the edge `from --action--> to` (see
+    /// [`Learner::bellman_backup`]) on the mirror's contiguous source rows:
+    /// `m_from[g] ← min(m_from[g], cost + m_to[g])` for every goal `g`, each
+    /// improvement copied into the goal-major table at `(g, from)`. AVX2 where
+    /// the processor has it.
+    #[allow(clippy::too_many_arguments)]
+    fn backup_row[D: Distance](
+        m_from: &mut [D],
+        m_to: &[D],
+        dist: &mut [D],
+        best: &mut [u8],
+        stride: usize,
+        from: Row,
+        action: u8,
+        cost: D,
+    ) -> bool => backup_row_portable;
 }
 
 /// One block of [`backup_row_portable`]: a bit per improved lane.

@@ -473,30 +473,11 @@ struct GoalPass<'a, D: Packed> {
     version: &'a [AtomicU64],
 }
 
-/// The paper update of one shared goal row (see [`Agent::paper_update`]),
-/// using AVX2 for the private passes where the processor has it.
-#[inline(always)]
-fn update_goal_row<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
-    pass: GoalPass<'_, D>,
-    cost: D,
-) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor supports AVX2, checked just above.
-            return unsafe { update_goal_row_avx2::<D, BACKWARD, FORWARD>(pass, cost) };
-        }
-    }
-    update_goal_row_portable::<D, BACKWARD, FORWARD>(pass, cost)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn update_goal_row_avx2<D: Packed, const BACKWARD: bool, const FORWARD: bool>(
-    pass: GoalPass<'_, D>,
-    cost: D,
-) -> bool {
-    update_goal_row_portable::<D, BACKWARD, FORWARD>(pass, cost)
+avx2_dispatch! {
+    /// The paper update of one shared goal row (see [`Agent::paper_update`]),
+    /// using AVX2 for the private passes where the processor has it.
+    fn update_goal_row[D: Packed, const BACKWARD: bool, const FORWARD: bool](pass: GoalPass<'_, D>, cost: D) -> bool
+        => update_goal_row_portable::<D, BACKWARD, FORWARD>;
 }
 
 /// Rows per block of the gap test: each agent keeps the smallest of its
