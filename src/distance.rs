@@ -152,26 +152,11 @@ pub enum DistanceKind {
     F64,
 }
 
-impl DistanceKind {
-    /// Short name, as in [`Distance::NAME`].
-    pub fn name(self) -> &'static str {
-        match self {
-            DistanceKind::U16 => u16::NAME,
-            DistanceKind::U32 => u32::NAME,
-            DistanceKind::F64 => f64::NAME,
-        }
-    }
-
-    /// Parses a [`name`](Self::name).
-    pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "u16" => Some(DistanceKind::U16),
-            "u32" => Some(DistanceKind::U32),
-            "f64" => Some(DistanceKind::F64),
-            _ => None,
-        }
-    }
-}
+named_enum!(DistanceKind {
+    U16 => "u16",
+    U32 => "u32",
+    F64 => "f64",
+});
 
 #[cfg(test)]
 mod tests {

@@ -75,6 +75,30 @@ pub enum Error {
         /// The limit in force.
         limit: u128,
     },
+    /// A checkpoint that cannot be resumed as asked.
+    #[error("{}: cannot resume: {reason}", path.display())]
+    CannotResume {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// Why not.
+        reason: String,
+    },
+    /// A run was stopped, and the checkpoint that would have kept its work
+    /// could not be written.
+    #[error("the run was interrupted, and its checkpoint could not be saved")]
+    Interrupted {
+        /// Why the checkpoint could not be written.
+        #[source]
+        reason: Box<Error>,
+    },
+    /// Something asad made could not be encoded (JSON, PNG).
+    #[error("{what} cannot be written: {message}")]
+    Encode {
+        /// What was being encoded.
+        what: &'static str,
+        /// What the encoder said.
+        message: String,
+    },
     /// A request that makes no sense for this world or table.
     #[error("{0}")]
     Invalid(String),

@@ -34,6 +34,8 @@
 //! ```
 
 #[macro_use]
+mod names;
+#[macro_use]
 mod simd;
 
 pub mod baseline;
@@ -46,6 +48,7 @@ pub mod learn;
 pub mod persist;
 pub mod render;
 pub mod table;
+pub mod train;
 pub mod world;
 
 pub use distance::{Distance, DistanceKind};

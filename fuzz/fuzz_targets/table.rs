@@ -4,7 +4,7 @@
 //! world-checked loader, the memory-mapped reader and checkpoint restore.
 use std::path::Path;
 
-use asad::learn::checkpoint;
+use asad::train::checkpoint;
 use asad::persist;
 use libfuzzer_sys::fuzz_target;
 

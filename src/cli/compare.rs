@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use asad::baseline::all_pairs_bfs;
-use asad::learn::until::{Checkpoints, UntilExact, run_until_exact};
 use asad::learn::{ExplorerKind, Learner, Rule};
+use asad::train::until::{Checkpoints, UntilExact, run_until_exact};
 use asad::world::{self, analysis::distance_kind_for};
 use asad::{Distance, DistanceKind, Model, SeededRng};
 use rand::SeedableRng;

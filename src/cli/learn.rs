@@ -4,21 +4,20 @@ use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use asad::baseline::all_pairs_bfs;
-use asad::eval::{Evaluation, evaluate, evaluate_sampled};
-use asad::learn::checkpoint::{self, AnyCheckpoint, Checkpoint, Run};
-use asad::learn::until::Checkpoints;
-use asad::learn::{self, Explorer, ExplorerKind, Learner, Rule, parallel};
+use asad::eval::{Evaluation, evaluate};
+use asad::learn::{ExplorerKind, Rule, parallel};
 use asad::persist::{self, Method, TableFile, TableMeta};
 use asad::table::{AnyTable, Table};
-use asad::world::{self, StateId, analysis::distance_kind_for};
-use asad::{Distance, DistanceKind, Model, SeededRng, with_table};
+use asad::train::checkpoint::{self, AnyCheckpoint};
+use asad::train::{self, Config, Finished, Outcome, ResumeOverrides, Session};
+use asad::world::{self, analysis::distance_kind_for};
+use asad::{Distance, DistanceKind, Model, with_table};
 use indicatif::{ProgressBar, ProgressStyle};
-use rand::SeedableRng;
 
 use super::{
     EvaluationJson, duration_text, evaluation_text, memory_hint, rate_text, state_by_label, to_json,
@@ -110,11 +109,6 @@ pub struct Args {
     threads: Option<usize>,
 }
 
-/// Exploration steps when --steps is not given.
-const DEFAULT_STEPS: u64 = 100_000;
-/// Seconds between checkpoints when --checkpoint-secs is not given.
-const DEFAULT_CHECKPOINT_SECS: f64 = 60.0;
-
 /// A run stopped by SIGINT or SIGTERM after saving a checkpoint: `main`
 /// prints the message and exits with `code` (128 + the signal number).
 #[derive(Debug)]
@@ -134,18 +128,14 @@ impl std::fmt::Display for Interrupted {
 impl std::error::Error for Interrupted {}
 
 fn parse_rule(name: &str) -> Result<Rule, String> {
-    Rule::from_name(name).ok_or_else(|| {
-        let names: Vec<_> = Rule::ALL.iter().map(|r| r.name()).collect();
-        format!("unknown rule '{name}' (expected one of: {})", names.join(", "))
-    })
+    Rule::from_name(name).ok_or_else(|| format!("unknown rule '{name}' (expected one of: {})", Rule::names()))
 }
 
 fn parse_explorer(name: &str) -> Result<ExplorerKind, String> {
     ExplorerKind::from_name(name).ok_or_else(|| {
-        let names: Vec<_> = ExplorerKind::ALL.iter().map(|e| e.name()).collect();
         format!(
             "unknown explorer '{name}' (expected one of: {})",
-            names.join(", ")
+            ExplorerKind::names()
         )
     })
 }
@@ -153,51 +143,14 @@ fn parse_explorer(name: &str) -> Result<ExplorerKind, String> {
 /// The arguments, checked and turned into library types.
 struct Plan {
     loaded: world::LoadedWorld,
-    rule: Rule,
-    explorer: ExplorerKind,
-    steps: u64,
-    until_exact: bool,
-    until_stable: Option<u64>,
-    consolidate: bool,
-    curve: Option<PathBuf>,
-    seed: u64,
-    start: Option<StateId>,
-    output: Option<PathBuf>,
+    config: Config,
     kind: DistanceKind,
-    limit: u128,
     json: bool,
-    /// Where periodic checkpoints go (`None`: only on interrupt).
-    checkpoint: Option<PathBuf>,
-    checkpoint_every: Option<u64>,
-    checkpoint_secs: f64,
     /// The checkpoint this run continues, and its file.
     resume: Option<(AnyCheckpoint, PathBuf)>,
-    /// Agents sharing one table (1: a single [`Learner`]).
+    /// Agents sharing one table (1: a single learner).
     threads: usize,
 }
-
-/// What the CLI keeps in a checkpoint's plan, besides what the table
-/// header and learner state hold already (world, rule, explorer, seed,
-/// consolidation, steps done).
-#[derive(serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct StoredPlan {
-    schema: String,
-    steps_total: u64,
-    until_exact: bool,
-    until_stable: Option<u64>,
-    curve: Option<PathBuf>,
-    /// The learning curve so far, as CSV lines.
-    curve_rows: Vec<String>,
-    exact_at: Option<u64>,
-    output: Option<PathBuf>,
-    checkpoint_every: Option<u64>,
-    checkpoint_secs: f64,
-    /// Learning time so far (not part of the result: timing only).
-    seconds: f64,
-}
-
-const PLAN_SCHEMA: &str = "asad.learn-plan.v1";
 
 #[derive(serde::Serialize)]
 struct Report {
@@ -280,30 +233,37 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
         check_output(out)?;
     }
     let kind = distance_kind_for(w);
-    let rule = args.rule.unwrap_or(Rule::Forward);
-    check_memory(w, kind, rule, limit)?;
+    let mut config = Config::new(args.rule, limit);
+    train::check_memory(w, kind, config.rule, limit).map_err(memory_hint)?;
     let threads = args.threads.unwrap_or(1);
-    check_threads(&args, threads, rule)?;
+    check_threads(&args, threads, config.rule)?;
+    if let Some(explorer) = args.explore {
+        config.explorer = explorer;
+    }
+    if let Some(steps) = args.steps {
+        config.steps = steps;
+    }
+    if let Some(seed) = args.seed {
+        config.seed = seed;
+    }
+    if let Some(secs) = args.checkpoint_secs {
+        config.checkpoint_secs = secs;
+    }
+    config.consolidate &= !args.no_consolidate;
+    config.until_exact = args.until_exact;
+    config.until_stable = args.until_stable;
+    config.curve = args.curve;
+    config.start = start;
+    config.output = args.output;
+    config.checkpoint = args.checkpoint;
+    config.checkpoint_every = args.checkpoint_every;
     Ok(Plan {
-        threads,
-        rule,
-        explorer: args.explore.unwrap_or(ExplorerKind::Frontier),
-        steps: args.steps.unwrap_or(DEFAULT_STEPS),
-        until_exact: args.until_exact,
-        until_stable: args.until_stable,
-        consolidate: !args.no_consolidate && !matches!(rule, Rule::Paper | Rule::Model),
-        curve: args.curve,
-        seed: args.seed.unwrap_or(0),
-        start,
-        output: args.output,
-        kind,
-        limit,
-        json: args.json,
-        checkpoint: args.checkpoint,
-        checkpoint_every: args.checkpoint_every,
-        checkpoint_secs: args.checkpoint_secs.unwrap_or(DEFAULT_CHECKPOINT_SECS),
-        resume: None,
         loaded,
+        config,
+        kind,
+        json: args.json,
+        resume: None,
+        threads,
     })
 }
 
@@ -336,81 +296,33 @@ fn check_threads(args: &Args, threads: usize, rule: Rule) -> Result<()> {
     Ok(())
 }
 
-/// Refuses now, rather than after a long walk, a table that would outgrow
-/// memory, counting the extra source-major copy the backward rules keep.
-fn check_memory(w: &dyn Model, kind: DistanceKind, rule: Rule, limit: u128) -> Result<()> {
-    let states = w.state_count();
-    let bytes = match kind {
-        DistanceKind::U16 => learn::learner_bytes::<u16>(rule, states),
-        DistanceKind::U32 => learn::learner_bytes::<u32>(rule, states),
-        DistanceKind::F64 => learn::learner_bytes::<f64>(rule, states),
-    };
-    if bytes > limit {
-        return Err(memory_hint(asad::Error::TooLarge { states, bytes, limit }));
-    }
-    Ok(())
-}
-
 /// The plan of a run resumed from a checkpoint: everything from the file,
 /// except what the command line may change (total steps, output, JSON,
 /// checkpoint file and cadence).
 fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
     check_checkpoint_args(&args)?;
     let (ckpt, world) = checkpoint::load(&path, limit).map_err(memory_hint)?;
-    let meta = ckpt.meta().clone();
-    let bad = |what: &str| anyhow::anyhow!("{}: cannot resume: {what}", path.display());
-    let (plan, consolidate) = match &ckpt {
-        AnyCheckpoint::U16(c) => (&c.plan, c.learner.consolidates()),
-        AnyCheckpoint::U32(c) => (&c.plan, c.learner.consolidates()),
-        AnyCheckpoint::F64(c) => (&c.plan, c.learner.consolidates()),
-        _ => return Err(bad("its distance type is not supported")),
+    let overrides = ResumeOverrides {
+        steps: args.steps,
+        output: args.output,
+        checkpoint: args.checkpoint,
+        checkpoint_every: args.checkpoint_every,
+        checkpoint_secs: args.checkpoint_secs,
     };
-    let stored: StoredPlan = serde_json::from_value(plan.clone())
-        .map_err(|e| bad(&format!("it holds no learn plan that this asad reads ({e})")))?;
-    if stored.schema != PLAN_SCHEMA {
-        return Err(bad(&format!(
-            "plan schema '{}', expected '{PLAN_SCHEMA}'",
-            stored.schema
-        )));
-    }
-    let done = meta.steps.unwrap_or(0);
-    let steps = args.steps.unwrap_or(stored.steps_total);
-    if steps < done {
-        bail!(
-            "{}: the checkpoint is at step {done} already; --steps (the total, counted from the start of the run) must be at least {done}",
-            path.display()
-        );
-    }
-    let output = args.output.or(stored.output);
-    if let Some(out) = &output {
+    let config = train::resume_config(&ckpt, &path, overrides, limit)?;
+    if let Some(out) = &config.output {
         check_output(out)?;
     }
-    let kind = meta.distance;
-    let (Some(rule), Some(explorer), Some(seed)) = (meta.rule, meta.explorer, meta.seed) else {
-        return Err(bad("its header has no rule, explorer or seed"));
-    };
-    check_memory(&*world, kind, rule, limit)?;
+    let kind = ckpt.meta().distance;
+    train::check_memory(&*world, kind, config.rule, limit).map_err(memory_hint)?;
     Ok(Plan {
         loaded: world::LoadedWorld {
             world,
-            source: meta.world.clone(),
+            source: ckpt.meta().world.clone(),
         },
-        rule,
-        explorer,
-        steps,
-        until_exact: stored.until_exact,
-        until_stable: stored.until_stable,
-        consolidate,
-        curve: stored.curve,
-        seed,
-        start: None,
-        output,
+        config,
         kind,
-        limit,
         json: args.json,
-        checkpoint: Some(args.checkpoint.unwrap_or_else(|| path.clone())),
-        checkpoint_every: args.checkpoint_every.or(stored.checkpoint_every),
-        checkpoint_secs: args.checkpoint_secs.unwrap_or(stored.checkpoint_secs),
         resume: Some((ckpt, path)),
         threads: 1,
     })
@@ -468,317 +380,69 @@ fn signal_name(sig: usize) -> &'static str {
     }
 }
 
-/// The end of the evaluation segment that contains step `done`: the first
-/// geometric checkpoint after it. Computed from the start, so that a resumed
-/// run evaluates (and refreshes a model learner) at exactly the steps the
-/// uninterrupted run does.
-fn segment_end(checkpoints: &Checkpoints, done: u64) -> u64 {
-    let mut end = 0;
-    while end <= done {
-        end = checkpoints.next(end);
-    }
-    end
-}
-
-/// One line of the learning curve CSV.
-fn curve_row(steps: u64, ev: &Evaluation) -> String {
-    format!(
-        "{},{},{},{},{},{}",
-        steps,
-        ev.fraction_exact(),
-        ev.fraction_walks_optimal(),
-        ev.mean_excess,
-        ev.reached,
-        ev.pairs
-    )
-}
-
-/// Writes a checkpoint; `seconds` is the learning time so far.
-#[allow(clippy::too_many_arguments)]
-fn save_checkpoint<D: Distance>(
-    path: &Path,
-    plan: &Plan,
-    learner: &Learner<D>,
-    explorer: &dyn Explorer<D>,
-    rng: &SeededRng,
-    curve_rows: &[String],
-    exact_at: Option<u64>,
-    seconds: f64,
-) -> Result<u64>
-where
-    Table<D>: Into<AnyTable>,
-{
-    let stored = StoredPlan {
-        schema: PLAN_SCHEMA.to_string(),
-        steps_total: plan.steps,
-        until_exact: plan.until_exact,
-        until_stable: plan.until_stable,
-        curve: plan.curve.clone(),
-        curve_rows: curve_rows.to_vec(),
-        exact_at,
-        output: plan.output.clone(),
-        checkpoint_every: plan.checkpoint_every,
-        checkpoint_secs: plan.checkpoint_secs,
-        seconds,
-    };
-    let run = Run {
-        learner,
-        explorer_kind: plan.explorer,
-        explorer,
-        rng,
-    };
-    let w: &dyn Model = &*plan.loaded.world;
-    checkpoint::save(
-        path,
-        w,
-        plan.loaded.source.clone(),
-        run,
-        plan.seed,
-        &serde_json::to_value(&stored)?,
-    )
-    .with_context(|| format!("writing the checkpoint {}", path.display()))
-}
-
-/// Where an interrupted run saves its final checkpoint when no
-/// --checkpoint was given.
-fn default_checkpoint(plan: &Plan) -> PathBuf {
-    match &plan.output {
-        Some(out) => {
-            let mut s = out.clone().into_os_string();
-            s.push(".ckpt");
-            PathBuf::from(s)
-        }
-        None => PathBuf::from("asad-learn.ckpt"),
-    }
-}
-
+/// One run of a single learner: a [`Session`], with a progress bar on a
+/// terminal and SIGINT/SIGTERM saving a checkpoint.
 fn learn_as<D: Distance>(mut plan: Plan) -> Result<String>
 where
     Table<D>: Into<AnyTable>,
 {
-    let resume = plan.resume.take();
-    let resumed_from = resume.as_ref().map(|(_, p)| p.display().to_string());
-    let (mut learner, mut explorer, mut rng, stored) = match resume {
-        Some((any, path)) => {
-            let c: Checkpoint<D> = match any {
-                AnyCheckpoint::U16(c) => checkpoint_as(c),
-                AnyCheckpoint::U32(c) => checkpoint_as(c),
-                AnyCheckpoint::F64(c) => checkpoint_as(c),
-                _ => None,
-            }
-            .with_context(|| format!("{}: distance type changed while loading", path.display()))?;
-            let stored: StoredPlan = serde_json::from_value(c.plan)?;
-            let mut learner = c.learner;
-            // Room for every state now, as a fresh run reserves it: only the
-            // speed depends on it, never a result.
-            learner.reserve(plan.loaded.world.state_count());
-            (learner, c.explorer, c.rng, Some(stored))
-        }
-        None => {
-            let learner = Learner::<D>::new(plan.rule, plan.loaded.world.action_count())
-                .with_consolidation(plan.consolidate);
-            let explorer: Box<dyn Explorer<D>> = plan.explorer.build::<D>();
-            (learner, explorer, SeededRng::seed_from_u64(plan.seed), None)
-        }
-    };
     let w: &dyn Model = &*plan.loaded.world;
-    if let Some(s) = plan.start {
-        learner.reserve(w.state_count());
-        learner.begin_episode(s);
+    let source = plan.loaded.source.clone();
+    let config = plan.config.clone();
+    let session = match plan.resume.take() {
+        Some((any, path)) => {
+            let c = any
+                .into_typed::<D>()
+                .with_context(|| format!("{}: distance type changed while loading", path.display()))?;
+            Session::resume(w, source, c, &path, config)
+        }
+        None => Session::new(w, source, config),
     }
-    let resumed_at = resumed_from.as_ref().map(|_| learner.steps());
-
-    // Ground truth, when a stopping rule or a curve needs it during the walk.
-    let truth = if plan.until_exact || plan.curve.is_some() {
-        Some(all_pairs_bfs::<D, _>(w, plan.limit).map_err(memory_hint)?)
-    } else {
-        None
-    };
+    .map_err(memory_hint)?;
     let stop = stop_on_signals();
-    let checkpoints = Checkpoints::default();
     let interactive = std::io::stderr().is_terminal();
     let began = Instant::now();
-    let earlier_seconds = stored.as_ref().map_or(0.0, |s| s.seconds);
-    let mut checking = Duration::ZERO;
     let mut bar: Option<ProgressBar> = None;
-    let mut done = learner.steps();
-    let mut exact_at = stored.as_ref().and_then(|s| s.exact_at);
-    let mut curve_rows = stored.map(|s| s.curve_rows).unwrap_or_default();
-    let mut stable = false;
-    let mut last_checkpoint = (Instant::now(), done);
-    let every = plan.checkpoint_every;
-    let secs = Duration::from_secs_f64(plan.checkpoint_secs);
-    // A run that already reached its stopping rule before it was saved ends
-    // at once; so does one resumed with no steps left.
-    let finished_before = plan.until_exact && exact_at.is_some()
-        || plan
-            .until_stable
-            .is_some_and(|k| learner.steps_since_improvement() >= k && done > 0);
-    while done < plan.steps && !finished_before {
-        let target = match truth {
-            Some(_) => segment_end(&checkpoints, done).min(plan.steps),
-            None => plan.steps,
-        };
-        let offset = done;
-        let mut failed = None;
-        let learning_so_far =
-            |checking: Duration| earlier_seconds + (began.elapsed() - checking).as_secs_f64();
-        let taken = checkpoint::run_ticked(w, &mut learner, &mut *explorer, &mut rng, target - done, |t| {
-            // Short runs get no bar: it would only flicker.
-            if bar.is_none() && interactive && began.elapsed() > Duration::from_millis(500) {
-                bar = Some(progress_bar(plan.steps));
-            }
-            if let Some(b) = &bar {
-                b.set_position(offset + t.steps);
-                b.set_message(format!(
-                    "{} states, {:.1}% of actions tried, {} steps since the table last improved",
-                    t.learner.table().len(),
-                    100.0 * t.learner.fraction_tried(),
-                    t.learner.steps_since_improvement()
-                ));
-            }
-            if stop.load(Ordering::SeqCst) != 0 {
-                return false;
-            }
-            if let Some(path) = &plan.checkpoint {
-                let steps = t.learner.steps();
-                let due = every.is_some_and(|k| steps - last_checkpoint.1 >= k)
-                    || last_checkpoint.0.elapsed() >= secs;
-                if due {
-                    let seconds = learning_so_far(checking);
-                    let t0 = Instant::now();
-                    if let Err(e) = save_checkpoint(
-                        path,
-                        &plan,
-                        t.learner,
-                        t.explorer,
-                        t.rng,
-                        &curve_rows,
-                        exact_at,
-                        seconds,
-                    ) {
-                        failed = Some(e);
-                        return false;
-                    }
-                    // Writing is not learning.
-                    checking += t0.elapsed();
-                    last_checkpoint = (Instant::now(), steps);
-                }
-            }
-            plan.until_stable
-                .is_none_or(|k| t.learner.steps_since_improvement() < k)
-        })?;
-        done += taken;
-        if let Some(e) = failed {
-            return Err(e);
+    let total = plan.config.steps;
+    let outcome = session.stop_on(Arc::clone(&stop)).run(|p| {
+        // Short runs get no bar: it would only flicker.
+        if bar.is_none() && interactive && began.elapsed() > Duration::from_millis(500) {
+            bar = Some(progress_bar(total));
         }
-        let sig = stop.load(Ordering::SeqCst);
-        if sig != 0 && done < target {
-            if let Some(b) = bar.take() {
-                b.finish_and_clear();
-            }
-            let seconds = learning_so_far(checking);
-            let path = plan
-                .checkpoint
-                .clone()
-                .unwrap_or_else(|| default_checkpoint(&plan));
-            let bytes = save_checkpoint(
-                &path,
-                &plan,
-                &learner,
-                &*explorer,
-                &rng,
-                &curve_rows,
-                exact_at,
-                seconds,
-            )
-            .context("the run was interrupted, and its checkpoint could not be saved")?;
-            return Err(Interrupted {
-                code: 128 + sig as u8,
+        if let Some(b) = &bar {
+            b.set_position(p.steps);
+            b.set_message(format!(
+                "{} states, {:.1}% of actions tried, {} steps since the table last improved",
+                p.states,
+                100.0 * p.fraction_tried,
+                p.steps_since_improvement
+            ));
+        }
+    });
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    match outcome.map_err(memory_hint)? {
+        Outcome::Finished(done) => {
+            let walked = Walked::from(&done);
+            finish(&plan, done.table, walked, done.truth)
+        }
+        Outcome::Interrupted(i) => {
+            let (path, bytes) = i.checkpoint.expect("the command line checkpoints on a stop");
+            Err(Interrupted {
+                code: 128 + i.reason as u8,
                 message: format!(
-                    "interrupted by {} at step {done} of {}: checkpoint saved to {} ({bytes} bytes)\nresume with: asad learn --resume {}",
-                    signal_name(sig),
-                    plan.steps,
+                    "interrupted by {} at step {} of {}: checkpoint saved to {} ({bytes} bytes)\nresume with: asad learn --resume {}",
+                    signal_name(i.reason),
+                    i.steps,
+                    plan.config.steps,
                     path.display(),
                     path.display()
                 ),
             }
-            .into());
-        }
-        if plan
-            .until_stable
-            .is_some_and(|k| learner.steps_since_improvement() >= k)
-        {
-            stable = true;
-        }
-        if (done == target || stable)
-            && let Some(truth) = &truth
-        {
-            let t0 = Instant::now();
-            learner.refresh();
-            let max_walks = if plan.curve.is_some() { 2_000 } else { 0 };
-            let ev = evaluate_sampled(w, learner.table(), truth, max_walks);
-            if ev.is_exact() && exact_at.is_none() {
-                exact_at = Some(done);
-            }
-            curve_rows.push(curve_row(done, &ev));
-            checking += t0.elapsed();
-        }
-        if stable || (plan.until_exact && exact_at.is_some()) {
-            break;
+            .into())
         }
     }
-    // Learning time only: the checkpoint evaluations are not the learner's.
-    let seconds = earlier_seconds + (began.elapsed() - checking).as_secs_f64();
-    let session_seconds = (began.elapsed() - checking).as_secs_f64();
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    // The final checkpoint, so that the run can be extended with --steps:
-    // taken before the final refresh, which a longer run would not do here.
-    let final_checkpoint = match &plan.checkpoint {
-        Some(path) => {
-            save_checkpoint(
-                path,
-                &plan,
-                &learner,
-                &*explorer,
-                &rng,
-                &curve_rows,
-                exact_at,
-                seconds,
-            )?;
-            Some(path.display().to_string())
-        }
-        None => None,
-    };
-    learner.refresh();
-    if let Some(path) = &plan.curve {
-        write_curve(path, &curve_rows)?;
-    }
-
-    let stopped = if exact_at.is_some() && plan.until_exact {
-        "exact"
-    } else if stable || finished_before {
-        "stable"
-    } else {
-        "steps"
-    };
-    let walked = Walked {
-        steps: done,
-        stopped,
-        exact_at,
-        fraction_tried: learner.fraction_tried(),
-        steps_since_improvement: learner.steps_since_improvement(),
-        seconds,
-        // Rates are of this session's steps.
-        session_steps: done - resumed_at.unwrap_or(0),
-        session_seconds,
-        resumed_from,
-        resumed_at,
-        checkpoint: final_checkpoint,
-    };
-    finish(&plan, learner.into_table(), walked, truth)
 }
 
 /// What a finished walk reports besides its table.
@@ -797,18 +461,37 @@ struct Walked {
     checkpoint: Option<String>,
 }
 
+impl<D: Distance> From<&Finished<D>> for Walked {
+    fn from(f: &Finished<D>) -> Self {
+        Walked {
+            steps: f.steps,
+            stopped: f.stopped.name(),
+            exact_at: f.exact_at,
+            fraction_tried: f.fraction_tried,
+            steps_since_improvement: f.steps_since_improvement,
+            seconds: f.seconds,
+            session_steps: f.session_steps,
+            session_seconds: f.session_seconds,
+            resumed_from: f.resumed.as_ref().map(|(p, _)| p.display().to_string()),
+            resumed_at: f.resumed.as_ref().map(|(_, at)| *at),
+            checkpoint: f.checkpoint.as_ref().map(|p| p.display().to_string()),
+        }
+    }
+}
+
 /// `asad learn --threads T` with T > 1: agents sharing one table
 /// ([`asad::learn::parallel`]).
 fn learn_shared(plan: Plan) -> Result<String> {
+    let c = &plan.config;
     let config = parallel::Config {
-        rule: plan.rule,
-        explorer: plan.explorer,
+        rule: c.rule,
+        explorer: c.explorer,
         threads: plan.threads,
-        steps: plan.steps,
-        seed: plan.seed,
-        consolidate: plan.consolidate,
-        start: plan.start,
-        limit: plan.limit,
+        steps: c.steps,
+        seed: c.seed,
+        consolidate: c.consolidate,
+        start: c.start,
+        limit: c.limit,
     };
     let out = parallel::learn_any(&*plan.loaded.world, plan.kind, &config).map_err(memory_hint)?;
     let steps = out.steps();
@@ -845,7 +528,7 @@ where
     let table = &owned;
     let (evaluation, skipped) = match &truth {
         Some(truth) => (Some(evaluate(w, table, truth, false)), None),
-        None => match all_pairs_bfs::<D, _>(w, plan.limit) {
+        None => match all_pairs_bfs::<D, _>(w, plan.config.limit) {
             Ok(truth) => (Some(evaluate(w, table, &truth, false)), None),
             Err(e @ asad::Error::TooLarge { .. }) => (None, Some(format!("{e}"))),
             Err(e) => return Err(e).context("computing the ground truth"),
@@ -860,14 +543,14 @@ where
         threads: plan.threads,
         world_states: w.state_count(),
         actions: w.action_count(),
-        rule: plan.rule.name(),
-        explorer: plan.explorer.name(),
-        seed: plan.seed,
+        rule: plan.config.rule.name(),
+        explorer: plan.config.explorer.name(),
+        seed: plan.config.seed,
         steps: done,
-        max_steps: plan.steps,
+        max_steps: plan.config.steps,
         stopped: walked.stopped,
         exact_at: walked.exact_at,
-        consolidate: plan.consolidate,
+        consolidate: plan.config.consolidate,
         fraction_tried: walked.fraction_tried,
         start: start.clone(),
         distance_type: D::NAME,
@@ -879,19 +562,19 @@ where
         table_bytes: table.memory_bytes(),
         evaluation: evaluation.as_ref().map(|e| EvaluationJson::new(e, false)),
         evaluation_skipped: skipped.clone(),
-        saved_to: plan.output.as_ref().map(|p| p.display().to_string()),
+        saved_to: plan.config.output.as_ref().map(|p| p.display().to_string()),
         resumed_from,
         resumed_at,
         checkpoint: walked.checkpoint,
     };
 
     let mut saved = None;
-    if let Some(path) = &plan.output {
+    if let Some(path) = &plan.config.output {
         let any: AnyTable = owned.into();
         let mut meta = TableMeta::new(w, source, Method::Learn, &any);
-        meta.rule = Some(plan.rule);
-        meta.explorer = Some(plan.explorer);
-        meta.seed = Some(plan.seed);
+        meta.rule = Some(plan.config.rule);
+        meta.explorer = Some(plan.config.explorer);
+        meta.seed = Some(plan.config.seed);
         meta.steps = Some(done);
         meta.start = Some(start);
         let file = TableFile { meta, table: any };
@@ -903,24 +586,6 @@ where
         return to_json(&report);
     }
     Ok(text(&report, evaluation.as_ref(), plan, saved))
-}
-
-/// The checkpoint as `Checkpoint<D>` when its type is `D`.
-fn checkpoint_as<E: Distance, D: Distance>(c: Checkpoint<E>) -> Option<Checkpoint<D>> {
-    let boxed: Box<dyn std::any::Any> = Box::new(c);
-    boxed.downcast::<Checkpoint<D>>().ok().map(|b| *b)
-}
-
-/// The learning curve as CSV, written atomically.
-fn write_curve(path: &Path, rows: &[String]) -> Result<()> {
-    let mut csv =
-        String::from("steps,fraction_exact,fraction_walks_optimal,mean_excess,pairs_reached,pairs\n");
-    for row in rows {
-        csv.push_str(row);
-        csv.push('\n');
-    }
-    asad::persist::write_atomically(path, csv.as_bytes())
-        .with_context(|| format!("writing the curve to {}", path.display()))
 }
 
 fn progress_bar(len: u64) -> ProgressBar {
@@ -954,7 +619,7 @@ fn text(r: &Report, ev: Option<&Evaluation>, plan: &Plan, saved: Option<u64>) ->
             r.threads
         );
     }
-    if plan.until_exact || plan.curve.is_some() {
+    if plan.config.until_exact || plan.config.curve.is_some() {
         match r.exact_at {
             Some(at) => {
                 let _ = writeln!(s, "  exact at        step {at} (checked at checkpoints 5% apart)");
@@ -1009,7 +674,7 @@ fn text(r: &Report, ev: Option<&Evaluation>, plan: &Plan, saved: Option<u64>) ->
             "checkpoint saved to {c} (continue with: asad learn --resume {c} --steps N)"
         );
     }
-    match (&plan.output, saved) {
+    match (&plan.config.output, saved) {
         (Some(p), Some(bytes)) => {
             let _ = writeln!(s, "table saved to {} ({bytes} bytes)", p.display());
         }

@@ -80,7 +80,7 @@ pub trait Explorer<D: Distance> {
     fn choose(&mut self, learner: &dyn AgentView<D>, rng: &mut SeededRng) -> ActionId;
 
     /// The explorer's internal state as words, for checkpoints
-    /// ([`crate::learn::checkpoint`]); empty for explorers without state.
+    /// ([`crate::train::checkpoint`]); empty for explorers without state.
     fn state_words(&self) -> Vec<u64> {
         Vec::new()
     }
@@ -144,31 +144,6 @@ pub enum ExplorerKind {
 }
 
 impl ExplorerKind {
-    /// Name as used on the command line and in files.
-    pub fn name(self) -> &'static str {
-        match self {
-            ExplorerKind::Different => "different",
-            ExplorerKind::Random => "random",
-            ExplorerKind::LeastTried => "least-tried",
-            ExplorerKind::Anneal => "anneal",
-            ExplorerKind::Frontier => "frontier",
-        }
-    }
-
-    /// Every built-in explorer.
-    pub const ALL: [ExplorerKind; 5] = [
-        ExplorerKind::Different,
-        ExplorerKind::Random,
-        ExplorerKind::LeastTried,
-        ExplorerKind::Anneal,
-        ExplorerKind::Frontier,
-    ];
-
-    /// Parses a [`name`](Self::name).
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|k| k.name() == name)
-    }
-
     /// A boxed explorer of this kind. It is `Send + Sync`, so that a learner
     /// and its explorer can be moved to another thread (the Python bindings
     /// run long walks with the interpreter released).
@@ -182,6 +157,14 @@ impl ExplorerKind {
         }
     }
 }
+
+named_enum!(ExplorerKind {
+    Different => "different",
+    Random => "random",
+    LeastTried => "least-tried",
+    Anneal => "anneal",
+    Frontier => "frontier",
+});
 
 /// The paper's explorer; see [`ExplorerKind::Different`].
 #[derive(Clone, Copy, Debug, Default)]

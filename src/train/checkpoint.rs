@@ -46,7 +46,8 @@
 //!
 //! # Examples
 //! ```
-//! use asad::learn::{checkpoint, ExplorerKind, Learner, Rule};
+//! use asad::learn::{ExplorerKind, Learner, Rule};
+//! use asad::train::checkpoint;
 //! use asad::{world, SeededRng};
 //! use rand::SeedableRng;
 //!
@@ -54,7 +55,7 @@
 //! let mut learner = Learner::<u16>::new(Rule::Bellman, w.world.action_count());
 //! let mut explorer = ExplorerKind::Random.build();
 //! let mut rng = SeededRng::seed_from_u64(1);
-//! checkpoint::run_ticked(&*w.world, &mut learner, &mut *explorer, &mut rng, 5_000, |_| true).unwrap();
+//! asad::learn::run_ticked(&*w.world, &mut learner, &mut *explorer, &mut rng, 5_000, |_| true).unwrap();
 //!
 //! let dir = tempfile::tempdir().unwrap();
 //! let path = dir.path().join("run.ckpt");
@@ -74,83 +75,15 @@ use crate::SeededRng;
 use crate::baseline::bfs::NO_EDGE;
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
-use crate::learn::{Explorer, ExplorerKind, Learner, Rule};
+use crate::learn::{Counts, Derived, Explorer, ExplorerKind, Learner, PairMemory, RowMemory, Rule};
+#[cfg(doc)]
+use crate::learn::{TICK, run_ticked};
 use crate::persist::{self, Method, TableFile, TableMeta};
 use crate::table::{AnyTable, NO_ACTION, Table};
 use crate::world::{Model, World, WorldSource};
 
-/// Step counts at which [`run_ticked`] calls back: every multiple of this.
-pub const TICK: u64 = 4096;
-
 /// Identifies the JSON part of the learner-state section.
 const SCHEMA: &str = "asad.learner-state.v1";
-
-/// What [`run_ticked`] shows its callback: everything a checkpoint needs.
-pub struct Tick<'a, D: Distance> {
-    /// The learner, after [`Learner::steps`] steps in all.
-    pub learner: &'a Learner<D>,
-    /// The explorer.
-    pub explorer: &'a dyn Explorer<D>,
-    /// The random generator.
-    pub rng: &'a SeededRng,
-    /// Steps taken in this call so far.
-    pub steps: u64,
-}
-
-/// Explores `world` for `steps` steps like [`crate::learn::run_while`], but
-/// calls `on_tick` whenever the learner's total step count is a multiple of
-/// [`TICK`] (except after the last step), and stops early when it returns
-/// false. It never refreshes or consolidates on its own: the learner, the
-/// explorer and the generator are left exactly as the steps made them, so a
-/// checkpoint taken at a tick resumes bit-identically. Call
-/// [`Learner::refresh`] before reading a [`Rule::Model`] learner's table.
-///
-/// Ticks depend on the total step count, not on where this call began, so a
-/// resumed run ticks at the same steps as a run that was never stopped.
-///
-/// Returns the steps taken.
-///
-/// # Errors
-/// As [`Learner::observe`].
-pub fn run_ticked<W, D, F>(
-    world: &W,
-    learner: &mut Learner<D>,
-    explorer: &mut dyn Explorer<D>,
-    rng: &mut SeededRng,
-    steps: u64,
-    mut on_tick: F,
-) -> Result<u64>
-where
-    W: World + ?Sized,
-    D: Distance,
-    F: FnMut(Tick<'_, D>) -> bool,
-{
-    if learner.current.is_none() {
-        if let Some(n) = world.state_count_hint() {
-            learner.reserve(n);
-        }
-        let start = world.start_state(rng);
-        learner.begin_episode(start);
-    }
-    for done in 0..steps {
-        let state = learner.current_state().expect("walk has begun");
-        let action = explorer.choose(learner, rng);
-        let step = world.step(state, action);
-        learner.observe(action, step)?;
-        if learner.steps.is_multiple_of(TICK)
-            && done + 1 < steps
-            && !on_tick(Tick {
-                learner,
-                explorer,
-                rng,
-                steps: done + 1,
-            })
-        {
-            return Ok(done + 1);
-        }
-    }
-    Ok(steps)
-}
 
 /// The parts of a run that a checkpoint saves.
 pub struct Run<'a, D: Distance> {
@@ -173,7 +106,7 @@ pub struct Checkpoint<D: Distance> {
     /// The explorer's kind.
     pub explorer_kind: ExplorerKind,
     /// The explorer, with its internal state restored.
-    pub explorer: Box<dyn Explorer<D>>,
+    pub explorer: Box<dyn Explorer<D> + Send + Sync>,
     /// The random generator, as it was.
     pub rng: SeededRng,
     /// The plan the checkpoint was saved with.
@@ -192,6 +125,19 @@ pub enum AnyCheckpoint {
 }
 
 impl AnyCheckpoint {
+    /// The checkpoint as `Checkpoint<D>`, if its distances are `D`.
+    pub fn into_typed<D: Distance>(self) -> Option<Checkpoint<D>> {
+        fn cast<E: Distance, D: Distance>(c: Checkpoint<E>) -> Option<Checkpoint<D>> {
+            let boxed: Box<dyn Any> = Box::new(c);
+            boxed.downcast::<Checkpoint<D>>().ok().map(|b| *b)
+        }
+        match self {
+            AnyCheckpoint::U16(c) => cast(c),
+            AnyCheckpoint::U32(c) => cast(c),
+            AnyCheckpoint::F64(c) => cast(c),
+        }
+    }
+
     /// The checkpoint's table-file metadata.
     pub fn meta(&self) -> &TableMeta {
         match self {
@@ -235,10 +181,10 @@ pub fn encode_state<D: Distance>(run: &Run<'_, D>, plan: &serde_json::Value) -> 
         rule: l.rule,
         rows: l.table.len(),
         actions: l.table.action_count(),
-        steps: l.steps,
-        last_improvement: l.last_improvement,
-        pairs_tried: l.pairs_tried,
-        all_unit_costs: l.all_unit_costs,
+        steps: l.counts.steps,
+        last_improvement: l.counts.last_improvement,
+        pairs_tried: l.counts.pairs_tried,
+        all_unit_costs: l.counts.all_unit_costs,
         consolidate: l.consolidate_when_all_tried,
         current: l.current,
         explorer: run.explorer_kind,
@@ -258,24 +204,8 @@ pub fn encode_state<D: Distance>(run: &Run<'_, D>, plan: &serde_json::Value) -> 
     let mut out = Vec::with_capacity(4 + json.len() + arrays_len::<D>(n, a, l.rule).unwrap_or(0));
     out.extend_from_slice(&json_len.to_le_bytes());
     out.extend_from_slice(&json);
-    for &d in &l.since {
-        d.write_le(&mut out);
-    }
-    out.extend_from_slice(&l.last_action);
-    out.extend_from_slice(&l.dirty);
-    out.extend(l.terminal.iter().map(|&t| u8::from(t)));
-    for &x in &l.row_changed {
-        out.extend_from_slice(&x.to_le_bytes());
-    }
-    for &x in &l.backed_up {
-        out.extend_from_slice(&x.to_le_bytes());
-    }
-    for &x in &l.tried {
-        out.extend_from_slice(&x.to_le_bytes());
-    }
-    for &d in &l.action_cost {
-        d.write_le(&mut out);
-    }
+    l.rows.write_le(&mut out);
+    l.pairs.write_le(&mut out);
     if l.rule == Rule::Model {
         for &(to, d) in &l.observed {
             out.extend_from_slice(&to.to_le_bytes());
@@ -297,8 +227,7 @@ pub fn encode_state<D: Distance>(run: &Run<'_, D>, plan: &serde_json::Value) -> 
 fn arrays_len<D: Distance>(n: usize, a: usize, rule: Rule) -> Option<usize> {
     let b = D::BYTES;
     let na = n.checked_mul(a)?;
-    let mut total = n.checked_mul(b + 3 + 8)?;
-    total = total.checked_add(na.checked_mul(8 + 4 + b)?)?;
+    let mut total = RowMemory::<D>::encoded_len(n)?.checked_add(PairMemory::<D>::encoded_len(na)?)?;
     if rule == Rule::Model {
         total = total.checked_add(na.checked_mul(4 + b)?)?;
         total = total.checked_add(n.checked_mul(n)?.checked_mul(b + 1)?)?;
@@ -352,7 +281,7 @@ where
     meta.rule = Some(learner.rule);
     meta.explorer = Some(run.explorer_kind);
     meta.seed = Some(seed);
-    meta.steps = Some(learner.steps);
+    meta.steps = Some(learner.steps());
     meta.start = Some(world.state_label(learner.table.state(0)).into_owned());
     let state = encode_state(&run, plan)?;
     let bytes = persist::encode_with_state(&TableFile { meta, table }, &state)?;
@@ -394,16 +323,6 @@ fn take<'a>(bytes: &mut &'a [u8], n: usize, width: usize) -> &'a [u8] {
     let (head, rest) = bytes.split_at(n * width);
     *bytes = rest;
     head
-}
-
-fn u64s(b: &[u8]) -> impl Iterator<Item = u64> + '_ {
-    b.chunks_exact(8)
-        .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
-}
-
-fn u32s(b: &[u8]) -> impl Iterator<Item = u32> + '_ {
-    b.chunks_exact(4)
-        .map(|c| u32::from_le_bytes(c.try_into().expect("4 bytes")))
 }
 
 /// Rebuilds a run from a checkpoint's table and learner-state section.
@@ -465,22 +384,12 @@ pub fn restore<D: Distance>(
     let na = n * a;
     let b = D::BYTES;
     let dists = |bytes: &[u8]| -> Vec<D> { bytes.chunks_exact(b).map(D::read_le).collect() };
-    let since = dists(take(&mut rest, n, b));
-    let last_action = take(&mut rest, n, 1).to_vec();
-    let dirty = take(&mut rest, n, 1).to_vec();
-    let terminal_bytes = take(&mut rest, n, 1);
-    if let Some(i) = terminal_bytes.iter().position(|&t| t > 1) {
-        return Err(corrupt(format!(
-            "row {i}'s terminal flag is {}, not 0 or 1",
-            terminal_bytes[i]
-        )));
-    }
-    let terminal: Vec<bool> = terminal_bytes.iter().map(|&t| t == 1).collect();
-    let terminal_count = terminal.iter().filter(|&&t| t).count();
-    let row_changed: Vec<u64> = u64s(take(&mut rest, n, 8)).collect();
-    let backed_up: Vec<u64> = u64s(take(&mut rest, na, 8)).collect();
-    let tried: Vec<u32> = u32s(take(&mut rest, na, 4)).collect();
-    let action_cost = dists(take(&mut rest, na, b));
+    let rows = RowMemory::<D>::read_le(&mut rest, n).map_err(corrupt)?;
+    let terminal_count = rows.terminal.iter().filter(|&&t| t).count();
+    let pairs = PairMemory::<D>::read_le(&mut rest, na);
+    let (since, last_action, dirty, row_changed) =
+        (&rows.since, &rows.last_action, &rows.dirty, &rows.row_changed);
+    let (backed_up, tried, action_cost) = (&pairs.backed_up, &pairs.tried, &pairs.action_cost);
 
     // The values: nothing here may later index out of bounds or put the
     // learner somewhere its own steps could not have.
@@ -519,7 +428,7 @@ pub fn restore<D: Distance>(
             h.pairs_tried
         )));
     }
-    for (i, (&t, &c)) in tried.iter().zip(&action_cost).enumerate() {
+    for (i, (&t, &c)) in tried.iter().zip(action_cost).enumerate() {
         let cost_ok = if t == 0 {
             !c.is_finite()
         } else {
@@ -589,30 +498,22 @@ pub fn restore<D: Distance>(
     }
     let mut explorer = h.explorer.build::<D>();
     explorer.restore_words(&h.explorer_state, n).map_err(corrupt)?;
+    let counts = Counts {
+        steps: h.steps,
+        last_improvement: h.last_improvement,
+        pairs_tried: h.pairs_tried,
+        terminal_count,
+        all_unit_costs: h.all_unit_costs,
+    };
     let mut learner = Learner {
         rule: h.rule,
         table,
-        since,
-        last_action,
         current: h.current,
-        steps: h.steps,
-        last_improvement: h.last_improvement,
-        dirty,
-        row_changed,
-        backed_up,
-        mirror: Vec::new(),
-        mirror_stride: 0,
-        block_max: Vec::new(),
-        block_stride: 0,
-        derived_stride: 0,
-        since_min: Vec::new(),
-        tried,
-        terminal,
-        terminal_count,
-        pairs_tried: h.pairs_tried,
+        rows,
+        pairs,
+        counts,
+        derived: Derived::default(),
         observed,
-        action_cost,
-        all_unit_costs: h.all_unit_costs,
         consolidate_when_all_tried: h.consolidate,
     };
     learner.rebuild_derived();

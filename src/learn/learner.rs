@@ -1,0 +1,499 @@
+//! The model-free learner: its memory, its walk and its update on each
+//! transition.
+
+use super::consolidate::consolidate_table;
+use super::kernels::{BLOCK, Mirror, RowPass, backup_row, update_row};
+use super::memory::{Counts, Derived, PairMemory, RowMemory};
+use super::rule::Rule;
+#[cfg(doc)]
+use super::{ExplorerKind, run};
+use crate::baseline::bfs::{NO_EDGE, solve_from_successors};
+use crate::distance::Distance;
+use crate::error::{Error, Result};
+use crate::table::{NO_ACTION, Row, Table};
+#[cfg(doc)]
+use crate::world::World;
+use crate::world::{ActionId, StateId, Step};
+
+/// A model-free all-pairs learner.
+///
+/// # Examples
+/// ```
+/// use asad::{learn::{Learner, Rule, ExplorerKind}, world, SeededRng};
+/// use rand::SeedableRng;
+///
+/// let w = world::load("paper-graph").unwrap().world;
+/// let mut rng = SeededRng::seed_from_u64(7);
+/// let mut learner = Learner::<u16>::new(Rule::Bellman, w.action_count());
+/// let mut explorer = ExplorerKind::Random.build();
+/// asad::learn::run(&*w, &mut learner, &mut *explorer, &mut rng, 500, |_| {}).unwrap();
+/// let (a, e) = (w.state_by_label("A").unwrap(), w.state_by_label("E").unwrap());
+/// assert_eq!(learner.table().distance(a, e), Some(1));
+/// ```
+#[derive(Clone, Debug)]
+pub struct Learner<D: Distance> {
+    // Visible to the crate for checkpoints (`crate::train::checkpoint`),
+    // which save every group but `derived` and rebuild that on load.
+    pub(crate) rule: Rule,
+    pub(crate) table: Table<D>,
+    /// The current state's row, once a walk has begun.
+    pub(crate) current: Option<Row>,
+    pub(crate) rows: RowMemory<D>,
+    pub(crate) pairs: PairMemory<D>,
+    pub(crate) counts: Counts,
+    pub(crate) derived: Derived<D>,
+    /// [`Rule::Model`] only: the observed transition of each (row, action),
+    /// `(NO_EDGE, _)` where not yet tried.
+    pub(crate) observed: Vec<(u32, D)>,
+    pub(crate) consolidate_when_all_tried: bool,
+}
+
+impl<D: Distance> Learner<D> {
+    /// A learner that knows nothing yet but how many actions there are.
+    pub fn new(rule: Rule, action_count: usize) -> Self {
+        Learner {
+            rule,
+            table: Table::new(action_count),
+            current: None,
+            rows: RowMemory::default(),
+            pairs: PairMemory::default(),
+            counts: Counts::default(),
+            derived: Derived::default(),
+            observed: Vec::new(),
+            consolidate_when_all_tried: false,
+        }
+    }
+
+    /// Consolidate ([`consolidate`](Self::consolidate)) automatically each
+    /// time the last untried (known state, action) pair is tried. At that
+    /// moment every transition the walk can reach has been observed, so one
+    /// pass makes the table exact — without storing any transition.
+    /// Off by default, so that a rule on its own is measured as it is.
+    pub fn with_consolidation(mut self, when_all_tried: bool) -> Self {
+        self.consolidate_when_all_tried = when_all_tried;
+        self
+    }
+
+    /// Whether [`with_consolidation`](Self::with_consolidation) is on.
+    pub fn consolidates(&self) -> bool {
+        self.consolidate_when_all_tried
+    }
+
+    /// Pre-allocates room for `states` states (an optimisation only).
+    pub fn reserve(&mut self, states: usize) {
+        self.table.reserve(states);
+    }
+
+    /// The update rule.
+    pub fn rule(&self) -> Rule {
+        self.rule
+    }
+
+    /// The learned table.
+    pub fn table(&self) -> &Table<D> {
+        &self.table
+    }
+
+    /// Consumes the learner, returning its table.
+    pub fn into_table(self) -> Table<D> {
+        self.table
+    }
+
+    /// Transitions observed so far.
+    pub fn steps(&self) -> u64 {
+        self.counts.steps
+    }
+
+    /// Transitions observed since the table last improved.
+    pub fn steps_since_improvement(&self) -> u64 {
+        self.counts.steps - self.counts.last_improvement
+    }
+
+    /// The world state the agent is in, once a walk has begun.
+    pub fn current_state(&self) -> Option<StateId> {
+        self.current.map(|r| self.table.state(r))
+    }
+
+    /// The current state's row, once a walk has begun.
+    pub fn current_row(&self) -> Option<Row> {
+        self.current
+    }
+
+    /// The action last taken in a row's state.
+    pub fn last_action(&self, row: Row) -> Option<ActionId> {
+        match self.rows.last_action[row] {
+            NO_ACTION => None,
+            a => Some(a as ActionId),
+        }
+    }
+
+    /// Times `action` has been tried in a row's state (saturating at `u32::MAX`).
+    pub fn tried(&self, row: Row, action: ActionId) -> u32 {
+        self.pairs.tried[row * self.table.action_count() + action]
+    }
+
+    /// Fraction of (known state, action) pairs tried at least once: a
+    /// convergence signal that needs no ground truth. States marked
+    /// [terminal](Self::mark_terminal) have no actions to try and do not count.
+    pub fn fraction_tried(&self) -> f64 {
+        let total = self.pairs_to_try();
+        if total == 0 {
+            0.0
+        } else {
+            self.counts.pairs_tried as f64 / total as f64
+        }
+    }
+
+    /// (known state, action) pairs there are to try: those of states not
+    /// marked terminal.
+    fn pairs_to_try(&self) -> u64 {
+        ((self.table.len() - self.counts.terminal_count) * self.table.action_count()) as u64
+    }
+
+    /// Marks the current state as terminal: the episode ended on arriving
+    /// there (a Gymnasium `terminated`, such as FrozenLake's holes), so no
+    /// action can be tried in it. Without this, such a state would look
+    /// unexplored forever: [`ExplorerKind::Frontier`] would keep heading for
+    /// it, and [`fraction_tried`](Self::fraction_tried) (and so
+    /// [consolidation](Self::with_consolidation)) would never reach 1. Call
+    /// [`begin_episode`](Self::begin_episode) next. If the walk does later
+    /// take an action there after all, the mark is dropped.
+    ///
+    /// A truncated episode (a time limit) is not terminal: its last state
+    /// has actions like any other, so just begin the next episode.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] if no walk has begun.
+    pub fn mark_terminal(&mut self) -> Result<()> {
+        let row = self
+            .current
+            .ok_or_else(|| Error::Invalid("mark_terminal called before begin_episode".into()))?;
+        if !self.rows.terminal[row] {
+            self.rows.terminal[row] = true;
+            self.counts.terminal_count += 1;
+            self.consolidate_if_all_tried();
+        }
+        Ok(())
+    }
+
+    /// Whether a row is marked [terminal](Self::mark_terminal).
+    pub fn is_terminal(&self, row: Row) -> bool {
+        self.rows.terminal[row]
+    }
+
+    fn consolidate_if_all_tried(&mut self) {
+        if self.consolidate_when_all_tried && self.counts.pairs_tried == self.pairs_to_try() {
+            self.consolidate();
+        }
+    }
+
+    /// Consolidation: rewrites the table, from the table alone, as the
+    /// shortest paths over every transition observed so far — exactly what
+    /// the model-based oracle knows. Returns whether anything improved.
+    ///
+    /// Why it needs no stored transitions: an entry whose distance equals the
+    /// cost of its own best action, `d[x][y] == c(x, best[x][y])`, can only be
+    /// a one-step path, so it *is* an observed transition; and every
+    /// transition that lies on a shortest observed path shows up this way (a
+    /// shorter way round would contradict its being shortest). So one
+    /// BFS/Dijkstra per goal over those entries gives the closure that
+    /// Floyd–Warshall over the whole table would, in O(N²·A) instead of O(N³).
+    /// The only memory it uses beyond the table is each (state, action)'s
+    /// observed cost, O(N·A).
+    pub fn consolidate(&mut self) -> bool {
+        let improved = consolidate_table(
+            &mut self.table,
+            &self.pairs.action_cost,
+            self.counts.all_unit_costs,
+        );
+        if improved {
+            self.table_rewritten();
+        }
+        improved
+    }
+
+    /// [`Rule::Model`]: recomputes the table by all-pairs search over the
+    /// observed transitions. Other rules: nothing to do. Call it before
+    /// reading the table of a model learner; [`run`] calls it at the end.
+    pub fn refresh(&mut self) {
+        if self.rule == Rule::Model {
+            let unit = self
+                .observed
+                .iter()
+                .all(|e| e.0 == NO_EDGE || e.1.to_f64() == 1.0);
+            solve_from_successors(&mut self.table, &self.observed, unit);
+            self.table_rewritten();
+        }
+    }
+
+    /// Rebuilds what the learner derives from the table (the block bounds,
+    /// and the backward rules' mirror) at the table's current stride.
+    pub(crate) fn rebuild_derived(&mut self) {
+        self.derived
+            .rebuild(&self.table, &self.rows.since, self.rule.backward());
+    }
+
+    /// After a wholesale rewrite every row may have changed.
+    fn table_rewritten(&mut self) {
+        self.rebuild_derived();
+        self.rows.row_changed.fill(self.counts.steps);
+        self.rows.dirty.fill(0);
+        self.counts.last_improvement = self.counts.steps;
+    }
+
+    /// Starts (or restarts) a walk in `state`: an episode boundary.
+    ///
+    /// A restart is a teleport, and the agent did not walk it, so no path is
+    /// recorded across it: every state's time since its last visit is
+    /// forgotten, which keeps the paper update from crediting a walked
+    /// segment that runs through the reset, and the backups of the other
+    /// rules only ever combine observed transitions. Everything learned
+    /// before stays. Episodic environments call this on every reset (for a
+    /// Gymnasium environment: after `terminated` or `truncated`, with the
+    /// observation `reset` returns); [`run`] calls it once, at
+    /// [`World::start_state`], if no walk has begun.
+    ///
+    /// # Examples
+    /// A line `a → b → c` that stays at `c`; after walking it, the agent is
+    /// put back at `a`. Had the reset counted as a step, arriving at `b`
+    /// would record a path `c → b` that the world does not have.
+    /// ```
+    /// use asad::{World, learn::{Learner, Rule}, world::GraphWorld};
+    /// let w = GraphWorld::parse("a go b\nb go c\nc go c\n", "line").unwrap();
+    /// let [a, b, c] = ["a", "b", "c"].map(|s| w.state_by_label(s).unwrap());
+    /// let mut learner = Learner::<u16>::new(Rule::Bellman, 1);
+    /// learner.begin_episode(a);
+    /// for _ in 0..2 {
+    ///     let state = learner.current_state().unwrap();
+    ///     learner.observe(0, w.step(state, 0)).unwrap();
+    /// }
+    /// learner.begin_episode(a); // the teleport c ⇒ a
+    /// learner.observe(0, w.step(a, 0)).unwrap();
+    /// assert_eq!(learner.table().distance(a, c), Some(2));
+    /// assert_eq!(learner.table().distance(c, b), Some(u16::MAX)); // unknown: no such path
+    /// ```
+    pub fn begin_episode(&mut self, state: StateId) {
+        self.rows.since.fill(D::INFINITY);
+        self.derived.since_min.fill(D::INFINITY);
+        let row = self.arrive(state);
+        self.rows.since[row] = D::ZERO;
+        self.derived.since_min[row / BLOCK] = D::ZERO;
+        self.current = Some(row);
+    }
+
+    fn arrive(&mut self, state: StateId) -> Row {
+        let row = self.table.insert(state);
+        if row == self.rows.since.len() {
+            self.rows.push();
+            if row.is_multiple_of(BLOCK) {
+                self.derived.since_min.push(D::INFINITY);
+            }
+            let a_count = self.table.action_count();
+            self.pairs.push_row(a_count);
+            if self.table.stride() != self.derived.stride {
+                self.rebuild_derived();
+            } else if (row + 1).is_multiple_of(BLOCK) {
+                // The last block just filled up. Bounds on it were taken
+                // over fewer sources (and ignored, see `update_row_portable`);
+                // from now on they count.
+                let b = row / BLOCK;
+                for g in 0..row {
+                    self.derived.block_max[g * self.derived.block_stride + b] = D::INFINITY;
+                }
+            }
+            if self.rule == Rule::Model {
+                self.observed
+                    .extend(std::iter::repeat_n((NO_EDGE, D::INFINITY), a_count));
+            }
+        }
+        row
+    }
+
+    /// Records one transition: the agent, in its current state, took `action`,
+    /// which took `step.cost` and led to `step.to`.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] if no walk has begun, the action is out of range, or
+    /// the cost cannot be represented by the distance type `D`.
+    pub fn observe(&mut self, action: ActionId, step: Step) -> Result<()> {
+        let from = self
+            .current
+            .ok_or_else(|| Error::Invalid("observe called before begin_episode".into()))?;
+        if action >= self.table.action_count() {
+            return Err(Error::Invalid(format!(
+                "action {action} out of range: the world has {} actions",
+                self.table.action_count()
+            )));
+        }
+        let cost = D::from_cost(step.cost).ok_or_else(|| {
+            Error::Invalid(format!(
+                "action cost {} cannot be stored in a {} table (costs must be positive{})",
+                step.cost,
+                D::NAME,
+                if D::NAME == "f64" {
+                    ""
+                } else {
+                    " integers that fit"
+                }
+            ))
+        })?;
+        self.counts.steps += 1;
+        self.rows.last_action[from] = action as u8;
+        if self.rows.terminal[from] {
+            self.rows.terminal[from] = false;
+            self.counts.terminal_count -= 1;
+        }
+        let to = self.arrive(step.to);
+        let edge = from * self.table.action_count() + action;
+        let first_try = self.pairs.tried[edge] == 0;
+        if first_try {
+            self.counts.pairs_tried += 1;
+        }
+        self.pairs.tried[edge] = self.pairs.tried[edge].saturating_add(1);
+        self.pairs.action_cost[edge] = cost;
+        self.counts.all_unit_costs &= cost.to_f64() == 1.0;
+        if self.rule == Rule::Model {
+            self.observed[edge] = (to as u32, cost);
+        }
+        self.paper_update(from, to, cost);
+        self.rows.since[to] = D::ZERO;
+        self.derived.since_min[to / BLOCK] = D::ZERO;
+        if self.rule.backward() {
+            self.bellman_backup(from, action, cost, to);
+        }
+        self.current = Some(to);
+        if first_try {
+            self.consolidate_if_all_tried();
+        }
+        Ok(())
+    }
+
+    /// On arrival at `goal` from `from` by an action costing `cost`: every
+    /// state visited in this episode records the time since its last visit,
+    /// and the action it took then, if shorter. `goal`'s own counter still
+    /// runs from its previous visit, so the diagonal gets the cycle length.
+    /// With [`Rule::Forward`] the same pass also relaxes through `from`.
+    #[inline]
+    fn paper_update(&mut self, from: Row, goal: Row, cost: D) {
+        let n = self.table.len();
+        let forward = self.rule.forward() && from != goal;
+        let (dist, best, via_d, via_b) = self.table.goal_rows_mut(goal, if forward { from } else { goal });
+        let bs = self.derived.block_stride;
+        let pass = RowPass {
+            dist,
+            best,
+            since: &mut self.rows.since[..n],
+            last: &self.rows.last_action[..n],
+            dirty: &mut self.rows.dirty[..],
+            via_d,
+            via_b,
+            goal,
+            block_max: &mut self.derived.block_max[goal * bs..goal * bs + bs],
+            since_min: &mut self.derived.since_min[..],
+            mirror: Mirror {
+                rows: &mut self.derived.mirror,
+                stride: self.derived.mirror_stride,
+                column: goal,
+            },
+        };
+        let improved = match (self.rule.backward(), forward) {
+            (false, false) => update_row::<D, false, false>(pass, cost),
+            (true, false) => update_row::<D, true, false>(pass, cost),
+            (false, true) => update_row::<D, false, true>(pass, cost),
+            (true, true) => update_row::<D, true, true>(pass, cost),
+        };
+        if improved {
+            self.counts.last_improvement = self.counts.steps;
+        }
+    }
+
+    /// One-step backup `d[from][g] ← min(d[from][g], cost + d[to][g])` for
+    /// every goal `g`.
+    fn bellman_backup(&mut self, from: Row, action: ActionId, cost: D, to: Row) {
+        let edge = from * self.table.action_count() + action;
+        if self.rows.dirty[to] != 0 {
+            self.rows.dirty[to] = 0;
+            self.rows.row_changed[to] = self.counts.steps;
+        }
+        if self.rows.row_changed[to] < self.pairs.backed_up[edge] {
+            return;
+        }
+        // A self-loop cannot shorten anything: costs are positive.
+        let improved = from != to && {
+            let n = self.table.len();
+            let stride = self.table.stride();
+            let ms = self.derived.mirror_stride;
+            let (dist, best) = self.table.raw_mut();
+            let (m_from, m_to) = crate::table::split_rows(&mut self.derived.mirror, from * ms, to * ms, n);
+            backup_row(m_from, m_to, dist, best, stride, from, action as u8, cost)
+        };
+        self.pairs.backed_up[edge] = self.counts.steps + 1;
+        if improved {
+            self.rows.dirty[from] = 1;
+            self.counts.last_improvement = self.counts.steps;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::kernels::min_of;
+    use super::super::{ExplorerKind, run};
+    use super::*;
+    use crate::SeededRng;
+    use crate::world;
+    use rand::SeedableRng;
+
+    /// What the learner derives from its table and counters must agree with
+    /// them: the mirror entry for entry, the block bounds from above, the
+    /// per-block smallest time-since exactly.
+    fn assert_derived_consistent<D: Distance>(l: &Learner<D>, what: &str) {
+        let n = l.table.len();
+        for g in 0..n {
+            let (dist, _) = l.table.goal_row(g);
+            // Only full blocks' bounds are kept (and used).
+            for (b, chunk) in dist.chunks_exact(BLOCK).enumerate() {
+                let bound = l.derived.block_max[g * l.derived.block_stride + b];
+                assert!(
+                    chunk.iter().all(|&d| d <= bound),
+                    "{what}: goal {g} block {b} above its bound"
+                );
+            }
+            if l.rule.backward() {
+                for (s, &d) in dist.iter().enumerate() {
+                    assert_eq!(
+                        l.derived.mirror[s * l.derived.mirror_stride + g],
+                        d,
+                        "{what}: mirror of {s} -> {g}"
+                    );
+                }
+            }
+        }
+        for (b, chunk) in l.rows.since.chunks(BLOCK).enumerate() {
+            assert_eq!(
+                l.derived.since_min[b],
+                min_of(chunk),
+                "{what}: smallest time-since of block {b}"
+            );
+        }
+    }
+
+    #[test]
+    fn derived_state_follows_growth_episodes_and_consolidation() {
+        let w = world::load("grid:20x20:0.25:3").unwrap().world;
+        for rule in [Rule::Paper, Rule::Forward, Rule::Bellman, Rule::Both, Rule::Model] {
+            for consolidate in [false, true] {
+                let what = format!("{} consolidate={consolidate}", rule.name());
+                let mut l = Learner::<u16>::new(rule, w.action_count()).with_consolidation(consolidate);
+                let mut rng = SeededRng::seed_from_u64(5);
+                let mut ex = ExplorerKind::Frontier.build();
+                for episode in 0..6 {
+                    run(&*w, &mut l, &mut *ex, &mut rng, 1_500, |_| {}).unwrap();
+                    assert_derived_consistent(&l, &format!("{what} episode {episode}"));
+                    l.begin_episode(w.start_state(&mut rng));
+                    assert_derived_consistent(&l, &format!("{what} after reset {episode}"));
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,766 @@
+//! [`Session`]: one training run, as the command line's `asad learn` and
+//! Python's `asad.learn` run it: the walk, the stopping rules, the learning
+//! curve, checkpoints on a cadence and on interrupt, and resumption.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use rand::SeedableRng;
+
+use super::checkpoint::{self, AnyCheckpoint, Checkpoint, Run};
+use super::until::Checkpoints;
+use crate::SeededRng;
+use crate::baseline::all_pairs_bfs;
+use crate::distance::{Distance, DistanceKind};
+use crate::error::{Error, Result};
+use crate::eval::{Evaluation, evaluate_sampled};
+use crate::learn::{self, Explorer, ExplorerKind, Learner, Progress, Rule};
+use crate::table::{AnyTable, Table};
+use crate::world::{Model, StateId, WorldSource};
+
+/// The rule a run uses unless told otherwise: the fastest to converge of
+/// the rules that cost about what the paper's does (docs/learners.md).
+pub const DEFAULT_RULE: Rule = Rule::Forward;
+/// The explorer a run uses unless told otherwise (docs/learners.md).
+pub const DEFAULT_EXPLORER: ExplorerKind = ExplorerKind::Frontier;
+/// Exploration steps unless told otherwise.
+pub const DEFAULT_STEPS: u64 = 100_000;
+/// Seconds between periodic checkpoints unless told otherwise.
+pub const DEFAULT_CHECKPOINT_SECS: f64 = 60.0;
+
+/// Whether a run with `rule` consolidates unless told otherwise: every
+/// model-free rule but the paper's (which is measured as it is written);
+/// the model-based oracle has nothing to consolidate.
+pub fn default_consolidation(rule: Rule) -> bool {
+    !matches!(rule, Rule::Paper | Rule::Model)
+}
+
+/// What a training run does. [`Config::new`] gives the defaults that the
+/// command line and Python share.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// The update rule.
+    pub rule: Rule,
+    /// The explorer.
+    pub explorer: ExplorerKind,
+    /// Steps in all, counted from the start of the run (also of a resumed one).
+    pub steps: u64,
+    /// Stop at the first evaluation checkpoint (5% apart) where the table
+    /// is exact. Needs the ground truth.
+    pub until_exact: bool,
+    /// Stop once the table has not improved for this many steps (checked
+    /// every [`learn::TICK`] steps; no ground truth needed).
+    pub until_stable: Option<u64>,
+    /// Consolidate once every known (state, action) pair has been tried.
+    pub consolidate: bool,
+    /// Write a learning curve to this CSV file (needs the ground truth).
+    pub curve: Option<PathBuf>,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// The state to start in (default: the world's start state, drawn from
+    /// the seed).
+    pub start: Option<StateId>,
+    /// Where the learned table will be saved: kept in checkpoints, so that a
+    /// resumed run saves there too, and named by the interrupt checkpoint.
+    pub output: Option<PathBuf>,
+    /// Where periodic checkpoints go (`None`: only on interrupt).
+    pub checkpoint: Option<PathBuf>,
+    /// Also checkpoint every this many steps (at the next tick).
+    pub checkpoint_every: Option<u64>,
+    /// Checkpoint every this many seconds (checked every tick).
+    pub checkpoint_secs: f64,
+    /// Save a checkpoint when a stop is requested ([`Session::stop_on`]).
+    pub checkpoint_on_stop: bool,
+    /// Bytes the run's tables may take.
+    pub limit: u128,
+}
+
+impl Config {
+    /// The defaults for `rule` (or [`DEFAULT_RULE`]): [`DEFAULT_EXPLORER`],
+    /// [`DEFAULT_STEPS`], seed 0, [`default_consolidation`], no stopping
+    /// rule, no outputs, checkpoints every [`DEFAULT_CHECKPOINT_SECS`] once
+    /// a checkpoint path is set, and one on a stop; `limit` bytes.
+    pub fn new(rule: Option<Rule>, limit: u128) -> Self {
+        let rule = rule.unwrap_or(DEFAULT_RULE);
+        Config {
+            rule,
+            explorer: DEFAULT_EXPLORER,
+            steps: DEFAULT_STEPS,
+            until_exact: false,
+            until_stable: None,
+            consolidate: default_consolidation(rule),
+            curve: None,
+            seed: 0,
+            start: None,
+            output: None,
+            checkpoint: None,
+            checkpoint_every: None,
+            checkpoint_secs: DEFAULT_CHECKPOINT_SECS,
+            checkpoint_on_stop: true,
+            limit,
+        }
+    }
+
+    /// Whether the run needs the ground truth while it walks.
+    fn needs_truth(&self) -> bool {
+        self.until_exact || self.curve.is_some()
+    }
+
+    /// Where a stopped run saves its checkpoint: the checkpoint path, or
+    /// `OUTPUT.ckpt` beside the output, or `asad-learn.ckpt`.
+    pub fn stop_checkpoint(&self) -> PathBuf {
+        if let Some(path) = &self.checkpoint {
+            return path.clone();
+        }
+        match &self.output {
+            Some(out) => {
+                let mut s = out.clone().into_os_string();
+                s.push(".ckpt");
+                PathBuf::from(s)
+            }
+            None => PathBuf::from("asad-learn.ckpt"),
+        }
+    }
+}
+
+/// What the command line may change when it resumes a run; everything else
+/// comes from the checkpoint.
+#[derive(Clone, Debug, Default)]
+pub struct ResumeOverrides {
+    /// A new total of steps (at least the checkpoint's).
+    pub steps: Option<u64>,
+    /// A new output path.
+    pub output: Option<PathBuf>,
+    /// Where further checkpoints go (default: the file resumed from).
+    pub checkpoint: Option<PathBuf>,
+    /// A new step cadence.
+    pub checkpoint_every: Option<u64>,
+    /// A new time cadence.
+    pub checkpoint_secs: Option<f64>,
+}
+
+/// What a session keeps in a checkpoint's plan, besides what the table
+/// header and learner state hold already (world, rule, explorer, seed,
+/// consolidation, steps done).
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StoredPlan {
+    schema: String,
+    steps_total: u64,
+    until_exact: bool,
+    until_stable: Option<u64>,
+    curve: Option<PathBuf>,
+    /// The learning curve so far, as CSV lines.
+    curve_rows: Vec<String>,
+    exact_at: Option<u64>,
+    output: Option<PathBuf>,
+    checkpoint_every: Option<u64>,
+    checkpoint_secs: f64,
+    /// Learning time so far (not part of the result: timing only).
+    seconds: f64,
+}
+
+const PLAN_SCHEMA: &str = "asad.learn-plan.v1";
+
+/// The plan stored in a checkpoint, checked.
+fn stored_plan(plan: &serde_json::Value, path: &Path) -> Result<StoredPlan> {
+    let bad = |reason: String| Error::CannotResume {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let stored: StoredPlan = serde_json::from_value(plan.clone())
+        .map_err(|e| bad(format!("it holds no learn plan that this asad reads ({e})")))?;
+    if stored.schema != PLAN_SCHEMA {
+        return Err(bad(format!(
+            "plan schema '{}', expected '{PLAN_SCHEMA}'",
+            stored.schema
+        )));
+    }
+    Ok(stored)
+}
+
+/// The configuration of the run saved in checkpoint `ckpt` (read from
+/// `path`), with what `overrides` changes.
+///
+/// # Errors
+/// [`Error::CannotResume`] if the checkpoint holds no plan this version
+/// reads, or the new step total is below the steps already done.
+pub fn resume_config(
+    ckpt: &AnyCheckpoint,
+    path: &Path,
+    overrides: ResumeOverrides,
+    limit: u128,
+) -> Result<Config> {
+    let meta = ckpt.meta();
+    let bad = |reason: &str| Error::CannotResume {
+        path: path.to_path_buf(),
+        reason: reason.to_string(),
+    };
+    let (plan, consolidate) = match ckpt {
+        AnyCheckpoint::U16(c) => (&c.plan, c.learner.consolidates()),
+        AnyCheckpoint::U32(c) => (&c.plan, c.learner.consolidates()),
+        AnyCheckpoint::F64(c) => (&c.plan, c.learner.consolidates()),
+    };
+    let stored = stored_plan(plan, path)?;
+    let done = meta.steps.unwrap_or(0);
+    let steps = overrides.steps.unwrap_or(stored.steps_total);
+    if steps < done {
+        return Err(bad(&format!(
+            "the checkpoint is at step {done} already; --steps (the total, counted from the start of the run) must be at least {done}"
+        )));
+    }
+    let (Some(rule), Some(explorer), Some(seed)) = (meta.rule, meta.explorer, meta.seed) else {
+        return Err(bad("its header has no rule, explorer or seed"));
+    };
+    Ok(Config {
+        rule,
+        explorer,
+        steps,
+        until_exact: stored.until_exact,
+        until_stable: stored.until_stable,
+        consolidate,
+        curve: stored.curve,
+        seed,
+        start: None,
+        output: overrides.output.or(stored.output),
+        checkpoint: Some(overrides.checkpoint.unwrap_or_else(|| path.to_path_buf())),
+        checkpoint_every: overrides.checkpoint_every.or(stored.checkpoint_every),
+        checkpoint_secs: overrides.checkpoint_secs.unwrap_or(stored.checkpoint_secs),
+        checkpoint_on_stop: true,
+        limit,
+    })
+}
+
+/// Bytes a run of `rule` with `kind` distances on `world` needs for its
+/// learner ([`learn::learner_bytes`]).
+pub fn learner_bytes_for(world: &dyn Model, kind: DistanceKind, rule: Rule) -> u128 {
+    let states = world.state_count();
+    match kind {
+        DistanceKind::U16 => learn::learner_bytes::<u16>(rule, states),
+        DistanceKind::U32 => learn::learner_bytes::<u32>(rule, states),
+        DistanceKind::F64 => learn::learner_bytes::<f64>(rule, states),
+    }
+}
+
+/// Refuses now, rather than after a long walk, a learner that would
+/// outgrow `limit`, counting the extra source-major copy the backward rules
+/// keep.
+///
+/// # Errors
+/// [`Error::TooLarge`] with the bytes needed.
+pub fn check_memory(world: &dyn Model, kind: DistanceKind, rule: Rule, limit: u128) -> Result<()> {
+    let bytes = learner_bytes_for(world, kind, rule);
+    if bytes > limit {
+        return Err(Error::TooLarge {
+            states: world.state_count(),
+            bytes,
+            limit,
+        });
+    }
+    Ok(())
+}
+
+/// Why a run stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Stopped {
+    /// The table became exact (with [`Config::until_exact`]).
+    Exact,
+    /// The table stopped improving (with [`Config::until_stable`]).
+    Stable,
+    /// All the steps were taken.
+    Steps,
+}
+
+impl Stopped {
+    /// As in `asad learn --json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stopped::Exact => "exact",
+            Stopped::Stable => "stable",
+            Stopped::Steps => "steps",
+        }
+    }
+}
+
+/// A finished run.
+pub struct Finished<D: Distance> {
+    /// The learned table (refreshed, for [`Rule::Model`]).
+    pub table: Table<D>,
+    /// The ground truth, if the run computed it.
+    pub truth: Option<Table<D>>,
+    /// Steps in all (resumed sessions included).
+    pub steps: u64,
+    /// Why it stopped.
+    pub stopped: Stopped,
+    /// The evaluation checkpoint at which the table was first exact.
+    pub exact_at: Option<u64>,
+    /// Fraction of (known state, action) pairs tried.
+    pub fraction_tried: f64,
+    /// Steps since the table last improved.
+    pub steps_since_improvement: u64,
+    /// Learning time in all, resumed sessions and evaluations excluded.
+    pub seconds: f64,
+    /// Steps taken in this session.
+    pub session_steps: u64,
+    /// Learning time of this session.
+    pub session_seconds: f64,
+    /// The checkpoint this session resumed, and its step.
+    pub resumed: Option<(PathBuf, u64)>,
+    /// Where the final checkpoint was written.
+    pub checkpoint: Option<PathBuf>,
+}
+
+/// A run stopped by a request ([`Session::stop_on`]).
+pub struct Interrupted<D: Distance> {
+    /// What asked it to stop (for the command line, the signal number).
+    pub reason: usize,
+    /// Steps in all when it stopped.
+    pub steps: u64,
+    /// The checkpoint saved, and its size in bytes (with
+    /// [`Config::checkpoint_on_stop`]).
+    pub checkpoint: Option<(PathBuf, u64)>,
+    /// The learner as it was (refreshed, for [`Rule::Model`]).
+    pub learner: Learner<D>,
+}
+
+/// How a [`Session::run`] ended.
+pub enum Outcome<D: Distance> {
+    /// It ran to its stopping rule or step count.
+    Finished(Finished<D>),
+    /// A stop was requested.
+    Interrupted(Interrupted<D>),
+}
+
+/// One training run: a learner, its explorer and generator, walking one
+/// world under a [`Config`].
+///
+/// # Examples
+/// ```
+/// use asad::train::{Config, Outcome, Session};
+/// use asad::world;
+///
+/// let w = world::load("paper-arm:20").unwrap();
+/// let mut config = Config::new(None, u128::MAX);
+/// config.until_exact = true;
+/// let session = Session::<u16>::new(&*w.world, w.source.clone(), config).unwrap();
+/// let Outcome::Finished(done) = session.run(|_| {}).unwrap() else { unreachable!() };
+/// assert!(done.exact_at.is_some());
+/// assert_eq!(Some(&done.table), done.truth.as_ref());
+/// ```
+pub struct Session<'w, D: Distance> {
+    world: &'w dyn Model,
+    source: WorldSource,
+    config: Config,
+    learner: Learner<D>,
+    explorer: Box<dyn Explorer<D> + Send + Sync>,
+    rng: SeededRng,
+    curve_rows: Vec<String>,
+    exact_at: Option<u64>,
+    /// Learning time of earlier sessions of this run.
+    earlier_seconds: f64,
+    resumed: Option<(PathBuf, u64)>,
+    stop: Option<Arc<AtomicUsize>>,
+}
+
+impl<'w, D: Distance> Session<'w, D>
+where
+    Table<D>: Into<AnyTable>,
+{
+    /// A new run on `world` (loaded from `source`, which checkpoints record).
+    ///
+    /// # Errors
+    /// [`Error::TooLarge`] if the learner would not fit in
+    /// [`Config::limit`].
+    pub fn new(world: &'w dyn Model, source: WorldSource, config: Config) -> Result<Self> {
+        check_memory(world, kind_of::<D>(), config.rule, config.limit)?;
+        let mut learner =
+            Learner::<D>::new(config.rule, world.action_count()).with_consolidation(config.consolidate);
+        if let Some(s) = config.start {
+            learner.reserve(world.state_count());
+            learner.begin_episode(s);
+        }
+        Ok(Session {
+            world,
+            source,
+            explorer: config.explorer.build::<D>(),
+            rng: SeededRng::seed_from_u64(config.seed),
+            learner,
+            config,
+            curve_rows: Vec::new(),
+            exact_at: None,
+            earlier_seconds: 0.0,
+            resumed: None,
+            stop: None,
+        })
+    }
+
+    /// The run saved in checkpoint `ckpt` (read from `path`), going on under
+    /// `config` (see [`resume_config`]).
+    ///
+    /// # Errors
+    /// [`Error::CannotResume`] for a plan this version does not read;
+    /// [`Error::TooLarge`] as for [`new`](Self::new).
+    pub fn resume(
+        world: &'w dyn Model,
+        source: WorldSource,
+        ckpt: Checkpoint<D>,
+        path: &Path,
+        config: Config,
+    ) -> Result<Self> {
+        check_memory(world, kind_of::<D>(), config.rule, config.limit)?;
+        let stored = stored_plan(&ckpt.plan, path)?;
+        let mut learner = ckpt.learner;
+        // Room for every state now, as a fresh run reserves it: only the
+        // speed depends on it, never a result.
+        learner.reserve(world.state_count());
+        let at = learner.steps();
+        Ok(Session {
+            world,
+            source,
+            config,
+            learner,
+            explorer: ckpt.explorer,
+            rng: ckpt.rng,
+            curve_rows: stored.curve_rows,
+            exact_at: stored.exact_at,
+            earlier_seconds: stored.seconds,
+            resumed: Some((path.to_path_buf(), at)),
+            stop: None,
+        })
+    }
+
+    /// Stops the run at the next tick once `flag` is non-zero (the command
+    /// line sets it from SIGINT and SIGTERM, Python from Ctrl-C); the run
+    /// then saves a checkpoint (with [`Config::checkpoint_on_stop`]) and
+    /// returns [`Outcome::Interrupted`] with the flag's value.
+    pub fn stop_on(mut self, flag: Arc<AtomicUsize>) -> Self {
+        self.stop = Some(flag);
+        self
+    }
+
+    /// The learner as it is now.
+    pub fn learner(&self) -> &Learner<D> {
+        &self.learner
+    }
+
+    /// Runs to the stopping rule, the step count or a stop request, calling
+    /// `on_tick` every [`learn::TICK`] steps with the run's progress
+    /// (`steps`: in all).
+    ///
+    /// # Errors
+    /// [`Error::TooLarge`] if the ground truth does not fit; as
+    /// [`Learner::observe`]; [`Error::Io`] if a checkpoint or the curve
+    /// cannot be written.
+    pub fn run(mut self, mut on_tick: impl FnMut(&Progress)) -> Result<Outcome<D>> {
+        let w = self.world;
+        // Ground truth, when a stopping rule or a curve needs it during the walk.
+        let truth = if self.config.needs_truth() {
+            Some(all_pairs_bfs::<D, _>(w, self.config.limit)?)
+        } else {
+            None
+        };
+        let checkpoints = Checkpoints::default();
+        let began = Instant::now();
+        let mut clock = Clock {
+            began,
+            checking: Duration::ZERO,
+            last_checkpoint: (began, self.learner.steps()),
+        };
+        let mut done = self.learner.steps();
+        let mut stable = false;
+        // A run that already reached its stopping rule before it was saved ends
+        // at once; so does one resumed with no steps left.
+        let finished_before = self.config.until_exact && self.exact_at.is_some()
+            || self
+                .config
+                .until_stable
+                .is_some_and(|k| self.learner.steps_since_improvement() >= k && done > 0);
+        while done < self.config.steps && !finished_before {
+            let target = match truth {
+                Some(_) => segment_end(&checkpoints, done).min(self.config.steps),
+                None => self.config.steps,
+            };
+            let (taken, stop) = self.walk_segment(target - done, &mut clock, &mut on_tick)?;
+            done += taken;
+            if stop != 0 && done < target {
+                return self.interrupted(stop, done, &clock).map(Outcome::Interrupted);
+            }
+            if self
+                .config
+                .until_stable
+                .is_some_and(|k| self.learner.steps_since_improvement() >= k)
+            {
+                stable = true;
+            }
+            if (done == target || stable)
+                && let Some(truth) = &truth
+            {
+                let t0 = Instant::now();
+                self.learner.refresh();
+                let max_walks = if self.config.curve.is_some() { 2_000 } else { 0 };
+                let ev = evaluate_sampled(w, self.learner.table(), truth, max_walks);
+                if ev.is_exact() && self.exact_at.is_none() {
+                    self.exact_at = Some(done);
+                }
+                self.curve_rows.push(curve_row(done, &ev));
+                clock.checking += t0.elapsed();
+            }
+            if stable || (self.config.until_exact && self.exact_at.is_some()) {
+                break;
+            }
+        }
+        let stopped = if self.exact_at.is_some() && self.config.until_exact {
+            Stopped::Exact
+        } else if stable || finished_before {
+            Stopped::Stable
+        } else {
+            Stopped::Steps
+        };
+        self.finish(done, stopped, truth, &clock).map(Outcome::Finished)
+    }
+
+    /// Walks up to `steps` steps, checkpointing on the cadence; returns the
+    /// steps taken and the stop request seen (0: none).
+    fn walk_segment(
+        &mut self,
+        steps: u64,
+        clock: &mut Clock,
+        on_tick: &mut impl FnMut(&Progress),
+    ) -> Result<(u64, usize)> {
+        let offset = self.learner.steps();
+        let mut failed = None;
+        let mut stop = 0;
+        let every = self.config.checkpoint_every;
+        let secs = Duration::from_secs_f64(self.config.checkpoint_secs);
+        let (config, world, source) = (&self.config, self.world, &self.source);
+        let (curve_rows, exact_at, earlier) = (&self.curve_rows, self.exact_at, self.earlier_seconds);
+        let flag = self.stop.as_deref();
+        let taken = learn::run_ticked(
+            world,
+            &mut self.learner,
+            &mut *self.explorer,
+            &mut self.rng,
+            steps,
+            |t| {
+                on_tick(&Progress {
+                    steps: offset + t.steps,
+                    states: t.learner.table().len(),
+                    steps_since_improvement: t.learner.steps_since_improvement(),
+                    fraction_tried: t.learner.fraction_tried(),
+                });
+                stop = flag.map_or(0, |f| f.load(Ordering::SeqCst));
+                if stop != 0 {
+                    return false;
+                }
+                if let Some(path) = &config.checkpoint {
+                    let steps = t.learner.steps();
+                    let due = every.is_some_and(|k| steps - clock.last_checkpoint.1 >= k)
+                        || clock.last_checkpoint.0.elapsed() >= secs;
+                    if due {
+                        let t0 = Instant::now();
+                        let record = Record {
+                            curve_rows,
+                            exact_at,
+                            seconds: earlier + clock.learning(),
+                        };
+                        let run = Run {
+                            learner: t.learner,
+                            explorer_kind: config.explorer,
+                            explorer: t.explorer,
+                            rng: t.rng,
+                        };
+                        if let Err(e) = save(path, config, world, source, run, &record) {
+                            failed = Some(e);
+                            return false;
+                        }
+                        // Writing is not learning.
+                        clock.checking += t0.elapsed();
+                        clock.last_checkpoint = (Instant::now(), steps);
+                    }
+                }
+                config
+                    .until_stable
+                    .is_none_or(|k| t.learner.steps_since_improvement() < k)
+            },
+        )?;
+        match failed {
+            Some(e) => Err(e),
+            None => Ok((taken, stop)),
+        }
+    }
+
+    /// Saves the stop checkpoint and hands back the learner.
+    fn interrupted(mut self, reason: usize, done: u64, clock: &Clock) -> Result<Interrupted<D>> {
+        let checkpoint = if self.config.checkpoint_on_stop {
+            let path = self.config.stop_checkpoint();
+            let bytes = self
+                .save_now(&path, clock)
+                .map_err(|e| Error::Interrupted { reason: Box::new(e) })?;
+            Some((path, bytes))
+        } else {
+            None
+        };
+        self.learner.refresh();
+        Ok(Interrupted {
+            reason,
+            steps: done,
+            checkpoint,
+            learner: self.learner,
+        })
+    }
+
+    fn finish(
+        mut self,
+        done: u64,
+        stopped: Stopped,
+        truth: Option<Table<D>>,
+        clock: &Clock,
+    ) -> Result<Finished<D>> {
+        // Learning time only: the checkpoint evaluations are not the learner's.
+        let session_seconds = clock.learning();
+        let seconds = self.earlier_seconds + session_seconds;
+        // The final checkpoint, so that the run can be extended with --steps:
+        // taken before the final refresh, which a longer run would not do here.
+        let checkpoint = match self.config.checkpoint.clone() {
+            Some(path) => {
+                self.save_now(&path, clock)?;
+                Some(path)
+            }
+            None => None,
+        };
+        self.learner.refresh();
+        if let Some(path) = &self.config.curve {
+            write_curve(path, &self.curve_rows)?;
+        }
+        let resumed_at = self.resumed.as_ref().map(|r| r.1);
+        Ok(Finished {
+            steps: done,
+            stopped,
+            exact_at: self.exact_at,
+            fraction_tried: self.learner.fraction_tried(),
+            steps_since_improvement: self.learner.steps_since_improvement(),
+            seconds,
+            // Rates are of this session's steps.
+            session_steps: done - resumed_at.unwrap_or(0),
+            session_seconds,
+            resumed: self.resumed,
+            checkpoint,
+            table: self.learner.into_table(),
+            truth,
+        })
+    }
+
+    /// Writes a checkpoint of the run as it is now; returns its bytes.
+    fn save_now(&self, path: &Path, clock: &Clock) -> Result<u64> {
+        let record = Record {
+            curve_rows: &self.curve_rows,
+            exact_at: self.exact_at,
+            seconds: self.earlier_seconds + clock.learning(),
+        };
+        let run = Run {
+            learner: &self.learner,
+            explorer_kind: self.config.explorer,
+            explorer: &*self.explorer,
+            rng: &self.rng,
+        };
+        save(path, &self.config, self.world, &self.source, run, &record)
+    }
+}
+
+/// A session's timing: learning time is wall time less evaluations and
+/// checkpoint writes.
+struct Clock {
+    began: Instant,
+    checking: Duration,
+    /// When and at which step the last periodic checkpoint was written.
+    last_checkpoint: (Instant, u64),
+}
+
+impl Clock {
+    fn learning(&self) -> f64 {
+        (self.began.elapsed() - self.checking).as_secs_f64()
+    }
+}
+
+/// What a checkpoint records of a session beyond the learner.
+struct Record<'a> {
+    curve_rows: &'a [String],
+    exact_at: Option<u64>,
+    /// Learning time so far.
+    seconds: f64,
+}
+
+/// Writes a checkpoint of `run` under `config`; returns its bytes.
+fn save<D: Distance>(
+    path: &Path,
+    config: &Config,
+    world: &dyn Model,
+    source: &WorldSource,
+    run: Run<'_, D>,
+    record: &Record<'_>,
+) -> Result<u64>
+where
+    Table<D>: Into<AnyTable>,
+{
+    let stored = StoredPlan {
+        schema: PLAN_SCHEMA.to_string(),
+        steps_total: config.steps,
+        until_exact: config.until_exact,
+        until_stable: config.until_stable,
+        curve: config.curve.clone(),
+        curve_rows: record.curve_rows.to_vec(),
+        exact_at: record.exact_at,
+        output: config.output.clone(),
+        checkpoint_every: config.checkpoint_every,
+        checkpoint_secs: config.checkpoint_secs,
+        seconds: record.seconds,
+    };
+    let plan = serde_json::to_value(&stored).map_err(|e| Error::Encode {
+        what: "the learn plan",
+        message: e.to_string(),
+    })?;
+    checkpoint::save(path, world, source.clone(), run, config.seed, &plan)
+}
+
+/// The end of the evaluation segment that contains step `done`: the first
+/// geometric checkpoint after it. Computed from the start, so that a resumed
+/// run evaluates (and refreshes a model learner) at exactly the steps the
+/// uninterrupted run does.
+fn segment_end(checkpoints: &Checkpoints, done: u64) -> u64 {
+    let mut end = 0;
+    while end <= done {
+        end = checkpoints.next(end);
+    }
+    end
+}
+
+/// One line of the learning curve CSV.
+fn curve_row(steps: u64, ev: &Evaluation) -> String {
+    format!(
+        "{},{},{},{},{},{}",
+        steps,
+        ev.fraction_exact(),
+        ev.fraction_walks_optimal(),
+        ev.mean_excess,
+        ev.reached,
+        ev.pairs
+    )
+}
+
+/// The learning curve as CSV, written atomically.
+fn write_curve(path: &Path, rows: &[String]) -> Result<()> {
+    let mut csv =
+        String::from("steps,fraction_exact,fraction_walks_optimal,mean_excess,pairs_reached,pairs\n");
+    for row in rows {
+        csv.push_str(row);
+        csv.push('\n');
+    }
+    crate::persist::write_atomically(path, csv.as_bytes())
+}
+
+fn kind_of<D: Distance>() -> DistanceKind {
+    DistanceKind::from_name(D::NAME).expect("every Distance type has a DistanceKind")
+}
