@@ -29,6 +29,8 @@ import os
 from typing import Iterable, Sequence, Union
 
 from ._asad import (
+    DEFAULT_EXPLORER,
+    DEFAULT_RULE,
     EXPLORERS,
     RULES,
     Learner,
@@ -41,6 +43,8 @@ from ._asad import (
 )
 
 __all__ = [
+    "DEFAULT_EXPLORER",
+    "DEFAULT_RULE",
     "EXPLORERS",
     "RULES",
     "Learner",

@@ -8,6 +8,8 @@ import numpy.typing as npt
 
 __version__: str
 RULES: List[str]
+DEFAULT_RULE: str
+DEFAULT_EXPLORER: str
 EXPLORERS: List[str]
 
 State = Union[int, str]
@@ -103,12 +105,12 @@ class Learner:
         self,
         actions: Union[int, World],
         *,
-        rule: str = "bellman",
-        explore: str = "random",
+        rule: Optional[str] = None,
+        explore: Optional[str] = None,
         seed: int = 0,
         distance: Optional[str] = None,
         states: Optional[int] = None,
-        consolidate: bool = False,
+        consolidate: Optional[bool] = None,
     ) -> None: ...
     def begin_episode(self, state: int) -> None: ...
     def mark_terminal(self) -> None: ...
@@ -116,6 +118,8 @@ class Learner:
     def observe(self, action: int, state: int, cost: float = 1.0) -> None: ...
     def run(self, world: World, steps: int) -> int: ...
     def consolidate(self) -> bool: ...
+    @property
+    def consolidates(self) -> bool: ...
     def table(
         self,
         *,
@@ -147,13 +151,13 @@ class Learner:
 def learn(
     world: World,
     *,
-    rule: str = "bellman",
-    explore: str = "random",
+    rule: Optional[str] = None,
+    explore: Optional[str] = None,
     steps: int = 100_000,
     seed: int = 0,
     start: Optional[State] = None,
     distance: Optional[str] = None,
-    consolidate: bool = False,
+    consolidate: Optional[bool] = None,
     memory_limit: Optional[int] = None,
 ) -> Table: ...
 def load(path: Union[str, os.PathLike]) -> Table: ...

@@ -60,9 +60,9 @@ def learn(
     steps: int,
     seed: int,
     *,
-    rule: str = "bellman",
-    explore: str = "random",
-    consolidate: bool = False,
+    rule: Optional[str] = None,
+    explore: Optional[str] = None,
+    consolidate: Optional[bool] = None,
 ) -> Table:
     """Explores ``env`` for ``steps`` steps and returns the learned table.
 
@@ -70,11 +70,13 @@ def learn(
     with the same ``reset``/``step`` interface) with a ``Discrete``
     observation space and a ``Discrete`` action space. It is reset with
     ``seed`` once at the start (so the run is reproducible) and without a
-    seed after every episode. ``rule`` and ``explore`` are as for
-    :func:`asad.learn` (see ``asad.RULES`` and ``asad.EXPLORERS``).
-    ``consolidate``: afterwards relax the table through itself, which makes
-    it exact over every transition walked (O(N³), fast for thousands of
-    states).
+    seed after every episode. ``rule``, ``explore`` and ``consolidate``
+    are as for :func:`asad.learn` (see ``asad.RULES`` and
+    ``asad.EXPLORERS``), with the same defaults as the ``asad learn``
+    command (``asad.DEFAULT_RULE``, ``asad.DEFAULT_EXPLORER``, and
+    consolidation for every model-free rule but the paper's). With
+    consolidation the table is also relaxed through itself at the end,
+    which makes it exact over every transition walked.
 
     The table's states are the observations visited (``str(obs)`` labels);
     ``Table.save`` writes it for the ``asad`` command line, which can show
@@ -84,7 +86,7 @@ def learn(
         raise ValueError(f"steps={steps}: expected a number of steps, at least 0")
     n_obs, obs0 = _discrete(env.observation_space, "observation")
     n_act, act0 = _discrete(env.action_space, "action")
-    learner = Learner(n_act, rule=rule, explore=explore, seed=seed, states=n_obs)
+    learner = Learner(n_act, rule=rule, explore=explore, seed=seed, states=n_obs, consolidate=consolidate)
 
     def state(obs: Any) -> int:
         s = int(obs) - obs0
@@ -107,7 +109,7 @@ def learn(
         if terminated or truncated:
             obs, _info = env.reset()
             begin(state(obs))
-    if consolidate:
+    if learner.consolidates:
         learner.consolidate()
     return learner.table(
         name=_name(env),

@@ -3,8 +3,12 @@
 
 use std::time::{Duration, Instant};
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use asad::learn::{Explorer, ExplorerKind, Rule};
 use asad::table::{AnyTable, check_size};
+use asad::train::{Config, Outcome, Session};
 use asad::world::analysis::distance_kind_for;
 use asad::world::{StateId, Step};
 use asad::{Distance, DistanceKind, Model, SeededRng};
@@ -118,10 +122,6 @@ impl AnyCore {
         }
         .map_err(to_py)
     }
-
-    fn into_table(self) -> AnyTable {
-        with_core!(self, c => { let mut l = c.learner; l.refresh(); l.into_table().into() })
-    }
 }
 
 /// A model-free learner: it sees only the transitions of its own walk.
@@ -172,18 +172,19 @@ impl Learner {
     /// over everything walked each time the last untried (state, action)
     /// pair is tried, which makes it exact at that moment.
     #[new]
-    #[pyo3(signature = (actions, *, rule = "bellman", explore = "random", seed = 0, distance = None, states = None, consolidate = false))]
+    #[pyo3(signature = (actions, *, rule = None, explore = None, seed = 0, distance = None, states = None, consolidate = None))]
     fn new(
         actions: &Bound<'_, PyAny>,
-        rule: &str,
-        explore: &str,
+        rule: Option<&str>,
+        explore: Option<&str>,
         seed: u64,
         distance: Option<&str>,
         states: Option<u64>,
-        consolidate: bool,
+        consolidate: Option<bool>,
     ) -> PyResult<Self> {
-        let rule = rule_named(rule)?;
-        let explorer = explorer_named(explore)?;
+        let rule = rule.map_or(Ok(asad::train::DEFAULT_RULE), rule_named)?;
+        let explorer = explore.map_or(Ok(asad::train::DEFAULT_EXPLORER), explorer_named)?;
+        let consolidate = consolidate.unwrap_or_else(|| asad::train::default_consolidation(rule));
         let (action_count, kind, max_state, world) = if let Ok(w) = actions.cast::<World>() {
             let inner = &w.get().inner;
             let kind = match distance {
@@ -362,6 +363,13 @@ impl Learner {
         with_core!(&self.core, c => c.learner.steps_since_improvement())
     }
 
+    /// Whether it consolidates each time the last untried (state, action)
+    /// pair is tried.
+    #[getter]
+    fn consolidates(&self) -> bool {
+        with_core!(&self.core, c => c.learner.consolidates())
+    }
+
     #[getter]
     fn rule(&self) -> &'static str {
         self.rule.name()
@@ -403,46 +411,89 @@ impl Learner {
 /// Learns `world` model-free: a walk of `steps` steps from `start` (or the
 /// world's start state, drawn from `seed` if it has none), run entirely in
 /// Rust with the interpreter released; Ctrl-C stops it with
-/// `KeyboardInterrupt`. Returns the learned `Table`.
+/// `KeyboardInterrupt`. Returns the learned `Table`. It is the command
+/// line's `asad learn`: the same driver (`asad::train::Session`) and the
+/// same defaults (rule, explorer, consolidation).
 #[pyfunction]
-#[pyo3(signature = (world, *, rule = "bellman", explore = "random", steps = 100_000, seed = 0, start = None, distance = None, consolidate = false, memory_limit = None))]
+#[pyo3(signature = (world, *, rule = None, explore = None, steps = asad::train::DEFAULT_STEPS, seed = 0, start = None, distance = None, consolidate = None, memory_limit = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn learn(
     py: Python<'_>,
     world: &Bound<'_, World>,
-    rule: &str,
-    explore: &str,
+    rule: Option<&str>,
+    explore: Option<&str>,
     steps: u64,
     seed: u64,
     start: Option<&Bound<'_, PyAny>>,
     distance: Option<&str>,
-    consolidate: bool,
+    consolidate: Option<bool>,
     memory_limit: Option<u128>,
 ) -> PyResult<Table> {
-    let rule = rule_named(rule)?;
-    let explorer = explorer_named(explore)?;
     let w = world.get();
     let inner: SharedWorld = w.inner.clone();
+    let mut config = Config::new(
+        rule.map(rule_named).transpose()?,
+        memory_limit.unwrap_or(DEFAULT_MEMORY_LIMIT),
+    );
+    if let Some(e) = explore {
+        config.explorer = explorer_named(e)?;
+    }
+    if let Some(c) = consolidate {
+        config.consolidate = c;
+    }
+    config.steps = steps;
+    config.seed = seed;
+    config.start = start.map(|s| w.state_arg(s)).transpose()?;
+    // Ctrl-C is Python's to raise, not a reason to write a checkpoint file.
+    config.checkpoint_on_stop = false;
     let kind = match distance {
         Some(d) => distance_named(d)?,
         None => distance_kind_for(&*inner),
     };
-    let mut core = AnyCore::new(kind, rule, explorer, inner.action_count(), consolidate);
-    // Refuse now rather than abort on an allocation the machine cannot make.
-    core.check_fits(inner.state_count(), memory_limit.unwrap_or(DEFAULT_MEMORY_LIMIT))?;
-    if let Some(s) = start {
-        let s = w.state_arg(s)?;
-        with_core!(&mut core, c => {
-            c.learner.reserve(inner.state_count());
-            c.learner.begin_episode(s);
-        });
+    let (rule, explorer) = (config.rule, config.explorer);
+    let (finished, stopped) = py.detach(|| match kind {
+        DistanceKind::U16 => train::<u16>(&*inner, w, config),
+        DistanceKind::U32 => train::<u32>(&*inner, w, config),
+        DistanceKind::F64 => train::<f64>(&*inner, w, config),
+    });
+    let finished = finished.map_err(to_py)?;
+    let (Some((table, total)), None) = (finished, stopped.as_ref()) else {
+        return Err(stopped.unwrap_or_else(|| PyRuntimeError::new_err("the run was stopped")));
+    };
+    Table::learned(table, Naming::World(w), rule, explorer, seed, total)
+}
+
+/// Runs one training session, looking for signals every [`SIGNAL_CHECK`]
+/// (with the interpreter taken back just for that). Returns the table and
+/// its step count (`None` if it was stopped), and the signal's exception.
+fn train<D: Distance>(
+    world: &(dyn Model + Send + Sync),
+    w: &World,
+    config: Config,
+) -> (asad::Result<Option<(AnyTable, u64)>>, Option<PyErr>)
+where
+    asad::table::Table<D>: Into<AnyTable>,
+{
+    let session = match Session::<D>::new(world, w.source.clone(), config) {
+        Ok(s) => s,
+        Err(e) => return (Err(e), None),
+    };
+    let flag = Arc::new(AtomicUsize::new(0));
+    let mut stopped = None;
+    let mut last_check = Instant::now();
+    let outcome = session.stop_on(Arc::clone(&flag)).run(|_| {
+        if last_check.elapsed() < SIGNAL_CHECK {
+            return;
+        }
+        last_check = Instant::now();
+        if let Err(e) = Python::attach(|py| py.check_signals()) {
+            stopped = Some(e);
+            flag.store(1, Ordering::SeqCst);
+        }
+    });
+    match outcome {
+        Ok(Outcome::Finished(f)) => (Ok(Some((f.table.into(), f.steps))), None),
+        Ok(Outcome::Interrupted(_)) => (Ok(None), stopped),
+        Err(e) => (Err(e), stopped),
     }
-    let mut rng = SeededRng::seed_from_u64(seed);
-    let (taken, stopped) = py.detach(|| with_core!(&mut core, c => c.run(&*inner, &mut rng, steps)));
-    if let Some(e) = stopped {
-        return Err(e);
-    }
-    taken.map_err(to_py)?;
-    let total = with_core!(&core, c => c.learner.steps());
-    Table::learned(core.into_table(), Naming::World(w), rule, explorer, seed, total)
 }

@@ -28,10 +28,9 @@ pub(crate) fn to_py(e: asad::Error) -> PyErr {
 /// The rule named `name`, or a `ValueError` listing the rules.
 pub(crate) fn rule_named(name: &str) -> PyResult<asad::learn::Rule> {
     asad::learn::Rule::from_name(name).ok_or_else(|| {
-        let names: Vec<&str> = asad::learn::Rule::ALL.iter().map(|r| r.name()).collect();
         PyValueError::new_err(format!(
             "unknown rule '{name}': expected one of {}",
-            names.join(", ")
+            asad::learn::Rule::names()
         ))
     })
 }
@@ -39,10 +38,9 @@ pub(crate) fn rule_named(name: &str) -> PyResult<asad::learn::Rule> {
 /// The explorer named `name`, or a `ValueError` listing the explorers.
 pub(crate) fn explorer_named(name: &str) -> PyResult<asad::learn::ExplorerKind> {
     asad::learn::ExplorerKind::from_name(name).ok_or_else(|| {
-        let names: Vec<&str> = asad::learn::ExplorerKind::ALL.iter().map(|e| e.name()).collect();
         PyValueError::new_err(format!(
             "unknown explorer '{name}': expected one of {}",
-            names.join(", ")
+            asad::learn::ExplorerKind::names()
         ))
     })
 }
@@ -51,7 +49,8 @@ pub(crate) fn explorer_named(name: &str) -> PyResult<asad::learn::ExplorerKind> 
 pub(crate) fn distance_named(name: &str) -> PyResult<asad::DistanceKind> {
     asad::DistanceKind::from_name(name).ok_or_else(|| {
         PyValueError::new_err(format!(
-            "unknown distance type '{name}': expected u16, u32 or f64"
+            "unknown distance type '{name}': expected one of {}",
+            asad::DistanceKind::names()
         ))
     })
 }
@@ -73,6 +72,10 @@ fn _asad(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .map(|e| e.name())
             .collect::<Vec<_>>(),
     )?;
+    // The defaults of asad.learn, asad.Learner and asad.gym.learn: the
+    // command line's, from one place (asad::train).
+    m.add("DEFAULT_RULE", asad::train::DEFAULT_RULE.name())?;
+    m.add("DEFAULT_EXPLORER", asad::train::DEFAULT_EXPLORER.name())?;
     m.add_class::<world::World>()?;
     m.add_class::<learner::Learner>()?;
     m.add_class::<table::Table>()?;

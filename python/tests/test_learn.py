@@ -28,7 +28,9 @@ def paper_table(paper):
 
 def test_learned_paper_graph_is_tables_3_and_4(paper, paper_table):
     t = paper_table
-    assert (t.rule, t.explorer, t.seed, t.steps, t.method) == ("bellman", "random", 1, 2_000, "learn")
+    # The command line's defaults (asad.DEFAULT_RULE, asad.DEFAULT_EXPLORER).
+    assert (t.rule, t.explorer, t.seed, t.steps, t.method) == ("forward", "frontier", 1, 2_000, "learn")
+    assert (asad.DEFAULT_RULE, asad.DEFAULT_EXPLORER) == ("forward", "frontier")
     assert len(t) == 5 and t.action_count == 2 and t.distance_type == "u16"
     for i, src in enumerate(LABELS):
         for j, goal in enumerate(LABELS):
@@ -120,7 +122,7 @@ def test_step_by_step_matches_a_run_in_rust(paper):
     """Driving a Learner by hand (choose, step, observe) makes the same
     choices from the same seed as asad.learn."""
     start = paper.state("B")
-    by_hand = asad.Learner(paper, rule="bellman", explore="different", seed=9)
+    by_hand = asad.Learner(paper, explore="different", seed=9)
     by_hand.begin_episode(start)
     for _ in range(300):
         a = by_hand.choose()
@@ -270,3 +272,17 @@ def test_ctrl_c_stops_asad_learn_in_a_script():
     assert time.perf_counter() - sent < 2.0
     assert proc.returncode != 0 and "finished" not in out
     assert "KeyboardInterrupt" in err
+
+
+def test_defaults_agree_with_the_command_line(tmp_path, asad_bin):
+    """asad.learn with no options learns, step for step, what `asad learn`
+    with no options does: the same rule, explorer and consolidation."""
+    import subprocess
+
+    path = tmp_path / "cli.tbl"
+    subprocess.run([asad_bin, "learn", "paper-arm:20", "--steps", "3000", "--seed", "3", "-o", str(path)], check=True, capture_output=True)
+    cli = asad.load(path)
+    py = asad.learn(asad.world("paper-arm:20"), steps=3_000, seed=3)
+    assert (py.rule, py.explorer, py.steps) == (cli.rule, cli.explorer, cli.steps)
+    assert np.array_equal(py.raw_distances, cli.raw_distances)
+    assert np.array_equal(py.raw_best_actions, cli.raw_best_actions)
