@@ -600,6 +600,13 @@ fn progress_bar(len: u64) -> ProgressBar {
 }
 
 fn text(r: &Report, ev: Option<&Evaluation>, plan: &Plan, saved: Option<u64>) -> String {
+    let mut s = walk_text(r, plan);
+    outcome_text(&mut s, r, ev, plan, saved);
+    s
+}
+
+/// What was learned and how: the world, the walk and the table.
+fn walk_text(r: &Report, plan: &Plan) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -655,10 +662,15 @@ fn text(r: &Report, ev: Option<&Evaluation>, plan: &Plan, saved: Option<u64>) ->
         "  table           {} distances, {} bytes in memory",
         r.distance_type, r.table_bytes
     );
+    s
+}
+
+/// How good it is, and where everything went.
+fn outcome_text(s: &mut String, r: &Report, ev: Option<&Evaluation>, plan: &Plan, saved: Option<u64>) {
     match (ev, &r.evaluation_skipped) {
         (Some(ev), _) => {
             let _ = writeln!(s, "against the exact solution (BFS over the world's model):");
-            evaluation_text(&mut s, ev, false);
+            evaluation_text(s, ev, false);
         }
         (None, Some(why)) => {
             let _ = writeln!(s, "not evaluated: {why}");
@@ -686,5 +698,4 @@ fn text(r: &Report, ev: Option<&Evaluation>, plan: &Plan, saved: Option<u64>) ->
             );
         }
     }
-    s
 }

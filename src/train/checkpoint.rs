@@ -339,170 +339,24 @@ pub fn restore<D: Distance>(
         path: path.to_path_buf(),
         message: format!("learner state: {message}"),
     };
-    if section.len() < 4 {
-        return Err(corrupt(format!(
-            "{} bytes, too short for its length field",
-            section.len()
-        )));
-    }
-    let json_len = u32::from_le_bytes(section[..4].try_into().expect("4 bytes")) as usize;
-    if json_len > section.len() - 4 {
-        return Err(corrupt(format!(
-            "JSON length {json_len} exceeds the {} bytes that follow it",
-            section.len() - 4
-        )));
-    }
-    let h: StateHeader = serde_json::from_slice(&section[4..4 + json_len])
-        .map_err(|e| corrupt(format!("not valid learner-state JSON: {e}")))?;
-    if h.schema != SCHEMA {
-        return Err(corrupt(format!("schema '{}', expected '{SCHEMA}'", h.schema)));
-    }
+    let (h, mut rest) = read_header(section).map_err(corrupt)?;
     let (n, a) = (table.len(), table.action_count());
-    if h.distance != kind_of::<D>() || h.rows != n || h.actions != a {
-        return Err(corrupt(format!(
-            "it describes {} rows, {} actions and {} distances, but the table has {n}, {a} and {}",
-            h.rows,
-            h.actions,
-            h.distance.name(),
-            D::NAME
-        )));
-    }
-    if meta.rule != Some(h.rule) || meta.explorer != Some(h.explorer) || meta.steps != Some(h.steps) {
-        return Err(corrupt(
-            "its rule, explorer or step count differ from the table header's".into(),
-        ));
-    }
-    let mut rest = &section[4 + json_len..];
-    let expected = arrays_len::<D>(n, a, h.rule);
-    if expected != Some(rest.len()) {
-        return Err(corrupt(format!(
-            "{} bytes of arrays, but {n} rows and {a} actions need {}",
-            rest.len(),
-            expected.map_or_else(|| "more than can be addressed".into(), |e| e.to_string())
-        )));
-    }
-    let na = n * a;
-    let b = D::BYTES;
-    let dists = |bytes: &[u8]| -> Vec<D> { bytes.chunks_exact(b).map(D::read_le).collect() };
+    check_header::<D>(&h, &meta, n, a, rest.len()).map_err(corrupt)?;
     let rows = RowMemory::<D>::read_le(&mut rest, n).map_err(corrupt)?;
-    let terminal_count = rows.terminal.iter().filter(|&&t| t).count();
-    let pairs = PairMemory::<D>::read_le(&mut rest, na);
-    let (since, last_action, dirty, row_changed) =
-        (&rows.since, &rows.last_action, &rows.dirty, &rows.row_changed);
-    let (backed_up, tried, action_cost) = (&pairs.backed_up, &pairs.tried, &pairs.action_cost);
-
-    // The values: nothing here may later index out of bounds or put the
-    // learner somewhere its own steps could not have.
-    let valid_time = |d: D| !d.to_f64().is_nan() && d.to_f64() >= 0.0;
-    if let Some(i) = since.iter().position(|&d| !valid_time(d)) {
-        return Err(corrupt(format!(
-            "row {i}'s time since its last visit is {:?}",
-            since[i]
-        )));
-    }
-    if let Some(i) = last_action
-        .iter()
-        .position(|&x| x != NO_ACTION && x as usize >= a)
-    {
-        return Err(corrupt(format!(
-            "row {i}'s last action is {}, but the world has {a} actions",
-            last_action[i]
-        )));
-    }
-    if dirty.iter().any(|&x| x > 1) {
-        return Err(corrupt("a dirty flag is neither 0 nor 1".into()));
-    }
-    if h.last_improvement > h.steps
-        || row_changed.iter().any(|&x| x > h.steps)
-        || backed_up.iter().any(|&x| x > h.steps + 1)
-    {
-        return Err(corrupt(format!(
-            "a step counter is beyond the {} steps taken",
-            h.steps
-        )));
-    }
-    let tried_pairs = tried.iter().filter(|&&t| t > 0).count() as u64;
-    if tried_pairs != h.pairs_tried {
-        return Err(corrupt(format!(
-            "{tried_pairs} (row, action) pairs have been tried, but it says {}",
-            h.pairs_tried
-        )));
-    }
-    for (i, (&t, &c)) in tried.iter().zip(action_cost).enumerate() {
-        let cost_ok = if t == 0 {
-            !c.is_finite()
-        } else {
-            c.is_finite() && D::from_cost(c.to_f64()) == Some(c)
-        };
-        if !cost_ok || (h.all_unit_costs && t > 0 && c.to_f64() != 1.0) {
-            return Err(corrupt(format!(
-                "row {} action {} was tried {t} times with cost {c:?}",
-                i / a.max(1),
-                i % a.max(1)
-            )));
-        }
-    }
-    match h.current {
-        Some(r) if r < n => {}
-        None if n == 0 && h.steps == 0 => {}
-        other => {
-            return Err(corrupt(format!(
-                "current row {other:?} is not one of the table's {n} rows"
-            )));
-        }
-    }
-    let mut observed = Vec::new();
-    let mut table = table;
-    if h.rule == Rule::Model {
-        let raw = take(&mut rest, na, 4 + b);
-        for (i, c) in raw.chunks_exact(4 + b).enumerate() {
-            let to = u32::from_le_bytes(c[..4].try_into().expect("4 bytes"));
-            let d = D::read_le(&c[4..]);
-            let ok = if to == NO_EDGE {
-                tried[i] == 0 && !d.is_finite()
-            } else {
-                (to as usize) < n && tried[i] > 0 && d == action_cost[i]
-            };
-            if !ok {
-                return Err(corrupt(format!(
-                    "observed transition {i} leads to row {to} with cost {d:?}"
-                )));
-            }
-            observed.push((to, d));
-        }
-        let raw_dist = dists(take(&mut rest, n * n, b));
-        let raw_best = take(&mut rest, n * n, 1);
-        let mut t = Table::<D>::with_states(a, table.states(), u128::MAX)?;
-        for g in 0..n {
-            for s in 0..n {
-                let i = g * n + s;
-                let d = raw_dist[i];
-                if d.to_f64().is_nan() || d.to_f64() <= 0.0 {
-                    return Err(corrupt(format!(
-                        "unrefreshed distance {d:?} from row {s} to row {g}"
-                    )));
-                }
-                let action = match raw_best[i] {
-                    NO_ACTION => None,
-                    x if (x as usize) < a => Some(x as usize),
-                    x => {
-                        return Err(corrupt(format!(
-                            "unrefreshed best action {x} from row {s} to row {g}"
-                        )));
-                    }
-                };
-                t.set(s, g, d, action);
-            }
-        }
-        table = t;
-    }
+    let pairs = PairMemory::<D>::read_le(&mut rest, n * a);
+    check_memory(&h, &rows, &pairs, n, a).map_err(corrupt)?;
+    let (observed, table) = if h.rule == Rule::Model {
+        read_model(&mut rest, &pairs, table).map_err(corrupt)?
+    } else {
+        (Vec::new(), table)
+    };
     let mut explorer = h.explorer.build::<D>();
     explorer.restore_words(&h.explorer_state, n).map_err(corrupt)?;
     let counts = Counts {
         steps: h.steps,
         last_improvement: h.last_improvement,
         pairs_tried: h.pairs_tried,
-        terminal_count,
+        terminal_count: rows.terminal.iter().filter(|&&t| t).count(),
         all_unit_costs: h.all_unit_costs,
     };
     let mut learner = Learner {
@@ -525,6 +379,176 @@ pub fn restore<D: Distance>(
         rng: h.rng,
         plan: h.plan,
     })
+}
+
+/// The section's JSON part, and the arrays after it.
+fn read_header(section: &[u8]) -> Result<(StateHeader, &[u8]), String> {
+    if section.len() < 4 {
+        return Err(format!("{} bytes, too short for its length field", section.len()));
+    }
+    let json_len = u32::from_le_bytes(section[..4].try_into().expect("4 bytes")) as usize;
+    if json_len > section.len() - 4 {
+        return Err(format!(
+            "JSON length {json_len} exceeds the {} bytes that follow it",
+            section.len() - 4
+        ));
+    }
+    let h: StateHeader = serde_json::from_slice(&section[4..4 + json_len])
+        .map_err(|e| format!("not valid learner-state JSON: {e}"))?;
+    if h.schema != SCHEMA {
+        return Err(format!("schema '{}', expected '{SCHEMA}'", h.schema));
+    }
+    Ok((h, &section[4 + json_len..]))
+}
+
+/// The header against the table (`n` rows, `a` actions), its file header,
+/// and the `arrays` bytes that follow it.
+fn check_header<D: Distance>(
+    h: &StateHeader,
+    meta: &TableMeta,
+    n: usize,
+    a: usize,
+    arrays: usize,
+) -> Result<(), String> {
+    if h.distance != kind_of::<D>() || h.rows != n || h.actions != a {
+        return Err(format!(
+            "it describes {} rows, {} actions and {} distances, but the table has {n}, {a} and {}",
+            h.rows,
+            h.actions,
+            h.distance.name(),
+            D::NAME
+        ));
+    }
+    if meta.rule != Some(h.rule) || meta.explorer != Some(h.explorer) || meta.steps != Some(h.steps) {
+        return Err("its rule, explorer or step count differ from the table header's".into());
+    }
+    let expected = arrays_len::<D>(n, a, h.rule);
+    if expected != Some(arrays) {
+        return Err(format!(
+            "{arrays} bytes of arrays, but {n} rows and {a} actions need {}",
+            expected.map_or_else(|| "more than can be addressed".into(), |e| e.to_string())
+        ));
+    }
+    Ok(())
+}
+
+/// The learner's memory: nothing here may later index out of bounds or put
+/// the learner somewhere its own steps could not have.
+fn check_memory<D: Distance>(
+    h: &StateHeader,
+    rows: &RowMemory<D>,
+    pairs: &PairMemory<D>,
+    n: usize,
+    a: usize,
+) -> Result<(), String> {
+    let valid_time = |d: D| !d.to_f64().is_nan() && d.to_f64() >= 0.0;
+    if let Some(i) = rows.since.iter().position(|&d| !valid_time(d)) {
+        return Err(format!(
+            "row {i}'s time since its last visit is {:?}",
+            rows.since[i]
+        ));
+    }
+    if let Some(i) = rows
+        .last_action
+        .iter()
+        .position(|&x| x != NO_ACTION && x as usize >= a)
+    {
+        return Err(format!(
+            "row {i}'s last action is {}, but the world has {a} actions",
+            rows.last_action[i]
+        ));
+    }
+    if rows.dirty.iter().any(|&x| x > 1) {
+        return Err("a dirty flag is neither 0 nor 1".into());
+    }
+    if h.last_improvement > h.steps
+        || rows.row_changed.iter().any(|&x| x > h.steps)
+        || pairs.backed_up.iter().any(|&x| x > h.steps + 1)
+    {
+        return Err(format!("a step counter is beyond the {} steps taken", h.steps));
+    }
+    check_tries(h, pairs, a)?;
+    match h.current {
+        Some(r) if r < n => Ok(()),
+        None if n == 0 && h.steps == 0 => Ok(()),
+        other => Err(format!(
+            "current row {other:?} is not one of the table's {n} rows"
+        )),
+    }
+}
+
+/// Try counts against the header's count, and each tried pair's cost.
+fn check_tries<D: Distance>(h: &StateHeader, pairs: &PairMemory<D>, a: usize) -> Result<(), String> {
+    let tried_pairs = pairs.tried.iter().filter(|&&t| t > 0).count() as u64;
+    if tried_pairs != h.pairs_tried {
+        return Err(format!(
+            "{tried_pairs} (row, action) pairs have been tried, but it says {}",
+            h.pairs_tried
+        ));
+    }
+    for (i, (&t, &c)) in pairs.tried.iter().zip(&pairs.action_cost).enumerate() {
+        let cost_ok = if t == 0 {
+            !c.is_finite()
+        } else {
+            c.is_finite() && D::from_cost(c.to_f64()) == Some(c)
+        };
+        if !cost_ok || (h.all_unit_costs && t > 0 && c.to_f64() != 1.0) {
+            return Err(format!(
+                "row {} action {} was tried {t} times with cost {c:?}",
+                i / a.max(1),
+                i % a.max(1)
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// [`Rule::Model`]'s part: its observed transitions, and its table as
+/// maintained between refreshes (which replaces the refreshed `table`).
+fn read_model<D: Distance>(
+    rest: &mut &[u8],
+    pairs: &PairMemory<D>,
+    table: Table<D>,
+) -> Result<(Vec<(u32, D)>, Table<D>), String> {
+    let (n, a, b) = (table.len(), table.action_count(), D::BYTES);
+    let raw = take(rest, n * a, 4 + b);
+    let mut observed = Vec::with_capacity(n * a);
+    for (i, c) in raw.chunks_exact(4 + b).enumerate() {
+        let to = u32::from_le_bytes(c[..4].try_into().expect("4 bytes"));
+        let d = D::read_le(&c[4..]);
+        let ok = if to == NO_EDGE {
+            pairs.tried[i] == 0 && !d.is_finite()
+        } else {
+            (to as usize) < n && pairs.tried[i] > 0 && d == pairs.action_cost[i]
+        };
+        if !ok {
+            return Err(format!(
+                "observed transition {i} leads to row {to} with cost {d:?}"
+            ));
+        }
+        observed.push((to, d));
+    }
+    let raw_dist: Vec<D> = take(rest, n * n, b).chunks_exact(b).map(D::read_le).collect();
+    let raw_best = take(rest, n * n, 1);
+    let mut t = Table::<D>::with_states(a, table.states(), u128::MAX).map_err(|e| e.to_string())?;
+    for g in 0..n {
+        for s in 0..n {
+            let i = g * n + s;
+            let d = raw_dist[i];
+            if d.to_f64().is_nan() || d.to_f64() <= 0.0 {
+                return Err(format!("unrefreshed distance {d:?} from row {s} to row {g}"));
+            }
+            let action = match raw_best[i] {
+                NO_ACTION => None,
+                x if (x as usize) < a => Some(x as usize),
+                x => {
+                    return Err(format!("unrefreshed best action {x} from row {s} to row {g}"));
+                }
+            };
+            t.set(s, g, d, action);
+        }
+    }
+    Ok((observed, t))
 }
 
 /// The concrete table inside an [`AnyTable`], if it has distance type `D`.

@@ -1,13 +1,18 @@
 //! Training runs: one driver, [`Session`], for the command line and Python,
 //! with the stopping rules, the learning curve, checkpoints and interrupts;
-//! checkpoint files ([`checkpoint`]); learning until exact ([`until`]).
+//! its [`Config`] and the defaults both share; checkpoint files
+//! ([`checkpoint`]); learning until exact ([`until`]).
+//!
+//! This is the floor above [`crate::learn`], [`crate::eval`] and
+//! [`crate::persist`]: it uses all three, and none of them uses it.
 
 pub mod checkpoint;
+mod config;
 mod session;
 pub mod until;
 
-pub use session::{
-    Config, DEFAULT_CHECKPOINT_SECS, DEFAULT_EXPLORER, DEFAULT_RULE, DEFAULT_STEPS, Finished, Interrupted,
-    Outcome, ResumeOverrides, Session, Stopped, check_memory, default_consolidation, learner_bytes_for,
-    resume_config,
+pub use config::{
+    Config, DEFAULT_CHECKPOINT_SECS, DEFAULT_EXPLORER, DEFAULT_RULE, DEFAULT_STEPS, ResumeOverrides,
+    check_memory, default_consolidation, learner_bytes_for, resume_config,
 };
+pub use session::{Finished, Interrupted, Outcome, Session, Stopped};
