@@ -11,7 +11,7 @@ use asad::{persist, with_table};
 
 /// The tiny scene of the arm module's tests: unit links, 4 cells per joint,
 /// prohibited configurations (0,0), (1,0), (2,0), (2,1) and (3,3).
-const TINY: &str = include_str!("data/tiny-arm.toml");
+const TINY: &str = include_str!("../data/tiny-arm.toml");
 
 fn decode(bytes: &[u8]) -> Image {
     let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))

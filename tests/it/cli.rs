@@ -8,8 +8,7 @@ use serde_json::Value;
 
 const LABELS: [&str; 5] = ["A", "B", "C", "D", "E"];
 
-mod common;
-use common::{TABLE3, TABLE4};
+use crate::common::{TABLE3, TABLE4};
 
 fn asad(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_asad"))

@@ -8,8 +8,7 @@ use rand::SeedableRng;
 
 const LABELS: [&str; 5] = ["A", "B", "C", "D", "E"];
 
-mod common;
-use common::{TABLE3, TABLE4};
+use crate::common::{TABLE3, TABLE4};
 
 fn paper_graph() -> Box<dyn Model + Send + Sync> {
     world::load("paper-graph").unwrap().world
