@@ -12,6 +12,8 @@ use asad::world::{self, LoadedWorld, WorldSource};
 use asad::{Distance, Error, SeededRng, Table};
 use rand::SeedableRng;
 
+use crate::common::reseal;
+
 /// A graph with fractional costs, so that tables use `f64`.
 const REAL_GRAPH: &str = "\
 A x B 1.5\nA y C 0.25\nB x C 2\nB y A 1\nC x D 0.5\nC y B 3\nD x A 1.25\nD y D 1\n";
@@ -243,14 +245,6 @@ fn a_plain_table_is_not_a_checkpoint() {
     .unwrap();
     let err = checkpoint::load(&path, u128::MAX).err().unwrap();
     assert!(err.to_string().contains("not a checkpoint"), "{err}");
-}
-
-/// A checkpoint's bytes with its CRC recomputed after an edit.
-fn reseal(mut b: Vec<u8>) -> Vec<u8> {
-    let end = b.len() - 4;
-    let crc = crc32fast::hash(&b[..end]);
-    b[end..].copy_from_slice(&crc.to_le_bytes());
-    b
 }
 
 fn small_checkpoint(dir: &Path, rule: Rule, kind: ExplorerKind) -> Vec<u8> {

@@ -2,76 +2,18 @@
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Stdio;
 
 use serde_json::Value;
 
-const LABELS: [&str; 5] = ["A", "B", "C", "D", "E"];
-
-use crate::common::{TABLE3, TABLE4};
-
-fn asad(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_asad"))
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the asad binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8(o.stdout.clone()).unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8(o.stderr.clone()).unwrap()
-}
-
-/// Runs asad, expects success, returns stdout.
-fn ok(args: &[&str]) -> String {
-    let o = asad(args);
-    assert!(
-        o.status.success(),
-        "asad {args:?} failed ({:?}):\n{}",
-        o.status,
-        stderr(&o)
-    );
-    stdout(&o)
-}
-
-/// Runs asad, expects exit status 1 with a clean message; returns stderr.
-fn fails(args: &[&str]) -> String {
-    let o = asad(args);
-    let err = stderr(&o);
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "asad {args:?}: stdout {}\nstderr {err}",
-        stdout(&o)
-    );
-    assert!(!err.contains("panicked"), "asad {args:?} panicked:\n{err}");
-    assert!(err.starts_with("error: "), "asad {args:?}: {err}");
-    assert!(
-        o.stdout.is_empty(),
-        "asad {args:?} printed on failure: {}",
-        stdout(&o)
-    );
-    err
-}
+use crate::common::{
+    ARENA_MAP, ARENA_SCEN, LABELS, TABLE3, TABLE4, asad, asad_command, fails, ok, s, stderr, write,
+};
 
 fn json(args: &[&str]) -> Value {
     let out = ok(args);
     assert_eq!(out.lines().count(), 1, "one JSON object on one line: {out}");
     serde_json::from_str(&out).unwrap_or_else(|e| panic!("asad {args:?}: not JSON ({e}): {out}"))
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
 }
 
 /// A learned paper-graph table in `dir`.
@@ -499,7 +441,7 @@ fn usage_errors_exit_with_status_2() {
 fn a_closed_pipe_is_not_a_crash() {
     let dir = tempfile::tempdir().unwrap();
     let g = write(dir.path(), "ring.txt", &ring(150));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_asad"))
+    let mut child = asad_command()
         .args(["solve", s(&g), "--full"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -519,35 +461,21 @@ fn eval_checks_moving_ai_scenarios() {
     let dir = tempfile::tempdir().unwrap();
     let table = dir.path().join("arena.tbl");
     let table = table.to_str().unwrap();
-    ok(&["solve", "tests/data/arena.map", "-o", table]);
-    let v = json(&[
-        "eval",
-        table,
-        "--no-walks",
-        "--scen",
-        "tests/data/arena.map.scen",
-        "--json",
-    ]);
+    ok(&["solve", ARENA_MAP, "-o", table]);
+    let v = json(&["eval", table, "--no-walks", "--scen", ARENA_SCEN, "--json"]);
     assert_eq!(v["scenarios"]["total"], 160);
     assert_eq!(v["scenarios"]["matched"], 160);
     // The 4-connected reading of the same map makes most octile lengths wrong.
     let four = dir.path().join("arena4.tbl");
     let four = four.to_str().unwrap();
-    ok(&["solve", "tests/data/arena.map:4", "-o", four]);
-    let v = json(&[
-        "eval",
-        four,
-        "--no-walks",
-        "--scen",
-        "tests/data/arena.map.scen",
-        "--json",
-    ]);
+    ok(&["solve", &format!("{ARENA_MAP}:4"), "-o", four]);
+    let v = json(&["eval", four, "--no-walks", "--scen", ARENA_SCEN, "--json"]);
     assert!(v["scenarios"]["matched"].as_u64().unwrap() < 160);
     // A scenario file for a table that is not of a map is refused.
     let graph = dir.path().join("g.tbl");
     let graph = graph.to_str().unwrap();
     ok(&["solve", "paper-graph", "-o", graph]);
-    let err = fails(&["eval", graph, "--scen", "tests/data/arena.map.scen"]);
+    let err = fails(&["eval", graph, "--scen", ARENA_SCEN]);
     assert!(err.contains("Moving AI map"), "{err}");
 }
 

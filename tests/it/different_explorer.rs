@@ -13,8 +13,10 @@ use asad::eval::evaluate;
 use asad::learn::explore::different_from;
 use asad::learn::{self, AgentView, Explorer, ExplorerKind, Learner, Rule};
 use asad::world::{ActionId, StateId};
-use asad::{Distance, Model, SeededRng, Table, world};
+use asad::{Distance, Model, SeededRng, Table};
 use rand::SeedableRng;
+
+use crate::common::paper_graph;
 
 /// `Different`, with the first-visit draw replaced by a given choice per
 /// world state. Later visits go through `different_from` exactly as
@@ -42,10 +44,6 @@ fn memory(learner: &Learner<u16>, n: usize) -> Memory {
         .map(|s| learner.table().row_of(s).and_then(|r| learner.last_action(r)))
         .collect();
     (learner.current_state().unwrap(), last)
-}
-
-fn paper_graph() -> Box<dyn Model + Send + Sync> {
-    world::load("paper-graph").unwrap().world
 }
 
 /// Whether every best action equals the truth's (Table 4); the truth's
@@ -281,7 +279,7 @@ fn different_locks_paper_graph_into_a_cycle_and_never_becomes_exact() {
     // visit, so the cycle visits each of its states an even number of times
     // and takes every action there: it traverses every edge once per period,
     // which is what the Bellman rule needs to become exact (see
-    // tests/properties.rs); the paper rule only records walked segments.
+    // tests/it/properties.rs); the paper rule only records walked segments.
     assert_eq!(cycles.len(), 1);
     assert_eq!(full, 160);
     assert_eq!(bellman_exact.len(), 160);

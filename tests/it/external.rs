@@ -3,13 +3,14 @@
 //! says plainly that their world cannot be rebuilt.
 
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
 
 use asad::learn::{ExplorerKind, Learner, Rule};
 use asad::persist::{self, Method, TableFile, TableMeta};
 use asad::table::AnyTable;
 use asad::world::{self, Step, WorldSource};
 use asad::{DistanceKind, Error};
+
+use crate::common::{asad, stderr};
 
 /// A table of a 3-state ring walked from outside, as the Python bindings
 /// would write it: labels are the environment's observations.
@@ -37,14 +38,6 @@ fn external_table(path: &Path) -> TableFile {
     let file = TableFile { meta, table };
     persist::save(path, &file).unwrap();
     file
-}
-
-fn asad(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_asad"))
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the asad binary runs")
 }
 
 #[test]
@@ -80,7 +73,7 @@ fn eval_and_query_say_the_world_cannot_be_rebuilt() {
     for args in [vec!["eval", p], vec!["query", p, "0", "2"]] {
         let o = asad(&args);
         assert_eq!(o.status.code(), Some(1), "{args:?}");
-        let err = String::from_utf8(o.stderr).unwrap();
+        let err = stderr(&o);
         assert!(
             err.contains("world 'external:gymnasium:Ring-v0' is an external environment")
                 && err.contains("cannot rebuild"),

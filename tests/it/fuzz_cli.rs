@@ -6,10 +6,12 @@
 //! runs (default 150), `ASAD_FUZZ_SEED` the seed.
 
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use rand::{RngExt, SeedableRng};
+
+use crate::common::{asad_command, asad_in};
 
 fn env_u64(name: &str, default: u64) -> u64 {
     std::env::var(name)
@@ -79,9 +81,8 @@ const TOKENS: &[&str] = &[
 fn fuzz_command_lines() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let bin = env!("CARGO_BIN_EXE_asad");
     let made = |args: &[&str]| {
-        let o = Command::new(bin).args(args).current_dir(d).output().unwrap();
+        let o = asad_in(d, args);
         assert!(
             o.status.success(),
             "{args:?}: {}",
@@ -162,10 +163,9 @@ fn fuzz_command_lines() {
             })
             .collect();
         let t0 = Instant::now();
-        let mut child = Command::new(bin)
+        let mut child = asad_command()
             .args(&args)
             .current_dir(d)
-            .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()

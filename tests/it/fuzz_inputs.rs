@@ -1,7 +1,7 @@
 //! Byte-mutation fuzzing of every parser, seeded from the committed corpus
 //! in `fuzz/corpus/<target>/`: graph files, Moving AI `.map` and `.scen`,
 //! arm scene TOML, table files and checkpoints. (CLI arguments: see
-//! tests/fuzz_cli.rs.) Each case must return `Ok` or a clean error: no
+//! tests/it/fuzz_cli.rs.) Each case must return `Ok` or a clean error: no
 //! panic, no case slower than a time limit, and no single allocation larger
 //! than a bound proportional to the input (so no size field can make a
 //! parser allocate what the input does not contain).
@@ -22,6 +22,8 @@ use asad::learn::checkpoint;
 use asad::persist;
 use asad::world::{self, WorldSource, grid::Moves, movingai};
 use rand::{RngExt, SeedableRng};
+
+use crate::common::{ARENA_MAP, reseal};
 
 /// Records the largest single allocation made by the current thread.
 struct Tracking;
@@ -277,7 +279,7 @@ fn fuzz_map_files() {
 
 #[test]
 fn fuzz_scen_files() {
-    let map = world::load(&format!("{}/tests/data/arena.map", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let map = world::load(ARENA_MAP).unwrap();
     let asad::world::Layout::Grid(grid) = map.world.layout() else {
         panic!("a grid")
     };
@@ -306,16 +308,6 @@ fn fuzz_scene_files() {
             }
         },
     );
-}
-
-/// Recomputes a table file's CRC, so that mutations reach the checks behind it.
-fn reseal(mut b: Vec<u8>) -> Vec<u8> {
-    if b.len() >= 4 {
-        let end = b.len() - 4;
-        let crc = crc32fast::hash(&b[..end]);
-        b[end..].copy_from_slice(&crc.to_le_bytes());
-    }
-    b
 }
 
 /// Table inputs: raw mutations (caught by the CRC), resealed mutations, and

@@ -10,7 +10,6 @@
 //!   2^32 steps keeps counting and learning.
 
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
 
 use asad::learn::checkpoint::{self, AnyCheckpoint, Run};
 use asad::learn::{AgentView, Explorer, ExplorerKind, Learner, Rule};
@@ -18,29 +17,14 @@ use asad::world::{self, ActionId, GraphWorld, World};
 use asad::{Distance, SeededRng};
 use rand::SeedableRng;
 
-fn asad(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_asad"))
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .output()
-        .unwrap()
-}
-
-fn fails(args: &[&str], dir: &Path) -> String {
-    let o = asad(args, dir);
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
-    assert!(err.starts_with("error: ") && !err.contains("panicked"), "{err}");
-    err
-}
+use crate::common::{fails_in, learned, ok_in};
 
 #[test]
 fn a_world_too_large_for_memory_is_refused_before_learning() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     // 800,000 free cells: a u32 table needs 800000² · 5 bytes.
-    let err = fails(&["learn", "grid:1000x1000", "--steps", "10"], d);
+    let err = fails_in(d, &["learn", "grid:1000x1000", "--steps", "10"]);
     assert!(
         err.contains(
             "a table for 800000 states needs 3200000000000 bytes, more than the limit of 8589934592 bytes"
@@ -49,13 +33,14 @@ fn a_world_too_large_for_memory_is_refused_before_learning() {
     );
     assert!(err.contains("raise --memory-limit"), "{err}");
     // The limit is the option's: 1 MiB refuses paper-arm:36 (1064 states).
-    let err = fails(&["learn", "paper-arm:36", "--memory-limit", "1"], d);
+    let err = fails_in(d, &["learn", "paper-arm:36", "--memory-limit", "1"]);
     assert!(
         err.contains("1064 states needs 3396288 bytes, more than the limit of 1048576"),
         "{err}"
     );
     // ... and it is also checked when a run is resumed.
-    let o = asad(
+    ok_in(
+        d,
         &[
             "learn",
             "paper-arm:36",
@@ -64,12 +49,10 @@ fn a_world_too_large_for_memory_is_refused_before_learning() {
             "--checkpoint",
             "c.ckpt",
         ],
-        d,
     );
-    assert!(o.status.success());
-    let err = fails(&["learn", "--resume", "c.ckpt", "--memory-limit", "1"], d);
+    let err = fails_in(d, &["learn", "--resume", "c.ckpt", "--memory-limit", "1"]);
     assert!(err.contains("more than the limit of 1048576"), "{err}");
-    let err = fails(&["eval", "c.ckpt", "--memory-limit", "1"], d);
+    let err = fails_in(d, &["eval", "c.ckpt", "--memory-limit", "1"]);
     assert!(err.contains("more than the limit"), "{err}");
 }
 
@@ -94,17 +77,7 @@ fn huge_costs_pick_f64_and_overflowing_sums_are_unknown() {
     // f64 sums beyond f64::MAX are infinite: "unknown", in the learner and
     // in the ground truth alike, never a wrong finite number.
     let w = GraphWorld::parse("A x B 1e308\nB x A 1e308\nA y A 1\nB y B 1\n", "g").unwrap();
-    let mut l = Learner::<f64>::new(Rule::Bellman, 2);
-    let mut rng = SeededRng::seed_from_u64(1);
-    asad::learn::run(
-        &w,
-        &mut l,
-        &mut *ExplorerKind::Random.build(),
-        &mut rng,
-        2_000,
-        |_| {},
-    )
-    .unwrap();
+    let l = learned::<f64, _>(&w, Rule::Bellman, ExplorerKind::Random, 1, 2_000);
     let (a, b) = (w.state_by_label("A").unwrap(), w.state_by_label("B").unwrap());
     assert_eq!(l.table().distance(a, b), Some(1e308));
     assert_eq!(l.table().distance(a, a), Some(1.0));
@@ -301,27 +274,24 @@ fn runs_continue_past_two_to_the_32_steps() {
 fn the_cli_counts_past_two_to_the_32_steps() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    assert!(
-        asad(
-            &[
-                "learn",
-                "paper-graph",
-                "--steps",
-                "8192",
-                "--checkpoint",
-                "c.ckpt"
-            ],
-            d
-        )
-        .status
-        .success()
+    ok_in(
+        d,
+        &[
+            "learn",
+            "paper-graph",
+            "--steps",
+            "8192",
+            "--checkpoint",
+            "c.ckpt",
+        ],
     );
     let near = (1u64 << 32) - 100;
     let bytes = with_steps(&std::fs::read(d.join("c.ckpt")).unwrap(), near, true);
     std::fs::write(d.join("c.ckpt"), bytes).unwrap();
 
     let total = (1u64 << 32) + 5000;
-    let o = asad(
+    let out = ok_in(
+        d,
         &[
             "learn",
             "--resume",
@@ -330,10 +300,8 @@ fn the_cli_counts_past_two_to_the_32_steps() {
             &total.to_string(),
             "--json",
         ],
-        d,
     );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["steps"], total);
     assert_eq!(v["resumed_at"], near);
     assert_eq!(v["evaluation"]["fraction_exact"], 1.0);

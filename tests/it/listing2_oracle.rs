@@ -11,6 +11,8 @@ use asad::world::GraphWorld;
 use asad::{Distance, Model, SeededRng, world};
 use rand::{RngExt, SeedableRng};
 
+use crate::common::learned;
+
 /// `action(last_action)` of the listing: which explorer picks the next action.
 #[derive(Clone, Copy, Debug)]
 enum Pick {
@@ -237,17 +239,7 @@ fn library_equals_listing2_on_random_unit_worlds() {
     // ragged tail, so the vectorised update's main loop and tail both run.
     for (i, &(n, a, steps)) in [(37, 3, 2_000), (70, 2, 1_200)].iter().enumerate() {
         let w = random_unit_world(n, a, 2000 + i as u64);
-        let mut learner = Learner::<u16>::new(Rule::Paper, a);
-        let mut rng = SeededRng::seed_from_u64(0);
-        learn::run(
-            &w,
-            &mut learner,
-            &mut *ExplorerKind::Random.build(),
-            &mut rng,
-            steps as u64,
-            |_| {},
-        )
-        .unwrap();
+        let learner = learned::<u16, _>(&w, Rule::Paper, ExplorerKind::Random, 0, steps as u64);
         // 256-bit registers hold 16 u16 distances: the rows must be longer.
         assert!(
             learner.table().len() > 32,

@@ -6,10 +6,12 @@
 //! length of a real walk over observed transitions.
 
 use asad::baseline::all_pairs_bfs;
-use asad::learn::{self, ExplorerKind, Learner, Rule};
+use asad::learn::{ExplorerKind, Rule};
 use asad::world::GraphWorld;
 use asad::{Distance, Model, SeededRng, Table, World};
 use rand::{RngExt, SeedableRng};
+
+use crate::common::learned;
 
 /// A random graph; action 0 steps around a ring, so it is strongly connected.
 fn random_graph(n: usize, actions: usize, seed: u64, costs: bool) -> GraphWorld {
@@ -27,21 +29,6 @@ fn random_graph(n: usize, actions: usize, seed: u64, costs: bool) -> GraphWorld 
         }
     }
     GraphWorld::parse(&text, "random").unwrap()
-}
-
-fn walk<D: Distance>(w: &GraphWorld, rule: Rule, steps: u64, seed: u64) -> Learner<D> {
-    let mut learner = Learner::<D>::new(rule, w.action_count());
-    let mut rng = SeededRng::seed_from_u64(seed);
-    learn::run(
-        w,
-        &mut learner,
-        &mut *ExplorerKind::Random.build(),
-        &mut rng,
-        steps,
-        |_| {},
-    )
-    .unwrap();
-    learner
 }
 
 /// Distances by world state, for tables with different row orders.
@@ -73,9 +60,9 @@ fn consolidation_equals_the_model_oracle() {
         let costs = seed % 2 == 1;
         let w = random_graph(12, 3, seed, costs);
         for steps in [5, 40, 200] {
-            let mut bellman = walk::<u32>(&w, Rule::Bellman, steps, seed);
+            let mut bellman = learned::<u32, _>(&w, Rule::Bellman, ExplorerKind::Random, seed, steps);
             bellman.consolidate();
-            let model = walk::<u32>(&w, Rule::Model, steps, seed);
+            let model = learned::<u32, _>(&w, Rule::Model, ExplorerKind::Random, seed, steps);
             assert_eq!(
                 bellman.table().states(),
                 model.table().states(),
@@ -97,7 +84,7 @@ fn oracle_is_never_below_truth_and_is_exact_once_every_transition_is_seen() {
     for seed in 0..20 {
         let w = random_graph(10, 2, 100 + seed, false);
         let truth = all_pairs_bfs::<u16, _>(&w, u128::MAX).unwrap();
-        let model = walk::<u16>(&w, Rule::Model, 5_000, seed);
+        let model = learned::<u16, _>(&w, Rule::Model, ExplorerKind::Random, seed, 5_000);
         let t = model.table();
         for f in 0..10 {
             for g in 0..10 {

@@ -3,16 +3,10 @@
 use asad::baseline::{all_pairs_bfs, floyd_warshall};
 use asad::eval::evaluate;
 use asad::learn::{self, ExplorerKind, Learner, Rule};
-use asad::{Distance, Model, SeededRng, Table, world};
+use asad::{Distance, Model, SeededRng, Table};
 use rand::SeedableRng;
 
-const LABELS: [&str; 5] = ["A", "B", "C", "D", "E"];
-
-use crate::common::{TABLE3, TABLE4};
-
-fn paper_graph() -> Box<dyn Model + Send + Sync> {
-    world::load("paper-graph").unwrap().world
-}
+use crate::common::{LABELS, TABLE3, TABLE4, learned, paper_graph};
 
 /// The table laid out as the paper's Tables 3 and 4 (by state label).
 fn as_paper_tables(w: &dyn Model, t: &Table<u16>) -> ([[u16; 5]; 5], [[String; 5]; 5]) {
@@ -75,17 +69,7 @@ fn steps_to_exact(rule: Rule, explorer: ExplorerKind, seed: u64, max: u64) -> Op
 fn every_rule_learns_tables_3_and_4_with_random_exploration() {
     for rule in [Rule::Paper, Rule::Bellman, Rule::Model] {
         let w = paper_graph();
-        let mut learner = Learner::<u16>::new(rule, w.action_count());
-        let mut rng = SeededRng::seed_from_u64(42);
-        learn::run(
-            &*w,
-            &mut learner,
-            &mut *ExplorerKind::Random.build(),
-            &mut rng,
-            5_000,
-            |_| {},
-        )
-        .unwrap();
+        let learner = learned::<u16, _>(&*w, rule, ExplorerKind::Random, 42, 5_000);
         assert_paper_tables(&*w, learner.table(), rule.name());
     }
 }

@@ -28,6 +28,8 @@ use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 use rand::SeedableRng;
 
+use crate::common::trained;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Costs {
     Unit,
@@ -201,10 +203,8 @@ fn learn<D: Distance>(
     seed: u64,
     steps: u64,
 ) -> Table<D> {
-    let mut learner = Learner::<D>::new(rule, w.action_count()).with_consolidation(consolidate);
-    let mut rng = SeededRng::seed_from_u64(seed);
-    learn::run(w, &mut learner, &mut *explorer.build(), &mut rng, steps, |_| {}).unwrap();
-    learner.into_table()
+    let learner = Learner::<D>::new(rule, w.action_count()).with_consolidation(consolidate);
+    trained(w, learner, explorer, seed, steps).into_table()
 }
 
 fn never_below_truth<D: Distance>(t: &Table<D>, truth: &[Vec<f64>]) -> Result<(), TestCaseError> {

@@ -2,12 +2,13 @@
 //! `asad render` end to end.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
 
 use asad::render::{self, Image, Options, Route, View};
 use asad::world::arm::Point;
 use asad::world::{self, Layout, Model, StateId};
 use asad::{persist, with_table};
+
+use crate::common::{asad, fails, ok, s, write};
 
 /// The tiny scene of the arm module's tests: unit links, 4 cells per joint,
 /// prohibited configurations (0,0), (1,0), (2,0), (2,1) and (3,3).
@@ -171,9 +172,8 @@ fn big_maps_are_shown_at_a_pixel_per_block_and_unreachable_goals_are_drawn() {
         text.push('\n');
     }
     let dir = tempfile::tempdir().unwrap();
-    let map = dir.path().join("wall.map");
-    std::fs::write(&map, &text).unwrap();
-    let spec = map.to_str().unwrap();
+    let map = write(dir.path(), "wall.map", &text);
+    let spec = s(&map);
     let w = world::load(spec).unwrap().world;
     let mut options = Options::new(spec);
     options.size = 100; // 3 cells per pixel on a side
@@ -218,9 +218,8 @@ fn graphs_are_drawn_and_huge_graphs_refused() {
     let ring: String = (0..61)
         .map(|i| format!("s{i} next s{}\n", (i + 1) % 61))
         .collect();
-    let g = dir.path().join("ring.txt");
-    std::fs::write(&g, ring).unwrap();
-    let w = world::load(g.to_str().unwrap()).unwrap().world;
+    let g = write(dir.path(), "ring.txt", &ring);
+    let w = world::load(s(&g)).unwrap().world;
     let e = render::draw(&*w, View::Cells, None, &Options::new("ring")).unwrap_err();
     assert!(e.to_string().contains("61 states"), "{e}");
 }
@@ -242,37 +241,6 @@ fn a_256_map_draws_quickly() {
 }
 
 // ---- the binary ----
-
-fn asad(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_asad"))
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the asad binary runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = asad(args);
-    let (out, err) = (
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr),
-    );
-    assert!(o.status.success(), "asad {args:?} failed: {err}");
-    out.into_owned()
-}
-
-fn fails(args: &[&str]) -> String {
-    let o = asad(args);
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(1), "asad {args:?}: {err}");
-    assert!(err.starts_with("error: ") && !err.contains("panicked"), "{err}");
-    assert!(o.stdout.is_empty());
-    err
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 fn read_png(p: &Path) -> Image {
     decode(&std::fs::read(p).unwrap())

@@ -3,38 +3,16 @@
 //! same table file, byte for byte, as a run that was never stopped.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
 use asad::learn::checkpoint;
 
-fn asad() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_asad"));
-    c.stdin(Stdio::null());
-    c
-}
+use crate::common::{asad_command, asad_in, ok_in, stderr};
 
-fn run(args: &[&str], dir: &Path) -> Output {
-    asad()
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the asad binary runs")
-}
-
-fn ok(args: &[&str], dir: &Path) -> String {
-    let o = run(args, dir);
-    assert!(
-        o.status.success(),
-        "asad {args:?}: {:?}\n{}",
-        o.status,
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap()
-}
-
-fn spawn(args: &[&str], dir: &Path) -> Child {
-    asad()
+/// Starts `asad args` in `dir`, stdout and stderr piped.
+fn spawn(dir: &Path, args: &[&str]) -> Child {
+    asad_command()
         .args(args)
         .current_dir(dir)
         .stdout(Stdio::piped())
@@ -79,7 +57,7 @@ fn interrupted_equals_straight(learn: &[&str], sig: i32, code: i32) {
     let d = dir.path();
     let mut straight = learn.to_vec();
     straight.extend(["-o", "straight.tbl"]);
-    ok(&straight, d);
+    ok_in(d, &straight);
 
     let mut args = learn.to_vec();
     args.extend([
@@ -90,7 +68,7 @@ fn interrupted_equals_straight(learn: &[&str], sig: i32, code: i32) {
         "--checkpoint-every",
         "4096",
     ]);
-    let mut child = spawn(&args, d);
+    let mut child = spawn(d, &args);
     wait_for(&d.join("run.ckpt"), &mut child);
     signal(&child, sig);
     let out = child.wait_with_output().unwrap();
@@ -112,8 +90,8 @@ fn interrupted_equals_straight(learn: &[&str], sig: i32, code: i32) {
     assert!(at > 0 && at.is_multiple_of(checkpoint::TICK), "{err}");
 
     // The checkpoint is itself a table that eval reads.
-    ok(&["eval", "run.ckpt", "--no-walks"], d);
-    let json = ok(&["learn", "--resume", "run.ckpt", "--json"], d);
+    ok_in(d, &["eval", "run.ckpt", "--no-walks"]);
+    let json = ok_in(d, &["learn", "--resume", "run.ckpt", "--json"]);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(v["resumed_at"], at);
     assert_eq!(v["resumed_from"], "run.ckpt");
@@ -127,7 +105,7 @@ fn interrupted_equals_straight(learn: &[&str], sig: i32, code: i32) {
         // The straight run's curve was overwritten by the resumed run: compare
         // the resumed curve with a third, straight run's.
         let resumed_curve = std::fs::read_to_string(d.join(learn[i + 1])).unwrap();
-        ok(learn, d);
+        ok_in(d, learn);
         assert_eq!(
             resumed_curve,
             std::fs::read_to_string(d.join(learn[i + 1])).unwrap()
@@ -188,7 +166,8 @@ fn sigterm_then_resume_is_bit_identical_for_stateful_explorers_and_the_model_rul
 fn a_finished_run_extends_like_a_longer_one() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    ok(
+    ok_in(
+        d,
         &[
             "learn",
             "paper-arm:12",
@@ -201,9 +180,9 @@ fn a_finished_run_extends_like_a_longer_one() {
             "-o",
             "long.tbl",
         ],
-        d,
     );
-    ok(
+    ok_in(
+        d,
         &[
             "learn",
             "paper-arm:12",
@@ -216,9 +195,9 @@ fn a_finished_run_extends_like_a_longer_one() {
             "--checkpoint",
             "c.ckpt",
         ],
-        d,
     );
-    let out = ok(
+    let out = ok_in(
+        d,
         &[
             "learn",
             "--resume",
@@ -228,12 +207,11 @@ fn a_finished_run_extends_like_a_longer_one() {
             "-o",
             "extended.tbl",
         ],
-        d,
     );
     assert!(out.contains("resumed from c.ckpt at step 16000"), "{out}");
     assert!(std::fs::read(d.join("long.tbl")).unwrap() == std::fs::read(d.join("extended.tbl")).unwrap());
     // Resuming a finished run with no steps left only reports and saves.
-    ok(&["learn", "--resume", "c.ckpt", "-o", "again.tbl"], d);
+    ok_in(d, &["learn", "--resume", "c.ckpt", "-o", "again.tbl"]);
     assert!(std::fs::read(d.join("long.tbl")).unwrap() == std::fs::read(d.join("again.tbl")).unwrap());
 }
 
@@ -241,7 +219,8 @@ fn a_finished_run_extends_like_a_longer_one() {
 fn resume_refuses_what_it_cannot_do() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    ok(
+    ok_in(
+        d,
         &[
             "learn",
             "paper-graph",
@@ -252,12 +231,11 @@ fn resume_refuses_what_it_cannot_do() {
             "--checkpoint",
             "c.ckpt",
         ],
-        d,
     );
     let fails = |args: &[&str], code: i32| {
-        let o = run(args, d);
+        let o = asad_in(d, args);
         assert_eq!(o.status.code(), Some(code), "{args:?}");
-        String::from_utf8(o.stderr).unwrap()
+        stderr(&o)
     };
     let err = fails(&["learn", "--resume", "t.tbl"], 1);
     assert!(err.contains("not a checkpoint"), "{err}");
@@ -311,7 +289,7 @@ fn sigkill_during_checkpoint_writes_never_loses_the_checkpoint() {
     let (mut kills, mut mid_write, mut last_step) = (0, 0, 0u64);
     let mut resumed = false;
     while kills < 40 && !(kills >= 12 && mid_write >= 3 && last_step > 2 * checkpoint::TICK) {
-        let mut child = spawn(if resumed { &resume } else { &first }, d);
+        let mut child = spawn(d, if resumed { &resume } else { &first });
         if !resumed {
             wait_for(&ckpt, &mut child);
         }
@@ -359,10 +337,10 @@ fn sigkill_during_checkpoint_writes_never_loses_the_checkpoint() {
         "no resumed run got as far as a checkpoint"
     );
     eprintln!("{kills} kills, {mid_write} during a checkpoint write, last checkpoint at step {last_step}");
-    ok(&resume, d);
+    ok_in(d, &resume);
     let mut straight: Vec<&str> = learn.to_vec();
     straight.extend(["-o", "straight.tbl"]);
-    ok(&straight, d);
+    ok_in(d, &straight);
     assert!(
         std::fs::read(d.join("straight.tbl")).unwrap() == std::fs::read(d.join("killed.tbl")).unwrap(),
         "after {kills} kills the resumed table differs from the straight one"

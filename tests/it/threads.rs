@@ -9,16 +9,16 @@
 //! - with enough steps and consolidation the table is exact;
 //! - what cannot share a table is refused with a clear error.
 
-use std::process::Command;
-
 use asad::baseline::all_pairs_bfs;
 use asad::learn::parallel::{self, Config, Packed};
-use asad::learn::{self, ExplorerKind, Learner, Rule};
+use asad::learn::{ExplorerKind, Learner, Rule};
 use asad::world::{self, ActionId, GraphWorld, StateId, Step};
 use asad::{Distance, DistanceKind, Model, SeededRng, Table, World, exploit};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 use rand::SeedableRng;
+
+use crate::common::{asad, ok, s, stderr, trained, write};
 
 const RULES: [Rule; 4] = [Rule::Paper, Rule::Bellman, Rule::Forward, Rule::Both];
 
@@ -43,18 +43,8 @@ fn config(
 }
 
 fn single<D: Distance, W: World + ?Sized>(w: &W, c: &Config) -> Table<D> {
-    let mut learner = Learner::<D>::new(c.rule, w.action_count()).with_consolidation(c.consolidate);
-    let mut rng = SeededRng::seed_from_u64(c.seed);
-    learn::run(
-        w,
-        &mut learner,
-        &mut *c.explorer.build(),
-        &mut rng,
-        c.steps,
-        |_| {},
-    )
-    .unwrap();
-    learner.into_table()
+    let learner = Learner::<D>::new(c.rule, w.action_count()).with_consolidation(c.consolidate);
+    trained(w, learner, c.explorer, c.seed, c.steps).into_table()
 }
 
 /// A graph with integer costs and a dead end, so that not every pair is
@@ -223,7 +213,7 @@ fn enough_steps_and_consolidation_make_several_threads_exact() {
     exact(&*w, &out.table, &truth);
 }
 
-/// A random graph world with unit or integer costs, as in tests/properties.rs.
+/// A random graph world with unit or integer costs, as in tests/it/properties.rs.
 fn graph_text() -> impl Strategy<Value = String> {
     (1usize..=8, 1usize..=4, any::<bool>()).prop_flat_map(|(n, a, unit)| {
         let cost = if unit {
@@ -372,18 +362,11 @@ fn what_cannot_share_a_table_is_refused() {
     assert!(e.to_string().contains("led to state 5"), "{e}");
 }
 
-fn asad(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_asad"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
 #[test]
 fn cli_learns_with_two_threads() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("t.tbl");
-    let o = asad(&[
+    let j: serde_json::Value = serde_json::from_str(&ok(&[
         "learn",
         "grid:8x8:0.1:2",
         "--threads",
@@ -394,10 +377,9 @@ fn cli_learns_with_two_threads() {
         "100000",
         "--json",
         "-o",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        s(&out),
+    ]))
+    .unwrap();
     assert_eq!(j["threads"], 2);
     assert_eq!(j["steps"], 100_000);
     assert_eq!(j["consolidate"], true);
@@ -406,12 +388,10 @@ fn cli_learns_with_two_threads() {
     assert_eq!(j["evaluation"]["fraction_exact"], 1.0, "{j}");
     // The saved table is an ordinary table file.
     let start = j["start"].as_str().unwrap();
-    let q = asad(&["query", out.to_str().unwrap(), start, start]);
-    assert!(q.status.success(), "{}", String::from_utf8_lossy(&q.stderr));
+    ok(&["query", s(&out), start, start]);
 
-    let text = asad(&["learn", "grid:5x5", "--threads", "2", "--steps", "20000"]);
-    assert!(text.status.success());
-    assert!(String::from_utf8_lossy(&text.stdout).contains("2 threads"));
+    let text = ok(&["learn", "grid:5x5", "--threads", "2", "--steps", "20000"]);
+    assert!(text.contains("2 threads"));
 }
 
 #[test]
@@ -431,14 +411,13 @@ fn cli_refuses_what_threads_do_not_support() {
         }
         let o = asad(&args);
         assert!(!o.status.success(), "{args:?} should fail");
-        let err = String::from_utf8_lossy(&o.stderr);
+        let err = stderr(&o);
         assert!(err.contains(says), "{args:?}: {err}");
     }
     // A weighted world with real costs: f64 distances cannot be shared.
     let dir = tempfile::tempdir().unwrap();
-    let g = dir.path().join("real.graph");
-    std::fs::write(&g, "a x b 0.5\nb x a 1.25\n").unwrap();
-    let o = asad(&["learn", g.to_str().unwrap(), "--threads", "2", "--steps", "100"]);
+    let g = write(dir.path(), "real.graph", "a x b 0.5\nb x a 1.25\n");
+    let o = asad(&["learn", s(&g), "--threads", "2", "--steps", "100"]);
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("integer distances"));
+    assert!(stderr(&o).contains("integer distances"));
 }

@@ -9,8 +9,7 @@ use asad::world::{self, Layout, Model, WorldSource, movingai};
 use asad::{Distance, SeededRng, World};
 use rand::SeedableRng;
 
-const ARENA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/arena.map");
-const ARENA_SCEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/arena.map.scen");
+use crate::common::{ARENA_MAP, ARENA_SCEN, learned};
 
 /// Every transition of a model, for comparing two builds of one world.
 fn transitions(w: &dyn Model) -> Vec<(String, usize, String, f64)> {
@@ -56,7 +55,7 @@ fn learn_to_exact<D: Distance>(w: &dyn Model, seed: u64, check_every: u64, max: 
 
 #[test]
 fn arena_map_loads_and_rebuilds_without_the_file() {
-    let loaded = world::load(ARENA).unwrap();
+    let loaded = world::load(ARENA_MAP).unwrap();
     let w = &*loaded.world;
     let Layout::Grid(g) = w.layout() else {
         panic!("a .map loads as a grid")
@@ -66,7 +65,7 @@ fn arena_map_loads_and_rebuilds_without_the_file() {
     assert_eq!(w.cost_kind(), asad::world::CostKind::Real);
     // Column 0 of row 3 is 'T', column 1 is '.'.
     assert!(!g.is_free(0, 3) && g.is_free(1, 3));
-    let free = std::fs::read_to_string(ARENA)
+    let free = std::fs::read_to_string(ARENA_MAP)
         .unwrap()
         .lines()
         .skip(4)
@@ -83,10 +82,10 @@ fn arena_map_loads_and_rebuilds_without_the_file() {
     let rebuilt = world::from_source(&stored).unwrap();
     assert_eq!(transitions(w), transitions(&*rebuilt));
 
-    let four = world::load(&format!("{ARENA}:4")).unwrap();
+    let four = world::load(&format!("{ARENA_MAP}:4")).unwrap();
     assert_eq!(four.world.action_count(), 4);
     assert_eq!(four.world.cost_kind(), asad::world::CostKind::Unit);
-    assert_eq!(four.source.spec, format!("{ARENA}:4"));
+    assert_eq!(four.source.spec, format!("{ARENA_MAP}:4"));
     let rebuilt = world::from_source(&WorldSource {
         spec: "gone.map:4".into(),
         text: four.source.text.clone(),
@@ -97,7 +96,7 @@ fn arena_map_loads_and_rebuilds_without_the_file() {
 
 #[test]
 fn malformed_map_file_names_the_line() {
-    let text = std::fs::read_to_string(ARENA).unwrap();
+    let text = std::fs::read_to_string(ARENA_MAP).unwrap();
     // Knock one cell out of row 10 (line 15 of the file).
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
     lines[14].pop();
@@ -116,7 +115,7 @@ fn malformed_map_file_names_the_line() {
 
 #[test]
 fn arena_scenarios_match_the_dijkstra_table() {
-    let w = world::load(ARENA).unwrap().world;
+    let w = world::load(ARENA_MAP).unwrap().world;
     let Layout::Grid(g) = w.layout() else {
         unreachable!()
     };
@@ -150,7 +149,7 @@ fn arena_scenarios_match_the_dijkstra_table() {
 
     // 4-connected distances are longer wherever a diagonal helps, so the
     // check must reject most of them.
-    let four = world::load(&format!("{ARENA}:4")).unwrap().world;
+    let four = world::load(&format!("{ARENA_MAP}:4")).unwrap().world;
     let Layout::Grid(g4) = four.layout() else {
         unreachable!()
     };
@@ -185,7 +184,7 @@ fn learned_distances_on_an_octile_map_equal_dijkstra() {
 #[test]
 fn learned_distances_on_an_arena_corner_equal_dijkstra() {
     // The arena's top-left 16 x 16 cells: a real map piece, ~200 states.
-    let text = std::fs::read_to_string(ARENA).unwrap();
+    let text = std::fs::read_to_string(ARENA_MAP).unwrap();
     let rows: Vec<&str> = text.lines().skip(4).take(16).map(|l| &l[..16]).collect();
     let map = format!("type octile\nheight 16\nwidth 16\nmap\n{}\n", rows.join("\n"));
     let g = movingai::parse_map(&map, "arena-corner.map", Moves::Octile).unwrap();
@@ -277,17 +276,7 @@ fn a_sqrt2_step_reads_exactly_after_a_long_wait() {
 fn an_exact_octile_table_stops_improving() {
     let g = movingai::parse_map(SMALL_OCTILE, "small.map", Moves::Octile).unwrap();
     let truth = all_pairs_bfs::<f64, _>(&g, u128::MAX).unwrap();
-    let mut learner = Learner::<f64>::new(Rule::Bellman, g.action_count());
-    let mut rng = SeededRng::seed_from_u64(0);
-    learn::run(
-        &g,
-        &mut learner,
-        &mut *ExplorerKind::Random.build(),
-        &mut rng,
-        400_000,
-        |_| {},
-    )
-    .unwrap();
+    let learner = learned::<f64, _>(&g, Rule::Bellman, ExplorerKind::Random, 0, 400_000);
     assert!(evaluate(&g, learner.table(), &truth, false).is_exact());
     // Seed 0 is exact after at most 7000 steps (see above).
     assert!(
@@ -309,11 +298,11 @@ fn an_exact_octile_table_stops_improving() {
 
 /// The whole arena learned model-free, then checked against the benchmark's
 /// scenarios. About 25 s in release mode:
-/// `cargo test --release --test worlds -- --ignored`.
+/// `cargo test --release --test it worlds:: -- --ignored`.
 #[test]
 #[ignore = "slow: run in release with --ignored"]
 fn arena_learned_table_passes_every_scenario() {
-    let w = world::load(ARENA).unwrap().world;
+    let w = world::load(ARENA_MAP).unwrap().world;
     let Layout::Grid(g) = w.layout() else {
         unreachable!()
     };
