@@ -21,7 +21,7 @@
 //!
 //! # Format version 2: checkpoints
 //!
-//! A checkpoint ([`crate::learn::checkpoint`]) is a version-1 file with the
+//! A checkpoint ([`crate::train::checkpoint`]) is a version-1 file with the
 //! version field (and the header's `format_version`) set to 2 and one more
 //! section between the row ids and the CRC:
 //!

@@ -503,13 +503,16 @@ fn check_tries<D: Distance>(h: &StateHeader, pairs: &PairMemory<D>, a: usize) ->
     Ok(())
 }
 
+/// A model learner's observed transitions and unrefreshed table.
+type ModelPart<D> = (Vec<(u32, D)>, Table<D>);
+
 /// [`Rule::Model`]'s part: its observed transitions, and its table as
 /// maintained between refreshes (which replaces the refreshed `table`).
 fn read_model<D: Distance>(
     rest: &mut &[u8],
     pairs: &PairMemory<D>,
     table: Table<D>,
-) -> Result<(Vec<(u32, D)>, Table<D>), String> {
+) -> Result<ModelPart<D>, String> {
     let (n, a, b) = (table.len(), table.action_count(), D::BYTES);
     let raw = take(rest, n * a, 4 + b);
     let mut observed = Vec::with_capacity(n * a);

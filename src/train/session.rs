@@ -109,7 +109,8 @@ pub enum Outcome<D: Distance> {
 /// let session = Session::<u16>::new(&*w.world, w.source.clone(), config).unwrap();
 /// let Outcome::Finished(done) = session.run(|_| {}).unwrap() else { unreachable!() };
 /// assert!(done.exact_at.is_some());
-/// assert_eq!(Some(&done.table), done.truth.as_ref());
+/// let truth = done.truth.expect("--until-exact computes the ground truth");
+/// assert!(asad::eval::evaluate(&*w.world, &done.table, &truth, false).is_exact());
 /// ```
 pub struct Session<'w, D: Distance> {
     world: &'w dyn Model,
@@ -159,7 +160,7 @@ where
     }
 
     /// The run saved in checkpoint `ckpt` (read from `path`), going on under
-    /// `config` (see [`resume_config`]).
+    /// `config` (see [`resume_config`](super::resume_config)).
     ///
     /// # Errors
     /// [`Error::CannotResume`] for a plan this version does not read;

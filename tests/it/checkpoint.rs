@@ -4,10 +4,11 @@
 
 use std::path::Path;
 
-use asad::learn::checkpoint::{self, AnyCheckpoint, Checkpoint, Run, TICK};
+use asad::learn::TICK;
 use asad::learn::{self, ExplorerKind, Learner, Rule};
 use asad::persist::{self, Method, TableFile, TableMeta};
 use asad::table::AnyTable;
+use asad::train::checkpoint::{self, AnyCheckpoint, Checkpoint, Run};
 use asad::world::{self, LoadedWorld, WorldSource};
 use asad::{Distance, Error, SeededRng, Table};
 use rand::SeedableRng;
@@ -89,14 +90,14 @@ where
     let mut a = fresh();
     let mut ea = kind.build::<D>();
     let mut ra = SeededRng::seed_from_u64(seed);
-    let taken = checkpoint::run_ticked(&*w.world, &mut a, &mut *ea, &mut ra, steps, |_| true).unwrap();
+    let taken = asad::learn::run_ticked(&*w.world, &mut a, &mut *ea, &mut ra, steps, |_| true).unwrap();
     assert_eq!(taken, steps);
 
     let mut b = fresh();
     let mut eb = kind.build::<D>();
     let mut rb = SeededRng::seed_from_u64(seed);
     let mut ticks = 0;
-    let first = checkpoint::run_ticked(&*w.world, &mut b, &mut *eb, &mut rb, steps, |t| {
+    let first = asad::learn::run_ticked(&*w.world, &mut b, &mut *eb, &mut rb, steps, |t| {
         ticks += 1;
         assert_eq!(t.learner.steps() % TICK, 0);
         ticks < stop_tick
@@ -120,7 +121,7 @@ where
     assert_eq!(c.plan, plan);
     assert_eq!(c.meta.steps, Some(first));
     assert_eq!(c.meta.seed, Some(seed));
-    let rest = checkpoint::run_ticked(
+    let rest = asad::learn::run_ticked(
         &*w.world,
         &mut c.learner,
         &mut *c.explorer,
@@ -188,7 +189,7 @@ fn run_ticked_walks_like_run() {
         let mut ea = ExplorerKind::Anneal.build::<u16>();
         let mut eb = ExplorerKind::Anneal.build::<u16>();
         learn::run(&*w.world, &mut a, &mut *ea, &mut ra, 20_000, |_| {}).unwrap();
-        checkpoint::run_ticked(&*w.world, &mut b, &mut *eb, &mut rb, 20_000, |_| true).unwrap();
+        asad::learn::run_ticked(&*w.world, &mut b, &mut *eb, &mut rb, 20_000, |_| true).unwrap();
         b.refresh();
         assert_eq!(a.table(), b.table(), "{rule:?}");
     }
@@ -200,7 +201,7 @@ fn a_checkpoint_is_a_usable_table() {
     let mut l = Learner::<u16>::new(Rule::Model, 2);
     let mut e = ExplorerKind::Random.build::<u16>();
     let mut rng = SeededRng::seed_from_u64(1);
-    checkpoint::run_ticked(&*w.world, &mut l, &mut *e, &mut rng, 300, |_| true).unwrap();
+    asad::learn::run_ticked(&*w.world, &mut l, &mut *e, &mut rng, 300, |_| true).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("c.ckpt");
     let run = Run {
@@ -252,7 +253,7 @@ fn small_checkpoint(dir: &Path, rule: Rule, kind: ExplorerKind) -> Vec<u8> {
     let mut l = Learner::<u16>::new(rule, 2);
     let mut e = kind.build::<u16>();
     let mut rng = SeededRng::seed_from_u64(1);
-    checkpoint::run_ticked(&*w.world, &mut l, &mut *e, &mut rng, 2 * TICK, |_| true).unwrap();
+    asad::learn::run_ticked(&*w.world, &mut l, &mut *e, &mut rng, 2 * TICK, |_| true).unwrap();
     let path = dir.join("small.ckpt");
     let run = Run {
         learner: &l,
@@ -303,7 +304,7 @@ fn a_tampered_learner_state_is_refused_or_harmless() {
                     Ok((c, _)) => {
                         accepted += 1;
                         let mut c = unwrap::<u16>(c);
-                        checkpoint::run_ticked(
+                        asad::learn::run_ticked(
                             &*w.world,
                             &mut c.learner,
                             &mut *c.explorer,

@@ -18,8 +18,8 @@ use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use asad::learn::checkpoint;
 use asad::persist;
+use asad::train::checkpoint;
 use asad::world::{self, WorldSource, grid::Moves, movingai};
 use rand::{RngExt, SeedableRng};
 
@@ -407,7 +407,7 @@ fn fuzz_table_files_and_checkpoints() {
                     accepted += 1;
                     if let checkpoint::AnyCheckpoint::U16(mut c) = c {
                         let w = world::from_source(&c.meta.world).unwrap();
-                        checkpoint::run_ticked(
+                        asad::learn::run_ticked(
                             &*w,
                             &mut c.learner,
                             &mut *c.explorer,

@@ -11,8 +11,8 @@
 
 use std::path::Path;
 
-use asad::learn::checkpoint::{self, AnyCheckpoint, Run};
 use asad::learn::{AgentView, Explorer, ExplorerKind, Learner, Rule};
+use asad::train::checkpoint::{self, AnyCheckpoint, Run};
 use asad::world::{self, ActionId, GraphWorld, World};
 use asad::{Distance, SeededRng};
 use rand::SeedableRng;
@@ -231,7 +231,7 @@ fn runs_continue_past_two_to_the_32_steps() {
     let mut l = Learner::<u16>::new(Rule::Bellman, 4).with_consolidation(true);
     let mut e = ExplorerKind::Anneal.build::<u16>();
     let mut rng = SeededRng::seed_from_u64(3);
-    checkpoint::run_ticked(&*w.world, &mut l, &mut *e, &mut rng, 4096, |_| true).unwrap();
+    asad::learn::run_ticked(&*w.world, &mut l, &mut *e, &mut rng, 4096, |_| true).unwrap();
     let path = d.join("c.ckpt");
     let run = Run {
         learner: &l,
@@ -247,7 +247,7 @@ fn runs_continue_past_two_to_the_32_steps() {
     let AnyCheckpoint::U16(mut c) = c else { panic!() };
     assert_eq!(c.learner.steps(), near);
     let mut ticks = Vec::new();
-    checkpoint::run_ticked(
+    asad::learn::run_ticked(
         &*w.world,
         &mut c.learner,
         &mut *c.explorer,

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
-use asad::learn::checkpoint;
+use asad::train::checkpoint;
 
 use crate::common::{asad_command, asad_in, ok_in, stderr};
 
@@ -87,7 +87,7 @@ fn interrupted_equals_straight(learn: &[&str], sig: i32, code: i32) {
         .and_then(|r| r.split_whitespace().next())
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("no step in: {err}"));
-    assert!(at > 0 && at.is_multiple_of(checkpoint::TICK), "{err}");
+    assert!(at > 0 && at.is_multiple_of(asad::learn::TICK), "{err}");
 
     // The checkpoint is itself a table that eval reads.
     ok_in(d, &["eval", "run.ckpt", "--no-walks"]);
@@ -288,7 +288,7 @@ fn sigkill_during_checkpoint_writes_never_loses_the_checkpoint() {
     };
     let (mut kills, mut mid_write, mut last_step) = (0, 0, 0u64);
     let mut resumed = false;
-    while kills < 40 && !(kills >= 12 && mid_write >= 3 && last_step > 2 * checkpoint::TICK) {
+    while kills < 40 && !(kills >= 12 && mid_write >= 3 && last_step > 2 * asad::learn::TICK) {
         let mut child = spawn(d, if resumed { &resume } else { &first });
         if !resumed {
             wait_for(&ckpt, &mut child);
@@ -333,7 +333,7 @@ fn sigkill_during_checkpoint_writes_never_loses_the_checkpoint() {
         "no kill landed during a checkpoint write ({kills} kills)"
     );
     assert!(
-        last_step > checkpoint::TICK,
+        last_step > asad::learn::TICK,
         "no resumed run got as far as a checkpoint"
     );
     eprintln!("{kills} kills, {mid_write} during a checkpoint write, last checkpoint at step {last_step}");
