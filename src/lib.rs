@@ -36,7 +36,7 @@
 #[macro_use]
 mod names;
 #[macro_use]
-mod simd;
+pub mod simd;
 
 pub mod baseline;
 pub mod distance;

@@ -19,6 +19,7 @@ mod limits;
 mod listing2_oracle;
 mod oracle;
 mod paper_graph;
+mod portable_kernels;
 mod properties;
 mod render;
 mod resume;
