@@ -105,7 +105,7 @@ pub fn export_npy(file: &TableFile, dir: &Path) -> Result<Exported> {
     let mut json = serde_json::to_vec_pretty(&labels)
         .map_err(|e| Error::Invalid(format!("labels cannot be written as JSON: {e}")))?;
     json.push(b'\n');
-    crate::persist::write_atomically(&dir.join("labels.json"), &json)?;
+    crate::atomic_file::write(&dir.join("labels.json"), &json)?;
     Ok(Exported {
         states: n,
         distance_bytes,

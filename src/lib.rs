@@ -36,6 +36,7 @@
 #[macro_use]
 mod simd;
 
+pub mod atomic_file;
 pub mod baseline;
 pub mod distance;
 pub mod error;

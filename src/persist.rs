@@ -44,10 +44,9 @@
 
 pub mod mapped;
 
-use std::fs::File;
-use std::io::Write;
 use std::path::Path;
 
+use crate::atomic_file;
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
 use crate::learn::{ExplorerKind, Rule};
@@ -270,7 +269,7 @@ fn distance_bytes(kind: DistanceKind) -> usize {
 /// # Errors
 /// [`Error::Io`] naming the path; as [`encode`].
 pub fn save(path: &Path, file: &TableFile) -> Result<()> {
-    write_atomically(path, &encode(file)?)
+    atomic_file::write(path, &encode(file)?)
 }
 
 /// [`save`] for a checkpoint: [`encode_with_state`], written atomically.
@@ -278,40 +277,7 @@ pub fn save(path: &Path, file: &TableFile) -> Result<()> {
 /// # Errors
 /// As [`save`].
 pub fn save_with_state(path: &Path, file: &TableFile, state: &[u8]) -> Result<()> {
-    write_atomically(path, &encode_with_state(file, state)?)
-}
-
-/// Writes `bytes` to `path` atomically: to a temporary file in the same
-/// directory, flushed to disk, then renamed over `path`. A crash at any point
-/// leaves either the previous file or the complete new one. Used for every
-/// file asad writes (tables, curves, pictures).
-///
-/// # Errors
-/// [`Error::Io`] naming the path.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(".asad-").suffix(".tmp");
-    #[cfg(unix)]
-    {
-        // NamedTempFile defaults to 0600; a saved file should get the usual
-        // permissions of a new file (0666 less the umask), like any output.
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o666));
-    }
-    let mut tmp = builder.tempfile_in(dir).map_err(|e| Error::io(dir, e))?;
-    tmp.write_all(bytes).map_err(|e| Error::io(tmp.path(), e))?;
-    tmp.as_file().sync_all().map_err(|e| Error::io(tmp.path(), e))?;
-    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
-    // Make the rename itself durable; best effort, as not every platform or
-    // file system lets a directory be synced.
-    if let Ok(d) = File::open(dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
+    atomic_file::write(path, &encode_with_state(file, state)?)
 }
 
 /// Reads and checks a table file; see [`decode`]. Tables that would need more

@@ -152,7 +152,7 @@ fn compare_as<D: Distance>(
         }
     }
     if let Some(path) = &args.csv {
-        asad::persist::write_atomically(path, csv.as_bytes())?;
+        asad::atomic_file::write(path, csv.as_bytes())?;
     }
     if let Some(path) = &args.output {
         let title = format!(

@@ -919,7 +919,7 @@ fn write_curve(path: &Path, rows: &[String]) -> Result<()> {
         csv.push_str(row);
         csv.push('\n');
     }
-    asad::persist::write_atomically(path, csv.as_bytes())
+    asad::atomic_file::write(path, csv.as_bytes())
         .with_context(|| format!("writing the curve to {}", path.display()))
 }
 

@@ -356,7 +356,7 @@ where
     meta.start = Some(world.state_label(learner.table.state(0)).into_owned());
     let state = encode_state(&run, plan)?;
     let bytes = persist::encode_with_state(&TableFile { meta, table }, &state)?;
-    persist::write_atomically(path, &bytes)?;
+    crate::atomic_file::write(path, &bytes)?;
     Ok(bytes.len() as u64)
 }
 

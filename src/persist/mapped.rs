@@ -9,7 +9,7 @@
 //! a wrong answer but never a crash or an out-of-range action.
 //!
 //! A map is only as stable as its file: asad replaces table files by
-//! renaming a new file over them ([`super::write_atomically`]), which leaves
+//! renaming a new file over them ([`crate::atomic_file::write`]), which leaves
 //! a map of the old one intact; a program that truncates a mapped file in
 //! place can still make the reader fail with SIGBUS.
 

@@ -241,7 +241,7 @@ impl Image {
     /// written.
     pub fn save_png(&self, path: &Path) -> Result<()> {
         let bytes = self.encode_png()?;
-        crate::persist::write_atomically(path, &bytes)
+        crate::atomic_file::write(path, &bytes)
     }
 }
 
