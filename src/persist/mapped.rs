@@ -17,7 +17,9 @@ use std::collections::HashMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
-use super::{Layout, TableMeta, check_world_of, distance_bytes, parse_layout};
+use super::TableMeta;
+use super::layout::{Layout, distance_bytes, parse_layout};
+use super::world::check_world_of;
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
 use crate::exploit::Path as Walk;

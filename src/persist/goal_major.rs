@@ -1,0 +1,87 @@
+//! The goal-major block of a table: `n·n` distances then `n·n` best
+//! actions, both in `[goal][source]` order, decoded and checked in one place
+//! for table files ([`super::decode`]) and checkpoints
+//! ([`crate::learn::checkpoint`], whose [`Rule::Model`](crate::learn::Rule::Model)
+//! section stores the unrefreshed table the same way).
+
+use crate::distance::Distance;
+use crate::error::{Error, Result};
+use crate::table::{NO_ACTION, Row, Table};
+use crate::world::StateId;
+
+/// An entry of a goal-major block that holds no valid value, in the order
+/// [`decode_goal_major`] checks them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum BadEntry<D> {
+    /// The distance from row `source` to row `goal` is NaN, zero or negative
+    /// (unknown is [`Distance::INFINITY`], which is fine).
+    Distance { distance: D, source: Row, goal: Row },
+    /// The best-action byte from row `source` to row `goal` is neither
+    /// [`NO_ACTION`] nor below the action count.
+    Action { action: u8, source: Row, goal: Row },
+}
+
+/// Decodes and checks a goal-major block into a new table over `states`
+/// (rows in that order) with `action_count` actions.
+///
+/// `distances` holds `n·n` values of `D::BYTES` bytes each
+/// ([`Distance::read_le`]) and `actions` `n·n` bytes ([`NO_ACTION`] = none),
+/// both goal-major: entry `goal·n + source` is from row `source` to row
+/// `goal`, where `n = states.len()`. Entries are checked in that order, the
+/// distance before the action of the same entry, and the first bad one is
+/// returned as the error `bad` makes of it. Zero distances are refused like
+/// negative ones.
+///
+/// The caller has checked what sizes the table: `states` are distinct and
+/// the table's memory (`n·n·(D::BYTES + 1)` plus the row index up to the
+/// largest id) is within its limit; the table is allocated without a further
+/// limit.
+///
+/// # Errors
+/// `bad(..)` for the first bad entry.
+///
+/// # Panics
+/// When the slices are not exactly `n·n·D::BYTES` and `n·n` bytes long.
+pub(crate) fn decode_goal_major<D: Distance>(
+    states: &[StateId],
+    action_count: usize,
+    distances: &[u8],
+    actions: &[u8],
+    bad: impl Fn(BadEntry<D>) -> Error,
+) -> Result<Table<D>> {
+    let n = states.len();
+    assert_eq!(
+        distances.len(),
+        n * n * D::BYTES,
+        "goal-major distances of {n} rows"
+    );
+    assert_eq!(actions.len(), n * n, "goal-major actions of {n} rows");
+    let mut table = Table::<D>::with_states(action_count, states, u128::MAX)?;
+    for goal in 0..n {
+        for source in 0..n {
+            let i = goal * n + source;
+            let d = D::read_le(&distances[i * D::BYTES..(i + 1) * D::BYTES]);
+            let value = d.to_f64();
+            if value.is_nan() || value <= 0.0 {
+                return Err(bad(BadEntry::Distance {
+                    distance: d,
+                    source,
+                    goal,
+                }));
+            }
+            let action = match actions[i] {
+                NO_ACTION => None,
+                a if (a as usize) < action_count => Some(a as usize),
+                a => {
+                    return Err(bad(BadEntry::Action {
+                        action: a,
+                        source,
+                        goal,
+                    }));
+                }
+            };
+            table.set(source, goal, d, action);
+        }
+    }
+    Ok(table)
+}

@@ -1,0 +1,158 @@
+//! Table files: a learned (or computed) table with everything needed to use
+//! it again, in one checksummed file.
+//!
+//! # Layout (format version 1)
+//!
+//! All integers are little-endian.
+//!
+//! | bytes | content |
+//! |---|---|
+//! | 8 | magic `ASADTBL\n` |
+//! | 4 | format version, `u32` (1) |
+//! | 4 | header length `H`, `u32` |
+//! | `H` | header: [`TableMeta`] as JSON |
+//! | `N·N·B` | distances, goal-major (`[goal][source]`), `B` bytes each ([`Distance::write_le`](crate::Distance::write_le)) |
+//! | `N·N` | best actions, same order, one byte each (255 = none) |
+//! | `4·N` | world state id of each row, `u32` |
+//! | 4 | CRC-32 of every preceding byte |
+//!
+//! `N` is the number of state labels in the header and `B` the width of its
+//! distance type.
+//!
+//! # Format version 2: checkpoints
+//!
+//! A checkpoint ([`crate::learn::checkpoint`]) is a version-1 file with the
+//! version field (and the header's `format_version`) set to 2 and one more
+//! section between the row ids and the CRC:
+//!
+//! | bytes | content |
+//! |---|---|
+//! | 8 | length `S` of the learner-state section, `u64` |
+//! | `S` | the learner, explorer and random-generator state, and the run's plan |
+//!
+//! Everything before it is a complete table, so `query` and `eval` use a
+//! checkpoint like any table file ([`load`] checks the whole CRC and ignores
+//! the section). Plain tables are still written as version 1, which every
+//! reader of this crate reads; a reader that knows only version 1 refuses a
+//! checkpoint by its version number. The header carries the world itself ([`WorldSource`](crate::world::WorldSource): the
+//! file's text for file worlds), so a table can be used after the world file
+//! has moved or changed.
+//!
+//! Loading never trusts a field it has not checked: the checksum comes before
+//! the header is parsed, and the payload length must equal exactly what the
+//! header implies before anything is allocated from it.
+
+pub mod mapped;
+
+mod decode;
+mod encode;
+mod goal_major;
+mod layout;
+mod meta;
+#[cfg(test)]
+mod tests;
+mod world;
+
+use std::path::Path;
+
+use crate::atomic_file;
+use crate::error::{Error, Result};
+use crate::world::Model;
+
+pub use decode::{decode, decode_with_state};
+pub use encode::{encode, encode_with_state};
+pub(crate) use goal_major::{BadEntry, decode_goal_major};
+pub use meta::{Method, TableFile, TableMeta};
+pub use world::{check_world, decode_with_world};
+
+/// The first 8 bytes of every table file.
+pub const MAGIC: &[u8; 8] = b"ASADTBL\n";
+
+/// The format version of plain table files: the version this crate writes
+/// for tables, and the oldest it reads.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// The format version of checkpoints: a table plus a learner-state section
+/// (see the [module docs](self)). The newest version this crate reads.
+pub const CHECKPOINT_VERSION: u32 = 2;
+
+/// Bytes of the state-section length field in version-2 files.
+const SECTION_LEN_LEN: usize = 8;
+
+/// Memory [`load`] allows a table to take once loaded (8 GiB).
+pub const DEFAULT_LOAD_LIMIT: u128 = 8 << 30;
+
+/// Magic, version and header length.
+const PREFIX_LEN: usize = 16;
+const CRC_LEN: usize = 4;
+
+/// Writes a table file atomically: to a temporary file in the same
+/// directory, flushed to disk, then renamed over `path`. A crash at any point
+/// leaves either the previous file or the complete new one, never a partial
+/// file.
+///
+/// # Errors
+/// [`Error::Io`] naming the path; as [`encode`].
+pub fn save(path: &Path, file: &TableFile) -> Result<()> {
+    atomic_file::write(path, &encode(file)?)
+}
+
+/// [`save`] for a checkpoint: [`encode_with_state`], written atomically.
+///
+/// # Errors
+/// As [`save`].
+pub fn save_with_state(path: &Path, file: &TableFile, state: &[u8]) -> Result<()> {
+    atomic_file::write(path, &encode_with_state(file, state)?)
+}
+
+/// Reads and checks a table file; see [`decode`]. Tables that would need more
+/// than [`DEFAULT_LOAD_LIMIT`] bytes of memory are refused.
+///
+/// # Errors
+/// [`Error::Io`] when the file cannot be read; otherwise as [`decode`].
+pub fn load(path: &Path) -> Result<TableFile> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    decode(&bytes, path, DEFAULT_LOAD_LIMIT)
+}
+
+/// [`load`], also returning a checkpoint's learner-state section (`None`
+/// for a plain version-1 table). `limit` caps the table's memory.
+///
+/// # Errors
+/// As [`load`].
+pub fn load_with_state(path: &Path, limit: u128) -> Result<(TableFile, Option<Vec<u8>>)> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let (file, state) = decode_with_state(&bytes, path, limit)?;
+    Ok((file, state.map(<[u8]>::to_vec)))
+}
+
+/// [`load_with_state`] and [`load_with_world`] in one: the table, a
+/// checkpoint's learner-state section, and the world, checked against each
+/// other before the table is allocated.
+///
+/// # Errors
+/// As [`load_with_world`].
+#[allow(clippy::type_complexity)]
+pub fn load_all(
+    path: &Path,
+    limit: u128,
+) -> Result<(TableFile, Option<Vec<u8>>, Box<dyn Model + Send + Sync>)> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let (file, state, world) = decode_with_world(&bytes, path, limit)?;
+    Ok((file, state.map(<[u8]>::to_vec), world))
+}
+
+/// [`load`], then rebuilds the table's world from the source stored in it
+/// and checks that the table belongs to it: the same action labels, and each
+/// row's state id carrying the row's label.
+///
+/// # Errors
+/// As [`load`]; [`Error::CorruptTable`] when the stored world does not load
+/// or does not match the table; [`Error::ExternalWorld`] when the table was
+/// learned on an external environment, which cannot be rebuilt
+/// ([`WorldSource::external`](crate::world::WorldSource::external)).
+pub fn load_with_world(path: &Path) -> Result<(TableFile, Box<dyn Model + Send + Sync>)> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let (file, _, world) = decode_with_world(&bytes, path, DEFAULT_LOAD_LIMIT)?;
+    Ok((file, world))
+}
