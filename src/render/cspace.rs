@@ -2,7 +2,9 @@
 //! (the paper's Figures 3 and 4b).
 
 use super::frame::{Axis, Frame, Swatch, nice_step, ticks_between};
-use super::{FREE, GOAL, INK, Options, PATH, PROHIBITED, Picture, PixelMap, Route, START, route_lines};
+use super::{
+    FREE, GOAL, INK, Image, Options, PATH, PROHIBITED, Picture, PixelMap, Rgb, Route, START, route_lines,
+};
 use crate::world::arm::{ArmWorld, JointRange};
 use crate::world::grid::{GridWorld, Moves};
 use crate::world::{Model, StateId};
@@ -174,17 +176,63 @@ fn draw(
     prohibited_name: &str,
 ) -> Picture {
     let (rows, cols) = (cells.rows, cells.cols);
-    let longest = rows.max(cols) as u32;
-    let size = options.size;
-    let (cell_px, k) = if longest <= size {
-        ((size / longest).clamp(1, MAX_CELL_PX), 1)
-    } else {
-        (1, longest.div_ceil(size))
-    };
+    let (cell_px, k) = cell_size(rows.max(cols) as u32, options.size);
     let (bw, bh) = (
         (cols as u32).div_ceil(k) * cell_px,
         (rows as u32).div_ceil(k) * cell_px,
     );
+    let frame = Frame {
+        title,
+        lines: route_lines(cells.world, route),
+        body: (bw, bh),
+        x_axis: Some(x_spec.axis(cols, cell_px, k)),
+        y_axis: Some(y_spec.axis(rows, cell_px, k)),
+        legend: legend(free_name, prohibited_name, route),
+        outline: true,
+    };
+    let (mut img, origin) = frame.canvas();
+    let s = cell_px as i64;
+    let gap = cell_px >= GAP_FROM_PX;
+    let blocks = Blocks {
+        cells,
+        origin: (origin.0 as i64, origin.1 as i64),
+        s,
+        inner: if gap { s - 1 } else { s },
+        k: k as usize,
+    };
+    if gap {
+        img.fill_rect(blocks.origin.0, blocks.origin.1, bw as i64, bh as i64, GAP);
+    }
+    paint_cells(&mut img, &blocks);
+    if let Some(r) = route {
+        paint_route(&mut img, &blocks, r, cell_px);
+    }
+    frame.decorate(&mut img);
+    Picture {
+        image: img,
+        map: PixelMap::Cells {
+            origin,
+            rows,
+            cols,
+            cell_px,
+            cells_per_px: k,
+        },
+    }
+}
+
+/// Pixels per cell and cells per pixel for the longest side of `longest`
+/// cells in a drawing of `size` pixels: whole pixels per cell up to
+/// [`MAX_CELL_PX`], or one pixel per block of cells.
+fn cell_size(longest: u32, size: u32) -> (u32, u32) {
+    if longest <= size {
+        ((size / longest).clamp(1, MAX_CELL_PX), 1)
+    } else {
+        (1, longest.div_ceil(size))
+    }
+}
+
+/// The legend: free and prohibited cells, and the route's marks.
+fn legend(free_name: &str, prohibited_name: &str, route: Option<&Route>) -> Vec<(Swatch, String)> {
     let mut legend = vec![
         (Swatch::Fill(FREE), free_name.to_string()),
         (Swatch::Fill(PROHIBITED), prohibited_name.to_string()),
@@ -196,25 +244,51 @@ fn draw(
             legend.push((Swatch::Fill(PATH), "path".into()));
         }
     }
-    let frame = Frame {
-        title,
-        lines: route_lines(cells.world, route),
-        body: (bw, bh),
-        x_axis: Some(x_spec.axis(cols, cell_px, k)),
-        y_axis: Some(y_spec.axis(rows, cell_px, k)),
-        legend,
-        outline: true,
-    };
-    let (mut img, origin) = frame.canvas();
-    let (ox, oy) = (origin.0 as i64, origin.1 as i64);
-    let s = cell_px as i64;
-    let gap = cell_px >= GAP_FROM_PX;
-    let inner = if gap { s - 1 } else { s };
-    if gap {
-        img.fill_rect(ox, oy, bw as i64, bh as i64, GAP);
+    legend
+}
+
+/// Where blocks of `k × k` cells land in the picture: block `(br, bc)` is
+/// `s` pixels on a side from `origin`, of which `inner` are painted (the
+/// rest is the gap between cells).
+struct Blocks<'a> {
+    cells: &'a Cells<'a>,
+    origin: (i64, i64),
+    s: i64,
+    inner: i64,
+    k: usize,
+}
+
+impl Blocks<'_> {
+    /// The block holding `state`.
+    fn of(&self, state: StateId) -> (usize, usize) {
+        let (r, c) = (self.cells.place)(state);
+        (r / self.k, c / self.k)
     }
-    // One block per pixel cell: the free fraction of its cells.
-    let ku = k as usize;
+
+    /// The pixel at the centre of a block.
+    fn centre(&self, (br, bc): (usize, usize)) -> (f64, f64) {
+        (
+            self.origin.0 as f64 + (bc as f64 + 0.5) * self.s as f64,
+            self.origin.1 as f64 + (br as f64 + 0.5) * self.s as f64,
+        )
+    }
+
+    /// Paints a block in `color`.
+    fn fill(&self, img: &mut Image, (br, bc): (usize, usize), color: Rgb) {
+        img.fill_rect(
+            self.origin.0 + bc as i64 * self.s,
+            self.origin.1 + br as i64 * self.s,
+            self.inner,
+            self.inner,
+            color,
+        );
+    }
+}
+
+/// Paints every block: the free fraction of its cells.
+fn paint_cells(img: &mut Image, blocks: &Blocks<'_>) {
+    let (cells, ku) = (blocks.cells, blocks.k);
+    let (rows, cols) = (cells.rows, cells.cols);
     for br in 0..rows.div_ceil(ku) {
         for bc in 0..cols.div_ceil(ku) {
             let (mut free, mut total) = (0usize, 0usize);
@@ -231,68 +305,47 @@ fn draw(
             } else {
                 mix(PROHIBITED, FREE, free as f64 / total as f64)
             };
-            img.fill_rect(ox + bc as i64 * s, oy + br as i64 * s, inner, inner, color);
+            blocks.fill(img, (br, bc), color);
         }
     }
-    let block = |state: StateId| {
-        let (r, c) = (cells.place)(state);
-        (r / ku, c / ku)
-    };
-    let centre = |(br, bc): (usize, usize)| {
-        (
-            ox as f64 + (bc as f64 + 0.5) * s as f64,
-            oy as f64 + (br as f64 + 0.5) * s as f64,
-        )
-    };
-    let fill_block = |img: &mut super::Image, (br, bc): (usize, usize), color| {
-        img.fill_rect(ox + bc as i64 * s, oy + br as i64 * s, inner, inner, color);
-    };
-    if let Some(r) = route {
-        if let Ok(path) = &r.path {
-            let inner_states = &path.states[1..path.states.len() - 1];
-            if cell_px >= MARK_BELOW_PX {
-                for &st in inner_states {
-                    fill_block(&mut img, block(st), PATH);
-                }
-            } else {
-                // Small cells: a line through the cell centres reads
-                // better than scattered pixels, and joins diagonal moves.
-                // A dark rim keeps it visible over a busy map.
-                let width = (cell_px as f64).max(3.0);
-                let steps: Vec<_> = path
-                    .states
-                    .windows(2)
-                    .map(|pair| (block(pair[0]), block(pair[1])))
-                    .filter(|(a, b)| a.0.abs_diff(b.0) <= 1 && a.1.abs_diff(b.1) <= 1)
-                    .collect();
-                for (color, w, alpha) in [(INK, width + 2.5, 0.7), (PATH, width, 1.0)] {
-                    for &(a, b) in &steps {
-                        img.stroke_segment(centre(a), centre(b), w, color, alpha);
-                    }
+}
+
+/// Paints the route: its path, then the start and the goal (marked by a
+/// disc too when cells are small).
+fn paint_route(img: &mut Image, blocks: &Blocks<'_>, r: &Route, cell_px: u32) {
+    if let Ok(path) = &r.path {
+        let inner_states = &path.states[1..path.states.len() - 1];
+        if cell_px >= MARK_BELOW_PX {
+            for &st in inner_states {
+                blocks.fill(img, blocks.of(st), PATH);
+            }
+        } else {
+            // Small cells: a line through the cell centres reads
+            // better than scattered pixels, and joins diagonal moves.
+            // A dark rim keeps it visible over a busy map.
+            let width = (cell_px as f64).max(3.0);
+            let steps: Vec<_> = path
+                .states
+                .windows(2)
+                .map(|pair| (blocks.of(pair[0]), blocks.of(pair[1])))
+                .filter(|(a, b)| a.0.abs_diff(b.0) <= 1 && a.1.abs_diff(b.1) <= 1)
+                .collect();
+            for (color, w, alpha) in [(INK, width + 2.5, 0.7), (PATH, width, 1.0)] {
+                for &(a, b) in &steps {
+                    img.stroke_segment(blocks.centre(a), blocks.centre(b), w, color, alpha);
                 }
             }
         }
-        fill_block(&mut img, block(r.from), START);
-        fill_block(&mut img, block(r.to), GOAL);
-        if cell_px < MARK_BELOW_PX {
-            let rad = 6.0f64.max(cell_px as f64);
-            for (st, color) in [(r.from, START), (r.to, GOAL)] {
-                let (x, y) = centre(block(st));
-                img.fill_circle(x, y, rad + 1.5, INK, 1.0);
-                img.fill_circle(x, y, rad, color, 1.0);
-            }
-        }
     }
-    frame.decorate(&mut img);
-    Picture {
-        image: img,
-        map: PixelMap::Cells {
-            origin,
-            rows,
-            cols,
-            cell_px,
-            cells_per_px: k,
-        },
+    blocks.fill(img, blocks.of(r.from), START);
+    blocks.fill(img, blocks.of(r.to), GOAL);
+    if cell_px < MARK_BELOW_PX {
+        let rad = 6.0f64.max(cell_px as f64);
+        for (st, color) in [(r.from, START), (r.to, GOAL)] {
+            let (x, y) = blocks.centre(blocks.of(st));
+            img.fill_circle(x, y, rad + 1.5, INK, 1.0);
+            img.fill_circle(x, y, rad, color, 1.0);
+        }
     }
 }
 

@@ -3,10 +3,12 @@
 
 use super::frame::{Axis, Frame, Swatch, nice_step, ticks_between};
 use super::{
-    ARM, BACKGROUND, INK, OBSTACLE, Options, Picture, PixelMap, Route, START, WORKSPACE, number, route_lines,
+    ARM, BACKGROUND, INK, Image, OBSTACLE, Options, Picture, PixelMap, Route, START, WORKSPACE, number,
+    route_lines,
 };
+use crate::exploit::Path as Walk;
 use crate::world::StateId;
-use crate::world::arm::{ArmWorld, Obstacle, Point};
+use crate::world::arm::{ArmWorld, Obstacle, Point, Scene};
 
 /// The most poses drawn between start and goal; longer paths show every
 /// k-th pose so that the arm stays readable.
@@ -18,7 +20,87 @@ const REACH: [u8; 3] = [200, 202, 210];
 
 pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Picture {
     let scene = a.scene();
-    // The drawing spans the workspace and every obstacle.
+    let (min, max) = extent(scene);
+    let (ww, wh) = (max.x - min.x, max.y - min.y);
+    let scale = options.size as f64 / ww.max(wh);
+    let (bw, bh) = ((ww * scale).round() as u32, (wh * scale).round() as u32);
+    let [l1, l2] = scene.links;
+    let poses = route.map(|r| poses(a, r)).unwrap_or_default();
+    let frame = Frame {
+        title: format!(
+            "{}: the arm (links {} and {}) in its workspace, {} obstacle{}",
+            options.name,
+            number(l1),
+            number(l2),
+            scene.obstacles.len(),
+            if scene.obstacles.len() == 1 { "" } else { "s" }
+        ),
+        lines: route_lines(a, route),
+        body: (bw, bh),
+        x_axis: Some(axis(min.x, max.x, false, "x", scale)),
+        y_axis: Some(axis(min.y, max.y, true, "y", scale)),
+        legend: legend(route),
+        outline: true,
+    };
+    let (mut img, origin) = frame.canvas();
+    let plane = Plane {
+        origin,
+        min,
+        max,
+        scale,
+    };
+    img.fill_rect(origin.0 as i64, origin.1 as i64, bw as i64, bh as i64, BACKGROUND);
+    paint_scene(&mut img, scene, &plane);
+    let link_w = (options.size as f64 / 90.0).max(3.0);
+    if let Some(Ok(path)) = route.map(|r| &r.path) {
+        draw_trace(&mut img, a, &plane, path);
+    }
+    let arm_at = |img: &mut Image, s, color, alpha| draw_arm(img, a, &plane, link_w, s, color, alpha);
+    let k = poses.len();
+    for (n, &s) in poses.iter().enumerate().skip(1).take(k.saturating_sub(2)) {
+        let t = if k > 3 {
+            (n - 1) as f64 / (k - 3) as f64
+        } else {
+            1.0
+        };
+        arm_at(&mut img, s, ARM, Some(FADE.0 + (FADE.1 - FADE.0) * t));
+    }
+    if let Some(r) = route {
+        arm_at(&mut img, r.from, START, None);
+        arm_at(&mut img, r.to, ARM, None);
+    }
+    let (bx, by) = plane.to_px(scene.base);
+    img.fill_circle(bx, by, link_w * 0.8, INK, 1.0);
+    frame.decorate(&mut img);
+    Picture {
+        image: img,
+        map: PixelMap::Plane {
+            origin,
+            min,
+            max,
+            scale,
+        },
+    }
+}
+
+/// An axis from `lo` to `hi` at `scale` pixels per unit, `flip`ped for y
+/// (which grows up, pixels down).
+fn axis(lo: f64, hi: f64, flip: bool, label: &str, scale: f64) -> Axis {
+    let step = nice_step(hi - lo, 8);
+    Axis {
+        label: label.to_string(),
+        ticks: ticks_between(lo, hi, step)
+            .into_iter()
+            .map(|v| {
+                let px = if flip { (hi - v) * scale } else { (v - lo) * scale };
+                (px, number(if v == 0.0 { 0.0 } else { v }))
+            })
+            .collect(),
+    }
+}
+
+/// The drawing's extent: the workspace and every obstacle.
+fn extent(scene: &Scene) -> (Point, Point) {
     let (mut min, mut max) = (scene.workspace.min, scene.workspace.max);
     let mut grow = |p: Point| {
         min = Point {
@@ -49,26 +131,12 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pi
             Obstacle::Polygon(ps) => ps.iter().for_each(|&p| grow(p)),
         }
     }
-    let (ww, wh) = (max.x - min.x, max.y - min.y);
-    let scale = options.size as f64 / ww.max(wh);
-    let (bw, bh) = ((ww * scale).round() as u32, (wh * scale).round() as u32);
+    (min, max)
+}
 
-    let axis = |lo: f64, hi: f64, flip: bool, label: &str| {
-        let step = nice_step(hi - lo, 8);
-        Axis {
-            label: label.to_string(),
-            ticks: ticks_between(lo, hi, step)
-                .into_iter()
-                .map(|v| {
-                    let px = if flip { (hi - v) * scale } else { (v - lo) * scale };
-                    (px, number(if v == 0.0 { 0.0 } else { v }))
-                })
-                .collect(),
-        }
-    };
-    let [l1, l2] = scene.links;
+/// The legend: obstacles, and the arm's poses and the tip's path.
+fn legend(route: Option<&Route>) -> Vec<(Swatch, String)> {
     let mut legend = vec![(Swatch::Fill(OBSTACLE), "obstacle".to_string())];
-    let poses = route.map(|r| poses(a, r)).unwrap_or_default();
     if let Some(r) = route {
         legend.push((Swatch::Line(START), "arm at the start".into()));
         if r.path.as_ref().is_ok_and(|p| p.states.len() > 2) {
@@ -79,29 +147,31 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pi
             legend.push((Swatch::Line(TRACE), "tip's path".into()));
         }
     }
-    let frame = Frame {
-        title: format!(
-            "{}: the arm (links {} and {}) in its workspace, {} obstacle{}",
-            options.name,
-            number(l1),
-            number(l2),
-            scene.obstacles.len(),
-            if scene.obstacles.len() == 1 { "" } else { "s" }
-        ),
-        lines: route_lines(a, route),
-        body: (bw, bh),
-        x_axis: Some(axis(min.x, max.x, false, "x")),
-        y_axis: Some(axis(min.y, max.y, true, "y")),
-        legend,
-        outline: true,
-    };
-    let (mut img, origin) = frame.canvas();
-    let to_px = |p: Point| {
+    legend
+}
+
+/// Where the plane lies in the picture: `min` (bottom left) to `max`, y
+/// up, `scale` pixels per unit from `origin`.
+struct Plane {
+    origin: (u32, u32),
+    min: Point,
+    max: Point,
+    scale: f64,
+}
+
+impl Plane {
+    /// The pixel position of `p`.
+    fn to_px(&self, p: Point) -> (f64, f64) {
         (
-            origin.0 as f64 + (p.x - min.x) * scale,
-            origin.1 as f64 + (max.y - p.y) * scale,
+            self.origin.0 as f64 + (p.x - self.min.x) * self.scale,
+            self.origin.1 as f64 + (self.max.y - p.y) * self.scale,
         )
-    };
+    }
+}
+
+/// Paints the workspace rectangle, the arm's reach and the obstacles.
+fn paint_scene(img: &mut Image, scene: &Scene, plane: &Plane) {
+    let to_px = |p: Point| plane.to_px(p);
     let ws = scene.workspace;
     let (wx0, wy0) = to_px(Point {
         x: ws.min.x,
@@ -111,7 +181,6 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pi
         x: ws.max.x,
         y: ws.min.y,
     });
-    img.fill_rect(origin.0 as i64, origin.1 as i64, bw as i64, bh as i64, BACKGROUND);
     img.fill_rect(
         wx0.round() as i64,
         wy0.round() as i64,
@@ -119,13 +188,14 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pi
         (wy1 - wy0).round() as i64,
         WORKSPACE,
     );
+    let [l1, l2] = scene.links;
     let (bx, by) = to_px(scene.base);
-    img.stroke_circle(bx, by, (l1 + l2) * scale, 1.5, REACH, 1.0);
+    img.stroke_circle(bx, by, (l1 + l2) * plane.scale, 1.5, REACH, 1.0);
     for o in &scene.obstacles {
         match o {
             Obstacle::Circle { center, radius } => {
                 let (x, y) = to_px(*center);
-                img.fill_circle(x, y, radius * scale, OBSTACLE, 1.0);
+                img.fill_circle(x, y, radius * plane.scale, OBSTACLE, 1.0);
             }
             Obstacle::Rectangle(r) => {
                 let corners = [
@@ -148,56 +218,45 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pi
             }
         }
     }
+}
 
-    let link_w = (options.size as f64 / 90.0).max(3.0);
-    if let Some(Ok(path)) = route.map(|r| &r.path) {
-        let tips: Vec<(f64, f64)> = path
-            .states
-            .iter()
-            .map(|&s| {
-                let (i, j) = a.config_of(s);
-                to_px(a.forward(i, j)[2])
-            })
-            .collect();
-        for t in tips.windows(2) {
-            img.stroke_segment(t[0], t[1], 1.5, TRACE, 0.9);
-        }
+/// Draws the path of the arm's tip along `path`.
+fn draw_trace(img: &mut Image, a: &ArmWorld, plane: &Plane, path: &Walk) {
+    let tips: Vec<(f64, f64)> = path
+        .states
+        .iter()
+        .map(|&s| {
+            let (i, j) = a.config_of(s);
+            plane.to_px(a.forward(i, j)[2])
+        })
+        .collect();
+    for t in tips.windows(2) {
+        img.stroke_segment(t[0], t[1], 1.5, TRACE, 0.9);
     }
-    let arm_at = |img: &mut super::Image, s: StateId, color, alpha: f64, outline: bool| {
-        let (i, j) = a.config_of(s);
-        let [p0, p1, p2] = a.forward(i, j).map(to_px);
-        if outline {
-            img.stroke_segment(p0, p1, link_w + 3.0, INK, alpha);
-            img.stroke_segment(p1, p2, link_w + 3.0, INK, alpha);
-        }
-        img.stroke_segment(p0, p1, link_w, color, alpha);
-        img.stroke_segment(p1, p2, link_w, color, alpha);
-        img.fill_circle(p1.0, p1.1, link_w * 0.35, INK, alpha);
-    };
-    let k = poses.len();
-    for (n, &s) in poses.iter().enumerate().skip(1).take(k.saturating_sub(2)) {
-        let t = if k > 3 {
-            (n - 1) as f64 / (k - 3) as f64
-        } else {
-            1.0
-        };
-        arm_at(&mut img, s, ARM, FADE.0 + (FADE.1 - FADE.0) * t, false);
+}
+
+/// Draws the arm at state `s` with links `link_w` pixels wide in `color`:
+/// faded to opacity `alpha` for an in-between pose, or solid and outlined
+/// (`None`) at the start and the goal.
+fn draw_arm(
+    img: &mut Image,
+    a: &ArmWorld,
+    plane: &Plane,
+    link_w: f64,
+    s: StateId,
+    color: [u8; 3],
+    alpha: Option<f64>,
+) {
+    let (i, j) = a.config_of(s);
+    let [p0, p1, p2] = a.forward(i, j).map(|p| plane.to_px(p));
+    let (alpha, outline) = alpha.map_or((1.0, true), |alpha| (alpha, false));
+    if outline {
+        img.stroke_segment(p0, p1, link_w + 3.0, INK, alpha);
+        img.stroke_segment(p1, p2, link_w + 3.0, INK, alpha);
     }
-    if let Some(r) = route {
-        arm_at(&mut img, r.from, START, 1.0, true);
-        arm_at(&mut img, r.to, ARM, 1.0, true);
-    }
-    img.fill_circle(bx, by, link_w * 0.8, INK, 1.0);
-    frame.decorate(&mut img);
-    Picture {
-        image: img,
-        map: PixelMap::Plane {
-            origin,
-            min,
-            max,
-            scale,
-        },
-    }
+    img.stroke_segment(p0, p1, link_w, color, alpha);
+    img.stroke_segment(p1, p2, link_w, color, alpha);
+    img.fill_circle(p1.0, p1.1, link_w * 0.35, INK, alpha);
 }
 
 /// The poses to draw: the start, at most [`MAX_POSES`] evenly spread
