@@ -100,20 +100,9 @@ fn workspace_path(output: &Path) -> PathBuf {
 
 pub fn run(args: Args) -> Result<String> {
     let table = is_table_file(&args.input);
-    let (world, name, file): (Box<dyn Model + Send + Sync>, String, Option<persist::TableFile>) = if table {
-        let (file, world) = persist::load_with_world(Path::new(&args.input))?;
-        (world, file.meta.world.spec.clone(), Some(file))
-    } else {
-        let loaded = lib_world::load(&args.input)?;
-        (loaded.world, loaded.source.spec, None)
-    };
+    let (world, name, file) = load_input(&args.input, table)?;
     let w: &dyn Model = &*world;
-    let world_kind = match w.layout() {
-        Layout::Grid(_) => "grid",
-        Layout::Arm(_) => "arm",
-        Layout::Graph(_) => "graph",
-        _ => "other",
-    };
+    let world_kind = world_kind(w);
     let route = match (&args.from, &args.to) {
         (Some(from), Some(to)) => {
             let (f, t) = (label_state(w, &name, from)?, label_state(w, &name, to)?);
@@ -124,37 +113,12 @@ pub fn run(args: Args) -> Result<String> {
         }
         _ => None,
     };
-    let views: Vec<(View, PathBuf, &'static str)> = match args.view {
-        ViewArg::Cells => vec![(View::Cells, args.output.clone(), "cells")],
-        ViewArg::Workspace => vec![(View::Workspace, args.output.clone(), "workspace")],
-        ViewArg::Both => {
-            if world_kind != "arm" {
-                bail!(
-                    "--view both draws an arm's configuration space and workspace, but '{name}' is a {world_kind} world; use --view cells"
-                );
-            }
-            vec![
-                (View::Cells, args.output.clone(), "cells"),
-                (View::Workspace, workspace_path(&args.output), "workspace"),
-            ]
-        }
-    };
+    let views = views(&args, world_kind, &name)?;
     let options = Options {
         name: name.clone(),
         size: args.size,
     };
-    let mut files = Vec::new();
-    for (view, path, view_name) in views {
-        let pic = render::draw(w, view, route.as_ref(), &options)?;
-        pic.save_png(&path)
-            .with_context(|| format!("writing the picture to {}", path.display()))?;
-        files.push(FileJson {
-            path: path.display().to_string(),
-            view: view_name,
-            width: pic.image.width(),
-            height: pic.image.height(),
-        });
-    }
+    let files = draw_views(w, views, route.as_ref(), &options)?;
     let path = route.as_ref().and_then(|r| r.path.as_ref().ok());
     let report = Report {
         schema: "asad.render.v1",
@@ -174,6 +138,78 @@ pub fn run(args: Args) -> Result<String> {
     if args.json {
         return to_json(&report);
     }
+    Ok(report_text(w, &report, route.as_ref()))
+}
+
+/// The world to draw, its name, and the table file when `input` is one
+/// (`table`); otherwise `input` is a world.
+#[allow(clippy::type_complexity)]
+fn load_input(
+    input: &str,
+    table: bool,
+) -> Result<(Box<dyn Model + Send + Sync>, String, Option<persist::TableFile>)> {
+    Ok(if table {
+        let (file, world) = persist::load_with_world(Path::new(input))?;
+        (world, file.meta.world.spec.clone(), Some(file))
+    } else {
+        let loaded = lib_world::load(input)?;
+        (loaded.world, loaded.source.spec, None)
+    })
+}
+
+/// The kind of world, as in the report.
+fn world_kind(w: &dyn Model) -> &'static str {
+    match w.layout() {
+        Layout::Grid(_) => "grid",
+        Layout::Arm(_) => "arm",
+        Layout::Graph(_) => "graph",
+        _ => "other",
+    }
+}
+
+/// The pictures to draw: view, file and view name of each.
+fn views(args: &Args, world_kind: &str, name: &str) -> Result<Vec<(View, PathBuf, &'static str)>> {
+    Ok(match args.view {
+        ViewArg::Cells => vec![(View::Cells, args.output.clone(), "cells")],
+        ViewArg::Workspace => vec![(View::Workspace, args.output.clone(), "workspace")],
+        ViewArg::Both => {
+            if world_kind != "arm" {
+                bail!(
+                    "--view both draws an arm's configuration space and workspace, but '{name}' is a {world_kind} world; use --view cells"
+                );
+            }
+            vec![
+                (View::Cells, args.output.clone(), "cells"),
+                (View::Workspace, workspace_path(&args.output), "workspace"),
+            ]
+        }
+    })
+}
+
+/// Draws and writes each picture, in order.
+fn draw_views(
+    w: &dyn Model,
+    views: Vec<(View, PathBuf, &'static str)>,
+    route: Option<&Route>,
+    options: &Options,
+) -> Result<Vec<FileJson>> {
+    let mut files = Vec::new();
+    for (view, path, view_name) in views {
+        let pic = render::draw(w, view, route, options)?;
+        pic.save_png(&path)
+            .with_context(|| format!("writing the picture to {}", path.display()))?;
+        files.push(FileJson {
+            path: path.display().to_string(),
+            view: view_name,
+            width: pic.image.width(),
+            height: pic.image.height(),
+        });
+    }
+    Ok(files)
+}
+
+/// The report as text: the files written, and the path.
+fn report_text(w: &dyn Model, report: &Report, route: Option<&Route>) -> String {
     let mut s = String::new();
     for f in &report.files {
         let _ = writeln!(
@@ -182,7 +218,7 @@ pub fn run(args: Args) -> Result<String> {
             f.path, f.view, f.width, f.height
         );
     }
-    if let Some(r) = &route {
+    if let Some(r) = route {
         let (from, to) = (w.state_label(r.from), w.state_label(r.to));
         match &r.path {
             Ok(p) => {
@@ -199,7 +235,7 @@ pub fn run(args: Args) -> Result<String> {
             }
         }
     }
-    Ok(s)
+    s
 }
 
 /// The state with `label`; for a blocked cell or prohibited configuration,
