@@ -44,8 +44,8 @@
 
 pub mod mapped;
 
-mod decode;
-mod encode;
+mod decoding;
+mod encoding;
 mod goal_major;
 mod layout;
 mod meta;
@@ -59,8 +59,8 @@ use crate::atomic_file;
 use crate::error::{Error, Result};
 use crate::world::Model;
 
-pub use decode::{decode, decode_with_state};
-pub use encode::{encode, encode_with_state};
+pub use decoding::{decode, decode_with_state};
+pub use encoding::{encode, encode_with_state};
 pub(crate) use goal_major::{BadEntry, decode_goal_major};
 pub use meta::{Method, TableFile, TableMeta};
 pub use world::{check_world, decode_with_world};
