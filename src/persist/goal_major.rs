@@ -85,3 +85,54 @@ pub(crate) fn decode_goal_major<D: Distance>(
     }
     Ok(table)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn block(dist: &[u16], best: &[u8]) -> (Vec<u8>, Vec<u8>) {
+        let mut d = Vec::new();
+        for &x in dist {
+            x.write_le(&mut d);
+        }
+        (d, best.to_vec())
+    }
+
+    fn message(e: BadEntry<u16>) -> Error {
+        Error::Invalid(format!("{e:?}"))
+    }
+
+    #[test]
+    fn decodes_goal_major_and_reports_the_first_bad_entry() {
+        // Two rows: entry goal·2 + source.
+        let (d, b) = block(&[1, 2, u16::MAX, 1], &[0, 1, NO_ACTION, 0]);
+        let t = decode_goal_major::<u16>(&[7, 3], 2, &d, &b, message).unwrap();
+        assert_eq!(t.states(), &[7, 3]);
+        assert_eq!((t.get(1, 0), t.best(1, 0)), (2, Some(1)));
+        assert_eq!((t.get(0, 1), t.best(0, 1)), (u16::MAX, None));
+
+        // A zero distance (source 1, goal 0) comes before a bad action later on.
+        let (d, b) = block(&[1, 0, 1, 1], &[0, 0, 9, 0]);
+        let e = decode_goal_major::<u16>(&[7, 3], 2, &d, &b, message).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            message(BadEntry::Distance {
+                distance: 0,
+                source: 1,
+                goal: 0
+            })
+            .to_string()
+        );
+        let (d, b) = block(&[1, 1, 1, 1], &[0, 0, 9, 0]);
+        let e = decode_goal_major::<u16>(&[7, 3], 2, &d, &b, message).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            message(BadEntry::Action {
+                action: 9,
+                source: 0,
+                goal: 1
+            })
+            .to_string()
+        );
+    }
+}
