@@ -38,6 +38,7 @@ mod names;
 #[macro_use]
 pub mod simd;
 
+pub mod atomic_file;
 pub mod baseline;
 pub mod distance;
 pub mod error;

@@ -9,7 +9,7 @@
 //! a wrong answer but never a crash or an out-of-range action.
 //!
 //! A map is only as stable as its file: asad replaces table files by
-//! renaming a new file over them ([`super::write_atomically`]), which leaves
+//! renaming a new file over them ([`crate::atomic_file::write`]), which leaves
 //! a map of the old one intact; a program that truncates a mapped file in
 //! place can still make the reader fail with SIGBUS.
 
@@ -17,7 +17,9 @@ use std::collections::HashMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
-use super::{Layout, TableMeta, check_world_of, distance_bytes, parse_layout};
+use super::TableMeta;
+use super::layout::{Layout, distance_bytes, parse_layout};
+use super::world::check_world_of;
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
 use crate::exploit::Path as Walk;

@@ -78,7 +78,7 @@ use crate::error::{Error, Result};
 use crate::learn::{Counts, Derived, Explorer, ExplorerKind, Learner, PairMemory, RowMemory, Rule};
 #[cfg(doc)]
 use crate::learn::{TICK, run_ticked};
-use crate::persist::{self, Method, TableFile, TableMeta};
+use crate::persist::{self, BadEntry, Method, TableFile, TableMeta};
 use crate::table::{AnyTable, NO_ACTION, Table};
 use crate::world::{Model, World, WorldSource};
 
@@ -285,7 +285,7 @@ where
     meta.start = Some(world.state_label(learner.table.state(0)).into_owned());
     let state = encode_state(&run, plan)?;
     let bytes = persist::encode_with_state(&TableFile { meta, table }, &state)?;
-    persist::write_atomically(path, &bytes)?;
+    crate::atomic_file::write(path, &bytes)?;
     Ok(bytes.len() as u64)
 }
 
@@ -531,26 +531,24 @@ fn read_model<D: Distance>(
         }
         observed.push((to, d));
     }
-    let raw_dist: Vec<D> = take(rest, n * n, b).chunks_exact(b).map(D::read_le).collect();
-    let raw_best = take(rest, n * n, 1);
-    let mut t = Table::<D>::with_states(a, table.states(), u128::MAX).map_err(|e| e.to_string())?;
-    for g in 0..n {
-        for s in 0..n {
-            let i = g * n + s;
-            let d = raw_dist[i];
-            if d.to_f64().is_nan() || d.to_f64() <= 0.0 {
-                return Err(format!("unrefreshed distance {d:?} from row {s} to row {g}"));
+    let distances = take(rest, n * n, b);
+    let actions = take(rest, n * n, 1);
+    let t = persist::decode_goal_major(table.states(), a, distances, actions, |e| {
+        let message = match e {
+            BadEntry::Distance {
+                distance,
+                source,
+                goal,
+            } => {
+                format!("unrefreshed distance {distance:?} from row {source} to row {goal}")
             }
-            let action = match raw_best[i] {
-                NO_ACTION => None,
-                x if (x as usize) < a => Some(x as usize),
-                x => {
-                    return Err(format!("unrefreshed best action {x} from row {s} to row {g}"));
-                }
-            };
-            t.set(s, g, d, action);
-        }
-    }
+            BadEntry::Action { action, source, goal } => {
+                format!("unrefreshed best action {action} from row {source} to row {goal}")
+            }
+        };
+        Error::Invalid(message)
+    })
+    .map_err(|e| e.to_string())?;
     Ok((observed, t))
 }
 

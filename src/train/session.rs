@@ -520,7 +520,7 @@ fn write_curve(path: &Path, rows: &[String]) -> Result<()> {
         csv.push_str(row);
         csv.push('\n');
     }
-    crate::persist::write_atomically(path, csv.as_bytes())
+    crate::atomic_file::write(path, csv.as_bytes())
 }
 
 fn kind_of<D: Distance>() -> DistanceKind {
