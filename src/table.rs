@@ -6,7 +6,7 @@
 
 use crate::distance::Distance;
 use crate::error::{Error, Result};
-use crate::world::{ActionId, StateId};
+use crate::ids::{ActionId, StateId};
 
 /// Stored in the best-action table where no action is known.
 pub const NO_ACTION: u8 = u8::MAX;

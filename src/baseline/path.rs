@@ -4,7 +4,7 @@
 use crate::baseline::bfs::Entry;
 use std::collections::{BinaryHeap, VecDeque};
 
-use crate::exploit::Path;
+use crate::path::Path;
 use crate::world::{CostKind, Model, StateId};
 
 /// An exact shortest path from `from` to `goal` (the shortest cycle through

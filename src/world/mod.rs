@@ -17,19 +17,10 @@ pub use arm::ArmWorld;
 pub use graph::GraphWorld;
 pub use grid::GridWorld;
 
+pub use crate::ids::{ActionId, MAX_ACTIONS, StateId};
+
 use crate::SeededRng;
 use crate::error::{Error, Result};
-
-/// A world state. Worlds number their states densely from 0 where they can;
-/// learners map these ids to their own table rows in discovery order.
-pub type StateId = u32;
-
-/// An action, numbered `0..World::action_count()`.
-pub type ActionId = usize;
-
-/// The most actions a world may have: best actions are stored in one byte,
-/// with one value reserved for "none".
-pub const MAX_ACTIONS: usize = 255;
 
 /// The outcome of carrying out one action.
 #[derive(Clone, Copy, Debug, PartialEq)]
