@@ -8,7 +8,8 @@ use super::{all_states, successors};
 use crate::distance::Distance;
 use crate::error::Result;
 use crate::table::Table;
-use crate::world::{CostKind, Model, StateId};
+use crate::world::transitions::Predecessors;
+use crate::world::{CostKind, Model};
 
 /// Exact shortest times and best actions between all pairs of states.
 ///
@@ -41,8 +42,9 @@ pub fn all_pairs_bfs<D: Distance, W: Model + ?Sized>(world: &W, limit: u128) -> 
     Ok(table)
 }
 
-/// Marks an unobserved transition in a successor list.
-pub(crate) const NO_EDGE: u32 = u32::MAX;
+/// Marks an unobserved transition in a successor list (the learners' name
+/// for it).
+pub(crate) use crate::world::transitions::NO_EDGE;
 
 /// Overwrites every entry of `table` with the exact shortest times over the
 /// transitions `succ[row * A + action] = (next row, cost)`, where a next row
@@ -51,20 +53,7 @@ pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(
     let n = table.len();
     let a_count = table.action_count();
     debug_assert_eq!(succ.len(), n * a_count);
-    // Reverse adjacency in CSR form: predecessors of t are pred[start[t]..start[t+1]].
-    let mut start = vec![0usize; n + 1];
-    for &(to, _) in succ.iter().filter(|e| e.0 != NO_EDGE) {
-        start[to as usize + 1] += 1;
-    }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut pred = vec![(0 as StateId, D::INFINITY); start[n]];
-    for (i, &(to, cost)) in succ.iter().enumerate().filter(|e| e.1.0 != NO_EDGE) {
-        pred[fill[to as usize]] = ((i / a_count) as StateId, cost);
-        fill[to as usize] += 1;
-    }
+    let pred = Predecessors::new(succ, n, a_count);
     let stride = table.stride();
     let (dist, best) = table.raw_mut();
     let (dist, best) = (&mut dist[..n * stride], &mut best[..n * stride]);
@@ -88,9 +77,9 @@ pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(
             let goal = first + i;
             to_goal.fill(D::INFINITY);
             if unit {
-                backward_bfs(goal, &start, &pred, &mut to_goal, &mut queue);
+                backward_bfs(goal, &pred, &mut to_goal, &mut queue);
             } else {
-                backward_dijkstra(goal, &start, &pred, &mut to_goal, &mut heap);
+                backward_dijkstra(goal, &pred, &mut to_goal, &mut heap);
             }
             // d(goal, goal) = 0 here; the table's diagonal is the best cycle.
             for s in 0..n {
@@ -129,8 +118,7 @@ pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(
 
 fn backward_bfs<D: Distance>(
     goal: usize,
-    start: &[usize],
-    pred: &[(StateId, D)],
+    pred: &Predecessors<D>,
     to_goal: &mut [D],
     queue: &mut VecDeque<usize>,
 ) {
@@ -140,7 +128,7 @@ fn backward_bfs<D: Distance>(
     queue.push_back(goal);
     while let Some(t) = queue.pop_front() {
         let next_d = to_goal[t].add(one);
-        for &(s, _) in &pred[start[t]..start[t + 1]] {
+        for &(s, _) in pred.of(t) {
             if !to_goal[s as usize].is_finite() {
                 to_goal[s as usize] = next_d;
                 queue.push_back(s as usize);
@@ -175,8 +163,7 @@ impl<D: PartialOrd> Ord for Entry<D> {
 
 fn backward_dijkstra<D: Distance>(
     goal: usize,
-    start: &[usize],
-    pred: &[(StateId, D)],
+    pred: &Predecessors<D>,
     to_goal: &mut [D],
     heap: &mut BinaryHeap<Entry<D>>,
 ) {
@@ -187,7 +174,7 @@ fn backward_dijkstra<D: Distance>(
         if d > to_goal[t] {
             continue;
         }
-        for &(s, cost) in &pred[start[t]..start[t + 1]] {
+        for &(s, cost) in pred.of(t) {
             let cand = cost.add(d);
             if cand < to_goal[s as usize] {
                 to_goal[s as usize] = cand;

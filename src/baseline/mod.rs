@@ -14,30 +14,22 @@ pub use path::shortest_path;
 
 use crate::distance::Distance;
 use crate::error::{Error, Result};
-use crate::world::{Model, StateId};
+use crate::world::{Model, StateId, transitions};
 
 /// Every transition of a model, converted to the distance type once:
 /// `succ[s * A + a] = (next state, cost)`.
 pub(crate) fn successors<D: Distance, W: Model + ?Sized>(world: &W) -> Result<Vec<(StateId, D)>> {
-    let n = world.state_count();
-    let a_count = world.action_count();
-    let mut succ = Vec::with_capacity(n * a_count);
-    for s in 0..n as StateId {
-        for a in 0..a_count {
-            let step = world.step(s, a);
-            let cost = D::from_cost(step.cost).ok_or_else(|| {
-                Error::Invalid(format!(
-                    "cost {} of action '{}' in state '{}' cannot be stored as {}",
-                    step.cost,
-                    world.action_label(a),
-                    world.state_label(s),
-                    D::NAME
-                ))
-            })?;
-            succ.push((step.to, cost));
-        }
-    }
-    Ok(succ)
+    transitions::try_successors(world, |s, a, cost| {
+        D::from_cost(cost).ok_or_else(|| {
+            Error::Invalid(format!(
+                "cost {} of action '{}' in state '{}' cannot be stored as {}",
+                cost,
+                world.action_label(a),
+                world.state_label(s),
+                D::NAME
+            ))
+        })
+    })
 }
 
 /// The identity row order `0..n`.

@@ -1,10 +1,11 @@
 //! One exact shortest path, without an N×N table: for drawing a path in a
 //! world too big for [`all_pairs_bfs`](super::all_pairs_bfs).
 
-use crate::baseline::bfs::Entry;
 use std::collections::{BinaryHeap, VecDeque};
 
+use super::bfs::Entry;
 use crate::path::Path;
+use crate::world::transitions::{self, Predecessors};
 use crate::world::{CostKind, Model, StateId};
 
 /// An exact shortest path from `from` to `goal` (the shortest cycle through
@@ -38,33 +39,22 @@ pub fn shortest_path<W: Model + ?Sized>(world: &W, from: StateId, goal: StateId)
         (from as usize) < n && (goal as usize) < n,
         "state outside the world"
     );
-    let succ: Vec<(StateId, f64)> = (0..n as StateId)
-        .flat_map(|s| (0..a_count).map(move |a| (s, a)))
-        .map(|(s, a)| {
-            let step = world.step(s, a);
-            (step.to, step.cost)
-        })
-        .collect();
-    // Predecessors in CSR form.
-    let mut start = vec![0usize; n + 1];
-    for &(to, _) in &succ {
-        start[to as usize + 1] += 1;
-    }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut pred = vec![(0 as StateId, 0.0); succ.len()];
-    for (i, &(to, cost)) in succ.iter().enumerate() {
-        pred[fill[to as usize]] = ((i / a_count) as StateId, cost);
-        fill[to as usize] += 1;
-    }
+    let succ = transitions::successors(world);
+    let pred = Predecessors::new(&succ, n, a_count);
+    let to_goal = times_to(goal, &pred, n, world.cost_kind() == CostKind::Unit);
+    descend(&succ, a_count, &to_goal, from, goal)
+}
+
+/// Shortest time from every state to `goal` (0 at the goal itself;
+/// infinity where it cannot be reached): a backward search over the
+/// predecessors, BFS when `unit`, Dijkstra otherwise.
+fn times_to(goal: StateId, pred: &Predecessors<f64>, n: usize, unit: bool) -> Vec<f64> {
     let mut to_goal = vec![f64::INFINITY; n];
     to_goal[goal as usize] = 0.0;
-    if world.cost_kind() == CostKind::Unit {
+    if unit {
         let mut queue = VecDeque::from([goal as usize]);
         while let Some(t) = queue.pop_front() {
-            for &(s, _) in &pred[start[t]..start[t + 1]] {
+            for &(s, _) in pred.of(t) {
                 if to_goal[s as usize].is_infinite() {
                     to_goal[s as usize] = to_goal[t] + 1.0;
                     queue.push_back(s as usize);
@@ -77,7 +67,7 @@ pub fn shortest_path<W: Model + ?Sized>(world: &W, from: StateId, goal: StateId)
             if d > to_goal[t] {
                 continue;
             }
-            for &(s, cost) in &pred[start[t]..start[t + 1]] {
+            for &(s, cost) in pred.of(t) {
                 let cand = cost + d;
                 if cand < to_goal[s as usize] {
                     to_goal[s as usize] = cand;
@@ -86,6 +76,20 @@ pub fn shortest_path<W: Model + ?Sized>(world: &W, from: StateId, goal: StateId)
             }
         }
     }
+    to_goal
+}
+
+/// Walks from `from` to `goal` down the times `to_goal`, taking in each
+/// state the lowest-numbered action that is optimal; `None` when no action
+/// leads closer (the goal cannot be reached).
+fn descend(
+    succ: &[(StateId, f64)],
+    a_count: usize,
+    to_goal: &[f64],
+    from: StateId,
+    goal: StateId,
+) -> Option<Path> {
+    let n = to_goal.len();
     let mut path = Path {
         states: vec![from],
         actions: Vec::new(),

@@ -9,6 +9,7 @@ pub mod arm;
 pub mod graph;
 pub mod grid;
 pub mod movingai;
+pub(crate) mod transitions;
 
 use std::borrow::Cow;
 use std::path::Path;
