@@ -1,14 +1,18 @@
 //! Model-based baselines that read the whole world: ground truth for
-//! evaluation and the paper's Floyd–Warshall comparison.
+//! evaluation, the paper's Floyd–Warshall comparison, single shortest paths
+//! and the diameter.
 //!
-//! Both return the same [`Table`](crate::Table) type as the learners, with row
-//! `i` holding world state `i` and the diagonal holding the shortest cycle.
+//! The two all-pairs solvers ([`all_pairs_bfs`], [`floyd_warshall`]) return
+//! the same [`Table`](crate::Table) type as the learners, with row `i`
+//! holding world state `i` and the diagonal holding the shortest cycle.
 
 pub mod bfs;
+pub mod diameter;
 pub mod floyd_warshall;
 pub mod path;
 
 pub use bfs::all_pairs_bfs;
+pub use diameter::{Diameter, diameter};
 pub use floyd_warshall::{close, floyd_warshall};
 pub use path::shortest_path;
 

@@ -4,7 +4,8 @@ use std::fmt::Write as _;
 
 use anyhow::Result;
 use asad::Model;
-use asad::world::analysis::{diameter, distance_kind_for, strongly_connected_components};
+use asad::baseline::diameter;
+use asad::world::analysis::{distance_kind_for, strongly_connected_components};
 use asad::world::grid::Moves;
 use asad::world::{self as lib_world, BUILTIN_WORLDS, CostKind, Layout, StateId};
 

@@ -1,10 +1,8 @@
-//! Facts about a world's model: strongly connected components, diameter,
-//! and the distance type a table for it should use.
+//! Facts about a world's model: strongly connected components and the
+//! distance type a table for it should use. (The diameter, an all-pairs
+//! search, is [`crate::baseline::diameter()`].)
 //!
 //! These read the whole model ([`Model`]); learners never call them.
-
-use crate::baseline::bfs::Entry;
-use std::collections::{BinaryHeap, VecDeque};
 
 use super::{CostKind, Model, StateId, World};
 use crate::distance::DistanceKind;
@@ -123,90 +121,6 @@ impl Tarjan {
     }
 }
 
-/// The longest shortest path between two different states.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Diameter {
-    /// Its length (summed action costs).
-    pub length: f64,
-    /// Where it starts.
-    pub from: StateId,
-    /// Where it ends.
-    pub to: StateId,
-}
-
-/// The diameter: the largest finite shortest time `d(s, t)` over pairs of
-/// different states `s ≠ t` (pairs with no path are skipped). `None` when no
-/// state reaches another. Of several longest pairs, the first in
-/// (from, to) order is returned.
-///
-/// # Complexity
-/// One forward search per state: O(N·(N·A)) time for unit costs and
-/// O(N·(N·A)·log N) otherwise; O(N·A) memory.
-///
-/// # Examples
-/// ```
-/// let w = asad::world::load("paper-graph").unwrap().world;
-/// let d = asad::world::analysis::diameter(&*w).unwrap();
-/// assert_eq!(d.length, 4.0);
-/// ```
-pub fn diameter<W: Model + ?Sized>(world: &W) -> Option<Diameter> {
-    let n = world.state_count();
-    let a_count = world.action_count();
-    let succ: Vec<(StateId, f64)> = (0..n as StateId)
-        .flat_map(|s| (0..a_count).map(move |a| (s, a)))
-        .map(|(s, a)| {
-            let step = world.step(s, a);
-            (step.to, step.cost)
-        })
-        .collect();
-    let unit = world.cost_kind() == CostKind::Unit;
-    let mut dist = vec![f64::INFINITY; n];
-    let mut queue = VecDeque::new();
-    let mut heap = BinaryHeap::new();
-    let mut best: Option<Diameter> = None;
-    for from in 0..n {
-        dist.fill(f64::INFINITY);
-        dist[from] = 0.0;
-        if unit {
-            queue.clear();
-            queue.push_back(from);
-            while let Some(s) = queue.pop_front() {
-                for &(t, _) in &succ[s * a_count..(s + 1) * a_count] {
-                    if dist[t as usize].is_infinite() {
-                        dist[t as usize] = dist[s] + 1.0;
-                        queue.push_back(t as usize);
-                    }
-                }
-            }
-        } else {
-            heap.clear();
-            heap.push(Entry(0.0, from));
-            while let Some(Entry(d, s)) = heap.pop() {
-                if d > dist[s] {
-                    continue;
-                }
-                for &(t, c) in &succ[s * a_count..(s + 1) * a_count] {
-                    let cand = d + c;
-                    if cand < dist[t as usize] {
-                        dist[t as usize] = cand;
-                        heap.push(Entry(cand, t as usize));
-                    }
-                }
-            }
-        }
-        for (to, &d) in dist.iter().enumerate() {
-            if to != from && d.is_finite() && best.is_none_or(|b| d > b.length) {
-                best = Some(Diameter {
-                    length: d,
-                    from: from as StateId,
-                    to: to as StateId,
-                });
-            }
-        }
-    }
-    best
-}
-
 /// The most compact distance type that can hold every shortest time of
 /// `world` exactly:
 ///
@@ -314,24 +228,6 @@ mod tests {
         let c = strongly_connected_components(&Ring(1_000_000));
         assert!(c.is_strongly_connected());
         assert_eq!(c.sizes, vec![1_000_000]);
-    }
-
-    #[test]
-    fn diameter_of_paper_graph_and_ring() {
-        let w = crate::world::load("paper-graph").unwrap().world;
-        let d = diameter(&*w).unwrap();
-        // Table 3's largest off-diagonal entry: A -> B.
-        assert_eq!(d.length, 4.0);
-        assert_eq!((&*w.state_label(d.from), &*w.state_label(d.to)), ("A", "B"));
-        assert_eq!(diameter(&Ring(7)).unwrap().length, 6.0);
-    }
-
-    #[test]
-    fn diameter_uses_costs_and_skips_unreachable_pairs() {
-        let w = graph("A x B 2.5\nB x C 1\nC x C\nD x D\n");
-        let d = diameter(&w).unwrap();
-        assert_eq!(d.length, 3.5);
-        assert_eq!(diameter(&graph("A x A\n")), None);
     }
 
     #[test]
