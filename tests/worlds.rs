@@ -3,6 +3,7 @@
 
 use asad::baseline::all_pairs_bfs;
 use asad::eval::evaluate;
+use asad::eval::scen::{DEFAULT_TOLERANCE, check_scenarios};
 use asad::learn::{self, ExplorerKind, Learner, Rule};
 use asad::world::grid::Moves;
 use asad::world::{self, Layout, Model, WorldSource, movingai};
@@ -123,8 +124,7 @@ fn arena_scenarios_match_the_dijkstra_table() {
     let scen = movingai::parse_scen(&std::fs::read_to_string(ARENA_SCEN).unwrap(), "arena.map.scen").unwrap();
     assert_eq!(scen.len(), 160);
     let table = all_pairs_bfs::<f64, _>(g, u128::MAX).unwrap();
-    let check =
-        movingai::check_scenarios(g, &table, &scen, "arena.map.scen", movingai::DEFAULT_TOLERANCE).unwrap();
+    let check = check_scenarios(g, &table, &scen, "arena.map.scen", DEFAULT_TOLERANCE).unwrap();
     assert_eq!(check.failures, []);
     assert_eq!((check.total, check.matched), (160, 160));
 
@@ -155,8 +155,7 @@ fn arena_scenarios_match_the_dijkstra_table() {
         unreachable!()
     };
     let t4 = all_pairs_bfs::<u16, _>(g4, u128::MAX).unwrap();
-    let check4 =
-        movingai::check_scenarios(g4, &t4, &scen, "arena.map.scen", movingai::DEFAULT_TOLERANCE).unwrap();
+    let check4 = check_scenarios(g4, &t4, &scen, "arena.map.scen", DEFAULT_TOLERANCE).unwrap();
     eprintln!("4-connected: {} of 160 scenarios match", check4.matched);
     assert!(check4.matched < 40, "{}", check4.matched);
     assert!(check4.failures.iter().all(|f| f.found.unwrap() > f.expected));
@@ -327,14 +326,7 @@ fn arena_learned_table_passes_every_scenario() {
         learn::run(g, &mut learner, &mut *explorer, &mut rng, 100_000, |_| {}).unwrap();
         steps += 100_000;
         let ev = evaluate(g, learner.table(), &truth, false);
-        let check = movingai::check_scenarios(
-            g,
-            learner.table(),
-            &scen,
-            "arena.map.scen",
-            movingai::DEFAULT_TOLERANCE,
-        )
-        .unwrap();
+        let check = check_scenarios(g, learner.table(), &scen, "arena.map.scen", DEFAULT_TOLERANCE).unwrap();
         eprintln!(
             "{steps} steps: {:.4} of pairs exact, {} of 160 scenarios match",
             ev.fraction_exact(),

@@ -7,6 +7,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use asad::baseline::all_pairs_bfs;
 use asad::eval::evaluate;
+use asad::eval::scen::check_scenarios;
 use asad::persist;
 use asad::with_table;
 use asad::world::{Layout, movingai};
@@ -79,8 +80,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
                     file.meta.world.spec
                 );
             };
-            let check =
-                with_table!(&file.table, t => movingai::check_scenarios(grid, t, &scen, &name, 1e-6))?;
+            let check = with_table!(&file.table, t => check_scenarios(grid, t, &scen, &name, 1e-6))?;
             Some(ScenJson {
                 file: name,
                 total: check.total,

@@ -1,4 +1,7 @@
-//! Evaluation of a learned table against the world's ground truth.
+//! Evaluation of a learned table against the world's ground truth, and of
+//! Moving AI scenarios against a table ([`scen`]).
+
+pub mod scen;
 
 use crate::distance::Distance;
 use crate::exploit;
