@@ -366,7 +366,7 @@ fn documented_scene_examples_parse() {
         blocks
     }
     let docs = toml_blocks(include_str!("../docs/worlds.md"));
-    let module = toml_blocks(include_str!("../src/world/arm.rs"));
+    let module = toml_blocks(include_str!("../src/world/arm/mod.rs"));
     assert_eq!(docs.len(), 1);
     assert_eq!(
         docs, module,
