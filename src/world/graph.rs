@@ -48,28 +48,7 @@ impl GraphWorld {
     /// [`Error::InvalidWorld`] for a missing transition, an empty world, or more
     /// than [`MAX_ACTIONS`] actions.
     pub fn parse(text: &str, file: &str) -> Result<Self> {
-        let parse_err = |line: usize, message: String| Error::Parse {
-            file: file.to_string(),
-            line,
-            message,
-        };
-        let mut states: Vec<String> = Vec::new();
-        let mut state_index: HashMap<String, StateId> = HashMap::new();
-        let mut actions: Vec<String> = Vec::new();
-        let mut action_index: HashMap<String, u32> = HashMap::new();
-        // (from, action) -> (to, cost, line)
-        let mut edges: HashMap<(StateId, usize), (StateId, f64, usize)> = HashMap::new();
-
-        fn intern(names: &mut Vec<String>, index: &mut HashMap<String, u32>, name: &str) -> u32 {
-            if let Some(&i) = index.get(name) {
-                return i;
-            }
-            let i = names.len() as u32;
-            names.push(name.to_string());
-            index.insert(name.to_string(), i);
-            i
-        }
-
+        let mut reader = Reader::default();
         for (lineno, raw) in text.lines().enumerate() {
             let line_no = lineno + 1;
             let content = raw.split('#').next().unwrap_or("");
@@ -77,90 +56,25 @@ impl GraphWorld {
             if tokens.is_empty() {
                 continue;
             }
-            if tokens.len() < 3 || tokens.len() > 4 {
-                return Err(parse_err(
-                    line_no,
-                    format!(
-                        "expected 'FROM ACTION TO [COST]', found {} field{}",
-                        tokens.len(),
-                        if tokens.len() == 1 { "" } else { "s" }
-                    ),
-                ));
-            }
-            let cost = match tokens.get(3) {
-                None => 1.0,
-                Some(t) => match t.parse::<f64>() {
-                    Ok(c) if c.is_finite() && c > 0.0 => c,
-                    _ => {
-                        return Err(parse_err(
-                            line_no,
-                            format!("cost '{t}' is not a positive finite number"),
-                        ));
-                    }
-                },
-            };
-            let from = intern(&mut states, &mut state_index, tokens[0]);
-            let action = intern(&mut actions, &mut action_index, tokens[1]) as usize;
-            if actions.len() > MAX_ACTIONS {
-                return Err(parse_err(
-                    line_no,
-                    format!("more than {MAX_ACTIONS} distinct actions; asad supports at most {MAX_ACTIONS}"),
-                ));
-            }
-            let to = intern(&mut states, &mut state_index, tokens[2]);
-            if states.len() > u32::MAX as usize - 1 {
-                return Err(parse_err(line_no, "too many states".into()));
-            }
-            if let Some(&(_, _, first)) = edges.get(&(from, action)) {
-                return Err(parse_err(
-                    line_no,
-                    format!(
-                        "state '{}' already has a transition for action '{}' (line {first}); a world must be deterministic",
-                        tokens[0], tokens[1]
-                    ),
-                ));
-            }
-            edges.insert((from, action), (to, cost, line_no));
+            reader
+                .transition(line_no, &tokens)
+                .map_err(|message| Error::Parse {
+                    file: file.to_string(),
+                    line: line_no,
+                    message,
+                })?;
         }
-        if states.is_empty() {
-            return Err(Error::InvalidWorld {
-                file: file.to_string(),
-                message: "no transitions: expected lines of the form 'FROM ACTION TO [COST]'".into(),
-            });
+        let invalid = |message: String| Error::InvalidWorld {
+            file: file.to_string(),
+            message,
+        };
+        if reader.states.is_empty() {
+            return Err(invalid(
+                "no transitions: expected lines of the form 'FROM ACTION TO [COST]'".into(),
+            ));
         }
-        let a_count = actions.len();
-        // Complete before anything is allocated from states × actions: a few
-        // lines naming many states and many actions must not allocate their
-        // product.
-        if edges.len() != states.len() * a_count {
-            for (s, s_name) in states.iter().enumerate() {
-                for (a, a_name) in actions.iter().enumerate() {
-                    if !edges.contains_key(&(s as StateId, a)) {
-                        return Err(Error::InvalidWorld {
-                            file: file.to_string(),
-                            message: format!(
-                                "state '{s_name}' has no transition for action '{a_name}': every action must be defined in every state (write '{s_name} {a_name} {s_name}' to stay put)"
-                            ),
-                        });
-                    }
-                }
-            }
-        }
-        let mut next = vec![0; states.len() * a_count];
-        let mut cost = vec![0.0; states.len() * a_count];
-        for (&(s, a), &(to, c, _)) in &edges {
-            next[s as usize * a_count + a] = to;
-            cost[s as usize * a_count + a] = c;
-        }
-        let cost_kind = cost_kind_of(&cost);
-        Ok(GraphWorld {
-            states,
-            actions,
-            state_index,
-            next,
-            cost,
-            cost_kind,
-        })
+        reader.check_complete().map_err(invalid)?;
+        Ok(reader.into_world())
     }
 
     /// The transitions as `(from, action, to, cost)`, in state then action order.
@@ -168,6 +82,110 @@ impl GraphWorld {
         let a_count = self.actions.len();
         (0..self.next.len()).map(move |i| ((i / a_count) as StateId, i % a_count, self.next[i], self.cost[i]))
     }
+}
+
+/// What [`GraphWorld::parse`] has read so far: state and action names in
+/// order of first appearance, and the transitions.
+#[derive(Default)]
+struct Reader {
+    states: Vec<String>,
+    state_index: HashMap<String, StateId>,
+    actions: Vec<String>,
+    action_index: HashMap<String, u32>,
+    /// (from, action) -> (to, cost, line)
+    edges: HashMap<(StateId, usize), (StateId, f64, usize)>,
+}
+
+impl Reader {
+    /// Adds the transition on line `line_no`, given as its (at least one)
+    /// tokens; the error is the message for that line.
+    fn transition(&mut self, line_no: usize, tokens: &[&str]) -> std::result::Result<(), String> {
+        if tokens.len() < 3 || tokens.len() > 4 {
+            return Err(format!(
+                "expected 'FROM ACTION TO [COST]', found {} field{}",
+                tokens.len(),
+                if tokens.len() == 1 { "" } else { "s" }
+            ));
+        }
+        let cost = match tokens.get(3) {
+            None => 1.0,
+            Some(t) => match t.parse::<f64>() {
+                Ok(c) if c.is_finite() && c > 0.0 => c,
+                _ => return Err(format!("cost '{t}' is not a positive finite number")),
+            },
+        };
+        let from = intern(&mut self.states, &mut self.state_index, tokens[0]);
+        let action = intern(&mut self.actions, &mut self.action_index, tokens[1]) as usize;
+        if self.actions.len() > MAX_ACTIONS {
+            return Err(format!(
+                "more than {MAX_ACTIONS} distinct actions; asad supports at most {MAX_ACTIONS}"
+            ));
+        }
+        let to = intern(&mut self.states, &mut self.state_index, tokens[2]);
+        if self.states.len() > u32::MAX as usize - 1 {
+            return Err("too many states".into());
+        }
+        if let Some(&(_, _, first)) = self.edges.get(&(from, action)) {
+            return Err(format!(
+                "state '{}' already has a transition for action '{}' (line {first}); a world must be deterministic",
+                tokens[0], tokens[1]
+            ));
+        }
+        self.edges.insert((from, action), (to, cost, line_no));
+        Ok(())
+    }
+
+    /// Checks that every state has a transition for every action; the error
+    /// names the first missing one.
+    fn check_complete(&self) -> std::result::Result<(), String> {
+        // Complete before anything is allocated from states × actions: a few
+        // lines naming many states and many actions must not allocate their
+        // product.
+        if self.edges.len() == self.states.len() * self.actions.len() {
+            return Ok(());
+        }
+        for (s, s_name) in self.states.iter().enumerate() {
+            for (a, a_name) in self.actions.iter().enumerate() {
+                if !self.edges.contains_key(&(s as StateId, a)) {
+                    return Err(format!(
+                        "state '{s_name}' has no transition for action '{a_name}': every action must be defined in every state (write '{s_name} {a_name} {s_name}' to stay put)"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The world of a complete list of transitions.
+    fn into_world(self) -> GraphWorld {
+        let a_count = self.actions.len();
+        let mut next = vec![0; self.states.len() * a_count];
+        let mut cost = vec![0.0; self.states.len() * a_count];
+        for (&(s, a), &(to, c, _)) in &self.edges {
+            next[s as usize * a_count + a] = to;
+            cost[s as usize * a_count + a] = c;
+        }
+        let cost_kind = cost_kind_of(&cost);
+        GraphWorld {
+            states: self.states,
+            actions: self.actions,
+            state_index: self.state_index,
+            next,
+            cost,
+            cost_kind,
+        }
+    }
+}
+
+/// The number of `name` in `names`, adding it at the end if it is new.
+fn intern(names: &mut Vec<String>, index: &mut HashMap<String, u32>, name: &str) -> u32 {
+    if let Some(&i) = index.get(name) {
+        return i;
+    }
+    let i = names.len() as u32;
+    names.push(name.to_string());
+    index.insert(name.to_string(), i);
+    i
 }
 
 /// Classifies a list of positive costs.

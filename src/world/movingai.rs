@@ -69,17 +69,42 @@ use crate::error::{Error, Result};
 /// );
 /// ```
 pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
-    let err = |line: usize, message: String| Error::Parse {
+    let err = |(line, message): LineError| Error::Parse {
         file: file.to_string(),
         line,
         message,
     };
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim_end()));
+    let header = read_header(&mut lines).map_err(err)?;
+    // Each cell takes a character of the text: a header announcing more
+    // cells than that is refused by read_rows, without allocating for them
+    // first.
+    let blocked = read_rows(&mut lines, &header, header.cells.min(text.len())).map_err(err)?;
+    GridWorld::new(file, header.width, header.height, &blocked, moves, false)
+}
+
+/// A parse error: the line (from 1) and the message.
+type LineError = (usize, String);
+
+/// What a `.map` header announces.
+struct Header {
+    width: usize,
+    height: usize,
+    /// `width · height`, at most [`MAX_CELLS`](super::grid::MAX_CELLS).
+    cells: usize,
+    /// The line of `map`, the last of the header.
+    map_line: usize,
+}
+
+/// Reads the header lines of a `.map` file up to and including `map`.
+fn read_header<'a>(
+    lines: &mut impl Iterator<Item = (usize, &'a str)>,
+) -> std::result::Result<Header, LineError> {
     let (mut height, mut width, mut typed) = (None, None, false);
     let mut last_line = 0;
     loop {
         let Some((n, line)) = lines.next() else {
-            return Err(err(
+            return Err((
                 last_line + 1,
                 "the file ends before the 'map' line that starts the rows".into(),
             ));
@@ -91,7 +116,7 @@ pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
             (Some("map"), None, _) => break,
             (Some("type"), Some(t), None) => {
                 if t != "octile" {
-                    return Err(err(
+                    return Err((
                         n,
                         format!("map type '{t}' is not supported: expected 'type octile'"),
                     ));
@@ -103,7 +128,7 @@ pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
                     .parse::<usize>()
                     .ok()
                     .filter(|&v| v > 0)
-                    .ok_or_else(|| err(n, format!("{key} '{v}' is not a positive integer")))?;
+                    .ok_or_else(|| (n, format!("{key} '{v}' is not a positive integer")))?;
                 if key == "height" {
                     height = Some(v);
                 } else {
@@ -111,7 +136,7 @@ pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
                 }
             }
             _ => {
-                return Err(err(
+                return Err((
                     n,
                     format!(
                         "expected a header line 'type octile', 'height H', 'width W' or 'map', found '{line}'"
@@ -121,7 +146,7 @@ pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
         }
     }
     let map_line = last_line;
-    let missing = |what: &str| err(map_line, format!("the header before 'map' gives no {what}"));
+    let missing = |what: &str| (map_line, format!("the header before 'map' gives no {what}"));
     if !typed {
         return Err(missing("'type octile'"));
     }
@@ -131,7 +156,7 @@ pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
         .checked_mul(height)
         .filter(|&c| c <= super::grid::MAX_CELLS)
         .ok_or_else(|| {
-            err(
+            (
                 map_line,
                 format!(
                     "a {width}x{height} map has more than {} cells",
@@ -139,12 +164,28 @@ pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
                 ),
             )
         })?;
-    // Each cell takes a character of the text: a header announcing more
-    // cells than that is refused below, without allocating for them first.
-    let mut blocked = Vec::with_capacity(cells.min(text.len()));
+    Ok(Header {
+        width,
+        height,
+        cells,
+        map_line,
+    })
+}
+
+/// Reads the rows a `.map` header announced, and checks that nothing but
+/// blank lines follows them: whether each cell is blocked, row by row.
+/// `capacity` is what to reserve for the cells.
+fn read_rows<'a>(
+    lines: &mut impl Iterator<Item = (usize, &'a str)>,
+    header: &Header,
+    capacity: usize,
+) -> std::result::Result<Vec<bool>, LineError> {
+    let (width, height) = (header.width, header.height);
+    let mut last_line = header.map_line;
+    let mut blocked = Vec::with_capacity(capacity);
     for row in 0..height {
         let Some((n, line)) = lines.next() else {
-            return Err(err(
+            return Err((
                 last_line + 1,
                 format!("the file ends after {row} of {height} map rows"),
             ));
@@ -152,7 +193,7 @@ pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
         last_line = n;
         let found = line.chars().count();
         if found != width {
-            return Err(err(
+            return Err((
                 n,
                 format!("map row {row} has {found} cells, expected width {width}"),
             ));
@@ -162,7 +203,7 @@ pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
                 '.' | 'G' | 'S' => false,
                 '@' | 'O' | 'T' | 'W' => true,
                 _ => {
-                    return Err(err(
+                    return Err((
                         n,
                         format!(
                             "unexpected '{c}' in column {}: expected '.', 'G' or 'S' (passable) or '@', 'O', 'T' or 'W' (blocked)",
@@ -174,12 +215,12 @@ pub fn parse_map(text: &str, file: &str, moves: Moves) -> Result<GridWorld> {
         }
     }
     if let Some((n, _)) = lines.find(|(_, l)| !l.is_empty()) {
-        return Err(err(
+        return Err((
             n,
             format!("text after the {height} map rows the header announced"),
         ));
     }
-    GridWorld::new(file, width, height, &blocked, moves, false)
+    Ok(blocked)
 }
 
 /// One line of a `.scen` file.
