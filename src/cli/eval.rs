@@ -1,16 +1,16 @@
 //! `asad eval`: a table file against the exact solution of its world.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use asad::baseline::all_pairs_bfs;
 use asad::eval::evaluate;
 use asad::eval::scen::check_scenarios;
-use asad::persist;
-use asad::with_table;
+use asad::persist::{self, TableFile};
 use asad::world::{Layout, movingai};
+use asad::{Model, with_table};
 
 use super::{EvaluationJson, duration_text, evaluation_text, memory_hint, provenance, to_json};
 
@@ -58,6 +58,32 @@ struct ScenJson {
     failures: Vec<(usize, f64, Option<f64>)>,
 }
 
+/// Checks the Moving AI scenarios of the file at `path` against `file`'s
+/// table, learned on `world`.
+fn check_scen_file(path: &Path, file: &TableFile, world: &dyn Model) -> Result<ScenJson> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {name}"))?;
+    let scen = movingai::parse_scen(&text, &name)?;
+    let Layout::Grid(grid) = world.layout() else {
+        bail!(
+            "--scen needs a table learned on a Moving AI map; this one is of {}",
+            file.meta.world.spec
+        );
+    };
+    let check = with_table!(&file.table, t => check_scenarios(grid, t, &scen, &name, 1e-6))?;
+    Ok(ScenJson {
+        file: name,
+        total: check.total,
+        matched: check.matched,
+        failures: check
+            .failures
+            .iter()
+            .take(20)
+            .map(|f| (f.line, f.expected, f.found))
+            .collect(),
+    })
+}
+
 pub fn run(args: Args, limit: u128) -> Result<String> {
     let (file, world) = persist::load_with_world(&args.file)?;
     let walks = !args.no_walks;
@@ -70,29 +96,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     });
     let scenarios = match &args.scen {
         None => None,
-        Some(path) => {
-            let name = path.display().to_string();
-            let text = std::fs::read_to_string(path).with_context(|| format!("reading {name}"))?;
-            let scen = movingai::parse_scen(&text, &name)?;
-            let Layout::Grid(grid) = world.layout() else {
-                bail!(
-                    "--scen needs a table learned on a Moving AI map; this one is of {}",
-                    file.meta.world.spec
-                );
-            };
-            let check = with_table!(&file.table, t => check_scenarios(grid, t, &scen, &name, 1e-6))?;
-            Some(ScenJson {
-                file: name,
-                total: check.total,
-                matched: check.matched,
-                failures: check
-                    .failures
-                    .iter()
-                    .take(20)
-                    .map(|f| (f.line, f.expected, f.found))
-                    .collect(),
-            })
-        }
+        Some(path) => Some(check_scen_file(path, &file, &*world)?),
     };
     let seconds = began.elapsed().as_secs_f64();
     let meta = &file.meta;

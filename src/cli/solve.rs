@@ -75,7 +75,43 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     };
     let kind = distance_kind_for(w);
     let began = Instant::now();
-    let table: AnyTable = match (kind, method) {
+    let table = solve(w, kind, method, limit)?;
+    let seconds = began.elapsed().as_secs_f64();
+    // Rows of the output, by label; `rows[i]` is the table row shown i-th.
+    let rows: Vec<usize> = display_order(w, table.states())
+        .into_iter()
+        .map(|s| table.row_of(s).expect("a state of the table"))
+        .collect();
+    let solved = Solved { w, table, kind, rows };
+    let longest = solved.longest();
+    let full = args.full || solved.table.len() <= FULL_GRID_STATES;
+    let report = solved.report(&loaded.source.spec, method, seconds, &longest, full, &args);
+
+    let mut saved = None;
+    if let Some(path) = &args.output {
+        let meta = TableMeta::new(w, loaded.source.clone(), method, &solved.table);
+        persist::save(
+            path,
+            &TableFile {
+                meta,
+                table: solved.table.clone(),
+            },
+        )?;
+        saved = Some(std::fs::metadata(path).map(|m| m.len()).unwrap_or(0));
+    }
+    if args.json {
+        return to_json(&report);
+    }
+    let mut s = solved.text(&report, &longest, full);
+    if let (Some(p), Some(bytes)) = (&args.output, saved) {
+        let _ = writeln!(s, "table saved to {} ({bytes} bytes)", p.display());
+    }
+    Ok(s)
+}
+
+/// The exact table of `w` by `method`, in the distance type `kind`.
+fn solve(w: &dyn Model, kind: DistanceKind, method: Method, limit: u128) -> Result<AnyTable> {
+    Ok(match (kind, method) {
         (DistanceKind::U16, Method::FloydWarshall) => {
             floyd_warshall::<u16, _>(w, limit).map_err(memory_hint)?.into()
         }
@@ -88,126 +124,156 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         (DistanceKind::U16, _) => all_pairs_bfs::<u16, _>(w, limit).map_err(memory_hint)?.into(),
         (DistanceKind::U32, _) => all_pairs_bfs::<u32, _>(w, limit).map_err(memory_hint)?.into(),
         (DistanceKind::F64, _) => all_pairs_bfs::<f64, _>(w, limit).map_err(memory_hint)?.into(),
-    };
-    let seconds = began.elapsed().as_secs_f64();
+    })
+}
 
-    let n = table.len();
-    // Rows of the output, by label; `rows[i]` is the table row shown i-th.
-    let rows: Vec<usize> = display_order(w, table.states())
-        .into_iter()
-        .map(|s| table.row_of(s).expect("a state of the table"))
-        .collect();
-    let label = |row: usize| w.state_label(table.states()[row]).into_owned();
-    // One pass in storage order (goal-major: contiguous), keeping of the
-    // longest entries the first in display order.
-    let mut rank = vec![0; n];
-    for (i, &r) in rows.iter().enumerate() {
-        rank[r] = i;
+/// Pairs with a path, and of the longest entries the first in display
+/// order: `(distance, from row, to row)`.
+struct Longest {
+    with_path: u64,
+    max: Option<(f64, usize, usize)>,
+}
+
+/// A solved world, with the order its states are shown in.
+struct Solved<'a> {
+    w: &'a dyn Model,
+    table: AnyTable,
+    kind: DistanceKind,
+    /// `rows[i]` is the table row shown i-th.
+    rows: Vec<usize>,
+}
+
+impl Solved<'_> {
+    fn label(&self, row: usize) -> String {
+        self.w.state_label(self.table.states()[row]).into_owned()
     }
-    let mut with_path = 0u64;
-    let mut max: Option<(f64, usize, usize)> = None;
-    for t in 0..n {
-        for f in 0..n {
-            let d = table.get_f64(f, t);
-            if d.is_finite() {
-                with_path += 1;
-                let first = |(m, mf, mt): (f64, usize, usize)| {
-                    d > m || (d == m && (rank[f], rank[t]) < (rank[mf], rank[mt]))
-                };
-                if max.is_none_or(first) {
-                    max = Some((d, f, t));
+
+    fn action_label(&self, a: Option<usize>) -> Option<String> {
+        a.map(|a| self.w.action_label(a).into_owned())
+    }
+
+    /// One pass in storage order (goal-major: contiguous), keeping of the
+    /// longest entries the first in display order.
+    fn longest(&self) -> Longest {
+        let (table, n) = (&self.table, self.table.len());
+        let mut rank = vec![0; n];
+        for (i, &r) in self.rows.iter().enumerate() {
+            rank[r] = i;
+        }
+        let mut with_path = 0u64;
+        let mut max: Option<(f64, usize, usize)> = None;
+        for t in 0..n {
+            for f in 0..n {
+                let d = table.get_f64(f, t);
+                if d.is_finite() {
+                    with_path += 1;
+                    let first = |(m, mf, mt): (f64, usize, usize)| {
+                        d > m || (d == m && (rank[f], rank[t]) < (rank[mf], rank[mt]))
+                    };
+                    if max.is_none_or(first) {
+                        max = Some((d, f, t));
+                    }
                 }
             }
         }
-    }
-    let full = args.full || n <= FULL_GRID_STATES;
-    let action_label = |a: Option<usize>| a.map(|a| w.action_label(a).into_owned());
-    let report = Report {
-        schema: "asad.solve.v1",
-        world: loaded.source.spec.clone(),
-        method: method.name(),
-        distance_type: kind.name(),
-        seconds,
-        states: rows.iter().map(|&r| label(r)).collect(),
-        actions: (0..w.action_count())
-            .map(|a| w.action_label(a).into_owned())
-            .collect(),
-        pairs: (n * n) as u64,
-        pairs_with_path: with_path,
-        max_distance: max.map_or(serde_json::Value::Null, |(d, _, _)| distance_json(d, kind)),
-        distances: full.then(|| {
-            rows.iter()
-                .map(|&f| {
-                    rows.iter()
-                        .map(|&t| distance_json(table.get_f64(f, t), kind))
-                        .collect()
-                })
-                .collect()
-        }),
-        best_actions: full.then(|| {
-            rows.iter()
-                .map(|&f| rows.iter().map(|&t| action_label(table.best(f, t))).collect())
-                .collect()
-        }),
-        saved_to: args.output.as_ref().map(|p| p.display().to_string()),
-    };
-
-    let mut saved = None;
-    if let Some(path) = &args.output {
-        let meta = TableMeta::new(w, loaded.source.clone(), method, &table);
-        persist::save(
-            path,
-            &TableFile {
-                meta,
-                table: table.clone(),
-            },
-        )?;
-        saved = Some(std::fs::metadata(path).map(|m| m.len()).unwrap_or(0));
-    }
-    if args.json {
-        return to_json(&report);
+        Longest { with_path, max }
     }
 
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{}: {} states, {} actions, solved by {} in {} ({} distances)",
-        report.world,
-        n,
-        report.actions.len(),
-        report.method,
-        duration_text(seconds),
-        report.distance_type
-    );
-    let _ = writeln!(s, "  pairs with a path  {with_path} of {}", report.pairs);
-    if let Some((d, f, t)) = max {
+    fn report(
+        &self,
+        spec: &str,
+        method: Method,
+        seconds: f64,
+        longest: &Longest,
+        full: bool,
+        args: &Args,
+    ) -> Report {
+        let (w, table, rows, kind) = (self.w, &self.table, &self.rows, self.kind);
+        let n = table.len();
+        Report {
+            schema: "asad.solve.v1",
+            world: spec.to_string(),
+            method: method.name(),
+            distance_type: kind.name(),
+            seconds,
+            states: rows.iter().map(|&r| self.label(r)).collect(),
+            actions: (0..w.action_count())
+                .map(|a| w.action_label(a).into_owned())
+                .collect(),
+            pairs: (n * n) as u64,
+            pairs_with_path: longest.with_path,
+            max_distance: longest
+                .max
+                .map_or(serde_json::Value::Null, |(d, _, _)| distance_json(d, kind)),
+            distances: full.then(|| {
+                rows.iter()
+                    .map(|&f| {
+                        rows.iter()
+                            .map(|&t| distance_json(table.get_f64(f, t), kind))
+                            .collect()
+                    })
+                    .collect()
+            }),
+            best_actions: full.then(|| {
+                rows.iter()
+                    .map(|&f| {
+                        rows.iter()
+                            .map(|&t| self.action_label(table.best(f, t)))
+                            .collect()
+                    })
+                    .collect()
+            }),
+            saved_to: args.output.as_ref().map(|p| p.display().to_string()),
+        }
+    }
+
+    /// The text form of `report`, without the line about a saved table.
+    fn text(&self, report: &Report, longest: &Longest, full: bool) -> String {
+        let (table, rows) = (&self.table, &self.rows);
+        let n = table.len();
+        let mut s = String::new();
         let _ = writeln!(
             s,
-            "  longest entry      {} ({} to {})",
-            number_text(d),
-            label(f),
-            label(t)
+            "{}: {} states, {} actions, solved by {} in {} ({} distances)",
+            report.world,
+            n,
+            report.actions.len(),
+            report.method,
+            duration_text(report.seconds),
+            report.distance_type
         );
-    }
-    if full {
         let _ = writeln!(
             s,
-            "\nshortest time (rows: from, columns: to; the diagonal is the shortest cycle; ∞: no path)"
+            "  pairs with a path  {} of {}",
+            longest.with_path, report.pairs
         );
-        grid(&mut s, &report.states, |i, j| {
-            distance_text(table.get_f64(rows[i], rows[j]))
-        });
-        let _ = writeln!(s, "\nbest first action (-: none)");
-        grid(&mut s, &report.states, |i, j| {
-            action_label(table.best(rows[i], rows[j])).unwrap_or_else(|| "-".to_string())
-        });
-    } else {
-        let _ = writeln!(s, "  ({n}×{n} tables not shown: pass --full to print them)");
+        if let Some((d, f, t)) = longest.max {
+            let _ = writeln!(
+                s,
+                "  longest entry      {} ({} to {})",
+                number_text(d),
+                self.label(f),
+                self.label(t)
+            );
+        }
+        if full {
+            let _ = writeln!(
+                s,
+                "\nshortest time (rows: from, columns: to; the diagonal is the shortest cycle; ∞: no path)"
+            );
+            grid(&mut s, &report.states, |i, j| {
+                distance_text(table.get_f64(rows[i], rows[j]))
+            });
+            let _ = writeln!(s, "\nbest first action (-: none)");
+            grid(&mut s, &report.states, |i, j| {
+                self.action_label(table.best(rows[i], rows[j]))
+                    .unwrap_or_else(|| "-".to_string())
+            });
+        } else {
+            let _ = writeln!(s, "  ({n}×{n} tables not shown: pass --full to print them)");
+        }
+        s
     }
-    if let (Some(p), Some(bytes)) = (&args.output, saved) {
-        let _ = writeln!(s, "table saved to {} ({bytes} bytes)", p.display());
-    }
-    Ok(s)
 }
 
 /// An N×N grid with labels as row and column headers, right-aligned columns;

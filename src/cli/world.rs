@@ -7,7 +7,7 @@ use asad::Model;
 use asad::baseline::diameter;
 use asad::world::analysis::{distance_kind_for, strongly_connected_components};
 use asad::world::grid::Moves;
-use asad::world::{self as lib_world, BUILTIN_WORLDS, CostKind, Layout, StateId};
+use asad::world::{self as lib_world, BUILTIN_WORLDS, CostKind, Layout, LoadedWorld, StateId};
 
 use super::{display_order, number_text, to_json};
 
@@ -144,18 +144,32 @@ struct Builtins {
 
 pub fn run(args: Args) -> Result<String> {
     let Some(spec) = &args.world else {
-        if args.json {
-            return to_json(&Builtins {
-                schema: "asad.worlds.v1",
-                builtin_worlds: BUILTIN_WORLDS,
-            });
-        }
-        return Ok(format!(
-            "built-in worlds: {}\n(or give the path of a world file: a graph, one 'FROM ACTION TO [COST]' per line; a Moving AI .map; an arm scene .toml)\n",
-            BUILTIN_WORLDS.join(", ")
-        ));
+        return builtins(args.json);
     };
     let loaded = lib_world::load(spec)?;
+    let report = describe(&loaded, &args);
+    if args.json {
+        return to_json(&report);
+    }
+    Ok(text(&report))
+}
+
+/// The list of built-in worlds, for `asad world` without a world.
+fn builtins(json: bool) -> Result<String> {
+    if json {
+        return to_json(&Builtins {
+            schema: "asad.worlds.v1",
+            builtin_worlds: BUILTIN_WORLDS,
+        });
+    }
+    Ok(format!(
+        "built-in worlds: {}\n(or give the path of a world file: a graph, one 'FROM ACTION TO [COST]' per line; a Moving AI .map; an arm scene .toml)\n",
+        BUILTIN_WORLDS.join(", ")
+    ))
+}
+
+/// Everything `asad world` reports about a world.
+fn describe(loaded: &LoadedWorld, args: &Args) -> Report {
     let w: &dyn Model = &*loaded.world;
     let n = w.state_count();
     let a_count = w.action_count();
@@ -173,7 +187,7 @@ pub fn run(args: Args) -> Result<String> {
     sizes.sort_unstable_by(|a, b| b.cmp(a));
     let compute_diameter = args.diameter || n <= DIAMETER_STATES;
     let diam = if compute_diameter { diameter(w) } else { None };
-    let report = Report {
+    Report {
         schema: "asad.world.v1",
         world: loaded.source.spec.clone(),
         source: if loaded.source.text.is_some() {
@@ -215,16 +229,44 @@ pub fn run(args: Args) -> Result<String> {
             from: label(d.from),
             to: label(d.to),
         }),
-    };
-    if args.json {
-        return to_json(&report);
     }
+}
 
+/// The text form of a report.
+fn text(report: &Report) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "world {} ({})", report.world, report.source);
-    let _ = writeln!(s, "  states         {n}");
-    match &report.geometry {
-        Some(Geometry::Grid {
+    let _ = writeln!(s, "  states         {}", report.states);
+    if let Some(g) = &report.geometry {
+        geometry_text(&mut s, g);
+    }
+    let _ = writeln!(
+        s,
+        "  actions        {}: {}",
+        report.actions.len(),
+        report.actions.join(", ")
+    );
+    let _ = writeln!(s, "  transitions    {}", report.transitions_count);
+    let _ = writeln!(
+        s,
+        "  costs          {}",
+        match report.max_cost {
+            Some(_) if report.cost_kind == "unit" => "unit (every action takes 1)".to_string(),
+            Some(m) => format!("integer, at most {}", number_text(m)),
+            None => "real".to_string(),
+        }
+    );
+    let _ = writeln!(s, "  distance type  {}", report.distance_type);
+    components_text(&mut s, &report.components);
+    diameter_text(&mut s, report.diameter.as_ref(), report.diameter_computed);
+    transitions_text(&mut s, report.transitions.as_deref());
+    s
+}
+
+/// The grid or configuration-space line.
+fn geometry_text(s: &mut String, geometry: &Geometry) {
+    match geometry {
+        Geometry::Grid {
             width,
             height,
             cells,
@@ -232,21 +274,21 @@ pub fn run(args: Args) -> Result<String> {
             moves,
             wraps,
             ..
-        }) => {
+        } => {
             let _ = writeln!(
                 s,
                 "  grid           {width} x {height} cells, {prohibited} of {cells} prohibited, {moves}-connected{}",
                 if *wraps { ", torus" } else { "" }
             );
         }
-        Some(Geometry::Arm {
+        Geometry::Arm {
             joint_cells: [n1, n2],
             configurations,
             prohibited,
             joints_wrap,
             obstacles,
             ..
-        }) => {
+        } => {
             let _ = writeln!(
                 s,
                 "  configurations {n1} x {n2} (joint 1 x joint 2), {prohibited} of {configurations} prohibited, {obstacles} obstacle{}, {}",
@@ -259,21 +301,11 @@ pub fn run(args: Args) -> Result<String> {
                 }
             );
         }
-        None => {}
     }
-    let _ = writeln!(s, "  actions        {a_count}: {}", report.actions.join(", "));
-    let _ = writeln!(s, "  transitions    {}", report.transitions_count);
-    let _ = writeln!(
-        s,
-        "  costs          {}",
-        match max_cost {
-            Some(_) if cost_kind == "unit" => "unit (every action takes 1)".to_string(),
-            Some(m) => format!("integer, at most {}", number_text(m)),
-            None => "real".to_string(),
-        }
-    );
-    let _ = writeln!(s, "  distance type  {}", report.distance_type);
-    let c = &report.components;
+}
+
+/// The strongly connected components line.
+fn components_text(s: &mut String, c: &Components) {
     let shown: Vec<String> = c
         .sizes
         .iter()
@@ -292,7 +324,11 @@ pub fn run(args: Args) -> Result<String> {
             ": a walk that leaves a component never returns to it"
         }
     );
-    match (&report.diameter, compute_diameter) {
+}
+
+/// The diameter line: its length and ends, or why there is none.
+fn diameter_text(s: &mut String, diameter: Option<&DiameterJson>, computed: bool) {
+    match (diameter, computed) {
         (Some(d), _) => {
             let _ = writeln!(
                 s,
@@ -312,9 +348,13 @@ pub fn run(args: Args) -> Result<String> {
             );
         }
     }
-    match &report.transitions {
+}
+
+/// The transitions in the graph-file format, so that the listing can be
+/// read back; or why they are not listed.
+fn transitions_text(s: &mut String, transitions: Option<&[Transition]>) {
+    match transitions {
         Some(ts) => {
-            // The graph-file format, so that the listing can be read back.
             let _ = writeln!(s, "\n# transitions: FROM ACTION TO [COST]");
             for t in ts {
                 let _ = write!(s, "{} {} {}", t.from, t.action, t.to);
@@ -331,5 +371,4 @@ pub fn run(args: Args) -> Result<String> {
             );
         }
     }
-    Ok(s)
 }
