@@ -2,7 +2,7 @@
 //! evaluation, the paper's Floyd–Warshall comparison, single shortest paths
 //! and the diameter.
 //!
-//! The two all-pairs solvers ([`all_pairs_bfs`], [`floyd_warshall`]) return
+//! The two all-pairs solvers ([`all_pairs_bfs`], [`floyd_warshall()`]) return
 //! the same [`Table`](crate::Table) type as the learners, with row `i`
 //! holding world state `i` and the diagonal holding the shortest cycle.
 
