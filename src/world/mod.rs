@@ -9,6 +9,7 @@ pub mod arm;
 pub mod graph;
 pub mod grid;
 pub mod movingai;
+pub(crate) mod transitions;
 
 use std::borrow::Cow;
 use std::path::Path;
@@ -17,19 +18,10 @@ pub use arm::ArmWorld;
 pub use graph::GraphWorld;
 pub use grid::GridWorld;
 
+pub use crate::ids::{ActionId, MAX_ACTIONS, StateId};
+
 use crate::SeededRng;
 use crate::error::{Error, Result};
-
-/// A world state. Worlds number their states densely from 0 where they can;
-/// learners map these ids to their own table rows in discovery order.
-pub type StateId = u32;
-
-/// An action, numbered `0..World::action_count()`.
-pub type ActionId = usize;
-
-/// The most actions a world may have: best actions are stored in one byte,
-/// with one value reserved for "none".
-pub const MAX_ACTIONS: usize = 255;
 
 /// The outcome of carrying out one action.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -294,6 +286,8 @@ fn file_kind(spec: &str) -> Result<(&str, FileKind)> {
     } else if name.ends_with(".toml") {
         Ok((spec, FileKind::Scene))
     } else if name.ends_with(".scen") {
+        // The message names the function's old path (it is now
+        // asad::eval::scen::check_scenarios): errors stay byte-identical.
         Err(Error::InvalidWorld {
             file: spec.to_string(),
             message: "a Moving AI scenario file is not a world: load the .map it names, then check the scenarios against a table (asad::world::movingai::check_scenarios)".into(),
