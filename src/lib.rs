@@ -50,15 +50,13 @@ pub mod learn;
 pub mod path;
 pub mod persist;
 pub mod render;
+pub mod rng;
 pub mod table;
 pub mod train;
 pub mod world;
 
 pub use distance::{Distance, DistanceKind};
 pub use error::{Error, Result};
+pub use rng::SeededRng;
 pub use table::Table;
 pub use world::{Model, World};
-
-/// The random number generator behind every random choice: seeded
-/// explicitly, so that a seed reproduces a run on every platform.
-pub type SeededRng = rand_pcg::Pcg64;

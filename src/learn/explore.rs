@@ -1,8 +1,8 @@
 //! Explorers: how the agent picks its next action while learning.
 
-use crate::SeededRng;
 use crate::distance::Distance;
 use crate::learn::Learner;
+use crate::rng::SeededRng;
 use crate::table::Row;
 use crate::world::{ActionId, StateId};
 use rand::RngExt;

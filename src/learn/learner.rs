@@ -440,7 +440,7 @@ mod tests {
     use super::super::kernels::min_of;
     use super::super::{ExplorerKind, run};
     use super::*;
-    use crate::SeededRng;
+    use crate::rng::SeededRng;
     use crate::world;
     use rand::SeedableRng;
 

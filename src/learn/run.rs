@@ -5,9 +5,9 @@
 #[cfg(doc)]
 use super::Rule;
 use super::{Explorer, Learner};
-use crate::SeededRng;
 use crate::distance::Distance;
 use crate::error::Result;
+use crate::rng::SeededRng;
 use crate::world::World;
 
 /// Step counts at which [`run_ticked`] calls back: every multiple of this.

@@ -25,7 +25,7 @@ fn file_of(table: AnyTable, method: Method) -> TableFile {
 fn learned<D: Distance>(steps: u64) -> Table<D> {
     let w = paper().world;
     let mut l = Learner::<D>::new(Rule::Paper, w.action_count());
-    let mut rng = crate::SeededRng::seed_from_u64(3);
+    let mut rng = crate::rng::SeededRng::seed_from_u64(3);
     learn::run(
         &*w,
         &mut l,

@@ -71,7 +71,6 @@
 use std::any::Any;
 use std::path::Path;
 
-use crate::SeededRng;
 use crate::baseline::bfs::NO_EDGE;
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
@@ -79,6 +78,7 @@ use crate::learn::{Counts, Derived, Explorer, ExplorerKind, Learner, PairMemory,
 #[cfg(doc)]
 use crate::learn::{TICK, run_ticked};
 use crate::persist::{self, BadEntry, Method, TableFile, TableMeta};
+use crate::rng::SeededRng;
 use crate::table::{AnyTable, NO_ACTION, Table};
 use crate::world::{Model, World, WorldSource};
 

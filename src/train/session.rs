@@ -12,7 +12,6 @@ use rand::SeedableRng;
 use super::checkpoint::{self, Checkpoint, Run};
 use super::config::{Config, PLAN_SCHEMA, StoredPlan, check_memory, stored_plan};
 use super::until::Checkpoints;
-use crate::SeededRng;
 use crate::baseline::all_pairs_bfs;
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
@@ -20,6 +19,7 @@ use crate::eval::{Evaluation, evaluate_sampled};
 #[cfg(doc)]
 use crate::learn::Rule;
 use crate::learn::{self, Explorer, Learner, Progress};
+use crate::rng::SeededRng;
 use crate::table::{AnyTable, Table};
 use crate::world::{Model, WorldSource};
 

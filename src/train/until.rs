@@ -1,10 +1,10 @@
 //! Learning until a condition holds, checked at geometric checkpoints.
 
-use crate::SeededRng;
 use crate::distance::Distance;
 use crate::error::Result;
 use crate::eval::{Evaluation, evaluate_sampled};
 use crate::learn::{Explorer, Learner, run};
+use crate::rng::SeededRng;
 use crate::table::Table;
 use crate::world::Model;
 use std::time::Instant;

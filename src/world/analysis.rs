@@ -162,7 +162,7 @@ pub fn distance_kind_for<W: World + ?Sized>(world: &W) -> DistanceKind {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::SeededRng;
+    use crate::rng::SeededRng;
     use crate::world::{ActionId, GraphWorld, Step};
     use std::borrow::Cow;
 

@@ -22,8 +22,8 @@ use std::borrow::Cow;
 use std::collections::HashMap;
 
 use super::{ActionId, CostKind, MAX_ACTIONS, Model, StateId, Step, World};
-use crate::SeededRng;
 use crate::error::{Error, Result};
+use crate::rng::SeededRng;
 use rand::RngExt;
 
 /// A world given as an explicit list of transitions.

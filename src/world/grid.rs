@@ -46,8 +46,8 @@ use std::f64::consts::SQRT_2;
 use rand::{RngExt, SeedableRng};
 
 use super::{ActionId, CostKind, Layout, Model, StateId, Step, World};
-use crate::SeededRng;
 use crate::error::{Error, Result};
+use crate::rng::SeededRng;
 
 /// The most cells a grid (free and blocked together) may have: 2^24, a
 /// 4096 × 4096 map. Far beyond what an N × N table can hold, so the limit

@@ -20,8 +20,8 @@ pub use grid::GridWorld;
 
 pub use crate::ids::{ActionId, MAX_ACTIONS, StateId};
 
-use crate::SeededRng;
 use crate::error::{Error, Result};
+use crate::rng::SeededRng;
 
 /// The outcome of carrying out one action.
 #[derive(Clone, Copy, Debug, PartialEq)]

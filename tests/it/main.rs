@@ -8,6 +8,7 @@
 
 mod common;
 
+mod architecture;
 mod checkpoint;
 mod cli;
 mod different_explorer;

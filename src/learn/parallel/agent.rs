@@ -6,11 +6,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use super::kernels::{GoalPass, update_goal_row};
 use super::packed::Packed;
 use super::shared::Shared;
-use crate::SeededRng;
 use crate::error::{Error, Result};
 use crate::learn::consolidate::consolidate_table;
 use crate::learn::kernels::BLOCK;
 use crate::learn::{AgentView, Explorer, Rule};
+use crate::rng::SeededRng;
 use crate::table::{NO_ACTION, Row};
 use crate::world::{ActionId, StateId, Step, World};
 

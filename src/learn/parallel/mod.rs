@@ -86,7 +86,6 @@ use agent::Agent;
 pub use packed::Packed;
 use shared::{CLAIMING, Shared, UNKNOWN};
 
-use crate::SeededRng;
 use crate::distance::DistanceKind;
 use crate::error::{Error, Result};
 #[cfg(doc)]
@@ -94,6 +93,7 @@ use crate::learn::Learner;
 use crate::learn::consolidate::consolidate_table;
 use crate::learn::kernels::BLOCK;
 use crate::learn::{ExplorerKind, Rule};
+use crate::rng::SeededRng;
 use crate::table::{AnyTable, Table, table_bytes};
 use crate::world::{StateId, World};
 

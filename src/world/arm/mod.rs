@@ -85,8 +85,8 @@ pub use geometry::{Joint, JointRange, Obstacle, Point, Rect, Scene};
 pub use scene::{PAPER_ARM_DEFAULT_CELLS, PAPER_ARM_SCENE};
 
 use super::{ActionId, Layout, Model, StateId, Step, World};
-use crate::SeededRng;
 use crate::error::{Error, Result};
+use crate::rng::SeededRng;
 
 /// The most configurations (free and prohibited together) a scene may have:
 /// 2^24, for example 4096 × 4096 cells.
