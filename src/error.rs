@@ -99,9 +99,112 @@ pub enum Error {
         /// What the encoder said.
         message: String,
     },
-    /// A request that makes no sense for this world or table.
+    /// A learner was asked to act before its walk began.
+    #[error("{call} called before begin_episode")]
+    NoWalk {
+        /// What was called.
+        call: &'static str,
+    },
+    /// An action id beyond the world's actions.
+    #[error("action {action} out of range: the world has {actions} actions")]
+    ActionOutOfRange {
+        /// The action given.
+        action: usize,
+        /// How many the world has.
+        actions: usize,
+    },
+    /// A step cost the table's distance type cannot hold.
+    #[error(
+        "action cost {cost} cannot be stored in a {distance} table (costs must be positive{})",
+        cost_hint(distance)
+    )]
+    CostNotStorable {
+        /// The cost observed.
+        cost: f64,
+        /// The distance type ([`Distance::NAME`](crate::Distance::NAME)).
+        distance: &'static str,
+    },
+    /// A world's transition whose cost the distance type cannot hold.
+    #[error("cost {cost} of action '{action}' in state '{state}' cannot be stored as {distance}")]
+    TransitionCostNotStorable {
+        /// The cost.
+        cost: f64,
+        /// The action's label.
+        action: String,
+        /// The state's label.
+        state: String,
+        /// The distance type.
+        distance: &'static str,
+    },
+    /// The table knows no path between two states (yet).
+    #[error("no path from '{from}' to '{to}' has been learned yet")]
+    NoPath {
+        /// The start's label.
+        from: String,
+        /// The goal's label.
+        to: String,
+    },
+    /// A table entry with a distance but no best action.
+    #[error("table has a distance but no action from '{from}' to '{to}'")]
+    MissingAction {
+        /// The state's label.
+        from: String,
+        /// The goal's label.
+        to: String,
+    },
+    /// Following best actions did not bring the learned distance down: the
+    /// table does not describe this world.
+    #[error(
+        "the table breaks its Lyapunov property at '{at}' toward '{goal}' (distance {distance} does not decrease from {before}); was it learned on another world?"
+    )]
+    NotLyapunov {
+        /// Where the walk arrived.
+        at: String,
+        /// The goal's label.
+        goal: String,
+        /// The distance there.
+        distance: f64,
+        /// The distance one step before.
+        before: f64,
+    },
+    /// A (source, goal) pair of rows beyond the table.
+    #[error("row ({from}, {to}) out of range: the table has {rows} rows")]
+    RowOutOfRange {
+        /// The source row.
+        from: usize,
+        /// The goal row.
+        to: usize,
+        /// The table's rows.
+        rows: usize,
+    },
+    /// A table's metadata that does not describe it (a caller's mistake).
+    #[error("table metadata {0}")]
+    MetadataMismatch(String),
+    /// A header or section too long for its 32-bit length field.
+    #[error("{what} of {bytes} bytes exceeds 4 GiB")]
+    HeaderTooLarge {
+        /// Which part.
+        what: &'static str,
+        /// Its length.
+        bytes: usize,
+    },
+    /// An output directory that is not one.
+    #[error("{}: not a directory", path.display())]
+    NotADirectory {
+        /// The path given.
+        path: PathBuf,
+    },
+    /// A picture that cannot be drawn as asked.
     #[error("{0}")]
-    Invalid(String),
+    Picture(String),
+    /// A shared-table run (`--threads`) that cannot run as asked.
+    #[error("{0}")]
+    SharedTable(String),
+}
+
+/// The end of [`Error::CostNotStorable`]'s message for distance type `name`.
+fn cost_hint(name: &str) -> &'static str {
+    if name == "f64" { "" } else { " integers that fit" }
 }
 
 impl Error {

@@ -74,13 +74,15 @@ pub struct Exported {
 ///
 /// # Errors
 /// [`Error::Io`] naming the file that could not be written;
-/// [`Error::Invalid`] if `dir` is not a directory.
+/// [`Error::NotADirectory`] if `dir` is not a directory.
 ///
 /// # Complexity
 /// O(N²) time; O(1) memory beyond the table.
 pub fn export_npy(file: &TableFile, dir: &Path) -> Result<Exported> {
     if !dir.is_dir() {
-        return Err(Error::Invalid(format!("{}: not a directory", dir.display())));
+        return Err(Error::NotADirectory {
+            path: dir.to_path_buf(),
+        });
     }
     let n = file.table.len();
     let distance_bytes =
@@ -102,8 +104,10 @@ pub fn export_npy(file: &TableFile, dir: &Path) -> Result<Exported> {
         "states": meta.states,
         "actions": meta.actions,
     });
-    let mut json = serde_json::to_vec_pretty(&labels)
-        .map_err(|e| Error::Invalid(format!("labels cannot be written as JSON: {e}")))?;
+    let mut json = serde_json::to_vec_pretty(&labels).map_err(|e| Error::Encode {
+        what: "labels",
+        message: format!("as JSON: {e}"),
+    })?;
     json.push(b'\n');
     crate::atomic_file::write(&dir.join("labels.json"), &json)?;
     Ok(Exported {

@@ -24,7 +24,7 @@ use crate::world::{CostKind, Model};
 ///
 /// # Errors
 /// [`Error::TooLarge`](crate::Error::TooLarge) when the table exceeds `limit`
-/// bytes; [`Error::Invalid`](crate::Error::Invalid) when a cost does not fit `D`.
+/// bytes; [`Error::TransitionCostNotStorable`](crate::Error::TransitionCostNotStorable) when a cost does not fit `D`.
 ///
 /// # Examples
 /// ```

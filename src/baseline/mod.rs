@@ -24,14 +24,11 @@ use crate::world::{Model, StateId, transitions};
 /// `succ[s * A + a] = (next state, cost)`.
 pub(crate) fn successors<D: Distance, W: Model + ?Sized>(world: &W) -> Result<Vec<(StateId, D)>> {
     transitions::try_successors(world, |s, a, cost| {
-        D::from_cost(cost).ok_or_else(|| {
-            Error::Invalid(format!(
-                "cost {} of action '{}' in state '{}' cannot be stored as {}",
-                cost,
-                world.action_label(a),
-                world.state_label(s),
-                D::NAME
-            ))
+        D::from_cost(cost).ok_or_else(|| Error::TransitionCostNotStorable {
+            cost,
+            action: world.action_label(a).into_owned(),
+            state: world.state_label(s).into_owned(),
+            distance: D::NAME,
         })
     })
 }

@@ -72,6 +72,12 @@ impl<D: Distance> AgentView<D> for Learner<D> {
     }
 }
 
+/// Why an explorer's saved state ([`Explorer::state_words`]) cannot be
+/// restored: what is wrong with the words.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct BadExplorerState(pub String);
+
 /// Picks the next action during exploration. Every random choice must come
 /// from the `rng` passed in, so that a seed reproduces a run.
 pub trait Explorer<D: Distance> {
@@ -89,16 +95,16 @@ pub trait Explorer<D: Distance> {
     /// learner whose table has `rows` rows.
     ///
     /// # Errors
-    /// A message saying what is wrong with the words.
-    fn restore_words(&mut self, words: &[u64], rows: usize) -> Result<(), String> {
+    /// [`BadExplorerState`] saying what is wrong with the words.
+    fn restore_words(&mut self, words: &[u64], rows: usize) -> Result<(), BadExplorerState> {
         let _ = rows;
         if words.is_empty() {
             Ok(())
         } else {
-            Err(format!(
+            Err(BadExplorerState(format!(
                 "this explorer has no state, but {} words were given",
                 words.len()
-            ))
+            )))
         }
     }
 }
@@ -109,11 +115,13 @@ fn row_word(row: Option<Row>) -> u64 {
 }
 
 /// The inverse of [`row_word`], checking the row against the table's `rows`.
-fn word_row(word: u64, rows: usize, what: &str) -> Result<Option<Row>, String> {
+fn word_row(word: u64, rows: usize, what: &str) -> Result<Option<Row>, BadExplorerState> {
     match word {
         u64::MAX => Ok(None),
         w if w < rows as u64 => Ok(Some(w as Row)),
-        w => Err(format!("{what} row {w} is not below the table's {rows} rows")),
+        w => Err(BadExplorerState(format!(
+            "{what} row {w} is not below the table's {rows} rows"
+        ))),
     }
 }
 
@@ -271,15 +279,18 @@ impl<D: Distance> Explorer<D> for Anneal {
         ]
     }
 
-    fn restore_words(&mut self, words: &[u64], rows: usize) -> Result<(), String> {
+    fn restore_words(&mut self, words: &[u64], rows: usize) -> Result<(), BadExplorerState> {
         let &[max_exploit, tau, goal] = words else {
-            return Err(format!("anneal keeps 3 words of state, not {}", words.len()));
+            return Err(BadExplorerState(format!(
+                "anneal keeps 3 words of state, not {}",
+                words.len()
+            )));
         };
         let (max_exploit, tau) = (f64::from_bits(max_exploit), f64::from_bits(tau));
         if !((0.0..=1.0).contains(&max_exploit) && tau.is_finite() && tau > 0.0) {
-            return Err(format!(
+            return Err(BadExplorerState(format!(
                 "anneal schedule max_exploit {max_exploit}, tau_per_state {tau}: expected a probability and a positive time"
-            ));
+            )));
         }
         *self = Anneal {
             max_exploit,
@@ -346,9 +357,12 @@ impl<D: Distance> Explorer<D> for Frontier {
         vec![row_word(self.target)]
     }
 
-    fn restore_words(&mut self, words: &[u64], rows: usize) -> Result<(), String> {
+    fn restore_words(&mut self, words: &[u64], rows: usize) -> Result<(), BadExplorerState> {
         let &[target] = words else {
-            return Err(format!("frontier keeps 1 word of state, not {}", words.len()));
+            return Err(BadExplorerState(format!(
+                "frontier keeps 1 word of state, not {}",
+                words.len()
+            )));
         };
         self.target = word_row(target, rows, "frontier target")?;
         Ok(())

@@ -163,11 +163,11 @@ impl<D: Distance> Learner<D> {
     /// has actions like any other, so just begin the next episode.
     ///
     /// # Errors
-    /// [`Error::Invalid`] if no walk has begun.
+    /// [`Error::NoWalk`] if no walk has begun.
     pub fn mark_terminal(&mut self) -> Result<()> {
-        let row = self
-            .current
-            .ok_or_else(|| Error::Invalid("mark_terminal called before begin_episode".into()))?;
+        let row = self.current.ok_or(Error::NoWalk {
+            call: "mark_terminal",
+        })?;
         if !self.rows.terminal[row] {
             self.rows.terminal[row] = true;
             self.counts.terminal_count += 1;
@@ -313,29 +313,20 @@ impl<D: Distance> Learner<D> {
     /// which took `step.cost` and led to `step.to`.
     ///
     /// # Errors
-    /// [`Error::Invalid`] if no walk has begun, the action is out of range, or
-    /// the cost cannot be represented by the distance type `D`.
+    /// [`Error::NoWalk`] if no walk has begun, [`Error::ActionOutOfRange`],
+    /// or [`Error::CostNotStorable`] if the distance type `D` cannot hold
+    /// the cost.
     pub fn observe(&mut self, action: ActionId, step: Step) -> Result<()> {
-        let from = self
-            .current
-            .ok_or_else(|| Error::Invalid("observe called before begin_episode".into()))?;
+        let from = self.current.ok_or(Error::NoWalk { call: "observe" })?;
         if action >= self.table.action_count() {
-            return Err(Error::Invalid(format!(
-                "action {action} out of range: the world has {} actions",
-                self.table.action_count()
-            )));
+            return Err(Error::ActionOutOfRange {
+                action,
+                actions: self.table.action_count(),
+            });
         }
-        let cost = D::from_cost(step.cost).ok_or_else(|| {
-            Error::Invalid(format!(
-                "action cost {} cannot be stored in a {} table (costs must be positive{})",
-                step.cost,
-                D::NAME,
-                if D::NAME == "f64" {
-                    ""
-                } else {
-                    " integers that fit"
-                }
-            ))
+        let cost = D::from_cost(step.cost).ok_or(Error::CostNotStorable {
+            cost: step.cost,
+            distance: D::NAME,
         })?;
         self.counts.steps += 1;
         self.rows.last_action[from] = action as u8;

@@ -26,7 +26,7 @@ use crate::distance::Distance;
 #[cfg(doc)]
 use crate::table::Table;
 
-pub use explore::{AgentView, Explorer, ExplorerKind};
+pub use explore::{AgentView, BadExplorerState, Explorer, ExplorerKind};
 pub use learner::Learner;
 pub(crate) use memory::{Counts, Derived, PairMemory, RowMemory};
 pub use rule::Rule;

@@ -11,7 +11,7 @@ use crate::with_table;
 /// Serialises a table file to bytes (the layout in the [module docs](crate::persist)).
 ///
 /// # Errors
-/// [`Error::Invalid`] when the metadata does not describe the table (number
+/// [`Error::MetadataMismatch`] when the metadata does not describe the table (number
 /// of states or actions, distance type).
 pub fn encode(file: &TableFile) -> Result<Vec<u8>> {
     encode_parts(file, None)
@@ -36,30 +36,34 @@ fn encode_parts(file: &TableFile, state: Option<&[u8]>) -> Result<Vec<u8>> {
     let n = file.table.len();
     let action_count = with_table!(&file.table, t => t.action_count());
     if meta.states.len() != n {
-        return Err(Error::Invalid(format!(
-            "table metadata lists {} states but the table has {n}",
+        return Err(Error::MetadataMismatch(format!(
+            "lists {} states but the table has {n}",
             meta.states.len()
         )));
     }
     if meta.actions.len() != action_count {
-        return Err(Error::Invalid(format!(
-            "table metadata lists {} actions but the table has {action_count}",
+        return Err(Error::MetadataMismatch(format!(
+            "lists {} actions but the table has {action_count}",
             meta.actions.len()
         )));
     }
     if meta.distance != file.table.kind() {
-        return Err(Error::Invalid(format!(
-            "table metadata says distance type {} but the table is {}",
+        return Err(Error::MetadataMismatch(format!(
+            "says distance type {} but the table is {}",
             meta.distance.name(),
             file.table.kind().name()
         )));
     }
     let mut header_meta = meta.clone();
     header_meta.format_version = version;
-    let header = serde_json::to_vec(&header_meta)
-        .map_err(|e| Error::Invalid(format!("table metadata cannot be written as JSON: {e}")))?;
-    let header_len = u32::try_from(header.len())
-        .map_err(|_| Error::Invalid(format!("table header of {} bytes exceeds 4 GiB", header.len())))?;
+    let header = serde_json::to_vec(&header_meta).map_err(|e| Error::Encode {
+        what: "table metadata",
+        message: format!("as JSON: {e}"),
+    })?;
+    let header_len = u32::try_from(header.len()).map_err(|_| Error::HeaderTooLarge {
+        what: "table header",
+        bytes: header.len(),
+    })?;
     let bytes = distance_bytes(meta.distance);
     let extra = state.map_or(0, |s| SECTION_LEN_LEN + s.len());
     let mut out =

@@ -99,7 +99,10 @@ mod tests {
     }
 
     fn message(e: BadEntry<u16>) -> Error {
-        Error::Invalid(format!("{e:?}"))
+        Error::CorruptTable {
+            path: "test".into(),
+            message: format!("{e:?}"),
+        }
     }
 
     #[test]

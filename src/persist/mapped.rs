@@ -158,7 +158,7 @@ impl MappedTable {
     ///
     /// # Errors
     /// [`Error::CorruptTable`] if the stored value is not a valid distance;
-    /// [`Error::Invalid`] if a row is out of range.
+    /// [`Error::RowOutOfRange`] if a row is out of range.
     pub fn get_f64(&self, from: Row, to: Row) -> Result<f64> {
         let i = self.index(from, to)?;
         let at = self.dist_at + i * self.width;
@@ -198,10 +198,11 @@ impl MappedTable {
 
     fn index(&self, from: Row, to: Row) -> Result<usize> {
         if from >= self.n || to >= self.n {
-            return Err(Error::Invalid(format!(
-                "row ({from}, {to}) out of range: the table has {} rows",
-                self.n
-            )));
+            return Err(Error::RowOutOfRange {
+                from,
+                to,
+                rows: self.n,
+            });
         }
         Ok(to * self.n + from)
     }

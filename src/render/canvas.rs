@@ -215,11 +215,14 @@ impl Image {
     /// The image as PNG bytes (8-bit RGB).
     ///
     /// # Errors
-    /// [`Error::Invalid`] if the encoder fails (it does not for a valid
+    /// [`Error::Encode`] if the encoder fails (it does not for a valid
     /// image).
     pub fn encode_png(&self) -> Result<Vec<u8>> {
         let mut out = Vec::new();
-        let fail = |e: png::EncodingError| Error::Invalid(format!("encoding a PNG: {e}"));
+        let fail = |e: png::EncodingError| Error::Encode {
+            what: "a PNG",
+            message: e.to_string(),
+        };
         {
             let mut enc = png::Encoder::new(&mut out, self.width, self.height);
             enc.set_color(png::ColorType::Rgb);

@@ -21,7 +21,7 @@ const EDGE: [u8; 3] = [120, 124, 140];
 pub(super) fn draw(world: &dyn Model, route: Option<&Route>, options: &Options) -> Result<Picture> {
     let n = world.state_count();
     if n > MAX_GRAPH_STATES {
-        return Err(Error::Invalid(format!(
+        return Err(Error::Picture(format!(
             "world '{}' is a graph of {n} states, more than the {MAX_GRAPH_STATES} that draw readably; pictures of bigger worlds exist for grids, maps and arms",
             options.name
         )));

@@ -223,7 +223,7 @@ impl Picture {
 /// Draws `world` (and `route`, if given) as `view`.
 ///
 /// # Errors
-/// [`Error::Invalid`] when the view does not suit the world (a workspace
+/// [`Error::Picture`] when the view does not suit the world (a workspace
 /// view of a grid or a graph; a world that is neither a grid, an arm nor a
 /// graph), when `route` names a state the world does not have, or when
 /// `options.size` is outside 64..=4096.
@@ -234,7 +234,7 @@ impl Picture {
 pub fn draw(world: &dyn Model, view: View, route: Option<&Route>, options: &Options) -> Result<Picture> {
     text::ensure_font()?;
     if !(64..=4096).contains(&options.size) {
-        return Err(Error::Invalid(format!(
+        return Err(Error::Picture(format!(
             "picture size {} px is outside 64..=4096",
             options.size
         )));
@@ -243,7 +243,7 @@ pub fn draw(world: &dyn Model, view: View, route: Option<&Route>, options: &Opti
         let n = world.state_count();
         for s in [r.from, r.to] {
             if s as usize >= n {
-                return Err(Error::Invalid(format!(
+                return Err(Error::Picture(format!(
                     "state id {s} is not in world '{}' ({n} states)",
                     options.name
                 )));
@@ -255,11 +255,11 @@ pub fn draw(world: &dyn Model, view: View, route: Option<&Route>, options: &Opti
         (Layout::Arm(a), View::Cells) => Ok(cspace::arm(a, route, options)),
         (Layout::Arm(a), View::Workspace) => Ok(workspace::draw(a, route, options)),
         (Layout::Graph(_), View::Cells) => graph::draw(world, route, options),
-        (Layout::Grid(_) | Layout::Graph(_), View::Workspace) => Err(Error::Invalid(format!(
+        (Layout::Grid(_) | Layout::Graph(_), View::Workspace) => Err(Error::Picture(format!(
             "world '{}' has no workspace view: only arm worlds (paper-arm, .toml scenes) do; draw its cells instead",
             options.name
         ))),
-        _ => Err(Error::Invalid(format!(
+        _ => Err(Error::Picture(format!(
             "cannot draw world '{}': pictures exist for grids (grid:…), Moving AI maps (.map), arm scenes (paper-arm, .toml) and graphs",
             options.name
         ))),

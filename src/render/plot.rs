@@ -52,7 +52,7 @@ pub const PLOT_SIZE: (u32, u32) = (960, 600);
 /// out; points with a coordinate that is not finite are always left out.
 ///
 /// # Errors
-/// [`Error::Invalid`] when no series has a point to draw; [`Error::Io`]
+/// [`Error::Picture`] when no series has a point to draw; [`Error::Io`]
 /// naming `path` when it cannot be written.
 pub fn line_plot<S: AsRef<str>>(
     path: &Path,
@@ -92,7 +92,7 @@ pub fn line_plot_image<S: AsRef<str>>(
         .collect();
     let all = || kept.iter().flat_map(|(_, p)| p.iter().copied());
     if all().next().is_none() {
-        return Err(Error::Invalid(format!(
+        return Err(Error::Picture(format!(
             "plot '{title}' has no point to draw{}",
             if log_x {
                 " (a logarithmic x axis shows only x > 0)"
@@ -121,7 +121,10 @@ pub fn line_plot_image<S: AsRef<str>>(
     } else {
         chart(&mut img, title, x_label, y_label, &kept, xs, ys)
     };
-    result.map_err(|e| Error::Invalid(format!("drawing plot '{title}': {e}")))?;
+    result.map_err(|e| Error::Encode {
+        what: "the plot",
+        message: format!("drawing '{title}': {e}"),
+    })?;
     Ok(img)
 }
 

@@ -33,7 +33,7 @@ const BASELINE: f64 = 0.8 + (LINE - 1.0) / 2.0;
 /// Registers the font with plotters, once per process.
 ///
 /// # Errors
-/// [`Error::Invalid`] if the font file cannot be parsed (it is compiled in,
+/// [`Error::Encode`] if the font file cannot be parsed (it is compiled in,
 /// so this means a broken build).
 pub(crate) fn ensure_font() -> Result<()> {
     static REGISTERED: OnceLock<std::result::Result<(), String>> = OnceLock::new();
@@ -43,7 +43,10 @@ pub(crate) fn ensure_font() -> Result<()> {
                 .map_err(|_| "the built-in font assets/DejaVuSans.ttf does not parse".to_string())
         })
         .clone()
-        .map_err(Error::Invalid)
+        .map_err(|message| Error::Encode {
+            what: "text (the compiled-in font)",
+            message,
+        })
 }
 
 fn font() -> &'static FontRef<'static> {

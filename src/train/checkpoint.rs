@@ -172,7 +172,7 @@ struct StateHeader {
 /// The learner-state section for `run` (layout in the [module docs](self)).
 ///
 /// # Errors
-/// [`Error::Invalid`] if the plan cannot be written as JSON.
+/// [`Error::Encode`] if the plan cannot be written as JSON.
 pub fn encode_state<D: Distance>(run: &Run<'_, D>, plan: &serde_json::Value) -> Result<Vec<u8>> {
     let l = run.learner;
     let header = StateHeader {
@@ -192,13 +192,13 @@ pub fn encode_state<D: Distance>(run: &Run<'_, D>, plan: &serde_json::Value) -> 
         rng: run.rng.clone(),
         plan: plan.clone(),
     };
-    let json = serde_json::to_vec(&header)
-        .map_err(|e| Error::Invalid(format!("the learner state cannot be written as JSON: {e}")))?;
-    let json_len = u32::try_from(json.len()).map_err(|_| {
-        Error::Invalid(format!(
-            "learner-state JSON of {} bytes exceeds 4 GiB",
-            json.len()
-        ))
+    let json = serde_json::to_vec(&header).map_err(|e| Error::Encode {
+        what: "the learner state",
+        message: format!("as JSON: {e}"),
+    })?;
+    let json_len = u32::try_from(json.len()).map_err(|_| Error::HeaderTooLarge {
+        what: "learner-state JSON",
+        bytes: json.len(),
     })?;
     let (n, a) = (l.table.len(), l.table.action_count());
     let mut out = Vec::with_capacity(4 + json.len() + arrays_len::<D>(n, a, l.rule).unwrap_or(0));
@@ -257,7 +257,7 @@ fn usable_table<D: Distance>(learner: &Learner<D>) -> Table<D> {
 /// Returns the file's size in bytes.
 ///
 /// # Errors
-/// [`Error::Io`] naming the path; [`Error::Invalid`] when the learner has
+/// [`Error::Io`] naming the path; [`Error::NoWalk`] when the learner has
 /// not begun a walk.
 pub fn save<D: Distance, W: World + ?Sized>(
     path: &Path,
@@ -272,9 +272,9 @@ where
 {
     let learner = run.learner;
     if learner.table.is_empty() {
-        return Err(Error::Invalid(
-            "a checkpoint needs a learner that has begun its walk".into(),
-        ));
+        return Err(Error::NoWalk {
+            call: "checkpoint::save",
+        });
     }
     let table: AnyTable = usable_table(learner).into();
     let mut meta = TableMeta::new(world, source, Method::Learn, &table);
@@ -346,12 +346,14 @@ pub fn restore<D: Distance>(
     let pairs = PairMemory::<D>::read_le(&mut rest, n * a);
     check_memory(&h, &rows, &pairs, n, a).map_err(corrupt)?;
     let (observed, table) = if h.rule == Rule::Model {
-        read_model(&mut rest, &pairs, table).map_err(corrupt)?
+        read_model(&mut rest, &pairs, table, &corrupt)?
     } else {
         (Vec::new(), table)
     };
     let mut explorer = h.explorer.build::<D>();
-    explorer.restore_words(&h.explorer_state, n).map_err(corrupt)?;
+    explorer
+        .restore_words(&h.explorer_state, n)
+        .map_err(|e| corrupt(e.0))?;
     let counts = Counts {
         steps: h.steps,
         last_improvement: h.last_improvement,
@@ -512,7 +514,8 @@ fn read_model<D: Distance>(
     rest: &mut &[u8],
     pairs: &PairMemory<D>,
     table: Table<D>,
-) -> Result<ModelPart<D>, String> {
+    corrupt: &dyn Fn(String) -> Error,
+) -> Result<ModelPart<D>> {
     let (n, a, b) = (table.len(), table.action_count(), D::BYTES);
     let raw = take(rest, n * a, 4 + b);
     let mut observed = Vec::with_capacity(n * a);
@@ -525,9 +528,9 @@ fn read_model<D: Distance>(
             (to as usize) < n && pairs.tried[i] > 0 && d == pairs.action_cost[i]
         };
         if !ok {
-            return Err(format!(
+            return Err(corrupt(format!(
                 "observed transition {i} leads to row {to} with cost {d:?}"
-            ));
+            )));
         }
         observed.push((to, d));
     }
@@ -546,9 +549,8 @@ fn read_model<D: Distance>(
                 format!("unrefreshed best action {action} from row {source} to row {goal}")
             }
         };
-        Error::Invalid(message)
-    })
-    .map_err(|e| e.to_string())?;
+        corrupt(message)
+    })?;
     Ok((observed, t))
 }
 

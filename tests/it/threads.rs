@@ -316,7 +316,7 @@ fn what_cannot_share_a_table_is_refused() {
         &config(Rule::Forward, ExplorerKind::Random, 2, 10, 0, false),
     )
     .unwrap_err();
-    assert!(matches!(e, asad::Error::Invalid(_)));
+    assert!(matches!(e, asad::Error::SharedTable(_)));
     assert!(e.to_string().contains("integer distances"), "{e}");
     let e = parallel::learn::<u16, _>(
         &Unbounded,

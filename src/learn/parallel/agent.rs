@@ -118,16 +118,14 @@ impl<'s, D: Packed> Agent<'s, D> {
     fn observe(&mut self, action: ActionId, step: Step) -> Result<()> {
         let a_count = self.shared.actions;
         if action >= a_count {
-            return Err(Error::Invalid(format!(
-                "action {action} out of range: the world has {a_count} actions"
-            )));
+            return Err(Error::ActionOutOfRange {
+                action,
+                actions: a_count,
+            });
         }
-        let cost = D::from_cost(step.cost).ok_or_else(|| {
-            Error::Invalid(format!(
-                "action cost {} cannot be stored in a {} table (costs must be positive integers that fit)",
-                step.cost,
-                D::NAME
-            ))
+        let cost = D::from_cost(step.cost).ok_or(Error::CostNotStorable {
+            cost: step.cost,
+            distance: D::NAME,
         })?;
         let from = self.current;
         self.steps += 1;

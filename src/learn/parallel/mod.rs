@@ -156,7 +156,7 @@ pub fn agent_rng(seed: u64, agent: usize) -> SeededRng {
 /// [`learn`] for the distance type `kind`, returning an [`AnyTable`].
 ///
 /// # Errors
-/// As [`learn`]; and [`Error::Invalid`] for [`DistanceKind::F64`] (a
+/// As [`learn`]; and [`Error::SharedTable`] for [`DistanceKind::F64`] (a
 /// weighted world with non-integer costs) when `threads > 1`: a distance
 /// and its action cannot be updated together, lock-free, in one atomic
 /// word without narrowing the `f64`. (With one thread, use a [`Learner`].)
@@ -181,7 +181,7 @@ pub fn learn_any<W: World + Sync + ?Sized>(
     match kind {
         DistanceKind::U16 => learn::<u16, W>(world, config).map(any),
         DistanceKind::U32 => learn::<u32, W>(world, config).map(any),
-        DistanceKind::F64 => Err(Error::Invalid(
+        DistanceKind::F64 => Err(Error::SharedTable(
             "a shared table needs integer distances: this world has non-integer costs (f64 distances), \
              and a distance and its best action cannot be updated together in one atomic word without \
              narrowing the f64; learn it with one thread"
@@ -193,7 +193,7 @@ pub fn learn_any<W: World + Sync + ?Sized>(
 /// Runs `config.threads` agents on `world`, sharing one table.
 ///
 /// # Errors
-/// [`Error::Invalid`] for zero threads, [`Rule::Model`], a world without a
+/// [`Error::SharedTable`] for zero threads, [`Rule::Model`], a world without a
 /// [`World::state_count_hint`], or a world that leads to a state id at or
 /// beyond that bound; [`Error::TooLarge`] when the memory needed exceeds
 /// `config.limit`; and any error of an agent's step (as
@@ -253,22 +253,22 @@ pub fn learn<D: Packed, W: World + Sync + ?Sized>(world: &W, config: &Config) ->
 /// The world's state bound, once the run is known to be possible.
 fn check<W: World + ?Sized>(world: &W, config: &Config) -> Result<usize> {
     if config.threads == 0 {
-        return Err(Error::Invalid("threads must be at least 1".into()));
+        return Err(Error::SharedTable("threads must be at least 1".into()));
     }
     if config.rule == Rule::Model {
-        return Err(Error::Invalid(
+        return Err(Error::SharedTable(
             "rule model cannot share a table: it keeps every observed transition per learner; use one thread"
                 .into(),
         ));
     }
     let cap = world.state_count_hint().ok_or_else(|| {
-        Error::Invalid(
+        Error::SharedTable(
             "a shared table is allocated for every state up front, and this world does not say how many states it has"
                 .into(),
         )
     })?;
     if cap >= CLAIMING as usize {
-        return Err(Error::Invalid(format!(
+        return Err(Error::SharedTable(format!(
             "{cap} states: a shared table holds at most {} states",
             CLAIMING - 1
         )));

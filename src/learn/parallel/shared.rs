@@ -48,7 +48,7 @@ impl<D: Packed> Shared<D> {
     /// The row of `state`, claiming the next one if no agent has reached it.
     pub(super) fn claim(&self, state: StateId) -> Result<Row> {
         let slot = self.row_of.get(state as usize).ok_or_else(|| {
-            Error::Invalid(format!(
+            Error::SharedTable(format!(
                 "the world led to state {state}, but it said it has only {} states",
                 self.cap
             ))
