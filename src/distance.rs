@@ -158,6 +158,109 @@ named_enum!(DistanceKind {
     F64 => "f64",
 });
 
+/// Runs `$body` with `$d` a type alias for the distance type `$kind` (a
+/// [`DistanceKind`]) names: the one place where a run-time distance type
+/// becomes a compile-time one.
+///
+/// # Examples
+/// ```
+/// use asad::{Distance, DistanceKind, with_distance};
+/// let kind = DistanceKind::U32;
+/// assert_eq!(with_distance!(kind, D => D::BYTES), 4);
+/// ```
+#[macro_export]
+macro_rules! with_distance {
+    ($kind:expr, $d:ident => $body:expr) => {
+        match $kind {
+            $crate::DistanceKind::U16 => {
+                type $d = u16;
+                $body
+            }
+            $crate::DistanceKind::U32 => {
+                type $d = u32;
+                $body
+            }
+            $crate::DistanceKind::F64 => {
+                type $d = f64;
+                $body
+            }
+        }
+    };
+}
+
+/// Declares an enum holding a `$ty<D>` of any distance type `D` (one
+/// variant per [`DistanceKind`]), with `kind()`, `into_typed::<D>()` and a
+/// `From<$ty<D>>` for each type: the one written form of the "any distance
+/// type" enums ([`AnyTable`](crate::table::AnyTable), the checkpoint's, the
+/// Python learner's). Match one with [`with_any!`](crate::with_any).
+#[macro_export]
+macro_rules! by_distance_enum {
+    ($(#[$attr:meta])* $vis:vis enum $name:ident = $ty:ident;) => {
+        $(#[$attr])*
+        $vis enum $name {
+            /// `u16` distances.
+            U16($ty<u16>),
+            /// `u32` distances.
+            U32($ty<u32>),
+            /// `f64` distances.
+            F64($ty<f64>),
+        }
+
+        impl $name {
+            /// The distance type.
+            #[allow(dead_code)]
+            $vis fn kind(&self) -> $crate::DistanceKind {
+                match self {
+                    $name::U16(_) => $crate::DistanceKind::U16,
+                    $name::U32(_) => $crate::DistanceKind::U32,
+                    $name::F64(_) => $crate::DistanceKind::F64,
+                }
+            }
+
+            /// The value inside, if its distances are `D`.
+            #[allow(dead_code)]
+            $vis fn into_typed<D: $crate::Distance>(self) -> Option<$ty<D>> {
+                let boxed: Box<dyn std::any::Any> = match self {
+                    $name::U16(x) => Box::new(x),
+                    $name::U32(x) => Box::new(x),
+                    $name::F64(x) => Box::new(x),
+                };
+                boxed.downcast::<$ty<D>>().ok().map(|b| *b)
+            }
+        }
+
+        impl From<$ty<u16>> for $name {
+            fn from(x: $ty<u16>) -> Self {
+                $name::U16(x)
+            }
+        }
+        impl From<$ty<u32>> for $name {
+            fn from(x: $ty<u32>) -> Self {
+                $name::U32(x)
+            }
+        }
+        impl From<$ty<f64>> for $name {
+            fn from(x: $ty<f64>) -> Self {
+                $name::F64(x)
+            }
+        }
+    };
+}
+
+/// Runs `$body` with `$x` bound to the value inside an enum of
+/// [`by_distance_enum!`](crate::by_distance_enum) (named by its path), by
+/// value, reference or mutable reference as `$any` is.
+#[macro_export]
+macro_rules! with_any {
+    ($($enum:ident)::+, $any:expr, $x:ident => $body:expr) => {
+        match $any {
+            $($enum)::+::U16($x) => $body,
+            $($enum)::+::U32($x) => $body,
+            $($enum)::+::F64($x) => $body,
+        }
+    };
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -371,19 +371,14 @@ mod tests {
     }
 }
 
-/// A table of any distance type, for code that picks the type at run time
-/// (the CLI and table files).
-///
-/// Not `#[non_exhaustive]`: [`with_table!`](crate::with_table) must match every variant from
-/// other crates too, and adding a variant breaks its users either way.
-#[derive(Clone, Debug, PartialEq)]
-pub enum AnyTable {
-    /// 2-byte distances.
-    U16(Table<u16>),
-    /// 4-byte distances.
-    U32(Table<u32>),
-    /// `f64` distances.
-    F64(Table<f64>),
+crate::by_distance_enum! {
+    /// A table of any distance type, for code that picks the type at run time
+    /// (the CLI and table files).
+    ///
+    /// Not `#[non_exhaustive]`: [`with_table!`](crate::with_table) must match every variant from
+    /// other crates too, and adding a variant breaks its users either way.
+    #[derive(Clone, Debug, PartialEq)]
+    pub enum AnyTable = Table;
 }
 
 /// Runs `$body` with `$t` bound to the concrete [`Table`] inside an
@@ -398,25 +393,11 @@ pub enum AnyTable {
 #[macro_export]
 macro_rules! with_table {
     ($any:expr, $t:ident => $body:expr) => {
-        match $any {
-            $crate::table::AnyTable::U16($t) => $body,
-            $crate::table::AnyTable::U32($t) => $body,
-            $crate::table::AnyTable::F64($t) => $body,
-        }
+        $crate::with_any!($crate::table::AnyTable, $any, $t => $body)
     };
 }
 
 impl AnyTable {
-    /// The distance type.
-    pub fn kind(&self) -> crate::distance::DistanceKind {
-        use crate::distance::DistanceKind;
-        match self {
-            AnyTable::U16(_) => DistanceKind::U16,
-            AnyTable::U32(_) => DistanceKind::U32,
-            AnyTable::F64(_) => DistanceKind::F64,
-        }
-    }
-
     /// Number of known states.
     pub fn len(&self) -> usize {
         with_table!(self, t => t.len())
@@ -445,21 +426,5 @@ impl AnyTable {
     /// Row of a world state.
     pub fn row_of(&self, state: StateId) -> Option<Row> {
         with_table!(self, t => t.row_of(state))
-    }
-}
-
-impl From<Table<u16>> for AnyTable {
-    fn from(t: Table<u16>) -> Self {
-        AnyTable::U16(t)
-    }
-}
-impl From<Table<u32>> for AnyTable {
-    fn from(t: Table<u32>) -> Self {
-        AnyTable::U32(t)
-    }
-}
-impl From<Table<f64>> for AnyTable {
-    fn from(t: Table<f64>) -> Self {
-        AnyTable::F64(t)
     }
 }

@@ -39,19 +39,14 @@ pub(crate) struct Core<D: Distance> {
     explorer: Box<dyn Explorer<D> + Send + Sync>,
 }
 
-pub(crate) enum AnyCore {
-    U16(Core<u16>),
-    U32(Core<u32>),
-    F64(Core<f64>),
+asad::by_distance_enum! {
+    /// A [`Core`] of the distance type picked at run time.
+    pub(crate) enum AnyCore = Core;
 }
 
 macro_rules! with_core {
     ($any:expr, $c:ident => $body:expr) => {
-        match $any {
-            AnyCore::U16($c) => $body,
-            AnyCore::U32($c) => $body,
-            AnyCore::F64($c) => $body,
-        }
+        asad::with_any!(AnyCore, $any, $c => $body)
     };
 }
 
@@ -99,28 +94,11 @@ impl AnyCore {
         actions: usize,
         consolidate: bool,
     ) -> Self {
-        match kind {
-            DistanceKind::U16 => AnyCore::U16(Core::new(rule, explorer, actions, consolidate)),
-            DistanceKind::U32 => AnyCore::U32(Core::new(rule, explorer, actions, consolidate)),
-            DistanceKind::F64 => AnyCore::F64(Core::new(rule, explorer, actions, consolidate)),
-        }
-    }
-
-    fn kind(&self) -> DistanceKind {
-        match self {
-            AnyCore::U16(_) => DistanceKind::U16,
-            AnyCore::U32(_) => DistanceKind::U32,
-            AnyCore::F64(_) => DistanceKind::F64,
-        }
+        asad::with_distance!(kind, D => Core::<D>::new(rule, explorer, actions, consolidate).into())
     }
 
     fn check_fits(&self, states: usize, limit: u128) -> PyResult<()> {
-        match self.kind() {
-            DistanceKind::U16 => check_size::<u16>(states, limit),
-            DistanceKind::U32 => check_size::<u32>(states, limit),
-            DistanceKind::F64 => check_size::<f64>(states, limit),
-        }
-        .map_err(to_py)
+        asad::with_distance!(self.kind(), D => check_size::<D>(states, limit)).map_err(to_py)
     }
 }
 
@@ -451,11 +429,7 @@ pub fn learn(
         None => distance_kind_for(&*inner),
     };
     let (rule, explorer) = (config.rule, config.explorer);
-    let (finished, stopped) = py.detach(|| match kind {
-        DistanceKind::U16 => train::<u16>(&*inner, w, config),
-        DistanceKind::U32 => train::<u32>(&*inner, w, config),
-        DistanceKind::F64 => train::<f64>(&*inner, w, config),
-    });
+    let (finished, stopped) = py.detach(|| asad::with_distance!(kind, D => train::<D>(&*inner, w, config)));
     let finished = finished.map_err(to_py)?;
     let (Some((table, total)), None) = (finished, stopped.as_ref()) else {
         return Err(stopped.unwrap_or_else(|| PyRuntimeError::new_err("the run was stopped")));

@@ -8,7 +8,7 @@ use asad::baseline::all_pairs_bfs;
 use asad::learn::{ExplorerKind, Learner, Rule};
 use asad::train::until::{Checkpoints, UntilExact, run_until_exact};
 use asad::world::{self, analysis::distance_kind_for};
-use asad::{Distance, DistanceKind, Model, SeededRng};
+use asad::{Distance, Model, SeededRng};
 use rand::SeedableRng;
 
 use super::{duration_text, memory_hint, to_json};
@@ -93,11 +93,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     }
     let loaded = world::load(&args.world)?;
     let w = &*loaded.world;
-    match distance_kind_for(w) {
-        DistanceKind::U16 => compare_as::<u16>(&args, w, &rules, &explorers, limit),
-        DistanceKind::U32 => compare_as::<u32>(&args, w, &rules, &explorers, limit),
-        DistanceKind::F64 => compare_as::<f64>(&args, w, &rules, &explorers, limit),
-    }
+    asad::with_distance!(distance_kind_for(w), D => compare_as::<D>(&args, w, &rules, &explorers, limit))
 }
 
 fn compare_as<D: Distance>(

@@ -195,11 +195,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     if plan.threads > 1 {
         return learn_shared(plan);
     }
-    match plan.kind {
-        DistanceKind::U16 => learn_as::<u16>(plan),
-        DistanceKind::U32 => learn_as::<u32>(plan),
-        DistanceKind::F64 => learn_as::<f64>(plan),
-    }
+    asad::with_distance!(plan.kind, D => learn_as::<D>(plan))
 }
 
 fn check_checkpoint_args(args: &Args) -> Result<()> {

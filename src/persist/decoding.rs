@@ -5,7 +5,7 @@ use std::path::Path;
 
 use super::layout::{corrupt_in, parse_layout};
 use super::{BadEntry, TableFile, decode_goal_major};
-use crate::distance::{Distance, DistanceKind};
+use crate::distance::Distance;
 use crate::error::{Error, Result};
 use crate::table::{AnyTable, Table, check_size};
 use crate::world::StateId;
@@ -42,11 +42,9 @@ pub fn decode_with_state<'a>(
     let payload = &bytes[layout.payload.clone()];
     let n = meta.states.len();
     let action_count = meta.actions.len();
-    let table = match meta.distance {
-        DistanceKind::U16 => AnyTable::U16(read_table(payload, n, action_count, limit, &corrupt)?),
-        DistanceKind::U32 => AnyTable::U32(read_table(payload, n, action_count, limit, &corrupt)?),
-        DistanceKind::F64 => AnyTable::F64(read_table(payload, n, action_count, limit, &corrupt)?),
-    };
+    let table: AnyTable = crate::with_distance!(meta.distance, D => {
+        read_table::<D>(payload, n, action_count, limit, &corrupt)?.into()
+    });
     let state = layout.state.map(|r| &bytes[r]);
     Ok((TableFile { meta, table }, state))
 }

@@ -182,9 +182,5 @@ pub(crate) fn read_u32(bytes: &[u8], at: usize) -> u32 {
 
 /// Bytes of one distance of type `kind` in a table file.
 pub(crate) fn distance_bytes(kind: DistanceKind) -> usize {
-    match kind {
-        DistanceKind::U16 => u16::BYTES,
-        DistanceKind::U32 => u32::BYTES,
-        DistanceKind::F64 => f64::BYTES,
-    }
+    crate::with_distance!(kind, D => D::BYTES)
 }

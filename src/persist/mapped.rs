@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use super::TableMeta;
 use super::layout::{Layout, distance_bytes, parse_layout};
 use super::world::check_world_of;
-use crate::distance::{Distance, DistanceKind};
+use crate::distance::Distance;
 use crate::error::{Error, Result};
 use crate::exploit::Path as Walk;
 use crate::table::{NO_ACTION, Row};
@@ -163,11 +163,7 @@ impl MappedTable {
         let i = self.index(from, to)?;
         let at = self.dist_at + i * self.width;
         let b = &self.bytes[at..at + self.width];
-        let d = match self.meta.distance {
-            DistanceKind::U16 => u16::read_le(b).to_f64(),
-            DistanceKind::U32 => u32::read_le(b).to_f64(),
-            DistanceKind::F64 => f64::read_le(b),
-        };
+        let d = crate::with_distance!(self.meta.distance, D => D::read_le(b).to_f64());
         if d.is_nan() || d <= 0.0 {
             return Err(corrupt(
                 &self.path,

@@ -68,7 +68,6 @@
 //! assert_eq!(c.learner.table(), learner.table());
 //! ```
 
-use std::any::Any;
 use std::path::Path;
 
 use crate::baseline::bfs::NO_EDGE;
@@ -113,38 +112,16 @@ pub struct Checkpoint<D: Distance> {
     pub plan: serde_json::Value,
 }
 
-/// A [`Checkpoint`] of the distance type stored in the file.
-#[non_exhaustive]
-pub enum AnyCheckpoint {
-    /// `u16` distances.
-    U16(Checkpoint<u16>),
-    /// `u32` distances.
-    U32(Checkpoint<u32>),
-    /// `f64` distances.
-    F64(Checkpoint<f64>),
+crate::by_distance_enum! {
+    /// A [`Checkpoint`] of the distance type stored in the file.
+    #[non_exhaustive]
+    pub enum AnyCheckpoint = Checkpoint;
 }
 
 impl AnyCheckpoint {
-    /// The checkpoint as `Checkpoint<D>`, if its distances are `D`.
-    pub fn into_typed<D: Distance>(self) -> Option<Checkpoint<D>> {
-        fn cast<E: Distance, D: Distance>(c: Checkpoint<E>) -> Option<Checkpoint<D>> {
-            let boxed: Box<dyn Any> = Box::new(c);
-            boxed.downcast::<Checkpoint<D>>().ok().map(|b| *b)
-        }
-        match self {
-            AnyCheckpoint::U16(c) => cast(c),
-            AnyCheckpoint::U32(c) => cast(c),
-            AnyCheckpoint::F64(c) => cast(c),
-        }
-    }
-
     /// The checkpoint's table-file metadata.
     pub fn meta(&self) -> &TableMeta {
-        match self {
-            AnyCheckpoint::U16(c) => &c.meta,
-            AnyCheckpoint::U32(c) => &c.meta,
-            AnyCheckpoint::F64(c) => &c.meta,
-        }
+        crate::with_any!(AnyCheckpoint, self, c => &c.meta)
     }
 }
 
@@ -311,9 +288,9 @@ pub fn load(path: &Path, limit: u128) -> Result<(AnyCheckpoint, Box<dyn Model + 
     };
     let TableFile { meta, table } = file;
     let any = match table {
-        AnyTable::U16(t) => AnyCheckpoint::U16(restore(meta, t, &state, path)?),
-        AnyTable::U32(t) => AnyCheckpoint::U32(restore(meta, t, &state, path)?),
-        AnyTable::F64(t) => AnyCheckpoint::F64(restore(meta, t, &state, path)?),
+        AnyTable::U16(t) => restore(meta, t, &state, path)?.into(),
+        AnyTable::U32(t) => restore(meta, t, &state, path)?.into(),
+        AnyTable::F64(t) => restore(meta, t, &state, path)?.into(),
     };
     Ok((any, world))
 }
@@ -552,14 +529,4 @@ fn read_model<D: Distance>(
         corrupt(message)
     })?;
     Ok((observed, t))
-}
-
-/// The concrete table inside an [`AnyTable`], if it has distance type `D`.
-pub fn typed_table<D: Distance>(any: AnyTable) -> Option<Table<D>> {
-    let boxed: Box<dyn Any> = match any {
-        AnyTable::U16(t) => Box::new(t),
-        AnyTable::U32(t) => Box::new(t),
-        AnyTable::F64(t) => Box::new(t),
-    };
-    boxed.downcast::<Table<D>>().ok().map(|b| *b)
 }

@@ -190,11 +190,7 @@ pub fn resume_config(
         path: path.to_path_buf(),
         reason: reason.to_string(),
     };
-    let (plan, consolidate) = match ckpt {
-        AnyCheckpoint::U16(c) => (&c.plan, c.learner.consolidates()),
-        AnyCheckpoint::U32(c) => (&c.plan, c.learner.consolidates()),
-        AnyCheckpoint::F64(c) => (&c.plan, c.learner.consolidates()),
-    };
+    let (plan, consolidate) = crate::with_any!(AnyCheckpoint, ckpt, c => (&c.plan, c.learner.consolidates()));
     let stored = stored_plan(plan, path)?;
     let done = meta.steps.unwrap_or(0);
     let steps = overrides.steps.unwrap_or(stored.steps_total);
@@ -229,11 +225,7 @@ pub fn resume_config(
 /// learner ([`learn::learner_bytes`]).
 pub fn learner_bytes_for(world: &dyn Model, kind: DistanceKind, rule: Rule) -> u128 {
     let states = world.state_count();
-    match kind {
-        DistanceKind::U16 => learn::learner_bytes::<u16>(rule, states),
-        DistanceKind::U32 => learn::learner_bytes::<u32>(rule, states),
-        DistanceKind::F64 => learn::learner_bytes::<f64>(rule, states),
-    }
+    crate::with_distance!(kind, D => learn::learner_bytes::<D>(rule, states))
 }
 
 /// Refuses now, rather than after a long walk, a learner that would

@@ -24,10 +24,46 @@ fn floor_of(module: &str) -> Option<usize> {
     FLOORS.iter().position(|f| f.contains(&module))
 }
 
+/// `text` without its `#[cfg(test)]` items (a `use` line, or a module up
+/// to its matching brace).
+fn without_tests(text: &str) -> String {
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(i) = rest.find("#[cfg(test)]") {
+        out.push_str(&rest[..i]);
+        rest = &rest[i..];
+        let item_end = match (rest.find('{'), rest.find(';')) {
+            (Some(brace), semi) if semi.is_none_or(|s| brace < s) => {
+                let mut depth = 0;
+                let mut end = rest.len();
+                for (j, c) in rest[brace..].char_indices() {
+                    match c {
+                        '{' => depth += 1,
+                        '}' => {
+                            depth -= 1;
+                            if depth == 0 {
+                                end = brace + j + 1;
+                                break;
+                            }
+                        }
+                        _ => {}
+                    }
+                }
+                end
+            }
+            (_, Some(semi)) => semi + 1,
+            _ => rest.len(),
+        };
+        rest = &rest[item_end..];
+    }
+    out.push_str(rest);
+    out
+}
+
 /// The top-level modules that `text` names as `crate::NAME` (or
-/// `$crate::NAME` in macros), outside comments and test modules.
+/// `$crate::NAME` in macros), outside comments and test items.
 fn imports(text: &str) -> Vec<String> {
-    let code = text.split("#[cfg(test)]").next().unwrap_or("");
+    let code = without_tests(text);
     let mut found = Vec::new();
     for line in code.lines() {
         let line = line.trim_start();
@@ -85,6 +121,9 @@ fn modules_import_only_from_lower_floors() {
         ("Model", "world"),
         ("World", "world"),
         ("with_table", "table"),
+        ("with_distance", "distance"),
+        ("with_any", "distance"),
+        ("by_distance_enum", "distance"),
     ]
     .into_iter()
     .collect();
@@ -136,6 +175,6 @@ fn modules_import_only_from_lower_floors() {
 
 #[test]
 fn the_import_reader_sees_groups_paths_and_macros() {
-    let text = "use crate::{table::Row, world};\nlet x = crate::learn::Rule::Paper;\n// crate::train in a comment\n$crate::simd::avx2_in_use()\n#[cfg(test)]\nuse crate::cli;";
-    assert_eq!(imports(text), ["table", "world", "learn", "simd"]);
+    let text = "use crate::{table::Row, world};\nlet x = crate::learn::Rule::Paper;\n// crate::train in a comment\n$crate::simd::avx2_in_use()\n#[cfg(test)]\nuse crate::cli;\n#[cfg(test)]\nmod tests {\n    use crate::train;\n    fn f() { crate::cli::x(); }\n}\nuse crate::eval;";
+    assert_eq!(imports(text), ["table", "world", "learn", "simd", "eval"]);
 }
