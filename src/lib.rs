@@ -17,6 +17,14 @@
 //!   with path reconstruction, as in the paper's Listing 1.
 //! - [`exploit`]: reactive control: the next action toward a goal, or a whole
 //!   path, read from the table.
+//! - [`train`]: training runs as the command line and Python run them
+//!   ([`train::Session`]: stopping rules, learning curves, checkpoints,
+//!   resumption), with the defaults both share.
+//!
+//! The modules sit on floors and import only from lower ones
+//! (docs/architecture.md): ids and distance types, worlds, the table,
+//! baselines and reactive control, learners and evaluation, files and
+//! pictures, training runs.
 //!
 //! # Examples
 //! ```
