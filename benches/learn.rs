@@ -1,6 +1,6 @@
 //! Criterion benchmarks: learning steps and the baselines.
 //!
-//! `cargo bench --bench learn` — figures and machine in docs/benchmarks.md.
+//! `cargo bench --features bench --bench learn` — figures and machine in docs/benchmarks.md.
 
 use asad::baseline::{all_pairs_bfs, floyd_warshall};
 use asad::learn::{self, ExplorerKind, Learner, Rule, parallel};
