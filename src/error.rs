@@ -9,14 +9,34 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// A file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    /// A file that a run would overwrite holds something that is not this
+    /// run's: another run's checkpoint, a table, or a file that is not an
+    /// asad checkpoint at all.
+    #[error("{}: holds {holding}; not overwriting it (choose another file, or pass --force to overwrite it)", path.display())]
+    WouldOverwrite {
+        /// The file.
+        path: PathBuf,
+        /// What it holds.
+        holding: Holding,
+    },
+    /// A file could not be read or written. The operating system's message
+    /// is part of this error's own message (and not its `source()`, so that
+    /// an error chain does not print it twice).
+    #[error("{}: {error}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
         /// What the operating system said.
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
+    },
+    /// An output path that holds something other than a regular file: asad
+    /// never replaces or writes into a directory, device, FIFO or socket.
+    #[error("{}: is {what}; asad writes only regular files and will not replace it", path.display())]
+    NotARegularFile {
+        /// The path given.
+        path: PathBuf,
+        /// What is there ("a directory", "a character device", ...).
+        what: &'static str,
     },
     /// A world file is malformed.
     #[error("{file}:{line}: {message}")]
@@ -202,6 +222,52 @@ pub enum Error {
     SharedTable(String),
 }
 
+/// What an existing file holds, as [`Error::WouldOverwrite`] reports it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Holding {
+    /// A checkpoint of another run.
+    Checkpoint {
+        /// Its world's spec.
+        world: String,
+        /// Its rule's name.
+        rule: String,
+        /// Its explorer's name.
+        explorer: String,
+        /// Its seed.
+        seed: u64,
+        /// The step it was saved at.
+        steps: u64,
+    },
+    /// A table file (not a checkpoint).
+    Table {
+        /// Its world's spec.
+        world: String,
+    },
+    /// A file that is not an asad table or checkpoint, or one too damaged
+    /// to say.
+    Other,
+}
+
+impl std::fmt::Display for Holding {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Holding::Checkpoint {
+                world,
+                rule,
+                explorer,
+                seed,
+                steps,
+            } => write!(
+                f,
+                "a checkpoint of another run (world {world}, rule {rule}, explorer {explorer}, seed {seed}, at step {steps})"
+            ),
+            Holding::Table { world } => write!(f, "a table of world {world}, not a checkpoint"),
+            Holding::Other => f.write_str("a file that is not an asad checkpoint"),
+        }
+    }
+}
+
 /// The end of [`Error::CostNotStorable`]'s message for distance type `name`.
 fn cost_hint(name: &str) -> &'static str {
     if name == "f64" { "" } else { " integers that fit" }
@@ -211,7 +277,7 @@ impl Error {
     pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
         Error::Io {
             path: path.to_path_buf(),
-            source,
+            error: source,
         }
     }
 }

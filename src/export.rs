@@ -24,7 +24,7 @@
 //! s = json.load(open("out/labels.json"))["states"]; print(dist[s.index("A"), s.index("B")])
 //! ```
 
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::Path;
 
 use crate::distance::Distance;
@@ -84,6 +84,7 @@ pub fn export_npy(file: &TableFile, dir: &Path) -> Result<Exported> {
             path: dir.to_path_buf(),
         });
     }
+    check_outputs(dir)?;
     let n = file.table.len();
     let distance_bytes =
         with_table!(&file.table, t => write_streamed(&dir.join("distances.npy"), |w| write_distances(t, w)))?;
@@ -117,6 +118,33 @@ pub fn export_npy(file: &TableFile, dir: &Path) -> Result<Exported> {
     })
 }
 
+/// The files [`export_npy`] writes into a directory.
+pub const FILES: [&str; 3] = ["distances.npy", "best_actions.npy", "labels.json"];
+
+/// Checks, before a table is loaded or written, that [`export_npy`] could
+/// write into `dir`: each of its [`FILES`] could be replaced
+/// ([`atomic_file::check_writable`](crate::atomic_file::check_writable)),
+/// or, if `dir` does not exist yet, that its first missing ancestor could
+/// be created.
+///
+/// # Errors
+/// As [`atomic_file::check_writable`](crate::atomic_file::check_writable).
+pub fn check_outputs(dir: &Path) -> Result<()> {
+    if !dir.exists() {
+        let mut missing = dir;
+        while let Some(parent) = missing
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty() && !p.exists())
+        {
+            missing = parent;
+        }
+        return crate::atomic_file::check_writable(missing);
+    }
+    FILES
+        .iter()
+        .try_for_each(|f| crate::atomic_file::check_writable(&dir.join(f)))
+}
+
 fn write_distances<D: Distance>(t: &Table<D>, w: &mut dyn Write) -> std::io::Result<()> {
     let n = t.len();
     w.write_all(&npy_header("<f8", n, n))?;
@@ -140,25 +168,11 @@ fn write_actions<D: Distance>(t: &Table<D>, w: &mut dyn Write) -> std::io::Resul
     Ok(())
 }
 
-/// Streams `fill`'s output into `path` atomically (temporary file, flush,
-/// sync, rename); returns the bytes written.
+/// Streams `fill`'s output into `path` atomically
+/// ([`atomic_file::write_with`](crate::atomic_file::write_with)); returns the
+/// bytes written.
 fn write_streamed(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<u64> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let tmp = tempfile::Builder::new()
-        .prefix(".asad-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(|e| Error::io(dir, e))?;
-    let mut w = BufWriter::with_capacity(1 << 20, tmp);
-    fill(&mut w).map_err(|e| Error::io(path, e))?;
-    let tmp = w.into_inner().map_err(|e| Error::io(path, e.into_error()))?;
-    tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
-    let len = tmp.as_file().metadata().map_err(|e| Error::io(path, e))?.len();
-    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
-    Ok(len)
+    crate::atomic_file::write_with(path, fill)
 }
 
 #[cfg(test)]

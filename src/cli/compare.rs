@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use asad::baseline::all_pairs_bfs;
 use asad::learn::{ExplorerKind, Learner, Rule};
 use asad::train::until::{Checkpoints, UntilExact, run_until_exact};
@@ -11,6 +11,7 @@ use asad::world::{self, analysis::distance_kind_for};
 use asad::{Distance, Model, SeededRng};
 use rand::SeedableRng;
 
+use super::learn::check_file;
 use super::{duration_text, memory_hint, to_json};
 
 #[derive(Debug, clap::Args)]
@@ -74,6 +75,21 @@ struct Row {
 }
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
+    if let Some(path) = &args.csv {
+        check_file(
+            path,
+            "--csv takes the path of the CSV file to write",
+            "save the CSV",
+        )
+        .context("--csv")?;
+    }
+    if let Some(path) = &args.output {
+        check_file(
+            path,
+            "-o takes the path of the PNG file to write",
+            "save the plot",
+        )?;
+    }
     let mut rules = Vec::new();
     for r in &args.rules {
         match Rule::from_name(r) {

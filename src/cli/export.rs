@@ -42,13 +42,14 @@ struct Summary {
 }
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
-    let (file, _, _world) = persist::load_all(&args.file, limit)?;
     if args.output.exists() && !args.output.is_dir() {
         bail!(
             "{}: exists and is not a directory; -o takes a directory",
             args.output.display()
         );
     }
+    asad::export::check_outputs(&args.output)?;
+    let (file, _, _world) = persist::load_all(&args.file, limit)?;
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("creating the directory {}", args.output.display()))?;
     let Format::Npy = args.format;

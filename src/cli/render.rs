@@ -9,6 +9,7 @@ use asad::render::{self, Options, Route, View};
 use asad::world::{self as lib_world, Layout, StateId};
 use asad::{Model, exploit, persist, with_table};
 
+use super::learn::check_file;
 use super::{number_text, provenance, state_by_label, to_json};
 
 #[derive(Debug, clap::Args)]
@@ -99,6 +100,19 @@ fn workspace_path(output: &Path) -> PathBuf {
 }
 
 pub fn run(args: Args) -> Result<String> {
+    check_file(
+        &args.output,
+        "-o takes the path of the PNG file to write",
+        "save the picture",
+    )?;
+    if let ViewArg::Both = args.view {
+        let workspace = workspace_path(&args.output);
+        check_file(
+            &workspace,
+            "-o takes the path of the PNG file to write",
+            "save the picture",
+        )?;
+    }
     let table = is_table_file(&args.input);
     let (world, name, file) = load_input(&args.input, table)?;
     let w: &dyn Model = &*world;
@@ -196,8 +210,7 @@ fn draw_views(
     let mut files = Vec::new();
     for (view, path, view_name) in views {
         let pic = render::draw(w, view, route, options)?;
-        pic.save_png(&path)
-            .with_context(|| format!("writing the picture to {}", path.display()))?;
+        pic.save_png(&path)?;
         files.push(FileJson {
             path: path.display().to_string(),
             view: view_name,
