@@ -64,7 +64,7 @@ pub mod train;
 pub mod world;
 
 pub use distance::{Distance, DistanceKind};
-pub use error::{Error, Result};
+pub use error::{Error, Holding, Result};
 pub use rng::SeededRng;
 pub use table::Table;
 pub use world::{Model, World};

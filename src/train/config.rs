@@ -67,6 +67,10 @@ pub struct Config {
     pub checkpoint_on_stop: bool,
     /// Bytes the run's tables may take.
     pub limit: u128,
+    /// Let the run's checkpoints replace a file that holds something else
+    /// (another run's checkpoint, a table); without it such a run is
+    /// refused before it starts (`asad learn --force`).
+    pub overwrite: bool,
 }
 
 impl Config {
@@ -92,6 +96,7 @@ impl Config {
             checkpoint_secs: DEFAULT_CHECKPOINT_SECS,
             checkpoint_on_stop: true,
             limit,
+            overwrite: false,
         }
     }
 
@@ -152,6 +157,10 @@ pub(super) struct StoredPlan {
     pub(super) checkpoint_secs: f64,
     /// Learning time so far (not part of the result: timing only).
     pub(super) seconds: f64,
+    /// The run was stopped during the evaluation at its step count, which
+    /// a resumed run does first (absent from files that were not).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub(super) check_pending: bool,
 }
 
 pub(super) const PLAN_SCHEMA: &str = "asad.learn-plan.v1";
@@ -218,6 +227,7 @@ pub fn resume_config(
         checkpoint_secs: overrides.checkpoint_secs.unwrap_or(stored.checkpoint_secs),
         checkpoint_on_stop: true,
         limit,
+        overwrite: false,
     })
 }
 

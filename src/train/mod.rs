@@ -8,6 +8,9 @@
 
 pub mod checkpoint;
 mod config;
+mod evaluate;
+mod outcome;
+mod outputs;
 mod session;
 pub mod until;
 
@@ -15,4 +18,7 @@ pub use config::{
     Config, DEFAULT_CHECKPOINT_SECS, DEFAULT_EXPLORER, DEFAULT_RULE, DEFAULT_STEPS, ResumeOverrides,
     check_memory, default_consolidation, learner_bytes_for, resume_config,
 };
-pub use session::{Finished, Interrupted, Outcome, Session, Stopped};
+pub use evaluate::evaluate_unless_stopped;
+pub use outcome::{Finished, Interrupted, Outcome, Phase, Stopped, Unsaved};
+pub use outputs::{rescue, rescue_paths};
+pub use session::Session;

@@ -11,89 +11,20 @@ use rand::SeedableRng;
 
 use super::checkpoint::{self, Checkpoint, Run};
 use super::config::{Config, PLAN_SCHEMA, StoredPlan, check_memory, stored_plan};
+use super::evaluate::evaluate_unless_stopped;
+use super::outcome::{Finished, Interrupted, Outcome, Phase, Stopped, Unsaved};
+use super::outputs::{RunIdentity, clear_stale_temporaries, guard_checkpoints, rescue};
 use super::until::Checkpoints;
 use crate::baseline::all_pairs_bfs;
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
-use crate::eval::{Evaluation, evaluate_sampled};
+use crate::eval::Evaluation;
 #[cfg(doc)]
 use crate::learn::Rule;
 use crate::learn::{self, Explorer, Learner, Progress};
 use crate::rng::SeededRng;
 use crate::table::{AnyTable, Table};
 use crate::world::{Model, WorldSource};
-
-/// Why a run stopped.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum Stopped {
-    /// The table became exact (with [`Config::until_exact`]).
-    Exact,
-    /// The table stopped improving (with [`Config::until_stable`]).
-    Stable,
-    /// All the steps were taken.
-    Steps,
-}
-
-impl Stopped {
-    /// As in `asad learn --json`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Stopped::Exact => "exact",
-            Stopped::Stable => "stable",
-            Stopped::Steps => "steps",
-        }
-    }
-}
-
-/// A finished run.
-pub struct Finished<D: Distance> {
-    /// The learned table (refreshed, for [`Rule::Model`]).
-    pub table: Table<D>,
-    /// The ground truth, if the run computed it.
-    pub truth: Option<Table<D>>,
-    /// Steps in all (resumed sessions included).
-    pub steps: u64,
-    /// Why it stopped.
-    pub stopped: Stopped,
-    /// The evaluation checkpoint at which the table was first exact.
-    pub exact_at: Option<u64>,
-    /// Fraction of (known state, action) pairs tried.
-    pub fraction_tried: f64,
-    /// Steps since the table last improved.
-    pub steps_since_improvement: u64,
-    /// Learning time in all, resumed sessions and evaluations excluded.
-    pub seconds: f64,
-    /// Steps taken in this session.
-    pub session_steps: u64,
-    /// Learning time of this session.
-    pub session_seconds: f64,
-    /// The checkpoint this session resumed, and its step.
-    pub resumed: Option<(PathBuf, u64)>,
-    /// Where the final checkpoint was written.
-    pub checkpoint: Option<PathBuf>,
-}
-
-/// A run stopped by a request ([`Session::stop_on`]).
-pub struct Interrupted<D: Distance> {
-    /// What asked it to stop (for the command line, the signal number).
-    pub reason: usize,
-    /// Steps in all when it stopped.
-    pub steps: u64,
-    /// The checkpoint saved, and its size in bytes (with
-    /// [`Config::checkpoint_on_stop`]).
-    pub checkpoint: Option<(PathBuf, u64)>,
-    /// The learner as it was (refreshed, for [`Rule::Model`]).
-    pub learner: Learner<D>,
-}
-
-/// How a [`Session::run`] ended.
-pub enum Outcome<D: Distance> {
-    /// It ran to its stopping rule or step count.
-    Finished(Finished<D>),
-    /// A stop was requested.
-    Interrupted(Interrupted<D>),
-}
 
 /// One training run: a learner, its explorer and generator, walking one
 /// world under a [`Config`].
@@ -125,6 +56,13 @@ pub struct Session<'w, D: Distance> {
     earlier_seconds: f64,
     resumed: Option<(PathBuf, u64)>,
     stop: Option<Arc<AtomicUsize>>,
+    /// The evaluation at the learner's step is still to do (the run was
+    /// stopped during it).
+    check_pending: bool,
+    on_phase: Option<Box<dyn FnMut(Phase) + 'w>>,
+    unsaved: Vec<Unsaved>,
+    /// A periodic checkpoint that could not be written; no more are tried.
+    periodic_failure: Option<Error>,
 }
 
 impl<'w, D: Distance> Session<'w, D>
@@ -138,6 +76,7 @@ where
     /// [`Config::limit`].
     pub fn new(world: &'w dyn Model, source: WorldSource, config: Config) -> Result<Self> {
         check_memory(world, kind_of::<D>(), config.rule, config.limit)?;
+        prepare_outputs::<D>(&config, &source, None)?;
         let mut learner =
             Learner::<D>::new(config.rule, world.action_count()).with_consolidation(config.consolidate);
         if let Some(s) = config.start {
@@ -156,6 +95,10 @@ where
             earlier_seconds: 0.0,
             resumed: None,
             stop: None,
+            check_pending: false,
+            on_phase: None,
+            unsaved: Vec::new(),
+            periodic_failure: None,
         })
     }
 
@@ -173,6 +116,7 @@ where
         config: Config,
     ) -> Result<Self> {
         check_memory(world, kind_of::<D>(), config.rule, config.limit)?;
+        prepare_outputs::<D>(&config, &source, Some(path))?;
         let stored = stored_plan(&ckpt.plan, path)?;
         let mut learner = ckpt.learner;
         // Room for every state now, as a fresh run reserves it: only the
@@ -191,6 +135,10 @@ where
             earlier_seconds: stored.seconds,
             resumed: Some((path.to_path_buf(), at)),
             stop: None,
+            check_pending: stored.check_pending,
+            on_phase: None,
+            unsaved: Vec::new(),
+            periodic_failure: None,
         })
     }
 
@@ -201,6 +149,19 @@ where
     pub fn stop_on(mut self, flag: Arc<AtomicUsize>) -> Self {
         self.stop = Some(flag);
         self
+    }
+
+    /// Calls `f` when the run goes into a phase other than walking (the
+    /// ground truth, a check, the final checkpoint, the curve).
+    pub fn on_phase(mut self, f: impl FnMut(Phase) + 'w) -> Self {
+        self.on_phase = Some(Box::new(f));
+        self
+    }
+
+    fn phase(&mut self, p: Phase) {
+        if let Some(f) = &mut self.on_phase {
+            f(p);
+        }
     }
 
     /// The learner as it is now.
@@ -220,6 +181,7 @@ where
         let w = self.world;
         // Ground truth, when a stopping rule or a curve needs it during the walk.
         let truth = if self.config.needs_truth() {
+            self.phase(Phase::GroundTruth);
             Some(all_pairs_bfs::<D, _>(w, self.config.limit)?)
         } else {
             None
@@ -233,6 +195,16 @@ where
         };
         let mut done = self.learner.steps();
         let mut stable = false;
+        // A check the run was stopped in is done first, as the run that was
+        // never stopped did it (the saved learner is already refreshed).
+        if self.check_pending
+            && let Some(truth) = &truth
+        {
+            let reason = self.check(done, truth, &mut clock, false);
+            if reason != 0 {
+                return self.interrupted(reason, done, &clock).map(Outcome::Interrupted);
+            }
+        }
         // A run that already reached its stopping rule before it was saved ends
         // at once; so does one resumed with no steps left.
         let finished_before = self.config.until_exact && self.exact_at.is_some()
@@ -240,6 +212,7 @@ where
                 .config
                 .until_stable
                 .is_some_and(|k| self.learner.steps_since_improvement() >= k && done > 0);
+        let already_finished = finished_before || (self.resumed.is_some() && done >= self.config.steps);
         while done < self.config.steps && !finished_before {
             let target = match truth {
                 Some(_) => segment_end(&checkpoints, done).min(self.config.steps),
@@ -260,15 +233,10 @@ where
             if (done == target || stable)
                 && let Some(truth) = &truth
             {
-                let t0 = Instant::now();
-                self.learner.refresh();
-                let max_walks = if self.config.curve.is_some() { 2_000 } else { 0 };
-                let ev = evaluate_sampled(w, self.learner.table(), truth, max_walks);
-                if ev.is_exact() && self.exact_at.is_none() {
-                    self.exact_at = Some(done);
+                let reason = self.check(done, truth, &mut clock, true);
+                if reason != 0 {
+                    return self.interrupted(reason, done, &clock).map(Outcome::Interrupted);
                 }
-                self.curve_rows.push(curve_row(done, &ev));
-                clock.checking += t0.elapsed();
             }
             if stable || (self.config.until_exact && self.exact_at.is_some()) {
                 break;
@@ -281,7 +249,43 @@ where
         } else {
             Stopped::Steps
         };
-        self.finish(done, stopped, truth, &clock).map(Outcome::Finished)
+        self.finish(done, stopped, truth, &clock, already_finished)
+            .map(Outcome::Finished)
+    }
+
+    /// The evaluation at step `done` (refreshing a model learner first if
+    /// `refresh`): records exactness and the curve row. Returns the stop
+    /// request that cut it short (0: none), leaving the check pending.
+    fn check(&mut self, done: u64, truth: &Table<D>, clock: &mut Clock, refresh: bool) -> usize {
+        self.phase(Phase::Checking(done));
+        let t0 = Instant::now();
+        if refresh {
+            self.learner.refresh();
+        }
+        let max_walks = if self.config.curve.is_some() { 2_000 } else { 0 };
+        let stop = self.stop.clone();
+        let ev = evaluate_unless_stopped(
+            self.world,
+            self.learner.table(),
+            truth,
+            max_walks,
+            stop.as_deref(),
+        );
+        clock.checking += t0.elapsed();
+        match ev {
+            Ok(ev) => {
+                if ev.is_exact() && self.exact_at.is_none() {
+                    self.exact_at = Some(done);
+                }
+                self.curve_rows.push(curve_row(done, &ev));
+                self.check_pending = false;
+                0
+            }
+            Err(reason) => {
+                self.check_pending = true;
+                reason
+            }
+        }
     }
 
     /// Walks up to `steps` steps, checkpointing on the cadence; returns the
@@ -293,13 +297,13 @@ where
         on_tick: &mut impl FnMut(&Progress),
     ) -> Result<(u64, usize)> {
         let offset = self.learner.steps();
-        let mut failed = None;
         let mut stop = 0;
         let every = self.config.checkpoint_every;
         let secs = Duration::from_secs_f64(self.config.checkpoint_secs);
         let (config, world, source) = (&self.config, self.world, &self.source);
         let (curve_rows, exact_at, earlier) = (&self.curve_rows, self.exact_at, self.earlier_seconds);
         let flag = self.stop.as_deref();
+        let periodic_failure = &mut self.periodic_failure;
         let taken = learn::run_ticked(
             world,
             &mut self.learner,
@@ -317,7 +321,7 @@ where
                 if stop != 0 {
                     return false;
                 }
-                if let Some(path) = &config.checkpoint {
+                if let Some(path) = config.checkpoint.as_ref().filter(|_| periodic_failure.is_none()) {
                     let steps = t.learner.steps();
                     let due = every.is_some_and(|k| steps - clock.last_checkpoint.1 >= k)
                         || clock.last_checkpoint.0.elapsed() >= secs;
@@ -325,6 +329,7 @@ where
                         let t0 = Instant::now();
                         let record = Record {
                             curve_rows,
+                            check_pending: false,
                             exact_at,
                             seconds: earlier + clock.learning(),
                         };
@@ -335,8 +340,9 @@ where
                             rng: t.rng,
                         };
                         if let Err(e) = save(path, config, world, source, run, &record) {
-                            failed = Some(e);
-                            return false;
+                            // Keep learning: the final checkpoint may yet be
+                            // written, or rescued elsewhere.
+                            *periodic_failure = Some(e);
                         }
                         // Writing is not learning.
                         clock.checking += t0.elapsed();
@@ -348,10 +354,7 @@ where
                     .is_none_or(|k| t.learner.steps_since_improvement() < k)
             },
         )?;
-        match failed {
-            Some(e) => Err(e),
-            None => Ok((taken, stop)),
-        }
+        Ok((taken, stop))
     }
 
     /// Saves the stop checkpoint and hands back the learner.
@@ -380,22 +383,46 @@ where
         stopped: Stopped,
         truth: Option<Table<D>>,
         clock: &Clock,
+        already_finished: bool,
     ) -> Result<Finished<D>> {
         // Learning time only: the checkpoint evaluations are not the learner's.
         let session_seconds = clock.learning();
         let seconds = self.earlier_seconds + session_seconds;
         // The final checkpoint, so that the run can be extended with --steps:
         // taken before the final refresh, which a longer run would not do here.
-        let checkpoint = match self.config.checkpoint.clone() {
-            Some(path) => {
-                self.save_now(&path, clock)?;
-                Some(path)
+        // A run that was finished already keeps the checkpoint it has; one
+        // that never began a walk has nothing to save.
+        let mut checkpoint = None;
+        if let Some(path) = self.config.checkpoint.clone()
+            && !already_finished
+            && !self.learner.table().is_empty()
+        {
+            self.phase(Phase::FinalCheckpoint);
+            match self.save_now(&path, clock) {
+                Ok(_) => checkpoint = Some(path),
+                Err(error) => {
+                    let rescued = rescue(&path, |p| self.save_now(p, clock).map(|_| ()));
+                    self.unsaved.push(Unsaved {
+                        what: "checkpoint",
+                        path,
+                        error,
+                        rescued,
+                    });
+                }
             }
-            None => None,
-        };
+        }
         self.learner.refresh();
-        if let Some(path) = &self.config.curve {
-            write_curve(path, &self.curve_rows)?;
+        if let Some(path) = self.config.curve.clone() {
+            self.phase(Phase::Curve);
+            if let Err(error) = write_curve(&path, &self.curve_rows) {
+                let rescued = rescue(&path, |p| write_curve(p, &self.curve_rows));
+                self.unsaved.push(Unsaved {
+                    what: "curve",
+                    path,
+                    error,
+                    rescued,
+                });
+            }
         }
         let resumed_at = self.resumed.as_ref().map(|r| r.1);
         Ok(Finished {
@@ -410,6 +437,8 @@ where
             session_seconds,
             resumed: self.resumed,
             checkpoint,
+            already_finished,
+            unsaved: self.unsaved,
             table: self.learner.into_table(),
             truth,
         })
@@ -419,6 +448,7 @@ where
     fn save_now(&self, path: &Path, clock: &Clock) -> Result<u64> {
         let record = Record {
             curve_rows: &self.curve_rows,
+            check_pending: self.check_pending,
             exact_at: self.exact_at,
             seconds: self.earlier_seconds + clock.learning(),
         };
@@ -450,6 +480,7 @@ impl Clock {
 /// What a checkpoint records of a session beyond the learner.
 struct Record<'a> {
     curve_rows: &'a [String],
+    check_pending: bool,
     exact_at: Option<u64>,
     /// Learning time so far.
     seconds: f64,
@@ -479,6 +510,7 @@ where
         checkpoint_every: config.checkpoint_every,
         checkpoint_secs: config.checkpoint_secs,
         seconds: record.seconds,
+        check_pending: record.check_pending,
     };
     let plan = serde_json::to_value(&stored).map_err(|e| Error::Encode {
         what: "the learn plan",
@@ -521,6 +553,20 @@ fn write_curve(path: &Path, rows: &[String]) -> Result<()> {
         csv.push('\n');
     }
     crate::atomic_file::write(path, csv.as_bytes())
+}
+
+/// Before a run: refuses to overwrite another run's checkpoint (or a
+/// table) and clears the stale temporaries beside the checkpoint.
+fn prepare_outputs<D: Distance>(config: &Config, source: &WorldSource, resumed: Option<&Path>) -> Result<()> {
+    let id = RunIdentity {
+        world: source,
+        distance: kind_of::<D>(),
+    };
+    guard_checkpoints(config, &id)?;
+    if config.checkpoint.is_some() || resumed.is_some() {
+        clear_stale_temporaries(config, resumed);
+    }
+    Ok(())
 }
 
 fn kind_of<D: Distance>() -> DistanceKind {

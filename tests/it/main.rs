@@ -19,6 +19,7 @@ mod fuzz_inputs;
 mod limits;
 mod listing2_oracle;
 mod oracle;
+mod outputs;
 mod paper_graph;
 mod portable_kernels;
 mod properties;

@@ -87,7 +87,13 @@ fn interrupted_equals_straight(learn: &[&str], sig: i32, code: i32) {
         .and_then(|r| r.split_whitespace().next())
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("no step in: {err}"));
-    assert!(at > 0 && at.is_multiple_of(asad::learn::TICK), "{err}");
+    // At a tick, or at the exactness check the signal came in (which a
+    // resumed run does first).
+    let checks = learn.contains(&"--until-exact") || learn.contains(&"--curve");
+    assert!(
+        at > 0 && (at.is_multiple_of(asad::learn::TICK) || checks),
+        "{err}"
+    );
 
     // The checkpoint is itself a table that eval reads.
     ok_in(d, &["eval", "run.ckpt", "--no-walks"]);

@@ -1,5 +1,6 @@
 //! `asad learn`: explore a world model-free and learn its table.
 
+use std::cell::RefCell;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -7,19 +8,20 @@ use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
+use asad::learn::Progress;
 use asad::learn::{ExplorerKind, Rule, parallel};
 use asad::table::{AnyTable, Table};
 use asad::train::checkpoint::{self, AnyCheckpoint};
-use asad::train::{self, Config, Outcome, ResumeOverrides, Session};
+use asad::train::{self, Config, Outcome, Phase, ResumeOverrides, Session};
 use asad::world::{self, analysis::distance_kind_for};
 use asad::{Distance, DistanceKind, Model, with_table};
 use indicatif::{ProgressBar, ProgressStyle};
 
 mod report;
 
-use report::{Walked, finish};
+use report::{Ending, Walked, finish};
 
-use super::{memory_hint, state_by_label};
+use super::{duration_text, memory_hint, rate_text, state_by_label};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -105,6 +107,11 @@ pub struct Args {
     /// supported. [default: 1]
     #[arg(long, value_name = "T")]
     threads: Option<usize>,
+    /// Let this run's checkpoints (--checkpoint, or the one an interrupt
+    /// writes) replace a file that holds another run's checkpoint or a
+    /// table. Without it such a run is refused before it starts.
+    #[arg(long)]
+    force: bool,
 }
 
 /// A run stopped by SIGINT or SIGTERM after saving a checkpoint: `main`
@@ -171,7 +178,20 @@ fn check_checkpoint_args(args: &Args) -> Result<()> {
         bail!("--checkpoint-every 0: expected a number of steps, 1 or more");
     }
     if let Some(c) = &args.checkpoint {
-        check_output(c).context("--checkpoint")?;
+        check_file(
+            c,
+            "--checkpoint takes the path of the checkpoint file to write",
+            "save checkpoints",
+        )
+        .context("--checkpoint")?;
+    }
+    if let Some(c) = &args.curve {
+        check_file(
+            c,
+            "--curve takes the path of the CSV file to write",
+            "save the curve",
+        )
+        .context("--curve")?;
     }
     Ok(())
 }
@@ -216,6 +236,7 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
     config.output = args.output;
     config.checkpoint = args.checkpoint;
     config.checkpoint_every = args.checkpoint_every;
+    config.overwrite = args.force;
     Ok(Plan {
         loaded,
         config,
@@ -268,7 +289,8 @@ fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
         checkpoint_every: args.checkpoint_every,
         checkpoint_secs: args.checkpoint_secs,
     };
-    let config = train::resume_config(&ckpt, &path, overrides, limit)?;
+    let mut config = train::resume_config(&ckpt, &path, overrides, limit)?;
+    config.overwrite = args.force;
     if let Some(out) = &config.output {
         check_output(out)?;
     }
@@ -289,11 +311,22 @@ fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
 
 /// Fails early, before any learning, when the table could not be saved.
 pub(super) fn check_output(out: &Path) -> Result<()> {
+    check_file(
+        out,
+        "-o takes the path of the table file to write",
+        "save the table",
+    )
+}
+
+/// Fails early, before any long work, when file `out` could not be written:
+/// `usage` says what the option takes when `out` is a directory, `doing`
+/// what a missing directory would prevent. Then a temporary file is created
+/// in the target's directory and removed
+/// ([`asad::atomic_file::check_writable`]), which also refuses devices,
+/// FIFOs and sockets.
+pub(super) fn check_file(out: &Path, usage: &str, doing: &str) -> Result<()> {
     if out.is_dir() {
-        bail!(
-            "{}: is a directory; -o takes the path of the table file to write",
-            out.display()
-        );
+        bail!("{}: is a directory; {usage}", out.display());
     }
     let parent = match out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
@@ -301,11 +334,12 @@ pub(super) fn check_output(out: &Path) -> Result<()> {
     };
     if !parent.is_dir() {
         bail!(
-            "{}: cannot save the table there: directory {} does not exist",
+            "{}: cannot {doing} there: directory {} does not exist",
             out.display(),
             parent.display()
         );
     }
+    asad::atomic_file::check_writable(out)?;
     Ok(())
 }
 
@@ -359,34 +393,25 @@ where
     }
     .map_err(memory_hint)?;
     let stop = stop_on_signals();
-    let interactive = std::io::stderr().is_terminal();
-    let began = Instant::now();
-    let mut bar: Option<ProgressBar> = None;
-    let total = plan.config.steps;
-    let outcome = session.stop_on(Arc::clone(&stop)).run(|p| {
-        // Short runs get no bar: it would only flicker.
-        if bar.is_none() && interactive && began.elapsed() > Duration::from_millis(500) {
-            bar = Some(progress_bar(total));
-        }
-        if let Some(b) = &bar {
-            b.set_position(p.steps);
-            b.set_message(format!(
-                "{} states, {:.1}% of actions tried, {} steps since the table last improved",
-                p.states,
-                100.0 * p.fraction_tried,
-                p.steps_since_improvement
-            ));
-        }
-    });
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    let status = RefCell::new(Status::new(plan.config.steps));
+    let outcome = session
+        .stop_on(Arc::clone(&stop))
+        .on_phase(|p| status.borrow_mut().phase(&phase_text(p)))
+        .run(|p| status.borrow_mut().tick(p));
     match outcome.map_err(memory_hint)? {
-        Outcome::Finished(done) => {
-            let walked = Walked::from(&done);
-            finish(&plan, done.table, walked, done.truth)
+        Outcome::Finished(mut done) => {
+            let mut walked = Walked::from(&done);
+            walked.unsaved = std::mem::take(&mut done.unsaved);
+            let ending = Ending {
+                status: &|text| status.borrow_mut().phase(text),
+                stop: &stop,
+            };
+            let out = finish(&plan, done.table, walked, done.truth, &ending);
+            status.into_inner().clear();
+            out
         }
         Outcome::Interrupted(i) => {
+            status.into_inner().clear();
             let (path, bytes) = i.checkpoint.expect("the command line checkpoints on a stop");
             Err(Interrupted {
                 code: 128 + i.reason as u8,
@@ -401,6 +426,17 @@ where
             }
             .into())
         }
+    }
+}
+
+/// What a phase after (or between) walks shows on the progress bar.
+fn phase_text(p: Phase) -> String {
+    match p {
+        Phase::GroundTruth => "computing the exact solution".to_string(),
+        Phase::Checking(step) => format!("checking the table against the exact solution at step {step}"),
+        Phase::FinalCheckpoint => "writing the final checkpoint".to_string(),
+        Phase::Curve => "writing the learning curve".to_string(),
+        _ => "working".to_string(),
     }
 }
 
@@ -432,14 +468,88 @@ fn learn_shared(plan: Plan) -> Result<String> {
         resumed_from: None,
         resumed_at: None,
         checkpoint: None,
+        already_finished: false,
+        unsaved: Vec::new(),
     };
-    with_table!(out.table, t => finish(&plan, t, walked, None))
+    let stop = AtomicUsize::new(0);
+    let ending = Ending {
+        status: &|_| {},
+        stop: &stop,
+    };
+    with_table!(out.table, t => finish(&plan, t, walked, None, &ending))
+}
+
+/// The progress bar of a run on a terminal: shown once the run has taken
+/// half a second, fitted to the terminal's width, with a rate (and an
+/// estimate of the time left) only once a second of walking has measured
+/// it, and the phases after the walk instead of a frozen last tick.
+struct Status {
+    interactive: bool,
+    began: Instant,
+    total: u64,
+    bar: Option<ProgressBar>,
+    /// When and at which step the first tick came: rates count from there.
+    first: Option<(Instant, u64)>,
+}
+
+impl Status {
+    fn new(total: u64) -> Self {
+        Status {
+            interactive: std::io::stderr().is_terminal(),
+            began: Instant::now(),
+            total,
+            bar: None,
+            first: None,
+        }
+    }
+
+    /// The bar, once it is due (short runs get none: it would only flicker).
+    fn bar(&mut self) -> Option<&ProgressBar> {
+        if self.bar.is_none() && self.interactive && self.began.elapsed() > Duration::from_millis(500) {
+            self.bar = Some(progress_bar(self.total));
+        }
+        self.bar.as_ref()
+    }
+
+    fn tick(&mut self, p: &Progress) {
+        let (t0, s0) = *self.first.get_or_insert((Instant::now(), p.steps));
+        let total = self.total;
+        let Some(bar) = self.bar() else { return };
+        bar.set_position(p.steps);
+        let secs = t0.elapsed().as_secs_f64();
+        let rate = if secs >= 1.0 && p.steps > s0 {
+            let per_sec = (p.steps - s0) as f64 / secs;
+            let left = total.saturating_sub(p.steps) as f64 / per_sec;
+            format!("{} steps/s, {} left; ", rate_text(per_sec), duration_text(left))
+        } else {
+            String::new()
+        };
+        bar.set_message(format!(
+            "{rate}{} states, {:.1}% of actions tried, {} steps since the table last improved",
+            p.states,
+            100.0 * p.fraction_tried,
+            p.steps_since_improvement
+        ));
+    }
+
+    fn phase(&mut self, text: &str) {
+        if let Some(bar) = self.bar() {
+            bar.set_message(format!("{text}…"));
+        }
+    }
+
+    fn clear(self) {
+        if let Some(b) = self.bar {
+            b.finish_and_clear();
+        }
+    }
 }
 
 fn progress_bar(len: u64) -> ProgressBar {
-    let style = ProgressStyle::with_template(
-        "{elapsed_precise} [{bar:30}] {human_pos}/{human_len} steps ({per_sec:0}, eta {eta}) {msg}",
-    )
+    let unit = if len == 1 { "step" } else { "steps" };
+    let style = ProgressStyle::with_template(&format!(
+        "{{elapsed_precise}} [{{bar:30}}] {{human_pos}}/{{human_len}} {unit} {{wide_msg}}"
+    ))
     .map(|s| s.progress_chars("=> "))
     .unwrap_or_else(|_| ProgressStyle::default_bar());
     let bar = ProgressBar::new(len);

@@ -3,16 +3,18 @@
 
 use std::fmt::Write as _;
 
-use anyhow::{Context, Result};
+use std::sync::atomic::AtomicUsize;
+
+use anyhow::{Context, Result, anyhow};
 use asad::baseline::all_pairs_bfs;
-use asad::eval::{Evaluation, evaluate};
+use asad::eval::Evaluation;
 use asad::persist::{self, Method, TableFile, TableMeta};
 use asad::table::{AnyTable, Table};
-use asad::train::Finished;
+use asad::train::{Finished, Unsaved, evaluate_unless_stopped};
 use asad::{Distance, Model};
 
-use super::Plan;
-use crate::cli::{EvaluationJson, duration_text, evaluation_text, rate_text, to_json};
+use super::{Interrupted, Plan, signal_name};
+use crate::cli::{EvaluationJson, duration_text, evaluation_text, rate_text};
 
 #[derive(serde::Serialize)]
 struct Report {
@@ -29,9 +31,13 @@ struct Report {
     max_steps: u64,
     stopped: &'static str,
     exact_at: Option<u64>,
+    /// A resumed run that had nothing left to do.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    already_finished: bool,
     consolidate: bool,
     fraction_tried: f64,
-    start: String,
+    /// `None` when no step was taken (`--steps 0`).
+    start: Option<String>,
     distance_type: &'static str,
     states_discovered: usize,
     steps_since_improvement: u64,
@@ -63,6 +69,17 @@ pub(super) struct Walked {
     pub(super) resumed_from: Option<String>,
     pub(super) resumed_at: Option<u64>,
     pub(super) checkpoint: Option<String>,
+    /// The run had ended before this session: nothing walked.
+    pub(super) already_finished: bool,
+    /// Outputs the session could not write.
+    pub(super) unsaved: Vec<Unsaved>,
+}
+
+/// How the end of a run shows what it does, and the stop request that cuts
+/// the final evaluation short.
+pub(super) struct Ending<'a> {
+    pub(super) status: &'a dyn Fn(&str),
+    pub(super) stop: &'a AtomicUsize,
 }
 
 impl<D: Distance> From<&Finished<D>> for Walked {
@@ -79,6 +96,8 @@ impl<D: Distance> From<&Finished<D>> for Walked {
             resumed_from: f.resumed.as_ref().map(|(p, _)| p.display().to_string()),
             resumed_at: f.resumed.as_ref().map(|(_, at)| *at),
             checkpoint: f.checkpoint.as_ref().map(|p| p.display().to_string()),
+            already_finished: f.already_finished,
+            unsaved: Vec::new(),
         }
     }
 }
@@ -88,43 +107,136 @@ impl<D: Distance> From<&Finished<D>> for Walked {
 pub(super) fn finish<D: Distance>(
     plan: &Plan,
     owned: Table<D>,
-    walked: Walked,
+    mut walked: Walked,
     truth: Option<Table<D>>,
+    ending: &Ending<'_>,
 ) -> Result<String>
 where
     Table<D>: Into<AnyTable>,
 {
     let w: &dyn Model = &*plan.loaded.world;
-    let done = walked.steps;
-    let (resumed_from, resumed_at) = (walked.resumed_from.clone(), walked.resumed_at);
-    let table = &owned;
-    let (evaluation, skipped) = match &truth {
-        Some(truth) => (Some(evaluate(w, table, truth, false)), None),
-        None => match all_pairs_bfs::<D, _>(w, plan.config.limit) {
-            Ok(truth) => (Some(evaluate(w, table, &truth, false)), None),
-            Err(e @ asad::Error::TooLarge { .. }) => (None, Some(format!("{e}"))),
-            Err(e) => return Err(e).context("computing the ground truth"),
-        },
+    let (evaluation, skipped, stopped_by) = final_evaluation(w, &owned, truth, plan, ending)?;
+    let start = owned.states().first().map(|&s| w.state_label(s).into_owned());
+    let report = report(plan, &owned, &walked, evaluation.as_ref(), skipped, start.clone());
+    let mut saved = None;
+    if let Some(path) = &plan.config.output {
+        (ending.status)("saving the table");
+        let any: AnyTable = owned.into();
+        let mut meta = TableMeta::new(w, plan.loaded.source.clone(), Method::Learn, &any);
+        meta.rule = Some(plan.config.rule);
+        meta.explorer = Some(plan.config.explorer);
+        meta.seed = Some(plan.config.seed);
+        meta.steps = Some(walked.steps);
+        meta.start = start;
+        let file = TableFile { meta, table: any };
+        match persist::save(path, &file) {
+            Ok(()) => saved = Some(std::fs::metadata(path).map(|m| m.len()).unwrap_or(0)),
+            Err(error) => walked.unsaved.push(Unsaved {
+                what: "table",
+                path: path.clone(),
+                error,
+                rescued: asad::train::rescue(path, |p| persist::save(p, &file)),
+            }),
+        }
+    }
+    let out = if plan.json {
+        crate::cli::to_json(&report)?
+    } else {
+        text(&report, evaluation.as_ref(), plan, saved)
     };
-    let start = w.state_label(table.states()[0]).into_owned();
-    let source = plan.loaded.source.clone();
+    if walked.unsaved.is_empty() && stopped_by == 0 {
+        return Ok(out);
+    }
+    // Something went wrong after the walk: the report first, then the error.
+    print!("{out}");
+    if !walked.unsaved.is_empty() {
+        return Err(unsaved_error(&walked.unsaved));
+    }
+    Err(Interrupted {
+        code: 128 + stopped_by as u8,
+        message: format!(
+            "interrupted by {} during the final evaluation, after the run had finished; everything is saved",
+            signal_name(stopped_by)
+        ),
+    }
+    .into())
+}
+
+/// The final evaluation: against the truth the walk computed, or BFS
+/// over the model; `None` with the reason when it is skipped (too large,
+/// or cut short by a signal, whose number comes third).
+#[allow(clippy::type_complexity)]
+fn final_evaluation<D: Distance>(
+    w: &dyn Model,
+    table: &Table<D>,
+    truth: Option<Table<D>>,
+    plan: &Plan,
+    ending: &Ending<'_>,
+) -> Result<(Option<Evaluation>, Option<String>, usize)> {
+    let truth = match truth {
+        Some(truth) => truth,
+        None => {
+            (ending.status)("computing the exact solution");
+            match all_pairs_bfs::<D, _>(w, plan.config.limit) {
+                Ok(truth) => truth,
+                Err(e @ asad::Error::TooLarge { .. }) => return Ok((None, Some(format!("{e}")), 0)),
+                Err(e) => return Err(e).context("computing the ground truth"),
+            }
+        }
+    };
+    (ending.status)("evaluating the table against the exact solution");
+    Ok(
+        match evaluate_unless_stopped(w, table, &truth, 0, Some(ending.stop)) {
+            Ok(ev) => (Some(ev), None, 0),
+            Err(sig) => (None, Some(format!("interrupted by {}", signal_name(sig))), sig),
+        },
+    )
+}
+
+/// The error of a run whose outputs were not all written, saying where
+/// each went instead.
+fn unsaved_error(unsaved: &[Unsaved]) -> anyhow::Error {
+    let lines: Vec<String> = unsaved
+        .iter()
+        .map(|u| {
+            let instead = match &u.rescued {
+                Some(p) => format!("it was written to {} instead", p.display()),
+                None => "and it could not be written anywhere else".to_string(),
+            };
+            format!("the {} could not be written: {}; {instead}", u.what, u.error)
+        })
+        .collect();
+    anyhow!("{}", lines.join("\nerror: "))
+}
+
+/// The summary of a finished run.
+fn report<D: Distance>(
+    plan: &Plan,
+    table: &Table<D>,
+    walked: &Walked,
+    evaluation: Option<&Evaluation>,
+    skipped: Option<String>,
+    start: Option<String>,
+) -> Report {
+    let w: &dyn Model = &*plan.loaded.world;
     let (session_steps, session_seconds) = (walked.session_steps, walked.session_seconds);
-    let report = Report {
+    Report {
         schema: "asad.learn.v1",
-        world: source.spec.clone(),
+        world: plan.loaded.source.spec.clone(),
         threads: plan.threads,
         world_states: w.state_count(),
         actions: w.action_count(),
         rule: plan.config.rule.name(),
         explorer: plan.config.explorer.name(),
         seed: plan.config.seed,
-        steps: done,
+        steps: walked.steps,
         max_steps: plan.config.steps,
         stopped: walked.stopped,
         exact_at: walked.exact_at,
+        already_finished: walked.already_finished,
         consolidate: plan.config.consolidate,
         fraction_tried: walked.fraction_tried,
-        start: start.clone(),
+        start,
         distance_type: D::NAME,
         states_discovered: table.len(),
         steps_since_improvement: walked.steps_since_improvement,
@@ -132,47 +244,34 @@ where
         steps_per_second: session_steps as f64 / session_seconds,
         ns_per_state_step: session_seconds * 1e9 / (session_steps as f64 * table.len() as f64),
         table_bytes: table.memory_bytes(),
-        evaluation: evaluation.as_ref().map(|e| EvaluationJson::new(e, false)),
-        evaluation_skipped: skipped.clone(),
+        evaluation: evaluation.map(|e| EvaluationJson::new(e, false)),
+        evaluation_skipped: skipped,
         saved_to: plan.config.output.as_ref().map(|p| p.display().to_string()),
-        resumed_from,
-        resumed_at,
-        checkpoint: walked.checkpoint,
-    };
-
-    let mut saved = None;
-    if let Some(path) = &plan.config.output {
-        let any: AnyTable = owned.into();
-        let mut meta = TableMeta::new(w, source, Method::Learn, &any);
-        meta.rule = Some(plan.config.rule);
-        meta.explorer = Some(plan.config.explorer);
-        meta.seed = Some(plan.config.seed);
-        meta.steps = Some(done);
-        meta.start = Some(start);
-        let file = TableFile { meta, table: any };
-        persist::save(path, &file)?;
-        saved = Some(std::fs::metadata(path).map(|m| m.len()).unwrap_or(0));
+        resumed_from: walked.resumed_from.clone(),
+        resumed_at: walked.resumed_at,
+        checkpoint: walked.checkpoint.clone(),
     }
-
-    if plan.json {
-        return to_json(&report);
-    }
-    Ok(text(&report, evaluation.as_ref(), plan, saved))
 }
 
 fn text(r: &Report, ev: Option<&Evaluation>, plan: &Plan, saved: Option<u64>) -> String {
-    let mut s = walk_text(r, plan);
+    let mut s = walk_text(r, ev, plan);
     outcome_text(&mut s, r, ev, plan, saved);
     s
 }
 
 /// What was learned and how: the world, the walk and the table.
-fn walk_text(r: &Report, plan: &Plan) -> String {
+fn walk_text(r: &Report, ev: Option<&Evaluation>, plan: &Plan) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
         "learned {} ({} states, {} actions) with rule {}, explorer {}, seed {}, start {}",
-        r.world, r.world_states, r.actions, r.rule, r.explorer, r.seed, r.start
+        r.world,
+        r.world_states,
+        r.actions,
+        r.rule,
+        r.explorer,
+        r.seed,
+        r.start.as_deref().unwrap_or("none (no step taken)")
     );
     let stop = match r.stopped {
         "exact" => " (stopped: exact)".to_string(),
@@ -192,6 +291,17 @@ fn walk_text(r: &Report, plan: &Plan) -> String {
             Some(at) => {
                 let _ = writeln!(s, "  exact at        step {at} (checked at checkpoints 5% apart)");
             }
+            None if plan.config.until_exact && r.stopped == "steps" => {
+                let _ = write!(
+                    s,
+                    "  exact at        not exact: stopped at the --steps limit of {}",
+                    r.steps
+                );
+                if let Some(ev) = ev {
+                    let _ = write!(s, " with {:.1}% of pairs exact", 100.0 * ev.fraction_exact());
+                }
+                let _ = writeln!(s, "; raise --steps to learn longer");
+            }
             None => {
                 let _ = writeln!(s, "  exact at        not within {} steps", r.steps);
             }
@@ -207,12 +317,20 @@ fn walk_text(r: &Report, plan: &Plan) -> String {
         "  states found    {} of {}",
         r.states_discovered, r.world_states
     );
-    let _ = writeln!(
-        s,
-        "  time            {} ({} steps/s)",
-        duration_text(r.seconds),
-        rate_text(r.steps_per_second)
-    );
+    if r.already_finished {
+        let _ = writeln!(
+            s,
+            "  time            {} (no steps in this session)",
+            duration_text(r.seconds)
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "  time            {} ({} steps/s)",
+            duration_text(r.seconds),
+            rate_text(r.steps_per_second)
+        );
+    }
     let _ = writeln!(
         s,
         "  last improved   {} steps before the end",
@@ -240,6 +358,13 @@ fn outcome_text(s: &mut String, r: &Report, ev: Option<&Evaluation>, plan: &Plan
     }
     if let (Some(from), Some(at)) = (&r.resumed_from, r.resumed_at) {
         let _ = writeln!(s, "resumed from {from} at step {at}");
+    }
+    if let (true, Some(from)) = (r.already_finished, &r.resumed_from) {
+        let _ = writeln!(
+            s,
+            "the run is finished (step {} of {}, stopped: {}); its checkpoint is left as it is. Extend it with: asad learn --resume {from} --steps N, N above {}",
+            r.steps, r.max_steps, r.stopped, r.steps
+        );
     }
     if let Some(c) = &r.checkpoint {
         let _ = writeln!(

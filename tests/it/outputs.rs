@@ -1,0 +1,358 @@
+//! Nothing lost, nothing damaged: what asad does with the paths it writes
+//! (devices, FIFOs, links, permissions), outputs checked before learning,
+//! a table rescued when its file cannot be written at the end, checkpoints
+//! of other runs never overwritten, stale temporaries cleared, and the
+//! edges of `learn` (`--steps 0`, a finished resume, `--until-exact` at its
+//! limit, a stop during an exactness check).
+
+#![cfg(unix)]
+
+use std::os::unix::fs::{PermissionsExt, symlink};
+use std::path::Path;
+use std::process::Stdio;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use asad::train::{Config, Outcome, Phase, Session};
+
+use crate::common::{asad_command, fails_in, ok_in};
+
+fn mode(p: &Path) -> u32 {
+    std::fs::metadata(p).unwrap().permissions().mode() & 0o7777
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn devices_and_fifos_are_refused_links_written_through_permissions_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let err = fails_in(d, &["learn", "paper-graph", "-o", "/dev/null"]);
+    assert!(err.contains("/dev/null: is a character device"), "{err}");
+    assert!(std::fs::metadata("/dev/null").unwrap().permissions().mode() & 0o170000 == 0o020000);
+    assert_eq!(libc_mkfifo(&d.join("fifo")), 0);
+    for args in [
+        vec!["solve", "paper-graph", "-o", "fifo"],
+        vec!["learn", "paper-graph", "--checkpoint", "fifo"],
+        vec!["learn", "paper-graph", "--curve", "fifo"],
+        vec!["render", "paper-graph", "-o", "fifo"],
+    ] {
+        let err = fails_in(d, &args);
+        assert!(err.contains("fifo: is a FIFO"), "{args:?}: {err}");
+    }
+    // A link is written through: the target gets the table, the link stays.
+    std::fs::create_dir(d.join("store")).unwrap();
+    symlink("store/real.tbl", d.join("link.tbl")).unwrap();
+    ok_in(d, &["solve", "paper-graph", "-o", "link.tbl"]);
+    assert!(
+        std::fs::symlink_metadata(d.join("link.tbl"))
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    ok_in(d, &["query", "store/real.tbl", "A", "B"]);
+    // An existing file keeps its permission bits, through the link too.
+    std::fs::set_permissions(d.join("store/real.tbl"), std::fs::Permissions::from_mode(0o640)).unwrap();
+    ok_in(d, &["learn", "paper-graph", "-o", "link.tbl"]);
+    assert_eq!(mode(&d.join("store/real.tbl")), 0o640);
+    assert_eq!(names(&d.join("store")), ["real.tbl"]);
+}
+
+fn libc_mkfifo(p: &Path) -> i32 {
+    let c = std::ffi::CString::new(p.as_os_str().as_encoded_bytes()).unwrap();
+    // SAFETY: a valid NUL-terminated path.
+    unsafe { libc::mkfifo(c.as_ptr(), 0o644) }
+}
+
+#[test]
+fn new_files_get_0666_less_the_umask_npy_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok_in(d, &["solve", "paper-graph", "-o", "t.tbl"]);
+    // The test process's umask, as the child inherits it.
+    // SAFETY: umask(2) only swaps the mask; it is put back at once.
+    let umask = unsafe {
+        let m = libc::umask(0o022);
+        libc::umask(m);
+        m
+    } as u32;
+    let want = 0o666 & !umask;
+    ok_in(d, &["export", "t.tbl", "-o", "out"]);
+    for f in ["distances.npy", "best_actions.npy", "labels.json"] {
+        assert_eq!(mode(&d.join("out").join(f)), want, "{f}");
+    }
+    assert_eq!(mode(&d.join("t.tbl")), want);
+}
+
+#[test]
+fn every_output_is_checked_before_learning() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("dir")).unwrap();
+    for (flag, what) in [
+        ("--checkpoint", "checkpoints"),
+        ("--curve", "the curve"),
+        ("-o", "the table"),
+    ] {
+        let t0 = Instant::now();
+        let err = fails_in(
+            d,
+            &["learn", "paper-arm:64", "--steps", "50000000", flag, "missing/f"],
+        );
+        assert!(
+            err.contains(&format!("missing/f: cannot save {what} there")),
+            "{err}"
+        );
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "{flag}: refused only after learning"
+        );
+    }
+    let err = fails_in(d, &["learn", "paper-graph", "--curve", "dir"]);
+    assert!(err.contains("dir: is a directory"), "{err}");
+    let err = fails_in(d, &["compare", "paper-graph", "--csv", "missing/c.csv"]);
+    assert!(err.contains("missing/c.csv"), "{err}");
+    // OS errors once, and never a temporary file's name.
+    let err = fails_in(d, &["render", "paper-graph", "-o", "dir"]);
+    assert!(err.contains("dir: is a directory"), "{err}");
+    assert_eq!(names(d), ["dir"]);
+}
+
+#[test]
+fn a_table_that_cannot_be_saved_at_the_end_is_rescued() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("gone")).unwrap();
+    let child = asad_command()
+        .args(["learn", "paper-arm:40", "--steps", "3000000", "-o", "gone/t.tbl"])
+        .current_dir(d)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(700));
+    std::fs::remove_dir(d.join("gone")).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("the table could not be written: gone/t.tbl"),
+        "{err}"
+    );
+    let rescued = names(d);
+    assert_eq!(rescued.len(), 1, "{rescued:?}");
+    assert!(rescued[0].starts_with("asad-rescued-") && rescued[0].ends_with("-t.tbl"));
+    assert!(
+        err.contains(&format!("written to {} instead", rescued[0])),
+        "{err}"
+    );
+    ok_in(d, &["eval", &rescued[0], "--no-walks"]);
+}
+
+#[test]
+fn checkpoints_of_other_runs_are_not_overwritten_without_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok_in(
+        d,
+        &[
+            "learn",
+            "paper-graph",
+            "--steps",
+            "5000",
+            "--checkpoint",
+            "c.ckpt",
+        ],
+    );
+    let before = std::fs::read(d.join("c.ckpt")).unwrap();
+    let err = fails_in(
+        d,
+        &["learn", "paper-graph", "--seed", "3", "--checkpoint", "c.ckpt"],
+    );
+    assert!(
+        err.contains(
+            "c.ckpt: holds a checkpoint of another run (world paper-graph, rule forward, explorer frontier, seed 0, at step 5000)"
+        ),
+        "{err}"
+    );
+    assert!(err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read(d.join("c.ckpt")).unwrap(), before);
+    // The interrupt checkpoint beside -o is guarded the same way.
+    std::fs::copy(d.join("c.ckpt"), d.join("t.tbl.ckpt")).unwrap();
+    let err = fails_in(d, &["learn", "paper-graph", "--rule", "paper", "-o", "t.tbl"]);
+    assert!(
+        err.contains("t.tbl.ckpt: holds a checkpoint of another run"),
+        "{err}"
+    );
+    // A table is not a checkpoint to overwrite either.
+    ok_in(d, &["solve", "paper-graph", "-o", "s.tbl"]);
+    let err = fails_in(d, &["learn", "paper-graph", "--checkpoint", "s.tbl"]);
+    assert!(err.contains("s.tbl: holds a table of world paper-graph"), "{err}");
+    // The same run resumed is fine, and --force overwrites.
+    ok_in(d, &["learn", "--resume", "c.ckpt", "--steps", "6000"]);
+    ok_in(
+        d,
+        &[
+            "learn",
+            "paper-graph",
+            "--seed",
+            "3",
+            "--checkpoint",
+            "c.ckpt",
+            "--force",
+        ],
+    );
+}
+
+#[test]
+fn resume_clears_stale_temporaries_of_dead_processes_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok_in(
+        d,
+        &[
+            "learn",
+            "paper-graph",
+            "--steps",
+            "5000",
+            "--checkpoint",
+            "c.ckpt",
+        ],
+    );
+    let dead = ".asad-99999999-abcdefgh.tmp";
+    let live = format!(".asad-{}-abcdefgh.tmp", std::process::id());
+    for f in [dead, &live, ".asad-oldname.tmp", "mine.tmp"] {
+        std::fs::write(d.join(f), b"x").unwrap();
+    }
+    ok_in(d, &["learn", "--resume", "c.ckpt", "--steps", "6000"]);
+    assert_eq!(
+        names(d),
+        [live.as_str(), ".asad-oldname.tmp", "c.ckpt", "mine.tmp"]
+    );
+}
+
+#[test]
+fn steps_0_and_a_finished_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = ok_in(
+        d,
+        &[
+            "learn",
+            "paper-graph",
+            "--steps",
+            "0",
+            "--checkpoint",
+            "z.ckpt",
+            "-o",
+            "z.tbl",
+        ],
+    );
+    assert!(out.contains("steps           0"), "{out}");
+    ok_in(d, &["learn", "paper-graph", "--steps", "0", "--json"]);
+    ok_in(
+        d,
+        &[
+            "learn",
+            "paper-graph",
+            "--steps",
+            "4096",
+            "--checkpoint",
+            "c.ckpt",
+        ],
+    );
+    let before = std::fs::metadata(d.join("c.ckpt")).unwrap().modified().unwrap();
+    std::thread::sleep(Duration::from_millis(20));
+    let out = ok_in(d, &["learn", "--resume", "c.ckpt"]);
+    assert!(out.contains("the run is finished (step 4096 of 4096"), "{out}");
+    assert!(
+        out.contains("asad learn --resume c.ckpt --steps N, N above 4096"),
+        "{out}"
+    );
+    assert!(!out.contains("steps/s"), "{out}");
+    assert_eq!(
+        std::fs::metadata(d.join("c.ckpt")).unwrap().modified().unwrap(),
+        before
+    );
+}
+
+#[test]
+fn until_exact_at_the_step_limit_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = ok_in(
+        dir.path(),
+        &["learn", "paper-arm:20", "--until-exact", "--steps", "300"],
+    );
+    assert!(
+        out.contains("not exact: stopped at the --steps limit of 300 with "),
+        "{out}"
+    );
+    assert!(out.contains("% of pairs exact; raise --steps"), "{out}");
+}
+
+/// A stop requested while an exactness check runs ends the run at that
+/// check, not at the next tick; resumed, the run still ends in the table
+/// of a run never stopped.
+#[test]
+fn a_stop_during_a_check_ends_it_and_resumes_exactly() {
+    let w = asad::world::load("paper-arm:20").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let ckpt = dir.path().join("run.ckpt");
+    let mut config = Config::new(None, u128::MAX);
+    config.until_exact = true;
+    config.curve = Some(dir.path().join("curve.csv"));
+    config.steps = 30_000;
+    let straight = Session::<u16>::new(&*w.world, w.source.clone(), config.clone()).unwrap();
+    let Outcome::Finished(straight) = straight.run(|_| {}).unwrap() else {
+        panic!()
+    };
+
+    config.checkpoint = Some(ckpt.clone());
+    let flag = Arc::new(AtomicUsize::new(0));
+    let setter = Arc::clone(&flag);
+    let at = Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let seen = Arc::clone(&at);
+    let session = Session::<u16>::new(&*w.world, w.source.clone(), config.clone())
+        .unwrap()
+        .stop_on(Arc::clone(&flag))
+        .on_phase(move |p| {
+            if let Phase::Checking(step) = p
+                && step >= 200
+                && seen.load(Ordering::SeqCst) == 0
+            {
+                seen.store(step, Ordering::SeqCst);
+                setter.store(15, Ordering::SeqCst);
+            }
+        });
+    let Outcome::Interrupted(i) = session.run(|_| {}).unwrap() else {
+        panic!("not stopped")
+    };
+    let at = at.load(Ordering::SeqCst);
+    assert!(at > 0 && !at.is_multiple_of(asad::learn::TICK), "{at}");
+    assert_eq!(
+        (i.reason, i.steps),
+        (15, at),
+        "stopped after the check, not in it"
+    );
+
+    let (any, _) = asad::train::checkpoint::load(&ckpt, u128::MAX).unwrap();
+    let config = asad::train::resume_config(&any, &ckpt, Default::default(), u128::MAX).unwrap();
+    let asad::train::checkpoint::AnyCheckpoint::U16(c) = any else {
+        panic!("u16")
+    };
+    let resumed = Session::<u16>::resume(&*w.world, w.source.clone(), c, &ckpt, config).unwrap();
+    let Outcome::Finished(resumed) = resumed.run(|_| {}).unwrap() else {
+        panic!()
+    };
+    assert_eq!(resumed.exact_at, straight.exact_at);
+    assert_eq!(resumed.steps, straight.steps);
+    assert!(resumed.table == straight.table);
+}
