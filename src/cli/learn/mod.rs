@@ -516,14 +516,11 @@ impl Status {
         let total = self.total;
         let Some(bar) = self.bar() else { return };
         bar.set_position(p.steps);
-        let secs = t0.elapsed().as_secs_f64();
-        let rate = if secs >= 1.0 && p.steps > s0 {
-            let per_sec = (p.steps - s0) as f64 / secs;
-            let left = total.saturating_sub(p.steps) as f64 / per_sec;
-            format!("{} steps/s, {} left; ", rate_text(per_sec), duration_text(left))
-        } else {
-            String::new()
-        };
+        let rate = rate_part(
+            t0.elapsed().as_secs_f64(),
+            p.steps - s0,
+            total.saturating_sub(p.steps),
+        );
         bar.set_message(format!(
             "{rate}{} states, {:.1}% of actions tried, {} steps since the table last improved",
             p.states,
@@ -545,8 +542,27 @@ impl Status {
     }
 }
 
+/// The rate and the time left, once `walked` steps in `secs` seconds
+/// measure them (a second at least); empty before.
+fn rate_part(secs: f64, walked: u64, left: u64) -> String {
+    if secs < 1.0 || walked == 0 {
+        return String::new();
+    }
+    let per_sec = walked as f64 / secs;
+    format!(
+        "{} steps/s, {} left; ",
+        rate_text(per_sec),
+        duration_text(left as f64 / per_sec)
+    )
+}
+
+/// "step" or "steps".
+fn unit(n: u64) -> &'static str {
+    if n == 1 { "step" } else { "steps" }
+}
+
 fn progress_bar(len: u64) -> ProgressBar {
-    let unit = if len == 1 { "step" } else { "steps" };
+    let unit = unit(len);
     let style = ProgressStyle::with_template(&format!(
         "{{elapsed_precise}} [{{bar:30}}] {{human_pos}}/{{human_len}} {unit} {{wide_msg}}"
     ))
@@ -555,4 +571,17 @@ fn progress_bar(len: u64) -> ProgressBar {
     let bar = ProgressBar::new(len);
     bar.set_style(style);
     bar
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_rate_before_a_second_of_walking_and_one_step_is_singular() {
+        assert_eq!(rate_part(0.001, 4096, 100_000), "");
+        assert_eq!(rate_part(2.0, 0, 100_000), "");
+        assert_eq!(rate_part(2.0, 20_000, 40_000), "10.0 k steps/s, 4.00 s left; ");
+        assert_eq!((unit(1), unit(0), unit(2)), ("step", "steps", "steps"));
+    }
 }
