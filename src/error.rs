@@ -200,6 +200,69 @@ pub enum Error {
     /// A shared-table run (`--threads`) that cannot run as asked.
     #[error("{0}")]
     SharedTable(String),
+    /// An input that is neither a regular file nor a pipe (a device, a
+    /// socket, a directory): asad reads only what it can bound.
+    #[error("{}: is {kind}, not a regular file; a {what} must be a file (or a pipe)", path.display())]
+    NotAFile {
+        /// The path given.
+        path: PathBuf,
+        /// What it is (`a character device`).
+        kind: &'static str,
+        /// What asad wanted to read there (`world file`).
+        what: &'static str,
+    },
+    /// An input file larger than asad reads for its kind
+    /// ([`crate::input`]).
+    #[error("{}: {}more than the {limit} bytes asad reads from a {what}", path.display(), size_text(*size))]
+    FileTooLarge {
+        /// The file.
+        path: PathBuf,
+        /// What it holds (`world file`, `table file`).
+        what: &'static str,
+        /// Its size, where known (not for a pipe).
+        size: Option<u64>,
+        /// The most asad reads.
+        limit: u64,
+    },
+    /// The system refused memory that was within the limit (a `ulimit -v`,
+    /// a cgroup, strict overcommit): the allocation failed cleanly instead
+    /// of aborting.
+    #[error(
+        "cannot allocate {bytes} bytes for {what}: the system refused the memory (is a ulimit, cgroup or overcommit limit in force?)"
+    )]
+    OutOfMemory {
+        /// What the memory was for.
+        what: &'static str,
+        /// Bytes asked for.
+        bytes: u128,
+    },
+    /// A grid cell given as a state that is blocked, so no state.
+    #[error("state '{label}' is a blocked cell of world '{world}' (x {x}, y {y}): choose a free cell")]
+    BlockedCell {
+        /// The label given.
+        label: String,
+        /// The world's name.
+        world: String,
+        /// The cell's column.
+        x: usize,
+        /// The cell's row.
+        y: usize,
+    },
+    /// An arm configuration given as a state that is prohibited, so no state.
+    #[error(
+        "state '{label}' is a prohibited configuration of world '{world}' (the arm collides or leaves the workspace): choose a free one"
+    )]
+    ProhibitedConfiguration {
+        /// The label given.
+        label: String,
+        /// The world's name.
+        world: String,
+    },
+}
+
+/// `"N bytes, "` for [`Error::FileTooLarge`] where the size is known.
+fn size_text(size: Option<u64>) -> String {
+    size.map_or_else(String::new, |s| format!("{s} bytes, "))
 }
 
 /// The end of [`Error::CostNotStorable`]'s message for distance type `name`.

@@ -63,11 +63,17 @@ impl<D: Distance> Table<D> {
     /// A table holding `states` in this row order, every entry unknown.
     ///
     /// # Errors
-    /// [`Error::TooLarge`] when the table would need more than `limit` bytes.
+    /// [`Error::TooLarge`] when the table would need more than `limit` bytes;
+    /// [`Error::OutOfMemory`] when the system refuses the memory.
     pub fn with_states(action_count: usize, states: &[StateId], limit: u128) -> Result<Self> {
         check_size::<D>(states.len(), limit)?;
         let mut t = Self::new(action_count);
-        t.reserve(states.len());
+        t.try_reserve(states.len())?;
+        if let Some(&max) = states.iter().max() {
+            t.rows
+                .try_reserve_exact(max as usize + 1)
+                .map_err(|_| out_of_memory("a table's row index", 4 * (u128::from(max) + 1)))?;
+        }
         for &s in states {
             t.insert(s);
         }
@@ -228,9 +234,32 @@ impl<D: Distance> Table<D> {
         row
     }
 
+    /// [`reserve`](Self::reserve), failing cleanly when the system refuses
+    /// the memory instead of aborting.
+    ///
+    /// # Errors
+    /// [`Error::OutOfMemory`] naming the bytes; the table is unchanged.
+    pub fn try_reserve(&mut self, total: usize) -> Result<()> {
+        if total > self.capacity {
+            let cells = total.checked_mul(total);
+            let bytes = table_bytes::<D>(total);
+            let too_much = || out_of_memory("a table's distances and best actions", bytes);
+            let cells = cells.ok_or_else(too_much)?;
+            let dist = try_filled_large(cells, D::INFINITY).ok_or_else(too_much)?;
+            let best = try_filled_large(cells, NO_ACTION).ok_or_else(too_much)?;
+            self.move_into(dist, best, total);
+        }
+        Ok(())
+    }
+
     fn regrow(&mut self, capacity: usize) {
-        let mut dist = filled_large(capacity * capacity, D::INFINITY);
-        let mut best = filled_large(capacity * capacity, NO_ACTION);
+        let dist = filled_large(capacity * capacity, D::INFINITY);
+        let best = filled_large(capacity * capacity, NO_ACTION);
+        self.move_into(dist, best, capacity);
+    }
+
+    /// Copies the entries into new storage of `capacity` rows and columns.
+    fn move_into(&mut self, mut dist: Vec<D>, mut best: Vec<u8>, capacity: usize) {
         let n = self.len();
         for g in 0..n {
             let old = g * self.capacity;
@@ -284,6 +313,20 @@ pub(crate) fn filled_large<T: Copy>(len: usize, value: T) -> Vec<T> {
     advise_huge_pages(v.spare_capacity_mut());
     v.resize(len, value);
     v
+}
+
+/// [`filled_large`], or `None` when the system refuses the memory (no abort).
+pub(crate) fn try_filled_large<T: Copy>(len: usize, value: T) -> Option<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).ok()?;
+    advise_huge_pages(v.spare_capacity_mut());
+    v.resize(len, value);
+    Some(v)
+}
+
+/// The error for memory the system refused.
+pub(crate) fn out_of_memory(what: &'static str, bytes: u128) -> Error {
+    Error::OutOfMemory { what, bytes }
 }
 
 /// Asks the kernel to back `memory` with transparent huge pages. Must come

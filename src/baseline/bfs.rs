@@ -7,7 +7,7 @@ use std::collections::{BinaryHeap, VecDeque};
 use super::{all_states, successors};
 use crate::distance::Distance;
 use crate::error::Result;
-use crate::table::Table;
+use crate::table::{Table, table_bytes};
 use crate::world::transitions::Predecessors;
 use crate::world::{CostKind, Model};
 
@@ -24,7 +24,8 @@ use crate::world::{CostKind, Model};
 ///
 /// # Errors
 /// [`Error::TooLarge`](crate::Error::TooLarge) when the table exceeds `limit`
-/// bytes; [`Error::TransitionCostNotStorable`](crate::Error::TransitionCostNotStorable) when a cost does not fit `D`.
+/// bytes; [`Error::OutOfMemory`](crate::Error::OutOfMemory) when the system
+/// refuses its memory; [`Error::TransitionCostNotStorable`](crate::Error::TransitionCostNotStorable) when a cost does not fit `D`.
 ///
 /// # Examples
 /// ```
@@ -40,6 +41,32 @@ pub fn all_pairs_bfs<D: Distance, W: Model + ?Sized>(world: &W, limit: u128) -> 
     let succ = successors::<D, W>(world)?;
     solve_from_successors(&mut table, &succ, world.cost_kind() == CostKind::Unit);
     Ok(table)
+}
+
+/// Bytes [`all_pairs_bfs`] takes for a world of `states` states and
+/// `actions` actions: its table ([`table_bytes`]) and the memory of its
+/// searches (the successor list, its reverse, and per thread a distance
+/// row and a queue).
+pub fn all_pairs_bfs_bytes<D: Distance>(states: usize, actions: usize) -> u128 {
+    let n = states as u128;
+    let edge = std::mem::size_of::<(u32, D)>() as u128;
+    let per_thread = n * (D::BYTES as u128 + 8);
+    table_bytes::<D>(states)
+        + 2 * n * actions as u128 * edge
+        + 16 * (n + 1)
+        + per_thread * search_threads(states) as u128
+}
+
+/// How many threads solve the goals of a table of `n` rows: small tables
+/// stay on one thread (spawning costs more than they do).
+fn search_threads(n: usize) -> usize {
+    if n < 512 {
+        1 // (and no system call to count the cores)
+    } else {
+        std::thread::available_parallelism()
+            .map_or(1, |t| t.get())
+            .min(n / 256)
+    }
 }
 
 /// Marks an unobserved transition in a successor list (the learners' name
@@ -59,15 +86,11 @@ pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(
     let (dist, best) = (&mut dist[..n * stride], &mut best[..n * stride]);
     // Goals are independent: split them over the cores, in contiguous runs
     // of goal rows, each with its own search buffers. The result does not
-    // depend on the split. Small tables stay on one thread (spawning costs
-    // more than they do).
-    let threads = if n < 512 {
-        1 // (and no system call to count the cores)
-    } else {
-        std::thread::available_parallelism()
-            .map_or(1, |t| t.get())
-            .min(n / 256)
-    };
+    // depend on the split.
+    if n == 0 || stride == 0 {
+        return; // nothing to solve (and no rows to split)
+    }
+    let threads = search_threads(n);
     let per = n.div_ceil(threads).max(1);
     let solve_goals = |first: usize, dist: &mut [D], best: &mut [u8]| {
         let mut to_goal = vec![D::INFINITY; n];

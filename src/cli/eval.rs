@@ -5,12 +5,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use asad::baseline::all_pairs_bfs;
-use asad::eval::evaluate;
-use asad::eval::scen::check_scenarios;
+use asad::baseline::{all_pairs_bfs, all_pairs_bfs_bytes};
+use asad::eval::scen::{Mismatch, ScenarioFailure, check_scenarios};
+use asad::eval::{Evaluation, evaluate, scratch_bytes};
 use asad::persist::{self, TableFile};
+use asad::world::grid::GridWorld;
 use asad::world::{Layout, movingai};
-use asad::{Model, with_table};
+use asad::{Distance, Model, Table, with_table};
 
 use super::{EvaluationJson, duration_text, evaluation_text, memory_hint, provenance, to_json};
 
@@ -56,13 +57,22 @@ struct ScenJson {
     matched: usize,
     /// The first few failures: `.scen` line, expected length, table distance.
     failures: Vec<(usize, f64, Option<f64>)>,
+    /// The first few failures, for people.
+    #[serde(skip)]
+    failure_text: Vec<String>,
 }
 
 /// Checks the Moving AI scenarios of the file at `path` against `file`'s
 /// table, learned on `world`.
 fn check_scen_file(path: &Path, file: &TableFile, world: &dyn Model) -> Result<ScenJson> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {name}"))?;
+    let text = match asad::input::read_text(path, "scenario file", asad::input::MAX_TEXT_BYTES) {
+        Ok(text) => text,
+        Err(asad::Error::Io { source, .. }) => {
+            return Err(anyhow::Error::new(source).context(format!("reading {name}")));
+        }
+        Err(e) => return Err(e.into()),
+    };
     let scen = movingai::parse_scen(&text, &name)?;
     let Layout::Grid(grid) = world.layout() else {
         bail!(
@@ -81,19 +91,72 @@ fn check_scen_file(path: &Path, file: &TableFile, world: &dyn Model) -> Result<S
             .take(20)
             .map(|f| (f.line, f.expected, f.found))
             .collect(),
+        failure_text: check
+            .failures
+            .iter()
+            .take(5)
+            .map(|f| failure_text(grid, f))
+            .collect(),
     })
 }
 
+/// One failed scenario, for people: where its start or goal lies if it is
+/// not a free cell, else what the table has.
+fn failure_text(grid: &GridWorld, f: &ScenarioFailure) -> String {
+    let line = f.line;
+    if matches!(f.reason, Mismatch::Blocked | Mismatch::OutsideMap) {
+        let (w, h) = (grid.width(), grid.height());
+        for (end, (x, y)) in [("start", f.start), ("goal", f.goal)] {
+            if x >= w || y >= h {
+                return format!("line {line}: the {end} ({x}, {y}) is outside the {w}x{h} map");
+            }
+            if grid.state_at(x, y).is_none() {
+                return format!("line {line}: the {end} ({x}, {y}) is a blocked cell of the map");
+            }
+        }
+    }
+    let found = f.found.map_or("no distance".to_string(), |d| d.to_string());
+    format!("line {line}: expected {}, table has {found}", f.expected)
+}
+
+/// Refuses an evaluation whose exact solution, next to the table already
+/// loaded, would outgrow `limit` (or that the system would not grant).
+fn check_truth_memory<D: Distance>(table: &Table<D>, world: &dyn Model, limit: u128) -> asad::Result<()> {
+    let states = world.state_count();
+    let truth = all_pairs_bfs_bytes::<D>(states, world.action_count()) + scratch_bytes(states);
+    let bytes = table.memory_bytes() as u128 + truth;
+    if bytes > limit {
+        return Err(asad::Error::TooLarge { states, bytes, limit });
+    }
+    asad::memory::check_grantable("the exact solution", truth)
+}
+
+/// Fails when the table holds distances below the truth: it cannot have
+/// been learned (or solved) on this world.
+fn check_not_below(ev: &Evaluation, file: &Path, spec: &str) -> Result<()> {
+    if ev.below_truth > 0 {
+        bail!(
+            "{}: {} of {} pairs have a distance below the exact one of world '{spec}': the table does not describe this world (was it made on another world, or edited?)",
+            file.display(),
+            ev.below_truth,
+            ev.pairs
+        );
+    }
+    Ok(())
+}
+
 pub fn run(args: Args, limit: u128) -> Result<String> {
-    let (file, world) = persist::load_with_world(&args.file)?;
+    let (file, _, world) = persist::load_all(&args.file, limit).map_err(memory_hint)?;
     let walks = !args.no_walks;
     let began = Instant::now();
     let ev = with_table!(&file.table, t => {
+        check_truth_memory(t, &*world, limit).map_err(memory_hint)?;
         let truth = all_pairs_bfs(&*world, limit)
             .map_err(memory_hint)
             .context("computing the exact solution")?;
         evaluate(&*world, t, &truth, walks)
     });
+    check_not_below(&ev, &args.file, &file.meta.world.spec)?;
     let scenarios = match &args.scen {
         None => None,
         Some(path) => Some(check_scen_file(path, &file, &*world)?),
@@ -133,9 +196,8 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
             "  scenarios       {}/{} match ({})",
             sc.matched, sc.total, sc.file
         );
-        for (line, expected, found) in sc.failures.iter().take(5) {
-            let found = found.map_or("no distance".to_string(), |d| d.to_string());
-            let _ = writeln!(s, "    line {line}: expected {expected}, table has {found}");
+        for line in &sc.failure_text {
+            let _ = writeln!(s, "    {line}");
         }
     }
     let _ = writeln!(s, "  evaluated in    {}", duration_text(seconds));

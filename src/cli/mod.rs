@@ -29,9 +29,13 @@ pub struct Cli {
     #[command(subcommand)]
     command: Command,
 
-    /// Memory that the tables of one command may take, in MiB.
-    #[arg(long, global = true, value_name = "MIB", default_value_t = 8192)]
-    memory_limit: u64,
+    /// Memory that one command may take for its tables (a learner and its
+    /// copy, the exact solution, their search and evaluation memory), in MiB.
+    /// Default: what the machine has, MemAvailable from /proc/meminfo, or the
+    /// cgroup's memory limit where one is set and smaller (8192 where neither
+    /// can be read).
+    #[arg(long, global = true, value_name = "MIB")]
+    memory_limit: Option<u64>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -56,7 +60,9 @@ enum Command {
 
 /// Runs the parsed command line and returns what to print on standard output.
 pub fn run(cli: Cli) -> Result<String> {
-    let limit = u128::from(cli.memory_limit) << 20;
+    let limit = cli
+        .memory_limit
+        .map_or_else(asad::memory::default_limit, |mib| u128::from(mib) << 20);
     match cli.command {
         Command::Learn(a) => learn::run(a, limit),
         Command::Query(a) => query::run(a),

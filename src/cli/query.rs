@@ -4,7 +4,9 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
+use asad::Model;
 use asad::persist::mapped::MappedTable;
+use asad::world::StateId;
 
 use super::{distance_json, distance_text, number_text, state_by_label, to_json};
 
@@ -48,8 +50,8 @@ pub fn run(args: Args) -> Result<String> {
     let world = table.world()?;
     let meta = table.meta();
     let spec = &meta.world.spec;
-    let from = state_by_label(&*world, spec, &args.from)?;
-    let to = state_by_label(&*world, spec, &args.to)?;
+    let from = label_state(&*world, spec, &args.from)?;
+    let to = label_state(&*world, spec, &args.to)?;
     for (label, state) in [(&args.from, from), (&args.to, to)] {
         if table.row_of(state).is_none() {
             bail!(
@@ -114,4 +116,14 @@ pub fn run(args: Args) -> Result<String> {
     );
     let _ = writeln!(s, "  actions      {}", answer.path_actions.join(" "));
     Ok(s)
+}
+
+/// The state with `label`: a blocked cell or prohibited configuration says
+/// so ([`asad::world::resolve_label`]); any other unknown label is listed
+/// with some that exist.
+fn label_state(world: &dyn Model, spec: &str, label: &str) -> Result<StateId> {
+    match asad::world::resolve_label(world, spec, label) {
+        Err(asad::Error::UnknownState(_)) => state_by_label(world, spec, label),
+        r => Ok(r?),
+    }
 }

@@ -81,6 +81,12 @@ pub fn reachable_from<W: Model + ?Sized>(world: &W, start: StateId) -> Vec<State
     order
 }
 
+/// Bytes [`evaluate`] takes besides the two tables, for a world of `states`
+/// states: the reachable set and its order.
+pub fn scratch_bytes(states: usize) -> u128 {
+    5 * states as u128
+}
+
 /// Compares `learned` with `truth` (a baseline table of the same world, rows
 /// indexed by world state). Set `walks` to false to skip the exploit walks,
 /// which cost O(pairs × path length).

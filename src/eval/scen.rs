@@ -18,8 +18,10 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 #[serde(rename_all = "kebab-case")]
 #[non_exhaustive]
 pub enum Mismatch {
-    /// The start or goal is not a free cell of the map.
+    /// The start or goal is a blocked cell of the map.
     Blocked,
+    /// The start or goal lies outside the map.
+    OutsideMap,
     /// The table knows no distance between them.
     NoDistance,
     /// The table's distance differs from the optimal length.
@@ -150,7 +152,13 @@ where
             world.state_at(sc.start.0, sc.start.1),
             world.state_at(sc.goal.0, sc.goal.1),
         ) else {
-            check.failures.push(fail(None, Mismatch::Blocked));
+            let outside = |(x, y): (usize, usize)| x >= world.width() || y >= world.height();
+            let reason = if outside(sc.start) || outside(sc.goal) {
+                Mismatch::OutsideMap
+            } else {
+                Mismatch::Blocked
+            };
+            check.failures.push(fail(None, reason));
             continue;
         };
         let found = if from == to {

@@ -101,6 +101,12 @@ fn parse_header(
     corrupt: &impl Fn(String) -> Error,
 ) -> Result<(TableMeta, usize)> {
     let header_len = read_u32(bytes, 12) as usize;
+    if header_len as u64 > crate::input::MAX_HEADER_BYTES {
+        return Err(corrupt(format!(
+            "header length {header_len} is more than the {} bytes asad reads as a header",
+            crate::input::MAX_HEADER_BYTES
+        )));
+    }
     let available = body_end - PREFIX_LEN;
     if header_len > available {
         return Err(corrupt(format!(

@@ -64,15 +64,16 @@ impl MappedTable {
     ///
     /// # Errors
     /// [`Error::Io`] when the file cannot be opened or mapped;
+    /// [`Error::NotAFile`] for a device, socket or directory;
     /// [`Error::CorruptTable`] as [`super::decode`].
     pub fn open(path: &Path, verify_crc: bool) -> Result<Self> {
-        let file = File::open(path).map_err(|e| Error::io(path, e))?;
-        let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
-        let bytes = if len < 4096 {
-            let mut v = Vec::new();
-            std::io::Read::read_to_end(&mut &file, &mut v).map_err(|e| Error::io(path, e))?;
-            Bytes::Read(v)
+        // Only a regular file is mapped; a pipe is read with a bound, and a
+        // device is refused before it is opened.
+        let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+        let bytes = if !meta.is_file() || meta.len() < 4096 {
+            Bytes::Read(super::read_table_file(path, super::DEFAULT_LOAD_LIMIT)?)
         } else {
+            let file = File::open(path).map_err(|e| Error::io(path, e))?;
             // SAFETY: the map is read-only, and asad never modifies a table
             // file in place (it renames new files over old ones); see the
             // module docs for what another program could do.

@@ -56,7 +56,9 @@ mod world;
 use std::path::Path;
 
 use crate::atomic_file;
-use crate::error::{Error, Result};
+#[cfg(doc)]
+use crate::error::Error;
+use crate::error::Result;
 use crate::world::Model;
 
 pub use decoding::{decode, decode_with_state};
@@ -108,11 +110,29 @@ pub fn save_with_state(path: &Path, file: &TableFile, state: &[u8]) -> Result<()
 /// Reads and checks a table file; see [`decode`]. Tables that would need more
 /// than [`DEFAULT_LOAD_LIMIT`] bytes of memory are refused.
 ///
+/// Every loader reads the file with a bound ([`read_table_file`]).
+///
 /// # Errors
-/// [`Error::Io`] when the file cannot be read; otherwise as [`decode`].
+/// [`Error::Io`] when the file cannot be read; as [`read_table_file`];
+/// otherwise as [`decode`].
 pub fn load(path: &Path) -> Result<TableFile> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = read_table_file(path, DEFAULT_LOAD_LIMIT)?;
     decode(&bytes, path, DEFAULT_LOAD_LIMIT)
+}
+
+/// The bytes of the table file at `path`, for a table of at most `limit`
+/// bytes in memory: a file (or pipe) of at most three times `limit` (the
+/// table, a checkpoint's learner state and a model learner's second table)
+/// plus [`MAX_HEADER_BYTES`](crate::input::MAX_HEADER_BYTES); never a device.
+///
+/// # Errors
+/// As [`crate::input::read_bounded`].
+pub fn read_table_file(path: &Path, limit: u128) -> Result<Vec<u8>> {
+    let bound = limit
+        .saturating_mul(3)
+        .saturating_add(u128::from(crate::input::MAX_HEADER_BYTES))
+        .min(u128::from(u64::MAX)) as u64;
+    crate::input::read_bounded(path, "table file", bound)
 }
 
 /// [`load`], also returning a checkpoint's learner-state section (`None`
@@ -121,7 +141,7 @@ pub fn load(path: &Path) -> Result<TableFile> {
 /// # Errors
 /// As [`load`].
 pub fn load_with_state(path: &Path, limit: u128) -> Result<(TableFile, Option<Vec<u8>>)> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = read_table_file(path, limit)?;
     let (file, state) = decode_with_state(&bytes, path, limit)?;
     Ok((file, state.map(<[u8]>::to_vec)))
 }
@@ -137,7 +157,7 @@ pub fn load_all(
     path: &Path,
     limit: u128,
 ) -> Result<(TableFile, Option<Vec<u8>>, Box<dyn Model + Send + Sync>)> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = read_table_file(path, limit)?;
     let (file, state, world) = decode_with_world(&bytes, path, limit)?;
     Ok((file, state.map(<[u8]>::to_vec), world))
 }
@@ -152,7 +172,7 @@ pub fn load_all(
 /// learned on an external environment, which cannot be rebuilt
 /// ([`WorldSource::external`](crate::world::WorldSource::external)).
 pub fn load_with_world(path: &Path) -> Result<(TableFile, Box<dyn Model + Send + Sync>)> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = read_table_file(path, DEFAULT_LOAD_LIMIT)?;
     let (file, _, world) = decode_with_world(&bytes, path, DEFAULT_LOAD_LIMIT)?;
     Ok((file, world))
 }

@@ -6,6 +6,7 @@ use super::layout::read_u32;
 use super::*;
 use crate::baseline::all_pairs_bfs;
 use crate::distance::{Distance, DistanceKind};
+use crate::error::Error;
 use crate::learn::{self, Learner};
 use crate::learn::{ExplorerKind, Rule};
 use crate::table::{AnyTable, Table};

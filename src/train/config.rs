@@ -222,26 +222,45 @@ pub fn resume_config(
 }
 
 /// Bytes a run of `rule` with `kind` distances on `world` needs for its
-/// learner ([`learn::learner_bytes`]).
+/// learner ([`learn::learner_bytes`]: the table, and the source-major copy
+/// of the distances that the backward rules keep).
 pub fn learner_bytes_for(world: &dyn Model, kind: DistanceKind, rule: Rule) -> u128 {
     let states = world.state_count();
     crate::with_distance!(kind, D => learn::learner_bytes::<D>(rule, states))
 }
 
-/// Refuses now, rather than after a long walk, a learner that would
-/// outgrow `limit`, counting the extra source-major copy the backward rules
-/// keep.
+/// Refuses now, rather than after a long walk, a run that would outgrow
+/// `limit`: its learner ([`learner_bytes_for`]), and with `truth` (a run
+/// that evaluates while it walks: `--until-exact`, `--curve`) also the
+/// exact solution it holds at the same time
+/// ([`all_pairs_bfs_bytes`](crate::baseline::all_pairs_bfs_bytes)) and the
+/// evaluation's own memory. Then asks the system for that much memory once
+/// ([`crate::memory::check_grantable`]), so that a `ulimit -v` or strict
+/// overcommit is found here, not as an abort later.
 ///
 /// # Errors
-/// [`Error::TooLarge`] with the bytes needed.
-pub fn check_memory(world: &dyn Model, kind: DistanceKind, rule: Rule, limit: u128) -> Result<()> {
-    let bytes = learner_bytes_for(world, kind, rule);
-    if bytes > limit {
-        return Err(Error::TooLarge {
-            states: world.state_count(),
-            bytes,
-            limit,
-        });
+/// [`Error::TooLarge`] with the bytes needed (all of them);
+/// [`Error::OutOfMemory`] when the system would not grant them.
+pub fn check_memory(
+    world: &dyn Model,
+    kind: DistanceKind,
+    rule: Rule,
+    limit: u128,
+    truth: bool,
+) -> Result<()> {
+    let states = world.state_count();
+    let mut bytes = learner_bytes_for(world, kind, rule);
+    if truth {
+        bytes += crate::with_distance!(kind, D => crate::baseline::all_pairs_bfs_bytes::<D>(states, world.action_count()))
+            + crate::eval::scratch_bytes(states);
     }
-    Ok(())
+    if bytes > limit {
+        return Err(Error::TooLarge { states, bytes, limit });
+    }
+    let what = if truth {
+        "the learner and the exact solution"
+    } else {
+        "the learner"
+    };
+    crate::memory::check_grantable(what, bytes)
 }

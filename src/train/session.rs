@@ -137,7 +137,13 @@ where
     /// [`Error::TooLarge`] if the learner would not fit in
     /// [`Config::limit`].
     pub fn new(world: &'w dyn Model, source: WorldSource, config: Config) -> Result<Self> {
-        check_memory(world, kind_of::<D>(), config.rule, config.limit)?;
+        check_memory(
+            world,
+            kind_of::<D>(),
+            config.rule,
+            config.limit,
+            config.needs_truth(),
+        )?;
         let mut learner =
             Learner::<D>::new(config.rule, world.action_count()).with_consolidation(config.consolidate);
         if let Some(s) = config.start {
@@ -172,7 +178,13 @@ where
         path: &Path,
         config: Config,
     ) -> Result<Self> {
-        check_memory(world, kind_of::<D>(), config.rule, config.limit)?;
+        check_memory(
+            world,
+            kind_of::<D>(),
+            config.rule,
+            config.limit,
+            config.needs_truth(),
+        )?;
         let stored = stored_plan(&ckpt.plan, path)?;
         let mut learner = ckpt.learner;
         // Room for every state now, as a fresh run reserves it: only the

@@ -182,7 +182,10 @@ pub const PAPER_GRAPH: &str = include_str!("../../examples/paper-graph.txt");
 /// # Errors
 /// [`Error::UnknownWorld`] when `spec` is neither a built-in nor an existing
 /// file; [`Error::ExternalWorld`] for an `external:` spec (see
-/// [`WorldSource::external`]); [`Error::Io`] when the file cannot be read; [`Error::Parse`] or
+/// [`WorldSource::external`]); [`Error::Io`] when the file cannot be read;
+/// [`Error::NotAFile`] for a device, socket or directory;
+/// [`Error::FileTooLarge`] beyond [`MAX_TEXT_BYTES`](crate::input::MAX_TEXT_BYTES);
+/// [`Error::Parse`] for bytes that are not UTF-8 (naming the line); it or
 /// [`Error::InvalidWorld`] when a spec or file is malformed (naming the file
 /// and line where there is one).
 ///
@@ -215,7 +218,7 @@ pub fn load(spec: &str) -> Result<LoadedWorld> {
             builtins: BUILTIN_WORLDS.join(", "),
         });
     }
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_text(path, "world file", crate::input::MAX_TEXT_BYTES)?;
     let source = WorldSource {
         spec: spec.to_string(),
         text: Some(text),
@@ -310,4 +313,49 @@ fn builtin(spec: &str) -> Option<Result<Box<dyn Model + Send + Sync>>> {
     } else {
         None
     }
+}
+
+/// Resolves a state label of `world` (named `name` in messages): the state,
+/// or for a label that names a grid cell or arm configuration which is not a
+/// state, an error that says which it is.
+///
+/// # Errors
+/// [`Error::BlockedCell`] for a blocked cell of a grid, [`Error::ProhibitedConfiguration`]
+/// for a prohibited configuration of an arm, [`Error::UnknownState`]
+/// for any other label the world does not know.
+///
+/// # Examples
+/// ```
+/// let w = asad::world::load("grid:3x1:0").unwrap().world;
+/// assert_eq!(asad::world::resolve_label(&*w, "grid:3x1:0", "2,0").unwrap(), 2);
+/// let e = asad::world::resolve_label(&*w, "grid:3x1:0", "5,0").unwrap_err();
+/// assert_eq!(e.to_string(), "unknown state '5,0'");
+/// ```
+pub fn resolve_label(world: &dyn Model, name: &str, label: &str) -> Result<StateId> {
+    if let Some(s) = world.state_by_label(label) {
+        return Ok(s);
+    }
+    let cell = label
+        .split_once(',')
+        .and_then(|(a, b)| Some((a.trim().parse::<usize>().ok()?, b.trim().parse::<usize>().ok()?)));
+    if let Some((a, b)) = cell {
+        match world.layout() {
+            Layout::Grid(g) if a < g.width() && b < g.height() => {
+                return Err(Error::BlockedCell {
+                    label: label.to_string(),
+                    world: name.to_string(),
+                    x: a,
+                    y: b,
+                });
+            }
+            Layout::Arm(arm) if a < arm.resolution().0 && b < arm.resolution().1 => {
+                return Err(Error::ProhibitedConfiguration {
+                    label: label.to_string(),
+                    world: name.to_string(),
+                });
+            }
+            _ => {}
+        }
+    }
+    Err(Error::UnknownState(label.to_string()))
 }

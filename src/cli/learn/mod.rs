@@ -193,7 +193,8 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
     }
     let kind = distance_kind_for(w);
     let mut config = Config::new(args.rule, limit);
-    train::check_memory(w, kind, config.rule, limit).map_err(memory_hint)?;
+    let truth = args.until_exact || args.curve.is_some();
+    train::check_memory(w, kind, config.rule, limit, truth).map_err(memory_hint)?;
     let threads = args.threads.unwrap_or(1);
     check_threads(&args, threads, config.rule)?;
     if let Some(explorer) = args.explore {
@@ -273,7 +274,8 @@ fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
         check_output(out)?;
     }
     let kind = ckpt.meta().distance;
-    train::check_memory(&*world, kind, config.rule, limit).map_err(memory_hint)?;
+    let truth = config.until_exact || config.curve.is_some();
+    train::check_memory(&*world, kind, config.rule, limit, truth).map_err(memory_hint)?;
     Ok(Plan {
         loaded: world::LoadedWorld {
             world,
