@@ -9,6 +9,7 @@
 mod common;
 
 mod architecture;
+mod boundaries;
 mod checkpoint;
 mod cli;
 mod different_explorer;
