@@ -10,6 +10,7 @@ mod common;
 
 mod architecture;
 mod boundaries;
+mod bounds;
 mod checkpoint;
 mod cli;
 mod different_explorer;
