@@ -405,6 +405,19 @@ mod tests {
     }
 
     #[test]
+    fn memory_the_system_refuses_is_an_error() {
+        let mut t: Table<u16> = Table::new(2);
+        t.insert(4);
+        for states in [1 << 31, 1 << 40] {
+            let e = t.try_reserve(states).unwrap_err();
+            assert!(matches!(e, Error::OutOfMemory { .. }), "{e}");
+        }
+        assert_eq!((t.len(), t.row_of(4)), (1, Some(0)));
+        t.try_reserve(100).unwrap();
+        assert_eq!((t.stride(), t.row_of(4)), (100, Some(0)));
+    }
+
+    #[test]
     fn refuses_tables_over_the_limit() {
         let err = Table::<u16>::with_states(2, &[0, 1, 2], 26).unwrap_err();
         assert_eq!(

@@ -218,6 +218,23 @@ mod tests {
     }
 
     #[test]
+    fn scenarios_off_the_map_are_told_from_blocked_ones() {
+        let g = parse_map(TINY, "t.map", Moves::Octile).unwrap();
+        let scen = "version 1\n0\tt.map\t4\t3\t4\t0\t0\t0\t1\n0\tt.map\t4\t3\t0\t0\t0\t3\t1\n0\tt.map\t4\t3\t0\t0\t1\t0\t1\n";
+        let scens = parse_scen(scen, "t.scen").unwrap();
+        let check = check_scenarios_with(&g, &scens, "t.scen", DEFAULT_TOLERANCE, |_, _| None).unwrap();
+        let reasons: Vec<_> = check.failures.iter().map(|f| (f.line, f.reason)).collect();
+        assert_eq!(
+            reasons,
+            [
+                (2, Mismatch::OutsideMap),
+                (3, Mismatch::OutsideMap),
+                (4, Mismatch::Blocked)
+            ]
+        );
+    }
+
+    #[test]
     fn written_lengths_match_within_their_rounding() {
         let sc = |len: &str| {
             parse_scen(&format!("version 1\n0\tm\t1\t1\t0\t0\t0\t0\t{len}\n"), "s").unwrap()[0].clone()

@@ -9,7 +9,8 @@ use std::path::Path;
 /// Floors from the ground up; a module may import only from lower floors.
 const FLOORS: &[&[&str]] = &[
     &["ids", "rng", "distance", "error", "names", "simd"],
-    &["path", "atomic_file", "input", "memory", "world"],
+    &["input", "memory"],
+    &["path", "atomic_file", "world"],
     &["table"],
     &["baseline", "exploit"],
     &["learn", "eval"],

@@ -25,10 +25,9 @@ fn a_world_too_large_for_memory_is_refused_before_learning() {
     let d = dir.path();
     // 800,000 free cells: a u32 table needs 800000² · 5 bytes.
     let err = fails_in(d, &["learn", "grid:1000x1000", "--steps", "10"]);
+    // The default limit is the machine's memory (tests/it/bounds.rs).
     assert!(
-        err.contains(
-            "a table for 800000 states needs 3200000000000 bytes, more than the limit of 8589934592 bytes"
-        ),
+        err.contains("a table for 800000 states needs 3200000000000 bytes, more than the limit of "),
         "{err}"
     );
     assert!(err.contains("raise --memory-limit"), "{err}");
