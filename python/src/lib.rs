@@ -20,7 +20,7 @@ pub(crate) fn to_py(e: asad::Error) -> PyErr {
     match e {
         asad::Error::Io { .. } => PyOSError::new_err(message),
         asad::Error::UnknownState(_) => PyKeyError::new_err(message),
-        asad::Error::TooLarge { .. } => PyMemoryError::new_err(message),
+        asad::Error::TooLarge { .. } | asad::Error::OutOfMemory { .. } => PyMemoryError::new_err(message),
         _ => PyValueError::new_err(message),
     }
 }

@@ -18,8 +18,10 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 #[serde(rename_all = "kebab-case")]
 #[non_exhaustive]
 pub enum Mismatch {
-    /// The start or goal is not a free cell of the map.
+    /// The start or goal is a blocked cell of the map.
     Blocked,
+    /// The start or goal lies outside the map.
+    OutsideMap,
     /// The table knows no distance between them.
     NoDistance,
     /// The table's distance differs from the optimal length.
@@ -150,7 +152,13 @@ where
             world.state_at(sc.start.0, sc.start.1),
             world.state_at(sc.goal.0, sc.goal.1),
         ) else {
-            check.failures.push(fail(None, Mismatch::Blocked));
+            let outside = |(x, y): (usize, usize)| x >= world.width() || y >= world.height();
+            let reason = if outside(sc.start) || outside(sc.goal) {
+                Mismatch::OutsideMap
+            } else {
+                Mismatch::Blocked
+            };
+            check.failures.push(fail(None, reason));
             continue;
         };
         let found = if from == to {
@@ -206,6 +214,23 @@ mod tests {
         assert_eq!(
             err.to_string(),
             "x.scen:2: the scenario is for a 5x3 map (x.map), but the world is 4x3"
+        );
+    }
+
+    #[test]
+    fn scenarios_off_the_map_are_told_from_blocked_ones() {
+        let g = parse_map(TINY, "t.map", Moves::Octile).unwrap();
+        let scen = "version 1\n0\tt.map\t4\t3\t4\t0\t0\t0\t1\n0\tt.map\t4\t3\t0\t0\t0\t3\t1\n0\tt.map\t4\t3\t0\t0\t1\t0\t1\n";
+        let scens = parse_scen(scen, "t.scen").unwrap();
+        let check = check_scenarios_with(&g, &scens, "t.scen", DEFAULT_TOLERANCE, |_, _| None).unwrap();
+        let reasons: Vec<_> = check.failures.iter().map(|f| (f.line, f.reason)).collect();
+        assert_eq!(
+            reasons,
+            [
+                (2, Mismatch::OutsideMap),
+                (3, Mismatch::OutsideMap),
+                (4, Mismatch::Blocked)
+            ]
         );
     }
 

@@ -75,7 +75,13 @@ where
     /// [`Error::TooLarge`] if the learner would not fit in
     /// [`Config::limit`].
     pub fn new(world: &'w dyn Model, source: WorldSource, config: Config) -> Result<Self> {
-        check_memory(world, kind_of::<D>(), config.rule, config.limit)?;
+        check_memory(
+            world,
+            kind_of::<D>(),
+            config.rule,
+            config.limit,
+            config.needs_truth(),
+        )?;
         prepare_outputs::<D>(&config, &source, None)?;
         let mut learner =
             Learner::<D>::new(config.rule, world.action_count()).with_consolidation(config.consolidate);
@@ -115,7 +121,13 @@ where
         path: &Path,
         config: Config,
     ) -> Result<Self> {
-        check_memory(world, kind_of::<D>(), config.rule, config.limit)?;
+        check_memory(
+            world,
+            kind_of::<D>(),
+            config.rule,
+            config.limit,
+            config.needs_truth(),
+        )?;
         prepare_outputs::<D>(&config, &source, Some(path))?;
         let stored = stored_plan(&ckpt.plan, path)?;
         let mut learner = ckpt.learner;
@@ -299,7 +311,8 @@ where
         let offset = self.learner.steps();
         let mut stop = 0;
         let every = self.config.checkpoint_every;
-        let secs = Duration::from_secs_f64(self.config.checkpoint_secs);
+        // Beyond what a Duration holds (centuries): never by the clock.
+        let secs = Duration::try_from_secs_f64(self.config.checkpoint_secs).unwrap_or(Duration::MAX);
         let (config, world, source) = (&self.config, self.world, &self.source);
         let (curve_rows, exact_at, earlier) = (&self.curve_rows, self.exact_at, self.earlier_seconds);
         let flag = self.stop.as_deref();

@@ -9,6 +9,7 @@ use std::path::Path;
 /// Floors from the ground up; a module may import only from lower floors.
 const FLOORS: &[&[&str]] = &[
     &["ids", "rng", "distance", "error", "names", "simd"],
+    &["input", "memory"],
     &["path", "atomic_file", "world"],
     &["table"],
     &["baseline", "exploit"],

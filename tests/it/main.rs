@@ -9,6 +9,8 @@
 mod common;
 
 mod architecture;
+mod boundaries;
+mod bounds;
 mod checkpoint;
 mod cli;
 mod different_explorer;

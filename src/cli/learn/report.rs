@@ -177,9 +177,14 @@ fn final_evaluation<D: Distance>(
         Some(truth) => truth,
         None => {
             (ending.status)("computing the exact solution");
-            match all_pairs_bfs::<D, _>(w, plan.config.limit) {
+            // The learned table is still in memory: the truth gets the rest.
+            let room = plan.config.limit.saturating_sub(table.memory_bytes() as u128);
+            match all_pairs_bfs::<D, _>(w, room) {
                 Ok(truth) => truth,
-                Err(e @ asad::Error::TooLarge { .. }) => return Ok((None, Some(format!("{e}")), 0)),
+                // Too big to check: the learned table is kept and saved all the same.
+                Err(e @ (asad::Error::TooLarge { .. } | asad::Error::OutOfMemory { .. })) => {
+                    return Ok((None, Some(format!("{e}")), 0));
+                }
                 Err(e) => return Err(e).context("computing the ground truth"),
             }
         }
