@@ -11,11 +11,11 @@ use asad::world::{self, analysis::distance_kind_for};
 use asad::{Distance, Model, SeededRng};
 use rand::SeedableRng;
 
-use super::{duration_text, memory_hint, to_json};
+use super::{count_text, duration_text, memory_hint, to_json};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// A built-in world name, a spec (grid:…, paper-arm:R) or a file path.
+    #[arg(help = super::WORLD_HELP, long_help = super::WORLD_LONG_HELP)]
     world: String,
     /// Rules to compare, comma-separated (paper, bellman, forward, both, model).
     #[arg(long, value_delimiter = ',', default_value = "paper,bellman,model")]
@@ -152,10 +152,10 @@ fn compare_as<D: Distance>(
     }
     if let Some(path) = &args.output {
         let title = format!(
-            "{} ({} states): fraction of pairs exact, mean of {} seeds",
+            "{} ({}): fraction of pairs exact, mean of {}",
             args.world,
-            w.state_count(),
-            args.seeds
+            count_text(w.state_count() as u64, "state", "states"),
+            count_text(args.seeds, "seed", "seeds")
         );
         asad::render::plot::line_plot(path, &title, "steps", "fraction of pairs exact", &series, true)?;
     }
@@ -171,7 +171,18 @@ fn compare_as<D: Distance>(
     if args.json {
         return to_json(&report);
     }
-    Ok(text(&report))
+    let mut s = text(&report);
+    if let Some(path) = &args.csv {
+        let _ = writeln!(
+            s,
+            "curves saved to {} (CSV: every checkpoint of every run)",
+            path.display()
+        );
+    }
+    if let Some(path) = &args.output {
+        let _ = writeln!(s, "plot saved to {}", path.display());
+    }
+    Ok(s)
 }
 
 /// Fraction exact at each checkpoint, averaged over runs. Checkpoints are
@@ -231,11 +242,11 @@ fn text(r: &Report) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{} ({} states): steps until the table is exact, checked at checkpoints 5% apart, {} seeds, at most {} steps{}",
+        "{} ({}): steps until the table is exact, checked at checkpoints 5% apart, {}, at most {}{}",
         r.world,
-        r.states,
-        r.seeds,
-        r.max_steps,
+        count_text(r.states as u64, "state", "states"),
+        count_text(r.seeds, "seed", "seeds"),
+        count_text(r.max_steps, "step", "steps"),
         if r.consolidate { "" } else { ", no consolidation" }
     );
     let _ = writeln!(
@@ -258,16 +269,22 @@ fn text(r: &Report) -> String {
         } else {
             row.rule.to_string()
         };
+        // No step taken (--max-steps 0): no time per step to show.
+        let per_step = if row.median_us_per_step.is_finite() {
+            format!("{:.2}", row.median_us_per_step)
+        } else {
+            "no steps".to_string()
+        };
         let _ = writeln!(
             s,
-            "{:<16} {:<12} {:>7} {:>12} {:>24} {:>10} {:>9.2}",
+            "{:<16} {:<12} {:>7} {:>12} {:>24} {:>10} {:>9}",
             rule,
             row.explorer,
             format!("{}/{}", done.len(), r.seeds),
             median,
             range,
             duration_text(row.median_seconds),
-            row.median_us_per_step
+            per_step
         );
     }
     s

@@ -69,6 +69,55 @@ pub fn run(cli: Cli) -> Result<String> {
     }
 }
 
+/// Every form a world spec takes, one per line, for the `--help` of every
+/// command that takes a world (a macro so that help texts can `concat!` it;
+/// [`WORLD_HELP`] and [`WORLD_LONG_HELP`] are the whole texts).
+macro_rules! world_forms {
+    () => {
+        "  paper-graph                       the paper's Figure 1 graph
+  paper-arm[:R]                     the paper's 2-link arm, R cells per joint (64 by default)
+  grid:WxH[:DENSITY[:SEED]][:wrap]  a random W×H grid, the fraction DENSITY of its cells blocked
+                                    (default 0.2), drawn from SEED (default 0); :wrap joins
+                                    opposite edges (a torus)
+  PATH.map, PATH.map:8              a Moving AI map, 8-connected (diagonal steps cost √2)
+  PATH.map:4                        a Moving AI map, 4-connected
+  PATH.toml                         a 2-link arm scene
+  any other PATH                    a graph file: one 'FROM ACTION TO [COST]' per line"
+    };
+}
+pub(crate) use world_forms;
+
+/// Every form a world spec takes, on one line (a macro, as
+/// [`world_forms!`]).
+macro_rules! world_forms_brief {
+    () => {
+        "paper-graph, paper-arm[:R], grid:WxH[:DENSITY[:SEED]][:wrap], PATH.map[:4|:8] (Moving AI), \
+         PATH.toml (arm scene) or a graph file"
+    };
+}
+pub(crate) use world_forms_brief;
+
+/// The one-line help of a WORLD argument: every spec form, briefly.
+pub(crate) const WORLD_HELP: &str = concat!("The world: ", world_forms_brief!());
+
+/// The `--help` text of a WORLD argument: every spec form, one per line.
+pub(crate) const WORLD_LONG_HELP: &str = concat!("The world, one of:\n", world_forms!());
+
+/// "1 pair", "2 pairs": a count and its noun, singular for one.
+fn count_text(n: impl Into<u128>, singular: &str, plural: &str) -> String {
+    let n = n.into();
+    format!("{n} {}", if n == 1 { singular } else { plural })
+}
+
+/// The exact search over a world's model: BFS when every action takes 1,
+/// Dijkstra otherwise (what `all_pairs_bfs` and `shortest_path` run).
+fn search_name(w: &dyn Model) -> &'static str {
+    match w.cost_kind() {
+        asad::world::CostKind::Unit => "BFS",
+        _ => "Dijkstra",
+    }
+}
+
 /// Output as JSON: one object on one line.
 fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
     let mut s = serde_json::to_string(value)?;
@@ -97,12 +146,15 @@ fn distance_text(d: f64) -> String {
 }
 
 /// A number without trailing zeros: `3`, `2.5`, `0.333333`.
+/// Never `-0`: a negative number that rounds to zero is `0`.
 fn number_text(x: f64) -> String {
-    if x.fract() == 0.0 && x.abs() < 1e15 {
-        return format!("{x:.0}");
-    }
-    let s = format!("{x:.6}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
+    let s = if x.fract() == 0.0 && x.abs() < 1e15 {
+        format!("{x:.0}")
+    } else {
+        let s = format!("{x:.6}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    };
+    if s == "-0" { "0".to_string() } else { s }
 }
 
 /// `12.3 ms`, `4.56 s`.
@@ -222,7 +274,7 @@ fn provenance(meta: &TableMeta) -> String {
         parts.push(format!("seed {seed}"));
     }
     if let Some(steps) = meta.steps {
-        parts.push(format!("{steps} steps"));
+        parts.push(count_text(steps, "step", "steps"));
     }
     if let Some(start) = &meta.start {
         parts.push(format!("start {start}"));
@@ -280,8 +332,8 @@ fn evaluation_text(out: &mut String, ev: &asad::eval::Evaluation, walks: bool) {
     if ev.below_truth > 0 {
         let _ = writeln!(
             out,
-            "  BELOW TRUTH     {} pairs (impossible for a table learned on this world)",
-            ev.below_truth
+            "  BELOW TRUTH     {} (impossible for a table learned on this world)",
+            count_text(ev.below_truth, "pair", "pairs")
         );
     }
     let _ = writeln!(
@@ -325,11 +377,41 @@ mod tests {
         assert_eq!(distance_text(f64::INFINITY), "∞");
         assert_eq!(fraction_text(1, 4), "1/4 (25.0%)");
         assert_eq!(rate_text(8_300_000.0), "8.30 M");
+        // A mean excess of float noise below zero is 0, not "-0".
+        assert_eq!(number_text(-0.0), "0");
+        assert_eq!(number_text(-1e-9), "0");
+        assert_eq!(number_text(-0.5), "-0.5");
+        assert_eq!(count_text(1u64, "pair", "pairs"), "1 pair");
+        assert_eq!(count_text(0u64, "pair", "pairs"), "0 pairs");
+        assert_eq!(count_text(2u64, "pair", "pairs"), "2 pairs");
         assert_eq!(distance_json(4.0, DistanceKind::U16), serde_json::json!(4));
         assert_eq!(
             distance_json(f64::INFINITY, DistanceKind::F64),
             serde_json::Value::Null
         );
+    }
+
+    #[test]
+    fn evaluation_counts_read_in_the_singular() {
+        let ev = asad::eval::Evaluation {
+            states: 2,
+            states_visited: 2,
+            pairs: 4,
+            exact: 3,
+            reached: 4,
+            below_truth: 1,
+            mean_excess: -0.0,
+            walks_optimal: 4,
+            walks_reached: 4,
+            walks_checked: 4,
+        };
+        let mut s = String::new();
+        evaluation_text(&mut s, &ev, false);
+        assert!(
+            s.contains("  BELOW TRUTH     1 pair (impossible for a table learned on this world)\n"),
+            "{s}"
+        );
+        assert!(s.contains("  mean excess     0 (learned minus true"), "{s}");
     }
 
     #[test]

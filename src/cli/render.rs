@@ -9,13 +9,22 @@ use asad::render::{self, Options, Route, View};
 use asad::world::{self as lib_world, Layout, StateId};
 use asad::{Model, exploit, persist, with_table};
 
-use super::{number_text, provenance, state_by_label, to_json};
+use super::{count_text, number_text, provenance, state_by_label, to_json};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// A table file (from `learn -o` or `solve -o`: the path is the table's
-    /// own, followed by exploit), or a world: a built-in name or a world
-    /// file (the path is an exact shortest path, BFS or Dijkstra).
+    #[arg(
+        help = concat!(
+            "A table file (from `learn -o` or `solve -o`; its own path is drawn) or a world (",
+            super::world_forms_brief!(),
+            "; an exact shortest path is drawn)"
+        ),
+        long_help = concat!(
+            "A table file (from `learn -o` or `solve -o`: the path is the table's own, followed by exploit), ",
+            "or a world (the path is an exact shortest path, BFS or Dijkstra), one of:\n",
+            super::world_forms!()
+        )
+    )]
     input: String,
     /// Label of the path's start; give --to with it. Without both, the world
     /// is drawn without a path.
@@ -224,8 +233,8 @@ fn report_text(w: &dyn Model, report: &Report, route: Option<&Route>) -> String 
             Ok(p) => {
                 let _ = writeln!(
                     s,
-                    "  path {from} -> {to}: {} moves, cost {} ({})",
-                    p.actions.len(),
+                    "  path {from} -> {to}: {}, cost {} ({})",
+                    count_text(p.actions.len() as u64, "move", "moves"),
                     number_text(p.cost),
                     r.source
                 );

@@ -13,14 +13,17 @@ use asad::world::{self, analysis::distance_kind_for};
 use asad::{DistanceKind, Model};
 
 use super::learn::check_output;
-use super::{display_order, distance_json, distance_text, duration_text, memory_hint, number_text, to_json};
+use super::{
+    count_text, display_order, distance_json, distance_text, duration_text, memory_hint, number_text,
+    search_name, to_json,
+};
 
 /// Worlds with more states than this get a summary unless `--full`.
 const FULL_GRID_STATES: usize = 30;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// A built-in world name (e.g. paper-graph) or the path of a graph file.
+    #[arg(help = super::WORLD_HELP, long_help = super::WORLD_LONG_HELP)]
     world: String,
     /// BFS from every goal (Dijkstra for non-unit costs), or Floyd–Warshall
     /// as in the paper's Listing 1. Both give the same table.
@@ -82,7 +85,18 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         .into_iter()
         .map(|s| table.row_of(s).expect("a state of the table"))
         .collect();
-    let solved = Solved { w, table, kind, rows };
+    // `--method bfs` runs Dijkstra where costs are not all 1: say which.
+    let search = match method {
+        Method::Bfs if search_name(w) == "Dijkstra" => "dijkstra",
+        m => m.name(),
+    };
+    let solved = Solved {
+        w,
+        table,
+        kind,
+        rows,
+        search,
+    };
     let longest = solved.longest();
     let full = args.full || solved.table.len() <= FULL_GRID_STATES;
     let report = solved.report(&loaded.source.spec, method, seconds, &longest, full, &args);
@@ -141,6 +155,9 @@ struct Solved<'a> {
     kind: DistanceKind,
     /// `rows[i]` is the table row shown i-th.
     rows: Vec<usize>,
+    /// The search that solved it, for people: `bfs`, `dijkstra`,
+    /// `floyd-warshall`.
+    search: &'static str,
 }
 
 impl Solved<'_> {
@@ -234,11 +251,11 @@ impl Solved<'_> {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "{}: {} states, {} actions, solved by {} in {} ({} distances)",
+            "{}: {}, {}, solved by {} in {} ({} distances)",
             report.world,
-            n,
-            report.actions.len(),
-            report.method,
+            count_text(n as u64, "state", "states"),
+            count_text(report.actions.len() as u64, "action", "actions"),
+            self.search,
             duration_text(report.seconds),
             report.distance_type
         );

@@ -22,9 +22,10 @@ const SHOWN_COMPONENTS: usize = 10;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// A built-in world name (e.g. paper-graph, paper-arm, grid:10x10) or
-    /// the path of a world file (graph, .map, .toml scene); without it,
-    /// lists the built-in worlds.
+    #[arg(
+        help = concat!("The world: ", super::world_forms_brief!(), "; without it, lists the built-in worlds"),
+        long_help = concat!("The world, one of:\n", super::world_forms!(), "\nWithout it, lists the built-in worlds.")
+    )]
     world: Option<String>,
     /// Print the description as one JSON object (schema asad.world.v1).
     #[arg(long)]

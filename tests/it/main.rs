@@ -27,4 +27,5 @@ mod resume;
 mod rules_oracle;
 mod table_equality;
 mod threads;
+mod user_text;
 mod worlds;

@@ -23,8 +23,7 @@ use super::{memory_hint, state_by_label};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// A built-in world name (e.g. paper-graph) or the path of a graph file.
-    #[arg(required_unless_present = "resume")]
+    #[arg(required_unless_present = "resume", help = super::WORLD_HELP, long_help = super::WORLD_LONG_HELP)]
     world: Option<String>,
     /// How the table is updated on each step: paper (the paper's rule
     /// exactly), bellman (plus the one-step backward Bellman backup), forward

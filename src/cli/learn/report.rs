@@ -230,7 +230,8 @@ fn walk_text(r: &Report, plan: &Plan) -> String {
 fn outcome_text(s: &mut String, r: &Report, ev: Option<&Evaluation>, plan: &Plan, saved: Option<u64>) {
     match (ev, &r.evaluation_skipped) {
         (Some(ev), _) => {
-            let _ = writeln!(s, "against the exact solution (BFS over the world's model):");
+            let search = crate::cli::search_name(&*plan.loaded.world);
+            let _ = writeln!(s, "against the exact solution ({search} over the world's model):");
             evaluation_text(s, ev, false);
         }
         (None, Some(why)) => {

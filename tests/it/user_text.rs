@@ -1,0 +1,240 @@
+//! The words a user reads: every command that takes a world lists every
+//! world spec form in its help; the exact search is named for what it is
+//! (BFS on unit costs, Dijkstra otherwise); counts of one are singular;
+//! `compare` prints no NaN and says where its files went; `export` warns
+//! about a table that cannot belong to its world.
+
+use std::path::Path;
+
+use crate::common::{ARENA_MAP, asad, ok, reseal, s, stderr, stdout, write};
+
+/// The spec forms of docs/worlds.md, as the help texts write them.
+const FORMS: [&str; 7] = [
+    "paper-graph",
+    "paper-arm[:R]",
+    "grid:WxH[:DENSITY[:SEED]][:wrap]",
+    "PATH.map:8",
+    "PATH.map:4",
+    "PATH.toml",
+    "graph file",
+];
+
+#[test]
+fn every_command_that_takes_a_world_lists_every_spec_form() {
+    for command in ["learn", "solve", "world", "compare", "render"] {
+        let long = ok(&[command, "--help"]);
+        for form in FORMS {
+            assert!(
+                long.contains(form),
+                "`asad {command} --help` lacks {form}:\n{long}"
+            );
+        }
+        // The short help names them too, if more briefly.
+        let short = ok(&[command, "-h"]);
+        for form in ["paper-graph", "paper-arm[:R]", "grid:WxH[:DENSITY[:SEED]][:wrap]"] {
+            assert!(short.contains(form), "`asad {command} -h` lacks {form}:\n{short}");
+        }
+        assert!(
+            short.contains("PATH.map[:4|:8]") && short.contains("PATH.toml") && short.contains("graph file"),
+            "`asad {command} -h`:\n{short}"
+        );
+    }
+}
+
+#[test]
+fn the_exact_search_is_named_for_what_it_runs() {
+    // Octile maps have √2 diagonals: Dijkstra.
+    let out = ok(&["learn", ARENA_MAP, "--steps", "2000"]);
+    assert!(
+        out.contains("\nagainst the exact solution (Dijkstra over the world's model):\n"),
+        "{out}"
+    );
+    let out = ok(&["solve", ARENA_MAP]);
+    assert!(out.contains(" solved by dijkstra in "), "{out}");
+    // Unit costs: BFS, as before.
+    let map4 = format!("{ARENA_MAP}:4");
+    let out = ok(&["solve", &map4]);
+    assert!(out.contains(" solved by bfs in "), "{out}");
+    let out = ok(&["learn", "paper-graph", "--steps", "200"]);
+    assert!(
+        out.contains("\nagainst the exact solution (BFS over the world's model):\n"),
+        "{out}"
+    );
+    // Floyd–Warshall is Floyd–Warshall whatever the costs.
+    let out = ok(&["solve", ARENA_MAP, "--method", "floyd-warshall"]);
+    assert!(out.contains(" solved by floyd-warshall in "), "{out}");
+    // The JSON keeps the method's name.
+    let json = ok(&["solve", ARENA_MAP, "--json"]);
+    assert!(json.contains("\"method\":\"bfs\""), "{json}");
+}
+
+#[test]
+fn an_exact_float_table_has_no_negative_zero_excess() {
+    let out = ok(&["learn", ARENA_MAP, "--until-exact", "--steps", "3000000"]);
+    assert!(out.contains("\n  mean excess     0 (learned minus true"), "{out}");
+    assert!(!out.contains("-0"), "{out}");
+}
+
+#[test]
+fn counts_of_one_are_singular() {
+    let dir = tempfile::tempdir().unwrap();
+    let one = write(dir.path(), "one.txt", "A stay A\n");
+    let out = ok(&["solve", s(&one)]);
+    assert!(
+        out.contains("one.txt: 1 state, 1 action, solved by bfs in "),
+        "{out}"
+    );
+    let out = ok(&[
+        "compare",
+        s(&one),
+        "--seeds",
+        "1",
+        "--max-steps",
+        "1",
+        "--rules",
+        "bellman",
+    ]);
+    assert!(
+        out.starts_with(&format!(
+            "{} (1 state): steps until the table is exact, checked at checkpoints 5% apart, 1 seed, at most 1 step\n",
+            s(&one)
+        )),
+        "{out}"
+    );
+    let table = dir.path().join("one.tbl");
+    ok(&["learn", s(&one), "--steps", "1", "-o", s(&table)]);
+    let out = ok(&["eval", s(&table)]);
+    assert!(out.contains(", 1 step, start A)"), "{out}");
+    let out = ok(&[
+        "render",
+        s(&table),
+        "--from",
+        "A",
+        "--to",
+        "A",
+        "-o",
+        s(&dir.path().join("a.png")),
+    ]);
+    assert!(out.contains("  path A -> A: 1 move, cost 1 ("), "{out}");
+    let out = ok(&["export", s(&table), "-o", s(&dir.path().join("npy"))]);
+    assert!(out.contains(" (1 state) to "), "{out}");
+}
+
+#[test]
+fn compare_without_steps_prints_no_nan_and_says_where_its_files_went() {
+    let dir = tempfile::tempdir().unwrap();
+    let (png, csv) = (dir.path().join("cmp.png"), dir.path().join("cmp.csv"));
+    let out = ok(&[
+        "compare",
+        "paper-graph",
+        "--max-steps",
+        "0",
+        "--seeds",
+        "1",
+        "--rules",
+        "bellman",
+        "--explore",
+        "random",
+    ]);
+    assert!(!out.contains("NaN"), "{out}");
+    let row = out.lines().nth(2).unwrap();
+    assert!(row.starts_with("bellman ") && row.ends_with(" no steps"), "{out}");
+    // Its JSON is unchanged: no time per step is null.
+    let json = ok(&[
+        "compare",
+        "paper-graph",
+        "--max-steps",
+        "0",
+        "--seeds",
+        "1",
+        "--json",
+    ]);
+    assert!(json.contains("\"median_us_per_step\":null"), "{json}");
+
+    let out = ok(&[
+        "compare",
+        "paper-graph",
+        "--max-steps",
+        "2000",
+        "--seeds",
+        "1",
+        "-o",
+        s(&png),
+        "--csv",
+        s(&csv),
+    ]);
+    assert!(png.is_file() && csv.is_file());
+    assert!(
+        out.ends_with(&format!(
+            "curves saved to {} (CSV: every checkpoint of every run)\nplot saved to {}\n",
+            s(&csv),
+            s(&png)
+        )),
+        "{out}"
+    );
+    assert!(!out.contains("NaN"), "{out}");
+}
+
+/// `table`'s file with its stored world text `from` replaced by `to` (of
+/// the same length), resealed.
+fn swap_world(table: &Path, from: &str, to: &str, out: &Path) {
+    assert_eq!(from.len(), to.len());
+    let mut b = std::fs::read(table).unwrap();
+    let (from, to) = (from.replace('\n', "\\n"), to.replace('\n', "\\n"));
+    let at = b
+        .windows(from.len())
+        .position(|w| w == from.as_bytes())
+        .expect("the stored world text");
+    b[at..at + from.len()].copy_from_slice(to.as_bytes());
+    std::fs::write(out, reseal(b)).unwrap();
+}
+
+#[test]
+fn export_warns_about_a_table_of_another_world() {
+    let dir = tempfile::tempdir().unwrap();
+    // A cycle A → B → C → A; then the same states and actions, other arrows.
+    let (cycle, other) = ("A 1 B\nB 1 C\nC 1 A\n", "A 1 A\nB 1 C\nC 1 B\n");
+    let world = write(dir.path(), "w.txt", cycle);
+    let table = dir.path().join("t.tbl");
+    ok(&["learn", s(&world), "--steps", "50", "-o", s(&table)]);
+    let foreign = dir.path().join("foreign.tbl");
+    swap_world(&table, cycle, other, &foreign);
+
+    let o = asad(&["export", s(&foreign), "-o", s(&dir.path().join("f"))]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).starts_with("exported "), "{}", stdout(&o));
+    assert_eq!(
+        stderr(&o),
+        format!(
+            "warning: {}: the table breaks its Lyapunov property in 3 pairs (the first: from 'A' toward 'C', learned distance 2, the best action leads where it is 2); was it learned on another world? Its distances may be below the truth; exporting it as it is\n",
+            s(&foreign)
+        )
+    );
+    assert!(dir.path().join("f/distances.npy").is_file());
+
+    // Its own table, and tables of every kind asad makes, export quietly.
+    let arm = dir.path().join("arm.tbl");
+    ok(&[
+        "learn",
+        "paper-arm:12",
+        "--rule",
+        "paper",
+        "--steps",
+        "20000",
+        "-o",
+        s(&arm),
+    ]);
+    let map = dir.path().join("map.tbl");
+    ok(&["learn", ARENA_MAP, "--steps", "20000", "-o", s(&map)]);
+    let solved = dir.path().join("solved.tbl");
+    ok(&["solve", ARENA_MAP, "-o", s(&solved)]);
+    for t in [&table, &arm, &map, &solved] {
+        let o = asad(&["export", s(t), "-o", s(&dir.path().join("ok"))]);
+        assert!(
+            o.status.success() && stderr(&o).is_empty(),
+            "{}: {}",
+            s(t),
+            stderr(&o)
+        );
+    }
+}
