@@ -3,7 +3,8 @@
 
 use super::frame::{Axis, Frame, Swatch, nice_step, ticks_between};
 use super::{
-    FREE, GOAL, INK, Image, Options, PATH, PROHIBITED, Picture, PixelMap, Rgb, Route, START, route_lines,
+    FREE, GOAL, INK, Image, Options, PATH, PROHIBITED, Picture, PixelMap, Rgb, Route, START, WRAP,
+    route_lines,
 };
 use crate::world::arm::{ArmWorld, JointRange};
 use crate::world::grid::{GridWorld, Moves};
@@ -41,6 +42,11 @@ struct AxisSpec {
     /// Only these steps, if given (degrees).
     steps: &'static [f64],
     unit: &'static str,
+    /// A joint axis: ticks show the cell index too, `45° (8)`.
+    cells: bool,
+    /// The axis wraps around (a joint without limits): a last tick, at 360°
+    /// from the first cell, where the torus closes.
+    wraps: bool,
 }
 
 impl AxisSpec {
@@ -52,46 +58,96 @@ impl AxisSpec {
             range: n.saturating_sub(1) as f64,
             steps: &[],
             unit: "",
+            cells: false,
+            wraps: false,
         }
     }
 
+    /// `label` names the joint; the axis adds what its ticks show.
     fn joint(label: &str, range: JointRange, n: usize) -> Self {
-        let (v0, dv, extent) = match range {
-            JointRange::Wrap { offset } => (offset.to_degrees(), 360.0 / n as f64, 360.0),
+        let (v0, dv, extent, wraps) = match range {
+            JointRange::Wrap { offset } => (offset.to_degrees(), 360.0 / n as f64, 360.0, true),
             JointRange::Limits { lo, hi } => {
                 let (lo, hi) = (lo.to_degrees(), hi.to_degrees());
-                (lo, (hi - lo) / (n - 1).max(1) as f64, hi - lo)
+                (lo, (hi - lo) / (n - 1).max(1) as f64, hi - lo, false)
             }
         };
         AxisSpec {
-            label: label.to_string(),
+            label: format!("{label}: degrees (cell index)"),
             v0,
             dv,
             range: extent,
             steps: &[1.0, 2.0, 5.0, 10.0, 15.0, 30.0, 45.0, 90.0, 180.0],
             unit: "°",
+            cells: true,
+            wraps,
+        }
+    }
+
+    /// The cell index at value `v`, if `v` falls on a cell's centre.
+    fn cell_at(&self, v: f64) -> Option<usize> {
+        let i = (v - self.v0) / self.dv;
+        ((i - i.round()).abs() < 1e-6 && i > -0.5).then(|| i.round() as usize)
+    }
+
+    /// Tick values and the cells they fall on, for `n` cells: of the round
+    /// steps, the first that gives at most about 8 ticks, each on a cell
+    /// (so that a tick's degrees and index are both exact); failing that,
+    /// ticks at round cell indices.
+    fn tick_values(&self, n: usize) -> Vec<(f64, f64)> {
+        let hi = self.v0 + self.dv * n.saturating_sub(1) as f64;
+        let at_index = |v: f64| ((v - self.v0) / self.dv, v);
+        if self.steps.is_empty() {
+            let step = nice_step(self.range, 10).max(1.0);
+            return ticks_between(self.v0, hi, step)
+                .into_iter()
+                .map(at_index)
+                .collect();
+        }
+        let rough = self.range / 8.0;
+        let on_cells = self.steps.iter().filter(|&&s| s >= rough).find_map(|&s| {
+            let ticks = ticks_between(self.v0, hi, s);
+            ticks.iter().all(|&v| self.cell_at(v).is_some()).then_some(ticks)
+        });
+        match on_cells {
+            Some(ticks) => ticks.into_iter().map(at_index).collect(),
+            None => {
+                let step = nice_step(n.saturating_sub(1) as f64, 8).max(1.0);
+                ticks_between(0.0, n.saturating_sub(1) as f64, step)
+                    .into_iter()
+                    .map(|i| (i, self.v0 + self.dv * i))
+                    .collect()
+            }
         }
     }
 
     /// Tick pixel positions (cell centres) for `n` cells of `cell_px`
     /// pixels, `cells_per_px` cells per pixel.
     fn axis(&self, n: usize, cell_px: u32, cells_per_px: u32) -> Axis {
-        let step = if self.steps.is_empty() {
-            nice_step(self.range, 10).max(1.0)
-        } else {
-            let rough = self.range / 8.0;
-            *self.steps.iter().find(|&&s| s >= rough).unwrap_or(&360.0)
-        };
-        let hi = self.v0 + self.dv * n.saturating_sub(1) as f64;
         let px = cell_px as f64 / cells_per_px as f64;
-        let ticks = ticks_between(self.v0, hi, step)
+        let label = |i: f64, v: f64| {
+            let shown = if v == 0.0 { 0.0 } else { v };
+            let value = format!("{}{}", super::number(shown), self.unit);
+            if self.cells {
+                format!("{value} ({})", i.round())
+            } else {
+                value
+            }
+        };
+        let mut ticks: Vec<(f64, String)> = self
+            .tick_values(n)
             .into_iter()
-            .map(|v| {
-                let i = (v - self.v0) / self.dv;
-                let shown = if v == 0.0 { 0.0 } else { v };
-                ((i + 0.5) * px, format!("{}{}", super::number(shown), self.unit))
-            })
+            .map(|(i, v)| ((i + 0.5) * px, label(i, v)))
             .collect();
+        if self.wraps {
+            // Cell n is cell 0 again: the torus closes half a cell past the
+            // drawing's edge.
+            let v = self.v0 + 360.0;
+            ticks.push((
+                (n as f64 + 0.5) * px,
+                format!("{}{}", super::number(v), self.unit),
+            ));
+        }
         Axis {
             label: self.label.clone(),
             ticks,
@@ -155,8 +211,8 @@ pub(super) fn arm(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pic
     draw(
         &cells,
         title,
-        AxisSpec::joint("θ2, joint 2 (degrees, relative to link 1)", joints[1].range, n2),
-        AxisSpec::joint("θ1, joint 1 (degrees)", joints[0].range, n1),
+        AxisSpec::joint("θ2, joint 2 (relative to link 1)", joints[1].range, n2),
+        AxisSpec::joint("θ1, joint 1", joints[0].range, n1),
         route,
         options,
         "free configuration",
@@ -181,13 +237,20 @@ fn draw(
         (cols as u32).div_ceil(k) * cell_px,
         (rows as u32).div_ceil(k) * cell_px,
     );
+    let wraps = route
+        .map(|r| wrap_steps(cells, k as usize, r))
+        .unwrap_or_default();
+    let mut legend = legend(free_name, prohibited_name, route);
+    if !wraps.is_empty() {
+        legend.push((Swatch::Fill(WRAP), "path wraps around".into()));
+    }
     let frame = Frame {
         title,
         lines: route_lines(cells.world, route),
         body: (bw, bh),
         x_axis: Some(x_spec.axis(cols, cell_px, k)),
         y_axis: Some(y_spec.axis(rows, cell_px, k)),
-        legend: legend(free_name, prohibited_name, route),
+        legend,
         outline: true,
     };
     let (mut img, origin) = frame.canvas();
@@ -208,6 +271,11 @@ fn draw(
         paint_route(&mut img, &blocks, r, cell_px);
     }
     frame.decorate(&mut img);
+    // On top of the outline, small enough to leave the tick labels be.
+    if let Some(r) = route {
+        let ends = [blocks.of(r.from), blocks.of(r.to)];
+        paint_wraps(&mut img, &blocks, &wraps, cell_px, ends);
+    }
     Picture {
         image: img,
         map: PixelMap::Cells {
@@ -349,7 +417,129 @@ fn paint_route(img: &mut Image, blocks: &Blocks<'_>, r: &Route, cell_px: u32) {
     }
 }
 
+/// A step that wraps around: the block it leaves and the block it enters.
+type Wrap = ((usize, usize), (usize, usize));
+
+/// The steps of `r`'s path that wrap around, in blocks of `k × k` cells:
+/// `(from block, to block)` where the two are not neighbours.
+fn wrap_steps(cells: &Cells<'_>, k: usize, r: &Route) -> Vec<Wrap> {
+    let Ok(path) = &r.path else {
+        return Vec::new();
+    };
+    let block = |s: StateId| {
+        let (row, col) = (cells.place)(s);
+        (row / k, col / k)
+    };
+    path.states
+        .windows(2)
+        .map(|pair| (block(pair[0]), block(pair[1])))
+        .filter(|(a, b)| a.0.abs_diff(b.0) > 1 || a.1.abs_diff(b.1) > 1)
+        .collect()
+}
+
+/// Marks each wrapping step with a red disc on the edge it leaves by and
+/// one on the opposite edge, where it comes back. Small cells, where the
+/// path is a line through cell centres, get the line drawn on to the edge
+/// too (but not over the start's or goal's mark, `ends`).
+fn paint_wraps(
+    img: &mut Image,
+    blocks: &Blocks<'_>,
+    wraps: &[Wrap],
+    cell_px: u32,
+    ends: [(usize, usize); 2],
+) {
+    let (x0, y0) = (blocks.origin.0 as f64, blocks.origin.1 as f64);
+    let ku = blocks.k;
+    let (x1, y1) = (
+        x0 + (blocks.cells.cols.div_ceil(ku) as i64 * blocks.s) as f64,
+        y0 + (blocks.cells.rows.div_ceil(ku) as i64 * blocks.s) as f64,
+    );
+    // The edge point straight out of block `b` toward `other` (opposite
+    // the way the step seems to go inside the drawing).
+    let exit = |b: (usize, usize), other: (usize, usize)| {
+        let (cx, cy) = blocks.centre(b);
+        if b.0.abs_diff(other.0) > 1 {
+            (cx, if other.0 > b.0 { y0 } else { y1 })
+        } else {
+            (if other.1 > b.1 { x0 } else { x1 }, cy)
+        }
+    };
+    let width = (cell_px as f64).max(3.0);
+    let rad = (cell_px as f64 * 0.3).clamp(3.5, 5.5);
+    for &(a, b) in wraps {
+        for (from, to) in [(a, b), (b, a)] {
+            let edge = exit(from, to);
+            if cell_px < MARK_BELOW_PX && !ends.contains(&from) {
+                img.stroke_segment(blocks.centre(from), edge, width, PATH, 1.0);
+            }
+            img.fill_circle(edge.0, edge.1, rad + 1.5, INK, 1.0);
+            img.fill_circle(edge.0, edge.1, rad, WRAP, 1.0);
+        }
+    }
+}
+
 /// `a` blended toward `b` by `t`.
 fn mix(a: [u8; 3], b: [u8; 3], t: f64) -> [u8; 3] {
     [0, 1, 2].map(|i| (a[i] as f64 + (b[i] as f64 - a[i] as f64) * t).round() as u8)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn labels(axis: &Axis) -> Vec<&str> {
+        axis.ticks.iter().map(|(_, l)| l.as_str()).collect()
+    }
+
+    #[test]
+    fn joint_axes_show_degrees_and_cells_and_close_at_360() {
+        let wrap = JointRange::Wrap { offset: 0.0 };
+        let spec = AxisSpec::joint("θ1, joint 1", wrap, 64);
+        assert_eq!(spec.label, "θ1, joint 1: degrees (cell index)");
+        let axis = spec.axis(64, 8, 1);
+        assert_eq!(
+            labels(&axis),
+            [
+                "0° (0)",
+                "45° (8)",
+                "90° (16)",
+                "135° (24)",
+                "180° (32)",
+                "225° (40)",
+                "270° (48)",
+                "315° (56)",
+                "360°"
+            ]
+        );
+        // Ticks sit on cell centres; 360° is cell 64, that is cell 0 again.
+        assert_eq!(axis.ticks[1].0, 8.5 * 8.0);
+        assert_eq!(axis.ticks.last().unwrap().0, 64.5 * 8.0);
+        // 20 cells of 18°: 45° is no cell's angle, 90° is cell 5.
+        let axis = AxisSpec::joint("θ2", wrap, 20).axis(20, 10, 1);
+        assert_eq!(
+            labels(&axis),
+            ["0° (0)", "90° (5)", "180° (10)", "270° (15)", "360°"]
+        );
+        // A joint with limits does not wrap: no 360° tick.
+        let limits = JointRange::Limits {
+            lo: -90f64.to_radians(),
+            hi: 90f64.to_radians(),
+        };
+        let axis = AxisSpec::joint("θ2", limits, 19).axis(19, 10, 1);
+        assert_eq!(
+            labels(&axis),
+            [
+                "-90° (0)",
+                "-60° (3)",
+                "-30° (6)",
+                "0° (9)",
+                "30° (12)",
+                "60° (15)",
+                "90° (18)"
+            ]
+        );
+        // Grid axes are cell indices alone, as before.
+        let axis = AxisSpec::index("x (column)", 10).axis(10, 10, 1);
+        assert_eq!(labels(&axis), ["0", "1", "2", "3", "4", "5", "6", "7", "8", "9"]);
+    }
 }

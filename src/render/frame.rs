@@ -24,6 +24,8 @@ pub(crate) enum Swatch {
     Fade(Rgb, Rgb),
     /// A short thick line.
     Line(Rgb),
+    /// A thin circle.
+    Ring(Rgb),
 }
 
 /// An axis along one side of the drawing.
@@ -245,6 +247,10 @@ fn draw_swatch(img: &mut Image, swatch: Swatch, x: f64, y: f64) {
         Swatch::Line(c) => {
             let mid = y as f64 + s as f64 / 2.0;
             img.stroke_segment((x as f64, mid), ((x + s) as f64, mid), 4.0, c, 1.0);
+        }
+        Swatch::Ring(c) => {
+            let half = s as f64 / 2.0;
+            img.stroke_circle(x as f64 + half, y as f64 + half, half - 1.5, 2.0, c, 1.0);
         }
     }
 }

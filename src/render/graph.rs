@@ -35,9 +35,11 @@ pub(super) fn draw(world: &dyn Model, route: Option<&Route>, options: &Options) 
     };
     let frame = Frame {
         title: format!(
-            "{}: graph of {n} states, {} actions",
+            "{}: graph of {n} state{}, {} action{}",
             options.name,
-            world.action_count()
+            if n == 1 { "" } else { "s" },
+            world.action_count(),
+            if world.action_count() == 1 { "" } else { "s" }
         ),
         lines: route_lines(world, route),
         body: (options.size, options.size),

@@ -60,10 +60,17 @@ pub const START: Rgb = [44, 170, 72];
 pub const GOAL: Rgb = [250, 212, 30];
 /// The path: turquoise.
 pub const PATH: Rgb = [40, 196, 184];
+/// Where a path wraps around a torus (a joint without limits, a `:wrap`
+/// grid), leaving the drawing at one edge and coming back at the opposite
+/// one: a red disc on each edge.
+pub const WRAP: Rgb = [214, 39, 40];
 /// Obstacles in the workspace view: turquoise.
 pub const OBSTACLE: Rgb = [40, 196, 184];
 /// The arm in the workspace view: yellow.
 pub const ARM: Rgb = [240, 190, 10];
+/// The arm's reach in the workspace view (the circle its tip sweeps when
+/// stretched out): light grey.
+pub const REACH: Rgb = [200, 202, 210];
 /// The inside of the workspace rectangle.
 pub const WORKSPACE: Rgb = [242, 243, 246];
 /// The picture's background.

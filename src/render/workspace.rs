@@ -3,8 +3,8 @@
 
 use super::frame::{Axis, Frame, Swatch, nice_step, ticks_between};
 use super::{
-    ARM, BACKGROUND, INK, Image, OBSTACLE, Options, Picture, PixelMap, Route, START, WORKSPACE, number,
-    route_lines,
+    ARM, BACKGROUND, INK, Image, OBSTACLE, Options, Picture, PixelMap, REACH, Route, START, WORKSPACE,
+    number, route_lines,
 };
 use crate::exploit::Path as Walk;
 use crate::world::StateId;
@@ -16,7 +16,6 @@ const MAX_POSES: usize = 40;
 /// Opacity of the first and last in-between pose.
 const FADE: (f64, f64) = (0.12, 0.55);
 const TRACE: [u8; 3] = [110, 110, 125];
-const REACH: [u8; 3] = [200, 202, 210];
 
 pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Picture {
     let scene = a.scene();
@@ -134,9 +133,13 @@ fn extent(scene: &Scene) -> (Point, Point) {
     (min, max)
 }
 
-/// The legend: obstacles, and the arm's poses and the tip's path.
+/// The legend: obstacles, the arm's reach, and the arm's poses and the
+/// tip's path.
 fn legend(route: Option<&Route>) -> Vec<(Swatch, String)> {
-    let mut legend = vec![(Swatch::Fill(OBSTACLE), "obstacle".to_string())];
+    let mut legend = vec![
+        (Swatch::Fill(OBSTACLE), "obstacle".to_string()),
+        (Swatch::Ring(REACH), "the arm's reach".to_string()),
+    ];
     if let Some(r) = route {
         legend.push((Swatch::Line(START), "arm at the start".into()));
         if r.path.as_ref().is_ok_and(|p| p.states.len() > 2) {

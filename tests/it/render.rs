@@ -86,6 +86,30 @@ fn grid_cells_have_the_paper_colours() {
 }
 
 #[test]
+fn a_path_that_wraps_around_is_marked_on_both_edges() {
+    // On a 6 × 4 torus the way from (0,1) to (5,1) is one step to the left.
+    let spec = "grid:6x4:0:1:wrap";
+    let w = world::load(spec).unwrap().world;
+    let route = Route::exact(&*w, state(&*w, "0,1"), state(&*w, "5,1"));
+    assert_eq!(route.path.as_ref().unwrap().actions.len(), 1);
+    let pic = render::draw(&*w, View::Cells, Some(&route), &Options::new(spec)).unwrap();
+    let img = through_png(&pic);
+    let (x0, y) = pic.cell_pixel(1, 0).unwrap();
+    let (x5, _) = pic.cell_pixel(1, 5).unwrap();
+    let cell = pic.cell_pixel(1, 1).unwrap().0 - x0;
+    // A red disc on the left edge of the start's cell and on the right
+    // edge of the goal's.
+    assert_eq!(img.pixel(x0 - cell / 2, y), render::WRAP);
+    assert_eq!(img.pixel(x5 + cell / 2, y), render::WRAP);
+    assert_eq!(img.pixel(x0, y), render::START);
+    assert_eq!(img.pixel(x5, y), render::GOAL);
+    // A path inside the drawing has no such marks.
+    let inside = Route::exact(&*w, state(&*w, "0,1"), state(&*w, "2,1"));
+    let pic = render::draw(&*w, View::Cells, Some(&inside), &Options::new(spec)).unwrap();
+    assert_eq!(pic.image.count(render::WRAP), 0);
+}
+
+#[test]
 fn tiny_arm_configuration_space_and_workspace() {
     let arm = asad::world::ArmWorld::from_toml(TINY, "tiny.toml").unwrap();
     let w: &dyn Model = &arm;
@@ -138,6 +162,16 @@ fn tiny_arm_configuration_space_and_workspace() {
     // Far from the arm, inside the workspace: the workspace colour.
     let (x, y) = ws.point_pixel(Point { x: 8.0, y: -8.0 }).unwrap();
     assert_eq!(img.pixel(x, y), render::WORKSPACE);
+    // The reach circle is in the legend, below the drawing and its axis.
+    let legend_rows = img.height() - 40..img.height();
+    let reach_in_legend = legend_rows
+        .flat_map(|y| (0..img.width()).map(move |x| (x, y)))
+        .filter(|&(x, y)| img.pixel(x, y) == render::REACH)
+        .count();
+    assert!(
+        reach_in_legend > 4,
+        "{reach_in_legend} reach pixels in the legend"
+    );
 }
 
 #[test]
