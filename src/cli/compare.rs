@@ -12,11 +12,14 @@ use asad::{Distance, Model, SeededRng};
 use rand::SeedableRng;
 
 use super::learn::check_file;
-use super::{duration_text, memory_hint, to_json};
+use super::{count_text, duration_text, memory_hint, to_json};
+
+/// The most seeds a comparison runs.
+const MAX_SEEDS: u64 = 100_000;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// A built-in world name, a spec (grid:…, paper-arm:R) or a file path.
+    #[arg(help = super::WORLD_HELP, long_help = super::WORLD_LONG_HELP)]
     world: String,
     /// Rules to compare, comma-separated (paper, bellman, forward, both, model).
     #[arg(long, value_delimiter = ',', default_value = "paper,bellman,model")]
@@ -107,6 +110,13 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     if args.seeds == 0 {
         bail!("--seeds must be at least 1");
     }
+    // Each seed is a whole learning run per rule and explorer.
+    if args.seeds > MAX_SEEDS {
+        bail!(
+            "--seeds {}: at most {MAX_SEEDS} (each seed is a whole run of every rule and explorer)",
+            args.seeds
+        );
+    }
     let loaded = world::load(&args.world)?;
     let w = &*loaded.world;
     asad::with_distance!(distance_kind_for(w), D => compare_as::<D>(&args, w, &rules, &explorers, limit))
@@ -168,10 +178,10 @@ fn compare_as<D: Distance>(
     }
     if let Some(path) = &args.output {
         let title = format!(
-            "{} ({} states): fraction of pairs exact, mean of {} seeds",
+            "{} ({}): fraction of pairs exact, mean of {}",
             args.world,
-            w.state_count(),
-            args.seeds
+            count_text(w.state_count() as u64, "state", "states"),
+            count_text(args.seeds, "seed", "seeds")
         );
         asad::render::plot::line_plot(path, &title, "steps", "fraction of pairs exact", &series, true)?;
     }
@@ -187,7 +197,18 @@ fn compare_as<D: Distance>(
     if args.json {
         return to_json(&report);
     }
-    Ok(text(&report))
+    let mut s = text(&report);
+    if let Some(path) = &args.csv {
+        let _ = writeln!(
+            s,
+            "curves saved to {} (CSV: every checkpoint of every run)",
+            path.display()
+        );
+    }
+    if let Some(path) = &args.output {
+        let _ = writeln!(s, "plot saved to {}", path.display());
+    }
+    Ok(s)
 }
 
 /// Fraction exact at each checkpoint, averaged over runs. Checkpoints are
@@ -247,11 +268,11 @@ fn text(r: &Report) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{} ({} states): steps until the table is exact, checked at checkpoints 5% apart, {} seeds, at most {} steps{}",
+        "{} ({}): steps until the table is exact, checked at checkpoints 5% apart, {}, at most {}{}",
         r.world,
-        r.states,
-        r.seeds,
-        r.max_steps,
+        count_text(r.states as u64, "state", "states"),
+        count_text(r.seeds, "seed", "seeds"),
+        count_text(r.max_steps, "step", "steps"),
         if r.consolidate { "" } else { ", no consolidation" }
     );
     let _ = writeln!(
@@ -274,16 +295,22 @@ fn text(r: &Report) -> String {
         } else {
             row.rule.to_string()
         };
+        // No step taken (--max-steps 0): no time per step to show.
+        let per_step = if row.median_us_per_step.is_finite() {
+            format!("{:.2}", row.median_us_per_step)
+        } else {
+            "no steps".to_string()
+        };
         let _ = writeln!(
             s,
-            "{:<16} {:<12} {:>7} {:>12} {:>24} {:>10} {:>9.2}",
+            "{:<16} {:<12} {:>7} {:>12} {:>24} {:>10} {:>9}",
             rule,
             row.explorer,
             format!("{}/{}", done.len(), r.seeds),
             median,
             range,
             duration_text(row.median_seconds),
-            row.median_us_per_step
+            per_step
         );
     }
     s

@@ -303,7 +303,6 @@ fn compare_numeric_options() {
 }
 
 #[test]
-#[ignore = "runs without bound in src/cli/compare.rs: --seeds 18446744073709551615 is accepted and run seed by seed"]
 fn compare_with_a_huge_seed_count() {
     let dir = tempfile::tempdir().unwrap();
     no_panic(

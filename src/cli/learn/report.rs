@@ -14,7 +14,7 @@ use asad::train::{Finished, Unsaved, evaluate_unless_stopped};
 use asad::{Distance, Model};
 
 use super::{Interrupted, Plan, signal_name};
-use crate::cli::{EvaluationJson, duration_text, evaluation_text, rate_text};
+use crate::cli::{EvaluationJson, count_text, duration_text, evaluation_text, rate_text};
 
 #[derive(serde::Serialize)]
 struct Report {
@@ -308,7 +308,11 @@ fn walk_text(r: &Report, ev: Option<&Evaluation>, plan: &Plan) -> String {
                 let _ = writeln!(s, "; raise --steps to learn longer");
             }
             None => {
-                let _ = writeln!(s, "  exact at        not within {} steps", r.steps);
+                let _ = writeln!(
+                    s,
+                    "  exact at        not within {}",
+                    count_text(r.steps, "step", "steps")
+                );
             }
         }
     }
@@ -338,8 +342,8 @@ fn walk_text(r: &Report, ev: Option<&Evaluation>, plan: &Plan) -> String {
     }
     let _ = writeln!(
         s,
-        "  last improved   {} steps before the end",
-        r.steps_since_improvement
+        "  last improved   {} before the end",
+        count_text(r.steps_since_improvement, "step", "steps")
     );
     let _ = writeln!(
         s,
@@ -353,7 +357,8 @@ fn walk_text(r: &Report, ev: Option<&Evaluation>, plan: &Plan) -> String {
 fn outcome_text(s: &mut String, r: &Report, ev: Option<&Evaluation>, plan: &Plan, saved: Option<u64>) {
     match (ev, &r.evaluation_skipped) {
         (Some(ev), _) => {
-            let _ = writeln!(s, "against the exact solution (BFS over the world's model):");
+            let search = crate::cli::search_name(&*plan.loaded.world);
+            let _ = writeln!(s, "against the exact solution ({search} over the world's model):");
             evaluation_text(s, ev, false);
         }
         (None, Some(why)) => {
