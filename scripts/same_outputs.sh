@@ -92,12 +92,12 @@ while IFS= read -r line; do
     i=$((i + 1))
     if ! diff -q <(normalize "$work/old/out.$i") <(normalize "$work/new/out.$i") >/dev/null; then
         echo "DIFFERENT output: $line"
-        diff <(normalize "$work/old/out.$i") <(normalize "$work/new/out.$i") | head -20
+        diff <(normalize "$work/old/out.$i") <(normalize "$work/new/out.$i") | head -20 || true
         status=1
     fi
     if ! diff -q "$work/old/err.$i" "$work/new/err.$i" >/dev/null; then
         echo "different stderr (exit status or messages): $line"
-        diff "$work/old/err.$i" "$work/new/err.$i" | head -10
+        diff "$work/old/err.$i" "$work/new/err.$i" | head -10 || true
     fi
 done <<<"$commands"
 
