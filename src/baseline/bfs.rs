@@ -3,6 +3,7 @@
 
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, VecDeque};
+use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
 
 use super::{all_states, successors};
 use crate::distance::Distance;
@@ -36,11 +37,26 @@ use crate::world::{CostKind, Model};
 /// assert_eq!(t.distance(c, c), Some(3)); // shortest cycle through C
 /// ```
 pub fn all_pairs_bfs<D: Distance, W: Model + ?Sized>(world: &W, limit: u128) -> Result<Table<D>> {
+    let never = AtomicUsize::new(0);
+    Ok(all_pairs_bfs_unless_stopped(world, limit, &never)?.expect("nothing stops it"))
+}
+
+/// [`all_pairs_bfs`], giving up (`Ok(None)`) soon after `stop` becomes
+/// non-zero: it is looked at before each goal's search, so a signal stops
+/// even a search of hours within about one goal's time.
+///
+/// # Errors
+/// As [`all_pairs_bfs`].
+pub fn all_pairs_bfs_unless_stopped<D: Distance, W: Model + ?Sized>(
+    world: &W,
+    limit: u128,
+    stop: &AtomicUsize,
+) -> Result<Option<Table<D>>> {
     let n = world.state_count();
     let mut table = Table::<D>::with_states(world.action_count(), &all_states(n), limit)?;
     let succ = successors::<D, W>(world)?;
-    solve_from_successors(&mut table, &succ, world.cost_kind() == CostKind::Unit);
-    Ok(table)
+    let done = solve_unless_stopped(&mut table, &succ, world.cost_kind() == CostKind::Unit, stop);
+    Ok(done.then_some(table))
 }
 
 /// Bytes [`all_pairs_bfs`] takes for a world of `states` states and
@@ -77,6 +93,18 @@ pub(crate) use crate::world::transitions::NO_EDGE;
 /// transitions `succ[row * A + action] = (next row, cost)`, where a next row
 /// of [`NO_EDGE`] means the transition is unknown. Rows are the table's rows.
 pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(u32, D)], unit: bool) {
+    let never = AtomicUsize::new(0);
+    solve_unless_stopped(table, succ, unit, &never);
+}
+
+/// [`solve_from_successors`], stopping before the next goal once `stop` is
+/// non-zero; returns whether every goal was solved.
+fn solve_unless_stopped<D: Distance>(
+    table: &mut Table<D>,
+    succ: &[(u32, D)],
+    unit: bool,
+    stop: &AtomicUsize,
+) -> bool {
     let n = table.len();
     let a_count = table.action_count();
     debug_assert_eq!(succ.len(), n * a_count);
@@ -88,7 +116,7 @@ pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(
     // of goal rows, each with its own search buffers. The result does not
     // depend on the split.
     if n == 0 || stride == 0 {
-        return; // nothing to solve (and no rows to split)
+        return true; // nothing to solve (and no rows to split)
     }
     let threads = search_threads(n);
     let per = n.div_ceil(threads).max(1);
@@ -97,6 +125,9 @@ pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(
         let mut queue = VecDeque::new();
         let mut heap = BinaryHeap::new();
         for (i, (dist, best)) in dist.chunks_mut(stride).zip(best.chunks_mut(stride)).enumerate() {
+            if stop.load(AtomicOrdering::Relaxed) != 0 {
+                return false;
+            }
             let goal = first + i;
             to_goal.fill(D::INFINITY);
             if unit {
@@ -122,21 +153,28 @@ pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(
                 best[s] = best_a;
             }
         }
+        true
     };
     if threads == 1 {
-        solve_goals(0, dist, best);
-        return;
+        return solve_goals(0, dist, best);
     }
     std::thread::scope(|scope| {
-        for (k, (dist, best)) in dist
+        let handles: Vec<_> = dist
             .chunks_mut(per * stride)
             .zip(best.chunks_mut(per * stride))
             .enumerate()
-        {
-            let solve_goals = &solve_goals;
-            scope.spawn(move || solve_goals(k * per, dist, best));
-        }
-    });
+            .map(|(k, (dist, best))| {
+                let solve_goals = &solve_goals;
+                scope.spawn(move || solve_goals(k * per, dist, best))
+            })
+            .collect();
+        // Every thread is joined, whatever the others found.
+        let results: Vec<bool> = handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect();
+        results.into_iter().all(|done| done)
+    })
 }
 
 fn backward_bfs<D: Distance>(

@@ -105,7 +105,7 @@ pub struct Interrupted<D: Distance> {
     /// Steps in all when it stopped.
     pub steps: u64,
     /// The checkpoint saved, and its size in bytes (with
-    /// [`Config::checkpoint_on_stop`]).
+    /// [`Config::checkpoint_on_stop`], once the walk has begun).
     pub checkpoint: Option<(PathBuf, u64)>,
     /// The learner as it was (refreshed, for [`Rule::Model`]).
     pub learner: Learner<D>,

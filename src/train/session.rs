@@ -15,7 +15,7 @@ use super::evaluate::evaluate_unless_stopped;
 use super::outcome::{Finished, Interrupted, Outcome, Phase, Stopped, Unsaved};
 use super::outputs::{RunIdentity, clear_stale_temporaries, guard_checkpoints, rescue};
 use super::until::Checkpoints;
-use crate::baseline::all_pairs_bfs;
+use crate::baseline::all_pairs_bfs_unless_stopped;
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
 use crate::eval::Evaluation;
@@ -194,7 +194,27 @@ where
         // Ground truth, when a stopping rule or a curve needs it during the walk.
         let truth = if self.config.needs_truth() {
             self.phase(Phase::GroundTruth);
-            Some(all_pairs_bfs::<D, _>(w, self.config.limit)?)
+            let never = AtomicUsize::new(0);
+            let stop = self.stop.clone();
+            match all_pairs_bfs_unless_stopped::<D, _>(
+                w,
+                self.config.limit,
+                stop.as_deref().unwrap_or(&never),
+            )? {
+                Some(truth) => Some(truth),
+                None => {
+                    // Stopped before the walk began: the checkpoint is the run as it was.
+                    let reason = stop.map_or(0, |s| s.load(Ordering::SeqCst));
+                    let now = Instant::now();
+                    let clock = Clock {
+                        began: now,
+                        checking: Duration::ZERO,
+                        last_checkpoint: (now, self.learner.steps()),
+                    };
+                    let done = self.learner.steps();
+                    return self.interrupted(reason, done, &clock).map(Outcome::Interrupted);
+                }
+            }
         } else {
             None
         };
@@ -372,7 +392,8 @@ where
 
     /// Saves the stop checkpoint and hands back the learner.
     fn interrupted(mut self, reason: usize, done: u64, clock: &Clock) -> Result<Interrupted<D>> {
-        let checkpoint = if self.config.checkpoint_on_stop {
+        // A learner that has not begun its walk has nothing to save.
+        let checkpoint = if self.config.checkpoint_on_stop && self.learner.current_row().is_some() {
             let path = self.config.stop_checkpoint();
             let bytes = self
                 .save_now(&path, clock)

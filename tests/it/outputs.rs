@@ -356,3 +356,36 @@ fn a_stop_during_a_check_ends_it_and_resumes_exactly() {
     assert_eq!(resumed.steps, straight.steps);
     assert!(resumed.table == straight.table);
 }
+
+#[test]
+fn a_stop_during_the_exact_solution_ends_the_search() {
+    use std::sync::Arc;
+    use std::sync::atomic::AtomicUsize;
+
+    use asad::baseline::{all_pairs_bfs, all_pairs_bfs_unless_stopped};
+    use asad::train::{Config, Outcome, Session};
+
+    let w = asad::world::load("grid:30x30:0.2:4").unwrap();
+    let go_on = AtomicUsize::new(0);
+    let full = all_pairs_bfs_unless_stopped::<u16, _>(&*w.world, u128::MAX, &go_on).unwrap();
+    assert_eq!(full, Some(all_pairs_bfs::<u16, _>(&*w.world, u128::MAX).unwrap()));
+    let stopped = AtomicUsize::new(15);
+    assert_eq!(
+        all_pairs_bfs_unless_stopped::<u16, _>(&*w.world, u128::MAX, &stopped).unwrap(),
+        None
+    );
+
+    // A run stopped while it computes the truth for --until-exact ends
+    // before its first step, and has nothing to checkpoint.
+    let dir = tempfile::tempdir().unwrap();
+    let mut config = Config::new(None, u128::MAX);
+    config.until_exact = true;
+    config.checkpoint = Some(dir.path().join("c.ckpt"));
+    let session = Session::<u16>::new(&*w.world, w.source.clone(), config).unwrap();
+    let flag = Arc::new(AtomicUsize::new(15));
+    let Outcome::Interrupted(i) = session.stop_on(flag).run(|_| {}).unwrap() else {
+        panic!("a stop before the walk interrupts it");
+    };
+    assert_eq!((i.reason, i.steps, i.checkpoint), (15, 0, None));
+    assert!(!dir.path().join("c.ckpt").exists());
+}

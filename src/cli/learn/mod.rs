@@ -413,10 +413,8 @@ where
         }
         Outcome::Interrupted(i) => {
             status.into_inner().clear();
-            let (path, bytes) = i.checkpoint.expect("the command line checkpoints on a stop");
-            Err(Interrupted {
-                code: 128 + i.reason as u8,
-                message: format!(
+            let message = match i.checkpoint {
+                Some((path, bytes)) => format!(
                     "interrupted by {} at step {} of {}: checkpoint saved to {} ({bytes} bytes)\nresume with: asad learn --resume {}",
                     signal_name(i.reason),
                     i.steps,
@@ -424,6 +422,15 @@ where
                     path.display(),
                     path.display()
                 ),
+                // Stopped while computing the exact solution, before the first step.
+                None => format!(
+                    "interrupted by {} before the walk began: nothing was learned, nothing saved",
+                    signal_name(i.reason)
+                ),
+            };
+            Err(Interrupted {
+                code: 128 + i.reason as u8,
+                message,
             }
             .into())
         }

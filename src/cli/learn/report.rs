@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use std::sync::atomic::AtomicUsize;
 
 use anyhow::{Context, Result, anyhow};
-use asad::baseline::all_pairs_bfs;
+use asad::baseline::all_pairs_bfs_unless_stopped;
 use asad::eval::Evaluation;
 use asad::persist::{self, Method, TableFile, TableMeta};
 use asad::table::{AnyTable, Table};
@@ -179,8 +179,12 @@ fn final_evaluation<D: Distance>(
             (ending.status)("computing the exact solution");
             // The learned table is still in memory: the truth gets the rest.
             let room = plan.config.limit.saturating_sub(table.memory_bytes() as u128);
-            match all_pairs_bfs::<D, _>(w, room) {
-                Ok(truth) => truth,
+            match all_pairs_bfs_unless_stopped::<D, _>(w, room, ending.stop) {
+                Ok(Some(truth)) => truth,
+                Ok(None) => {
+                    let sig = ending.stop.load(std::sync::atomic::Ordering::SeqCst);
+                    return Ok((None, Some(format!("interrupted by {}", signal_name(sig))), sig));
+                }
                 // Too big to check: the learned table is kept and saved all the same.
                 Err(e @ (asad::Error::TooLarge { .. } | asad::Error::OutOfMemory { .. })) => {
                     return Ok((None, Some(format!("{e}")), 0));
