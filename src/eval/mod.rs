@@ -3,6 +3,8 @@
 
 pub mod scen;
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use crate::distance::Distance;
 use crate::exploit;
 use crate::table::Table;
@@ -108,6 +110,23 @@ pub fn evaluate_sampled<W: Model + ?Sized, D: Distance>(
     truth: &Table<D>,
     max_walks: u64,
 ) -> Evaluation {
+    evaluate_unless_stopped(world, learned, truth, max_walks, None).expect("nothing stops it")
+}
+
+/// [`evaluate_sampled`], unless `stop` becomes non-zero: it is looked at
+/// before each goal, so that a signal during an exactness check or a final
+/// evaluation of a big world ends it within a fraction of a second.
+///
+/// # Errors
+/// The stop flag's value, if it was set.
+pub fn evaluate_unless_stopped<W: Model + ?Sized, D: Distance>(
+    world: &W,
+    learned: &Table<D>,
+    truth: &Table<D>,
+    max_walks: u64,
+    stop: Option<&AtomicUsize>,
+) -> Result<Evaluation, usize> {
+    let stopped = || stop.map_or(0, |f| f.load(Ordering::SeqCst));
     let universe = match learned.states().first() {
         Some(&start) => reachable_from(world, start),
         None => Vec::new(),
@@ -133,6 +152,10 @@ pub fn evaluate_sampled<W: Model + ?Sized, D: Distance>(
     let mut index = 0u64;
     let mut excess_sum = 0.0;
     for &goal in &universe {
+        match stopped() {
+            0 => {}
+            why => return Err(why),
+        }
         let tg = truth.row_of(goal).expect("truth covers every state");
         let lg = learned.row_of(goal);
         for &from in &universe {
@@ -144,9 +167,7 @@ pub fn evaluate_sampled<W: Model + ?Sized, D: Distance>(
                 continue;
             }
             let walk = index.is_multiple_of(every);
-            if walk {
-                ev.walks_checked += 1;
-            }
+            ev.walks_checked += u64::from(walk);
             ev.pairs += 1;
             let l = match (learned.row_of(from), lg) {
                 (Some(lf), Some(lg)) => learned.get(lf, lg).to_f64(),
@@ -164,9 +185,7 @@ pub fn evaluate_sampled<W: Model + ?Sized, D: Distance>(
             excess_sum += l - t;
             if walk && let Ok(path) = exploit::walk(world, learned, from, goal) {
                 ev.walks_reached += 1;
-                if same_distance(path.cost, t) {
-                    ev.walks_optimal += 1;
-                }
+                ev.walks_optimal += u64::from(same_distance(path.cost, t));
             }
         }
     }
@@ -175,5 +194,48 @@ pub fn evaluate_sampled<W: Model + ?Sized, D: Distance>(
     } else {
         excess_sum / ev.reached as f64
     };
-    ev
+    Ok(ev)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::baseline::all_pairs_bfs;
+    use crate::learn::{ExplorerKind, Learner, Rule, run};
+    use crate::rng::SeededRng;
+    use rand::SeedableRng;
+
+    #[test]
+    fn a_stop_ends_an_evaluation_and_no_stop_changes_nothing() {
+        let w = crate::world::load("paper-arm:12").unwrap().world;
+        let truth = all_pairs_bfs::<u16, _>(&*w, u128::MAX).unwrap();
+        let mut l = Learner::<u16>::new(Rule::Paper, w.action_count());
+        let mut rng = SeededRng::seed_from_u64(3);
+        run(
+            &*w,
+            &mut l,
+            &mut *ExplorerKind::Random.build(),
+            &mut rng,
+            3_000,
+            |_| {},
+        )
+        .unwrap();
+        for walks in [0, 50, u64::MAX] {
+            let want = evaluate_sampled(&*w, l.table(), &truth, walks);
+            assert!(
+                want.pairs > 0 && want.exact < want.pairs,
+                "a partly learned table"
+            );
+            let flag = AtomicUsize::new(0);
+            assert_eq!(
+                evaluate_unless_stopped(&*w, l.table(), &truth, walks, Some(&flag)),
+                Ok(want)
+            );
+        }
+        let flag = AtomicUsize::new(15);
+        assert_eq!(
+            evaluate_unless_stopped(&*w, l.table(), &truth, 0, Some(&flag)),
+            Err(15)
+        );
+    }
 }

@@ -8,7 +8,6 @@
 
 pub mod checkpoint;
 mod config;
-mod evaluate;
 mod outcome;
 mod outputs;
 mod session;
@@ -18,7 +17,6 @@ pub use config::{
     Config, DEFAULT_CHECKPOINT_SECS, DEFAULT_EXPLORER, DEFAULT_RULE, DEFAULT_STEPS, ResumeOverrides,
     check_memory, default_consolidation, learner_bytes_for, resume_config,
 };
-pub use evaluate::evaluate_unless_stopped;
 pub use outcome::{Finished, Interrupted, Outcome, Phase, Stopped, Unsaved};
 pub use outputs::{rescue, rescue_paths};
 pub use session::Session;

@@ -11,7 +11,6 @@ use rand::SeedableRng;
 
 use super::checkpoint::{self, Checkpoint, Run};
 use super::config::{Config, PLAN_SCHEMA, StoredPlan, check_memory, stored_plan};
-use super::evaluate::evaluate_unless_stopped;
 use super::outcome::{Finished, Interrupted, Outcome, Phase, Stopped, Unsaved};
 use super::outputs::{RunIdentity, clear_stale_temporaries, guard_checkpoints, rescue};
 use super::until::Checkpoints;
@@ -19,6 +18,7 @@ use crate::baseline::all_pairs_bfs_unless_stopped;
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
 use crate::eval::Evaluation;
+use crate::eval::evaluate_unless_stopped;
 #[cfg(doc)]
 use crate::learn::Rule;
 use crate::learn::{self, Explorer, Learner, Progress};

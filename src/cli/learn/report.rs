@@ -8,9 +8,10 @@ use std::sync::atomic::AtomicUsize;
 use anyhow::{Context, Result, anyhow};
 use asad::baseline::all_pairs_bfs_unless_stopped;
 use asad::eval::Evaluation;
+use asad::eval::evaluate_unless_stopped;
 use asad::persist::{self, Method, TableFile, TableMeta};
 use asad::table::{AnyTable, Table};
-use asad::train::{Finished, Unsaved, evaluate_unless_stopped};
+use asad::train::{Finished, Unsaved};
 use asad::{Distance, Model};
 
 use super::{Interrupted, Plan, signal_name};
