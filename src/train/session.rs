@@ -75,14 +75,7 @@ where
     /// [`Error::TooLarge`] if the learner would not fit in
     /// [`Config::limit`].
     pub fn new(world: &'w dyn Model, source: WorldSource, config: Config) -> Result<Self> {
-        check_memory(
-            world,
-            kind_of::<D>(),
-            config.rule,
-            config.limit,
-            config.needs_truth(),
-        )?;
-        prepare_outputs::<D>(&config, &source, None)?;
+        before_walking::<D>(world, &source, &config, None)?;
         let mut learner =
             Learner::<D>::new(config.rule, world.action_count()).with_consolidation(config.consolidate);
         if let Some(s) = config.start {
@@ -121,14 +114,7 @@ where
         path: &Path,
         config: Config,
     ) -> Result<Self> {
-        check_memory(
-            world,
-            kind_of::<D>(),
-            config.rule,
-            config.limit,
-            config.needs_truth(),
-        )?;
-        prepare_outputs::<D>(&config, &source, Some(path))?;
+        before_walking::<D>(world, &source, &config, Some(path))?;
         let stored = stored_plan(&ckpt.plan, path)?;
         let mut learner = ckpt.learner;
         // Room for every state now, as a fresh run reserves it: only the
@@ -601,6 +587,27 @@ fn prepare_outputs<D: Distance>(config: &Config, source: &WorldSource, resumed: 
         clear_stale_temporaries(config, resumed);
     }
     Ok(())
+}
+
+/// What a run checks before its first step: that its memory fits, and that
+/// its outputs can be written (`resumed`: the checkpoint it goes on from).
+fn before_walking<D: Distance>(
+    world: &dyn Model,
+    source: &WorldSource,
+    config: &Config,
+    resumed: Option<&Path>,
+) -> Result<()>
+where
+    Table<D>: Into<AnyTable>,
+{
+    check_memory(
+        world,
+        kind_of::<D>(),
+        config.rule,
+        config.limit,
+        config.needs_truth(),
+    )?;
+    prepare_outputs::<D>(config, source, resumed)
 }
 
 fn kind_of<D: Distance>() -> DistanceKind {
