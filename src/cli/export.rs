@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use asad::export::export_npy;
 use asad::persist::{self, TableFile};
-use asad::table::AnyTable;
-use asad::{DistanceKind, Model};
+use asad::table::{NO_ACTION, Row, Table};
+use asad::{Distance, Model, with_table};
 
 use super::{count_text, number_text, to_json};
 
@@ -110,23 +110,11 @@ type Break = (usize, usize, f64, f64);
 /// distance to `g` is at most `d − c`. Following best actions then reaches
 /// the goal within the learned distance, so a table that keeps it is never
 /// below the truth; `query` and `render` find a break when they walk
-/// through it. This checks every pair: O(N²) steps of the world, no memory.
+/// through it. This checks every pair: O(N·A) steps of the world (each
+/// state's successors, taken once), then one pass over the table.
 fn foreign_warning(file: &TableFile, world: &dyn Model) -> Option<String> {
     let t = &file.table;
-    // Real costs add up in another order than the learner added them.
-    let tolerance = |d: f64| match file.meta.distance {
-        DistanceKind::F64 => 1e-6 * d.abs().max(1.0),
-        _ => 0.0,
-    };
-    let (mut broken, mut first): (u64, Option<Break>) = (0, None);
-    for g in 0..t.len() {
-        for s in 0..t.len() {
-            if let Some(b) = one_step_break(t, world, s, g, tolerance) {
-                broken += 1;
-                first.get_or_insert(b);
-            }
-        }
-    }
+    let (broken, first) = with_table!(t, t => one_step_breaks(t, world));
     let (s, g, d, after) = first?;
     let label = |row: usize| world.state_label(t.states()[row]).into_owned();
     Some(format!(
@@ -139,28 +127,53 @@ fn foreign_warning(file: &TableFile, world: &dyn Model) -> Option<String> {
     ))
 }
 
-/// The break of pair (`s`, `g`) of `t`, if it has one.
-fn one_step_break(
-    t: &AnyTable,
-    world: &dyn Model,
-    s: usize,
-    g: usize,
-    tolerance: impl Fn(f64) -> f64,
-) -> Option<Break> {
-    let d = t.get_f64(s, g);
-    if !d.is_finite() {
-        return None;
+/// How many pairs of `t` break the one-step property on `world`, and the
+/// first of them (goal by goal, in storage order).
+fn one_step_breaks<D: Distance>(t: &Table<D>, world: &dyn Model) -> (u64, Option<Break>) {
+    let (n, actions) = (t.len(), t.action_count());
+    // Where each (row, action) leads and what it costs: once, not once per goal.
+    let succ: Vec<(Option<Row>, f64)> = (0..n)
+        .flat_map(|r| (0..actions).map(move |a| (r, a)))
+        .map(|(r, a)| {
+            let step = world.step(t.state(r), a);
+            (t.row_of(step.to), step.cost)
+        })
+        .collect();
+    // Real costs add up in another order than the learner added them.
+    let tolerance = |d: f64| {
+        if D::NAME == "f64" {
+            1e-6 * d.abs().max(1.0)
+        } else {
+            0.0
+        }
+    };
+    let (mut broken, mut first): (u64, Option<Break>) = (0, None);
+    for g in 0..n {
+        let (dist, best) = t.goal_row(g);
+        for s in 0..n {
+            let d = dist[s].to_f64();
+            if !d.is_finite() {
+                continue;
+            }
+            let after = match best[s] {
+                NO_ACTION => f64::INFINITY,
+                a => {
+                    let (next, cost) = succ[s * actions + a as usize];
+                    let after = match next {
+                        Some(r) if r == g => 0.0,
+                        Some(r) => dist[r].to_f64(),
+                        None => f64::INFINITY,
+                    };
+                    // Written so that a NaN distance breaks it too.
+                    if after + cost <= d + tolerance(d) {
+                        continue;
+                    }
+                    after
+                }
+            };
+            broken += 1;
+            first.get_or_insert((s, g, d, after));
+        }
     }
-    let Some(a) = t.best(s, g) else {
-        return Some((s, g, d, f64::INFINITY));
-    };
-    let step = world.step(t.states()[s], a);
-    let after = if step.to == t.states()[g] {
-        0.0
-    } else {
-        t.row_of(step.to).map_or(f64::INFINITY, |r| t.get_f64(r, g))
-    };
-    // Written so that a NaN distance breaks it too.
-    let keeps = after + step.cost <= d + tolerance(d);
-    (!keeps).then_some((s, g, d, after))
+    (broken, first)
 }
