@@ -75,7 +75,7 @@ pub fn all_pairs_bfs_bytes<D: Distance>(states: usize, actions: usize) -> u128 {
 
 /// How many threads solve the goals of a table of `n` rows: small tables
 /// stay on one thread (spawning costs more than they do).
-fn search_threads(n: usize) -> usize {
+pub(crate) fn search_threads(n: usize) -> usize {
     if n < 512 {
         1 // (and no system call to count the cores)
     } else {
@@ -121,37 +121,12 @@ fn solve_unless_stopped<D: Distance>(
     let threads = search_threads(n);
     let per = n.div_ceil(threads).max(1);
     let solve_goals = |first: usize, dist: &mut [D], best: &mut [u8]| {
-        let mut to_goal = vec![D::INFINITY; n];
-        let mut queue = VecDeque::new();
-        let mut heap = BinaryHeap::new();
+        let mut search = GoalSearch::new(succ, &pred, n, a_count, unit);
         for (i, (dist, best)) in dist.chunks_mut(stride).zip(best.chunks_mut(stride)).enumerate() {
             if stop.load(AtomicOrdering::Relaxed) != 0 {
                 return false;
             }
-            let goal = first + i;
-            to_goal.fill(D::INFINITY);
-            if unit {
-                backward_bfs(goal, &pred, &mut to_goal, &mut queue);
-            } else {
-                backward_dijkstra(goal, &pred, &mut to_goal, &mut heap);
-            }
-            // d(goal, goal) = 0 here; the table's diagonal is the best cycle.
-            for s in 0..n {
-                let mut best_d = D::INFINITY;
-                let mut best_a = crate::table::NO_ACTION;
-                for (a, &(next, cost)) in succ[s * a_count..(s + 1) * a_count].iter().enumerate() {
-                    if next == NO_EDGE {
-                        continue;
-                    }
-                    let d = cost.add(to_goal[next as usize]);
-                    if d < best_d {
-                        best_d = d;
-                        best_a = a as u8;
-                    }
-                }
-                dist[s] = best_d;
-                best[s] = best_a;
-            }
+            search.goal_row(first + i, &mut dist[..n], &mut best[..n]);
         }
         true
     };
@@ -175,6 +150,71 @@ fn solve_unless_stopped<D: Distance>(
             .collect();
         results.into_iter().all(|done| done)
     })
+}
+
+/// One goal row of the exact table at a time, from a model's successor list
+/// and its reverse: what [`all_pairs_bfs`] computes per goal, for those
+/// (the evaluation) that need one goal's truth at a time instead of the
+/// whole table in memory.
+pub(crate) struct GoalSearch<'a, D: Distance> {
+    succ: &'a [(u32, D)],
+    pred: &'a Predecessors<D>,
+    a_count: usize,
+    unit: bool,
+    to_goal: Vec<D>,
+    queue: VecDeque<usize>,
+    heap: BinaryHeap<Entry<D>>,
+}
+
+impl<'a, D: Distance> GoalSearch<'a, D> {
+    /// Searches over `succ[s * a_count + a] = (next, cost)` for `n` states,
+    /// `pred` its reverse; `unit`: every cost is 1 (breadth-first search).
+    pub(crate) fn new(succ: &'a [(u32, D)], pred: &'a Predecessors<D>, n: usize, a_count: usize, unit: bool) -> Self {
+        GoalSearch {
+            succ,
+            pred,
+            a_count,
+            unit,
+            to_goal: vec![D::INFINITY; n],
+            queue: VecDeque::new(),
+            heap: BinaryHeap::new(),
+        }
+    }
+
+    /// Bytes one search holds besides the lists it reads, for `n` states.
+    pub(crate) fn scratch_bytes(n: usize) -> u128 {
+        n as u128 * (D::BYTES as u128 + 8)
+    }
+
+    /// Writes goal `goal`'s row of the exact table: `dist[s]` the shortest
+    /// time from `s` to `goal` (the shortest cycle for `s == goal`) and
+    /// `best[s]` the lowest-numbered optimal action, for every state `s`.
+    pub(crate) fn goal_row(&mut self, goal: usize, dist: &mut [D], best: &mut [u8]) {
+        let a_count = self.a_count;
+        self.to_goal.fill(D::INFINITY);
+        if self.unit {
+            backward_bfs(goal, self.pred, &mut self.to_goal, &mut self.queue);
+        } else {
+            backward_dijkstra(goal, self.pred, &mut self.to_goal, &mut self.heap);
+        }
+        // d(goal, goal) = 0 here; the table's diagonal is the best cycle.
+        for (s, (dist, best)) in dist.iter_mut().zip(best.iter_mut()).enumerate() {
+            let mut best_d = D::INFINITY;
+            let mut best_a = crate::table::NO_ACTION;
+            for (a, &(next, cost)) in self.succ[s * a_count..(s + 1) * a_count].iter().enumerate() {
+                if next == NO_EDGE {
+                    continue;
+                }
+                let d = cost.add(self.to_goal[next as usize]);
+                if d < best_d {
+                    best_d = d;
+                    best_a = a as u8;
+                }
+            }
+            *dist = best_d;
+            *best = best_a;
+        }
+    }
 }
 
 fn backward_bfs<D: Distance>(

@@ -5,9 +5,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use asad::baseline::{all_pairs_bfs, all_pairs_bfs_bytes};
 use asad::eval::scen::{Mismatch, ScenarioFailure, check_scenarios};
-use asad::eval::{Evaluation, evaluate, scratch_bytes};
+use asad::eval::{Evaluation, evaluate_world, evaluate_world_bytes};
 use asad::persist::{self, TableFile};
 use asad::world::grid::GridWorld;
 use asad::world::{Layout, movingai};
@@ -119,16 +118,18 @@ fn failure_text(grid: &GridWorld, f: &ScenarioFailure) -> String {
     format!("line {line}: expected {}, table has {found}", f.expected)
 }
 
-/// Refuses an evaluation whose exact solution, next to the table already
-/// loaded, would outgrow `limit` (or that the system would not grant).
+/// Refuses an evaluation whose memory, next to the table already loaded,
+/// would outgrow `limit` (or that the system would not grant). The truth is
+/// found goal by goal ([`evaluate_world`]), so this is about the model's
+/// transitions, not a second table.
 fn check_truth_memory<D: Distance>(table: &Table<D>, world: &dyn Model, limit: u128) -> asad::Result<()> {
     let states = world.state_count();
-    let truth = all_pairs_bfs_bytes::<D>(states, world.action_count()) + scratch_bytes(states);
-    let bytes = table.memory_bytes() as u128 + truth;
+    let scratch = evaluate_world_bytes::<D>(states, world.action_count());
+    let bytes = table.memory_bytes() as u128 + scratch;
     if bytes > limit {
         return Err(asad::Error::TooLarge { states, bytes, limit });
     }
-    asad::memory::check_grantable("the exact solution", truth)
+    asad::memory::check_grantable("the evaluation", scratch)
 }
 
 /// Fails when the table holds distances below the truth: it cannot have
@@ -151,10 +152,10 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     let began = Instant::now();
     let ev = with_table!(&file.table, t => {
         check_truth_memory(t, &*world, limit).map_err(memory_hint)?;
-        let truth = all_pairs_bfs(&*world, limit)
-            .map_err(memory_hint)
-            .context("computing the exact solution")?;
-        evaluate(&*world, t, &truth, walks)
+        let walks = if walks { u64::MAX } else { 0 };
+        evaluate_world(&*world, t, walks, None)
+            .context("evaluating against the exact solution")?
+            .expect("nothing stops it")
     });
     check_not_below(&ev, &args.file, &file.meta.world.spec)?;
     let scenarios = match &args.scen {

@@ -2,6 +2,11 @@
 //! Moving AI scenarios against a table ([`scen`]).
 
 pub mod scen;
+mod verify;
+mod walks;
+
+pub use verify::ExactnessCheck;
+use walks::GoalWalks;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -85,9 +90,18 @@ pub fn reachable_from<W: Model + ?Sized>(world: &W, start: StateId) -> Vec<State
 }
 
 /// Bytes [`evaluate`] takes besides the two tables, for a world of `states`
-/// states: the reachable set and its order.
+/// states: the reachable set and its order, and per thread the shared walks.
 pub fn scratch_bytes(states: usize) -> u128 {
-    5 * states as u128
+    let threads = crate::baseline::bfs::search_threads(states) as u128;
+    13 * states as u128 + threads * 16 * states as u128
+}
+
+/// Bytes [`evaluate_world`] takes besides the table, for a world of
+/// `states` states and `actions` actions: [`scratch_bytes`], the model's
+/// transitions, and per thread one goal's search.
+pub fn evaluate_world_bytes<D: Distance>(states: usize, actions: usize) -> u128 {
+    let threads = crate::baseline::bfs::search_threads(states) as u128;
+    scratch_bytes(states) + threads * verify::ModelRows::<D>::bytes(states, actions) + ExactnessCheck::<D>::bytes(states, actions)
 }
 
 /// Compares `learned` with `truth` (a baseline table of the same world, rows
@@ -127,7 +141,62 @@ pub fn evaluate_unless_stopped<W: Model + ?Sized, D: Distance>(
     max_walks: u64,
     stop: Option<&AtomicUsize>,
 ) -> Result<Evaluation, usize> {
-    evaluate_with(world, learned, truth, max_walks, stop, WalkBy::Fastest)
+    evaluate_with(world, learned, Truth::Table(truth), max_walks, stop, WalkBy::Fastest, None)
+}
+
+/// [`evaluate_unless_stopped`] without a ground-truth table: each goal's
+/// truth is found when its turn comes, so that the evaluation holds one
+/// goal row of the truth instead of all of them (the table's size again).
+///
+/// For integer distances a goal row is first *verified*: a row of
+/// distances that satisfies Bellman's equation
+/// `d(s) = min_a c(s,a) + d(next(s,a))` (with `d(goal) = 0` on the right) at
+/// every state is the exact row, because costs are positive, so its
+/// solution is unique. That takes one pass over the learned row, cheaper
+/// than the search that finds the truth, which is run only for rows that
+/// fail. Goals are split over the cores. Real costs (`f64`) are searched
+/// goal by goal on one thread, in the order [`evaluate`] adds them up. The
+/// evaluation is the same as [`evaluate_unless_stopped`] with the truth of
+/// [`all_pairs_bfs`](crate::baseline::all_pairs_bfs).
+///
+/// # Complexity
+/// O(N²·A) for the verified rows, plus a breadth-first search or Dijkstra
+/// per row that is not exact; O(N·A) memory besides the table
+/// ([`scratch_bytes`]).
+///
+/// # Errors
+/// [`Error::TransitionCostNotStorable`](crate::Error::TransitionCostNotStorable)
+/// when a cost of the world does not fit `D`. `Ok(None)` if `stop` became
+/// non-zero (its value says why).
+///
+/// # Examples
+/// ```
+/// let w = asad::world::load("paper-graph").unwrap().world;
+/// let truth = asad::baseline::all_pairs_bfs::<u16, _>(&*w, u128::MAX).unwrap();
+/// let ev = asad::eval::evaluate_world(&*w, &truth, 0, None).unwrap().unwrap();
+/// assert!(ev.is_exact());
+/// assert_eq!(ev, asad::eval::evaluate(&*w, &truth, &truth, false));
+/// ```
+pub fn evaluate_world<W: Model + ?Sized, D: Distance>(
+    world: &W,
+    learned: &Table<D>,
+    max_walks: u64,
+    stop: Option<&AtomicUsize>,
+) -> crate::error::Result<Option<Evaluation>> {
+    let model = verify::ModelRows::new(world)?;
+    match evaluate_with(world, learned, Truth::Model(&model), max_walks, stop, WalkBy::Fastest, None) {
+        Ok(ev) => Ok(Some(ev)),
+        Err(_) => Ok(None),
+    }
+}
+
+/// Where [`evaluate_with`] finds each goal's truth.
+#[derive(Clone, Copy)]
+enum Truth<'t, D: Distance> {
+    /// A table of the exact solution, rows by world state or not.
+    Table(&'t Table<D>),
+    /// The world's model, searched (or verified against) goal by goal.
+    Model(&'t verify::ModelRows<D>),
 }
 
 /// How [`evaluate_with`] finds out where an exploit walk ends.
@@ -141,238 +210,283 @@ enum WalkBy {
     Walking,
 }
 
+/// Whether sums of `D` are exact in any order (integers), so that work
+/// may be shared or split without changing a result.
+pub(crate) fn exact_sums<D: Distance>() -> bool {
+    D::NAME != "f64"
+}
+
+/// The counts of an [`Evaluation`] over some goals.
+#[derive(Clone, Copy, Debug, Default)]
+struct Tally {
+    pairs: u64,
+    exact: u64,
+    reached: u64,
+    below_truth: u64,
+    excess_sum: f64,
+    walks_optimal: u64,
+    walks_reached: u64,
+    walks_checked: u64,
+}
+
+impl Tally {
+    fn add(&mut self, o: &Tally) {
+        self.pairs += o.pairs;
+        self.exact += o.exact;
+        self.reached += o.reached;
+        self.below_truth += o.below_truth;
+        self.excess_sum += o.excess_sum;
+        self.walks_optimal += o.walks_optimal;
+        self.walks_reached += o.walks_reached;
+        self.walks_checked += o.walks_checked;
+    }
+}
+
+/// What every goal's evaluation reads (and threads share: no world in it).
+struct Pairs<'a, D: Distance> {
+    learned: &'a Table<D>,
+    truth: Truth<'a, D>,
+    universe: &'a [StateId],
+    learned_rows: &'a [Option<Row>],
+    /// With [`Truth::Model`] and every state of the universe known to the
+    /// table: each state's successors, by learned row, for verification.
+    verifiable: Option<verify::LearnedSuccessors<D>>,
+    /// Walk every `every`-th pair (in goal-major order, counting from 1).
+    every: u64,
+}
+
+/// An exploit walk's cost from learned row `lf` (state `from`) to `goal`,
+/// `None` if it fails; the goal's walks share a [`GoalWalks`].
+type WalkCost<'f> = dyn FnMut(&mut GoalWalks, Row, StateId, StateId) -> Option<f64> + 'f;
+
 fn evaluate_with<W: Model + ?Sized, D: Distance>(
     world: &W,
     learned: &Table<D>,
-    truth: &Table<D>,
+    truth: Truth<'_, D>,
     max_walks: u64,
     stop: Option<&AtomicUsize>,
     by: WalkBy,
+    threads: Option<usize>,
 ) -> Result<Evaluation, usize> {
-    let stopped = || stop.map_or(0, |f| f.load(Ordering::SeqCst));
     let universe = match learned.states().first() {
         Some(&start) => reachable_from(world, start),
         None => Vec::new(),
     };
     // Rows looked up once, not once per pair.
     let learned_rows: Vec<Option<Row>> = universe.iter().map(|&s| learned.row_of(s)).collect();
-    let truth_rows: Vec<Row> = universe
-        .iter()
-        .map(|&s| truth.row_of(s).expect("truth covers every state"))
-        .collect();
-    let mut ev = Evaluation {
-        states: universe.len(),
-        states_visited: learned_rows.iter().filter(|r| r.is_some()).count(),
-        pairs: 0,
-        exact: 0,
-        reached: 0,
-        below_truth: 0,
-        mean_excess: 0.0,
-        walks_optimal: 0,
-        walks_reached: 0,
-        walks_checked: 0,
-    };
-    let universe_pairs = (ev.states as u64).pow(2);
+    let states_visited = learned_rows.iter().filter(|r| r.is_some()).count();
+    let universe_pairs = (universe.len() as u64).pow(2);
     let every = if max_walks == 0 {
         u64::MAX
     } else {
         universe_pairs.div_ceil(max_walks).max(1)
     };
+    let verifiable = match truth {
+        Truth::Model(model) if exact_sums::<D>() && states_visited == universe.len() => {
+            let rows: Vec<Row> = learned_rows.iter().map(|r| r.expect("all known")).collect();
+            Some(verify::LearnedSuccessors::new(model, &universe, rows))
+        }
+        _ => None,
+    };
+    let pairs = Pairs {
+        learned,
+        truth,
+        universe: &universe,
+        learned_rows: &learned_rows,
+        verifiable,
+        every,
+    };
     // Integer costs add up exactly in any order, so a walk's cost can be
-    // shared by every walk through the same state (one pass per goal).
-    // Real costs are summed in walking order, as `exploit::walk` does.
-    let share = by == WalkBy::Fastest && D::NAME != "f64";
-    let mut walks = GoalWalks::new(learned.len());
-    let mut index = 0u64;
-    let mut excess_sum = 0.0;
-    for (&goal, &tg) in universe.iter().zip(&truth_rows) {
+    // shared by every walk through the same state (one pass per goal), and
+    // the goals split over the cores. Real costs are summed in walking
+    // order, as `exploit::walk` does, and the excesses in goal order.
+    let exact = by == WalkBy::Fastest && exact_sums::<D>();
+    // Threads step by a successor list (a world need not be `Sync`).
+    let own_list;
+    let list: Option<&[(StateId, D)]> = match truth {
+        Truth::Model(model) => Some(model.successors()),
+        Truth::Table(_) if exact => {
+            own_list = crate::baseline::successors::<D, W>(world).ok();
+            own_list.as_deref()
+        }
+        Truth::Table(_) => None,
+    };
+    let goals = universe.len();
+    let threads = match list {
+        Some(_) if exact => threads.unwrap_or_else(|| crate::baseline::bfs::search_threads(goals)),
+        _ => 1,
+    };
+    let a_count = world.action_count();
+    let tally = match list {
+        Some(list) if exact && threads > 1 => {
+            let per = goals.div_ceil(threads);
+            let parts: Vec<Result<Tally, usize>> = std::thread::scope(|scope| {
+                let handles: Vec<_> = (0..threads)
+                    .map(|k| {
+                        let pairs = &pairs;
+                        let range = (k * per).min(goals)..((k + 1) * per).min(goals);
+                        scope.spawn(move || {
+                            let moves = walks::ByList { succ: list, a_count };
+                            let mut cost = |w: &mut GoalWalks, lf, _from, goal| w.cost(&moves, learned, lf, goal);
+                            tally_goals(pairs, range, stop, &mut cost)
+                        })
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                    .collect()
+            });
+            let mut all = Tally::default();
+            for part in parts {
+                all.add(&part?);
+            }
+            all
+        }
+        _ if exact => {
+            let moves = walks::ByWorld(world);
+            let mut cost = |w: &mut GoalWalks, lf, _from, goal| w.cost(&moves, learned, lf, goal);
+            tally_goals(&pairs, 0..goals, stop, &mut cost)?
+        }
+        _ => {
+            let mut cost = |_: &mut GoalWalks, _lf, from, goal| {
+                exploit::walk(world, learned, from, goal).ok().map(|p| p.cost)
+            };
+            tally_goals(&pairs, 0..goals, stop, &mut cost)?
+        }
+    };
+    Ok(Evaluation {
+        states: universe.len(),
+        states_visited,
+        pairs: tally.pairs,
+        exact: tally.exact,
+        reached: tally.reached,
+        below_truth: tally.below_truth,
+        mean_excess: if tally.reached == 0 {
+            0.0
+        } else {
+            tally.excess_sum / tally.reached as f64
+        },
+        walks_optimal: tally.walks_optimal,
+        walks_reached: tally.walks_reached,
+        walks_checked: tally.walks_checked,
+    })
+}
+
+/// The counts over the goals `goals` (indices into the universe).
+fn tally_goals<D: Distance>(
+    p: &Pairs<'_, D>,
+    goals: std::ops::Range<usize>,
+    stop: Option<&AtomicUsize>,
+    walk_cost: &mut WalkCost<'_>,
+) -> Result<Tally, usize> {
+    let stopped = || stop.map_or(0, |f| f.load(Ordering::SeqCst));
+    let mut tally = Tally::default();
+    let mut walks = GoalWalks::new(p.learned.len());
+    let truth_table_rows: Vec<Row> = match p.truth {
+        Truth::Table(t) => p
+            .universe
+            .iter()
+            .map(|&s| t.row_of(s).expect("truth covers every state"))
+            .collect(),
+        Truth::Model(_) => Vec::new(),
+    };
+    let mut search = match p.truth {
+        Truth::Model(model) => Some(model.search()),
+        Truth::Table(_) => None,
+    };
+    for gi in goals {
         match stopped() {
             0 => {}
             why => return Err(why),
         }
-        let lg = learned.row_of(goal);
+        let goal = p.universe[gi];
+        let lg = p.learned_rows[gi];
         if let Some(lg) = lg {
             walks.reset(lg);
         }
-        for ((&from, &lf), &tf) in universe.iter().zip(&learned_rows).zip(&truth_rows) {
-            let t = truth.get(tf, tg).to_f64();
-            index += 1;
-            if !t.is_finite() {
-                continue;
+        let goal_pairs = GoalPairs {
+            goal,
+            lg,
+            first_index: gi as u64 * p.universe.len() as u64,
+        };
+        match (p.truth, &mut search) {
+            (Truth::Table(t), _) => {
+                let tg = truth_table_rows[gi];
+                let truth_at = |fi: usize| t.get(truth_table_rows[fi], tg);
+                tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
             }
-            let walk = index.is_multiple_of(every);
-            ev.walks_checked += u64::from(walk);
-            ev.pairs += 1;
-            let (Some(lf), Some(lg)) = (lf, lg) else {
-                continue;
-            };
-            let l = learned.get(lf, lg).to_f64();
-            if !l.is_finite() {
-                continue;
-            }
-            ev.reached += 1;
-            if same_distance(l, t) {
-                ev.exact += 1;
-            } else if l < t {
-                ev.below_truth += 1;
-            }
-            excess_sum += l - t;
-            if !walk {
-                continue;
-            }
-            let cost = if share {
-                walks.cost(world, learned, lf, goal)
-            } else {
-                exploit::walk(world, learned, from, goal).ok().map(|p| p.cost)
-            };
-            if let Some(cost) = cost {
-                ev.walks_reached += 1;
-                ev.walks_optimal += u64::from(same_distance(cost, t));
-            }
-        }
-    }
-    ev.mean_excess = if ev.reached == 0 {
-        0.0
-    } else {
-        excess_sum / ev.reached as f64
-    };
-    Ok(ev)
-}
-
-/// Where the exploit walks toward one goal end, shared between the walks
-/// that pass through the same state: each state's step is taken once per
-/// goal, O(N) for all N walks instead of O(N · path length). It applies
-/// [`exploit::walk`]'s rules step by step: a walk fails where a row has no
-/// best action, leads to a state the table does not know, or does not bring
-/// the learned distance down; it ends where it reaches the goal.
-struct GoalWalks {
-    goal_row: Row,
-    /// Per learned row: not yet known, fails, or the cost to the goal.
-    end: Vec<WalkEnd>,
-    /// Rows whose end waits for the next row's (a walk being followed).
-    trail: Vec<(Row, f64)>,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum WalkEnd {
-    Unknown,
-    Fails,
-    Reaches(f64),
-}
-
-impl GoalWalks {
-    fn new(rows: usize) -> Self {
-        GoalWalks {
-            goal_row: 0,
-            end: vec![WalkEnd::Unknown; rows],
-            trail: Vec::new(),
-        }
-    }
-
-    fn reset(&mut self, goal_row: Row) {
-        self.goal_row = goal_row;
-        self.end.fill(WalkEnd::Unknown);
-    }
-
-    /// The cost of the walk from row `from` to `goal` (whose row is the one
-    /// given to [`reset`](Self::reset)), `None` if it fails.
-    fn cost<W: Model + ?Sized, D: Distance>(
-        &mut self,
-        world: &W,
-        table: &Table<D>,
-        from: Row,
-        goal: StateId,
-    ) -> Option<f64> {
-        if from != self.goal_row {
-            // Its first step is checked as any later one would be.
-            return self.follow(world, table, from, goal);
-        }
-        // From the goal itself the walk is a cycle: its first step starts
-        // it, where a walk passing the goal would end.
-        match self.step(world, table, from, goal) {
-            Step::Fails => None,
-            Step::Arrives(cost) => Some(cost),
-            Step::To(next, cost) => self.follow(world, table, next, goal).map(|rest| cost + rest),
-        }
-    }
-
-    /// The end of the walk from row `row` (not the goal's) onward.
-    fn follow<W: Model + ?Sized, D: Distance>(
-        &mut self,
-        world: &W,
-        table: &Table<D>,
-        row: Row,
-        goal: StateId,
-    ) -> Option<f64> {
-        self.trail.clear();
-        let mut at = row;
-        // Follow steps until a row whose end is known.
-        let mut end = loop {
-            match self.end[at] {
-                WalkEnd::Reaches(c) => break Some(c),
-                WalkEnd::Fails => break None,
-                WalkEnd::Unknown => {}
-            }
-            match self.step(world, table, at, goal) {
-                Step::Fails => {
-                    self.end[at] = WalkEnd::Fails;
-                    break None;
-                }
-                Step::Arrives(cost) => {
-                    self.end[at] = WalkEnd::Reaches(cost);
-                    break Some(cost);
-                }
-                Step::To(next, cost) => {
-                    self.trail.push((at, cost));
-                    at = next;
+            (Truth::Model(_), Some(search)) => {
+                let verified = match (&p.verifiable, lg) {
+                    (Some(v), Some(lg)) => v.first_inconsistent(p.learned, lg, 0).is_none(),
+                    _ => false,
+                };
+                if let (true, Some(lg)) = (verified, lg) {
+                    // The learned row is the truth.
+                    let (learned, rows) = (p.learned, p.learned_rows);
+                    let truth_at = |fi: usize| learned.get(rows[fi].expect("verified: all known"), lg);
+                    tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
+                } else {
+                    let column = search.truth(goal as usize);
+                    let truth_at = |fi: usize| column[p.universe[fi] as usize];
+                    tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
                 }
             }
-        };
-        // Every row on the way ends where its successor does.
-        while let Some((r, cost)) = self.trail.pop() {
-            end = end.map(|rest| cost + rest);
-            self.end[r] = match end {
-                Some(c) => WalkEnd::Reaches(c),
-                None => WalkEnd::Fails,
-            };
-        }
-        end
-    }
-
-    /// One step of a walk toward `goal` from row `row`, checked as
-    /// [`exploit::walk`] checks it.
-    fn step<W: Model + ?Sized, D: Distance>(
-        &self,
-        world: &W,
-        table: &Table<D>,
-        row: Row,
-        goal: StateId,
-    ) -> Step {
-        let g = self.goal_row;
-        let Some(action) = table.best(row, g) else {
-            return Step::Fails;
-        };
-        let to = world.step(table.state(row), action);
-        if to.to == goal {
-            return Step::Arrives(to.cost);
-        }
-        let Some(next) = table.row_of(to.to) else {
-            return Step::Fails;
-        };
-        // Written so that an incomparable (NaN) distance fails too.
-        let decreases = table.get(next, g).to_f64() < table.get(row, g).to_f64();
-        if decreases {
-            Step::To(next, to.cost)
-        } else {
-            Step::Fails
+            (Truth::Model(_), None) => unreachable!("a model's truth comes with its search"),
         }
     }
+    Ok(tally)
 }
 
-enum Step {
-    Fails,
-    Arrives(f64),
-    To(Row, f64),
+/// The pairs toward one goal: its state, learned row, and the index of
+/// the pair before its first (pairs are counted in goal-major order).
+struct GoalPairs {
+    goal: StateId,
+    lg: Option<Row>,
+    first_index: u64,
+}
+
+/// Adds the pairs toward one goal to `tally`; `truth_at(i)` is the truth
+/// from the universe's state `i`.
+fn tally_pairs<D: Distance>(
+    p: &Pairs<'_, D>,
+    g: &GoalPairs,
+    truth_at: impl Fn(usize) -> D,
+    walks: &mut GoalWalks,
+    walk_cost: &mut WalkCost<'_>,
+    tally: &mut Tally,
+) {
+    for (fi, (&from, &lf)) in p.universe.iter().zip(p.learned_rows).enumerate() {
+        let t = truth_at(fi).to_f64();
+        let index = g.first_index + fi as u64 + 1;
+        if !t.is_finite() {
+            continue;
+        }
+        let walk = index.is_multiple_of(p.every);
+        tally.walks_checked += u64::from(walk);
+        tally.pairs += 1;
+        let (Some(lf), Some(lg)) = (lf, g.lg) else {
+            continue;
+        };
+        let l = p.learned.get(lf, lg).to_f64();
+        if !l.is_finite() {
+            continue;
+        }
+        tally.reached += 1;
+        if same_distance(l, t) {
+            tally.exact += 1;
+        } else if l < t {
+            tally.below_truth += 1;
+        }
+        tally.excess_sum += l - t;
+        if !walk {
+            continue;
+        }
+        if let Some(cost) = walk_cost(walks, lf, from, g.goal) {
+            tally.walks_reached += 1;
+            tally.walks_optimal += u64::from(same_distance(cost, t));
+        }
+    }
 }
 
 #[cfg(test)]
@@ -401,8 +515,8 @@ mod tests {
                 for steps in [30, 200, 1_000, 4_000, 20_000] {
                     run(&*w, &mut l, &mut *explorer, &mut rng, steps, |_| {}).unwrap();
                     for walks in [u64::MAX, 37] {
-                        let fast = evaluate_with(&*w, l.table(), &truth, walks, None, WalkBy::Fastest);
-                        let slow = evaluate_with(&*w, l.table(), &truth, walks, None, WalkBy::Walking);
+                        let fast = evaluate_with(&*w, l.table(), Truth::Table(&truth), walks, None, WalkBy::Fastest, None);
+                        let slow = evaluate_with(&*w, l.table(), Truth::Table(&truth), walks, None, WalkBy::Walking, None);
                         assert_eq!(fast, slow, "{spec} {} after {steps} more steps", rule.name());
                         checked += fast.unwrap().walks_checked;
                     }
@@ -415,8 +529,8 @@ mod tests {
         let b = crate::world::load("grid:7x7:0.2:4").unwrap().world;
         let foreign = all_pairs_bfs::<u16, _>(&*b, u128::MAX).unwrap();
         let truth = all_pairs_bfs::<u16, _>(&*a, u128::MAX).unwrap();
-        let fast = evaluate_with(&*a, &foreign, &truth, u64::MAX, None, WalkBy::Fastest).unwrap();
-        let slow = evaluate_with(&*a, &foreign, &truth, u64::MAX, None, WalkBy::Walking).unwrap();
+        let fast = evaluate_with(&*a, &foreign, Truth::Table(&truth), u64::MAX, None, WalkBy::Fastest, None).unwrap();
+        let slow = evaluate_with(&*a, &foreign, Truth::Table(&truth), u64::MAX, None, WalkBy::Walking, None).unwrap();
         assert_eq!(fast, slow);
         assert!(
             fast.walks_reached < fast.walks_checked,
@@ -453,8 +567,8 @@ mod tests {
                 let (rs, rg) = (t.row_of(s).unwrap(), t.row_of(g).unwrap());
                 t.set(rs, rg, dist, action);
             }
-            let fast = evaluate_with(&w, &t, &truth, u64::MAX, None, WalkBy::Fastest).unwrap();
-            let slow = evaluate_with(&w, &t, &truth, u64::MAX, None, WalkBy::Walking).unwrap();
+            let fast = evaluate_with(&w, &t, Truth::Table(&truth), u64::MAX, None, WalkBy::Fastest, None).unwrap();
+            let slow = evaluate_with(&w, &t, Truth::Table(&truth), u64::MAX, None, WalkBy::Walking, None).unwrap();
             assert_eq!(fast, slow, "case {i}");
         }
     }
@@ -491,5 +605,93 @@ mod tests {
             evaluate_unless_stopped(&*w, l.table(), &truth, 0, Some(&flag)),
             Err(15)
         );
+    }
+
+    /// Learned tables at every stage of learning, of every rule, in worlds
+    /// of unit, integer and real costs.
+    fn learning_stages(spec: &str, mut at: impl FnMut(&dyn Model, &Learner<u32>, &Learner<f64>)) {
+        let w = crate::world::load(spec).unwrap().world;
+        for rule in [Rule::Paper, Rule::Forward, Rule::Model] {
+            let mut a = Learner::<u32>::new(rule, w.action_count());
+            let mut b = Learner::<f64>::new(rule, w.action_count());
+            let (mut ra, mut rb) = (SeededRng::seed_from_u64(5), SeededRng::seed_from_u64(5));
+            let (mut ea, mut eb) = (ExplorerKind::Random.build(), ExplorerKind::Random.build());
+            for steps in [0, 1, 30, 300, 3_000, 30_000] {
+                run(&*w, &mut a, &mut *ea, &mut ra, steps, |_| {}).unwrap();
+                run(&*w, &mut b, &mut *eb, &mut rb, steps, |_| {}).unwrap();
+                a.refresh();
+                b.refresh();
+                at(&*w, &a, &b);
+            }
+        }
+    }
+
+    /// Evaluating against the model (verifying rows, searching the rest, on
+    /// one thread or two) gives what evaluating against the whole truth
+    /// table gives, on learned tables, foreign tables and the truth itself.
+    #[test]
+    fn evaluating_against_the_model_equals_evaluating_against_the_truth() {
+        for spec in ["paper-arm:10", "grid:9x9:0.3:2", "grid:6x6:0.2:1:wrap", "paper-graph"] {
+            let w = crate::world::load(spec).unwrap().world;
+            let truth32 = all_pairs_bfs::<u32, _>(&*w, u128::MAX).unwrap();
+            let truth64 = all_pairs_bfs::<f64, _>(&*w, u128::MAX).unwrap();
+            let model32 = verify::ModelRows::new(&*w).unwrap();
+            let model64 = verify::ModelRows::new(&*w).unwrap();
+            let mut exact_seen = false;
+            learning_stages(spec, |w, a, b| {
+                for walks in [0, 37, u64::MAX] {
+                    let want = evaluate_sampled(w, a.table(), &truth32, walks);
+                    for threads in [1, 2] {
+                        let got = evaluate_with(w, a.table(), Truth::Model(&model32), walks, None, WalkBy::Fastest, Some(threads));
+                        assert_eq!(got, Ok(want.clone()), "{spec} u32, {threads} threads");
+                    }
+                    let want = evaluate_sampled(w, b.table(), &truth64, walks);
+                    let got = evaluate_with(w, b.table(), Truth::Model(&model64), walks, None, WalkBy::Fastest, Some(2));
+                    assert_eq!(got, Ok(want), "{spec} f64");
+                }
+                exact_seen |= evaluate(w, a.table(), &truth32, false).is_exact();
+            });
+            assert!(exact_seen, "{spec}: some stage is exact");
+            assert!(evaluate_world(&*w, &truth32, 0, None).unwrap().unwrap().is_exact());
+        }
+        // A table of another world: verification fails, the search decides.
+        let a = crate::world::load("grid:7x7:0.2:3").unwrap().world;
+        let b = crate::world::load("grid:7x7:0.2:4").unwrap().world;
+        let foreign = all_pairs_bfs::<u16, _>(&*b, u128::MAX).unwrap();
+        let truth = all_pairs_bfs::<u16, _>(&*a, u128::MAX).unwrap();
+        let want = evaluate(&*a, &foreign, &truth, true);
+        assert!(!want.is_exact() && want.below_truth > 0, "{want:?}");
+        assert_eq!(evaluate_world(&*a, &foreign, u64::MAX, None).unwrap(), Some(want));
+        // A stop is seen.
+        let flag = AtomicUsize::new(2);
+        assert_eq!(evaluate_world(&*a, &truth, 0, Some(&flag)).unwrap(), None);
+    }
+
+    /// The incremental check says "exact" exactly when the evaluation does,
+    /// checked after every stage of learning, whichever way it gets there.
+    #[test]
+    fn the_exactness_check_agrees_with_the_evaluation() {
+        for spec in ["paper-arm:10", "grid:9x9:0.3:2", "paper-graph"] {
+            let w = crate::world::load(spec).unwrap().world;
+            let truth32 = all_pairs_bfs::<u32, _>(&*w, u128::MAX).unwrap();
+            let truth64 = all_pairs_bfs::<f64, _>(&*w, u128::MAX).unwrap();
+            let mut checks: Option<(ExactnessCheck<u32>, ExactnessCheck<f64>)> = None;
+            let mut last_rule_steps = 0;
+            let mut verdicts = [0usize; 2];
+            learning_stages(spec, |w, a, b| {
+                if a.steps() < last_rule_steps || checks.is_none() {
+                    // A new rule's learner: a new check.
+                    checks = Some((ExactnessCheck::new(w).unwrap(), ExactnessCheck::new(w).unwrap()));
+                }
+                last_rule_steps = a.steps();
+                let (ca, cb) = checks.as_mut().unwrap();
+                let want = evaluate(w, a.table(), &truth32, false).is_exact();
+                assert_eq!(ca.is_exact(w, a.table(), None), Ok(want), "{spec} u32 at {}", a.steps());
+                let want64 = evaluate(w, b.table(), &truth64, false).is_exact();
+                assert_eq!(cb.is_exact(w, b.table(), None), Ok(want64), "{spec} f64 at {}", b.steps());
+                verdicts[usize::from(want)] += 1;
+            });
+            assert!(verdicts[0] > 0 && verdicts[1] > 0, "{spec}: both verdicts seen {verdicts:?}");
+        }
     }
 }

@@ -100,8 +100,15 @@ impl Config {
         }
     }
 
-    /// Whether the run needs the ground truth while it walks.
-    pub(super) fn needs_truth(&self) -> bool {
+    /// Whether the run needs the ground-truth table while it walks: a
+    /// learning curve does (every check counts every pair); `until_exact`
+    /// alone checks against the world's model, with no table.
+    pub fn needs_truth(&self) -> bool {
+        self.curve.is_some()
+    }
+
+    /// Whether the run checks the table at geometric checkpoints.
+    pub(super) fn checks(&self) -> bool {
         self.until_exact || self.curve.is_some()
     }
 
@@ -241,10 +248,12 @@ pub fn learner_bytes_for(world: &dyn Model, kind: DistanceKind, rule: Rule) -> u
 
 /// Refuses now, rather than after a long walk, a run that would outgrow
 /// `limit`: its learner ([`learner_bytes_for`]), and with `truth` (a run
-/// that evaluates while it walks: `--until-exact`, `--curve`) also the
-/// exact solution it holds at the same time
+/// that keeps the ground-truth table while it walks: `--curve`,
+/// [`Config::needs_truth`]) also that table
 /// ([`all_pairs_bfs_bytes`](crate::baseline::all_pairs_bfs_bytes)) and the
-/// evaluation's own memory. Then asks the system for that much memory once
+/// evaluation's own memory. (Exactness checks and the final evaluation
+/// hold the model's transitions, O(N·A), not a second table; the final
+/// evaluation is skipped, with a message, if even they do not fit.) Then asks the system for that much memory once
 /// ([`crate::memory::check_grantable`]), so that a `ulimit -v` or strict
 /// overcommit is found here, not as an abort later.
 ///

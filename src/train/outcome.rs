@@ -39,8 +39,11 @@ impl Stopped {
 pub struct Finished<D: Distance> {
     /// The learned table (refreshed, for [`Rule::Model`]).
     pub table: Table<D>,
-    /// The ground truth, if the run computed it.
+    /// The ground truth, if the run computed it (for a learning curve).
     pub truth: Option<Table<D>>,
+    /// The evaluation of [`table`](Self::table) (without walks), if the run
+    /// made one at its last step: a run that stopped on being exact has.
+    pub evaluation: Option<crate::eval::Evaluation>,
     /// Steps in all (resumed sessions included).
     pub steps: u64,
     /// Why it stopped.

@@ -17,8 +17,7 @@ use super::until::Checkpoints;
 use crate::baseline::all_pairs_bfs_unless_stopped;
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
-use crate::eval::Evaluation;
-use crate::eval::evaluate_unless_stopped;
+use crate::eval::{Evaluation, ExactnessCheck, evaluate_unless_stopped, evaluate_world};
 #[cfg(doc)]
 use crate::learn::Rule;
 use crate::learn::{self, Explorer, Learner, Progress};
@@ -40,7 +39,9 @@ use crate::world::{Model, WorldSource};
 /// let session = Session::<u16>::new(&*w.world, w.source.clone(), config).unwrap();
 /// let Outcome::Finished(done) = session.run(|_| {}).unwrap() else { unreachable!() };
 /// assert!(done.exact_at.is_some());
-/// let truth = done.truth.expect("--until-exact computes the ground truth");
+/// // The run's own check of the final table, against the world's model.
+/// assert!(done.evaluation.expect("checked when it stopped").is_exact());
+/// let truth = asad::baseline::all_pairs_bfs(&*w.world, u128::MAX).unwrap();
 /// assert!(asad::eval::evaluate(&*w.world, &done.table, &truth, false).is_exact());
 /// ```
 pub struct Session<'w, D: Distance> {
@@ -63,6 +64,11 @@ pub struct Session<'w, D: Distance> {
     unsaved: Vec<Unsaved>,
     /// A periodic checkpoint that could not be written; no more are tried.
     periodic_failure: Option<Error>,
+    /// `--until-exact` without a curve: exactness checked incrementally,
+    /// against the model, with no truth table.
+    exactness: Option<ExactnessCheck<D>>,
+    /// The evaluation of the table as it is now, if a check made one.
+    evaluation: Option<Evaluation>,
 }
 
 impl<'w, D: Distance> Session<'w, D>
@@ -98,6 +104,8 @@ where
             on_phase: None,
             unsaved: Vec::new(),
             periodic_failure: None,
+            exactness: None,
+            evaluation: None,
         })
     }
 
@@ -137,6 +145,8 @@ where
             on_phase: None,
             unsaved: Vec::new(),
             periodic_failure: None,
+            exactness: None,
+            evaluation: None,
         })
     }
 
@@ -204,6 +214,9 @@ where
         } else {
             None
         };
+        if self.config.until_exact && truth.is_none() {
+            self.exactness = Some(ExactnessCheck::new(w)?);
+        }
         let checkpoints = Checkpoints::default();
         let began = Instant::now();
         let mut clock = Clock {
@@ -215,10 +228,8 @@ where
         let mut stable = false;
         // A check the run was stopped in is done first, as the run that was
         // never stopped did it (the saved learner is already refreshed).
-        if self.check_pending
-            && let Some(truth) = &truth
-        {
-            let reason = self.check(done, truth, &mut clock, false);
+        if self.check_pending && self.config.checks() {
+            let reason = self.check(done, truth.as_ref(), &mut clock, false);
             if reason != 0 {
                 return self.interrupted(reason, done, &clock).map(Outcome::Interrupted);
             }
@@ -232,9 +243,10 @@ where
                 .is_some_and(|k| self.learner.steps_since_improvement() >= k && done > 0);
         let already_finished = finished_before || (self.resumed.is_some() && done >= self.config.steps);
         while done < self.config.steps && !finished_before {
-            let target = match truth {
-                Some(_) => segment_end(&checkpoints, done).min(self.config.steps),
-                None => self.config.steps,
+            let target = if self.config.checks() {
+                segment_end(&checkpoints, done).min(self.config.steps)
+            } else {
+                self.config.steps
             };
             let (taken, stop) = self.walk_segment(target - done, &mut clock, &mut on_tick)?;
             done += taken;
@@ -248,10 +260,8 @@ where
             {
                 stable = true;
             }
-            if (done == target || stable)
-                && let Some(truth) = &truth
-            {
-                let reason = self.check(done, truth, &mut clock, true);
+            if (done == target || stable) && self.config.checks() {
+                let reason = self.check(done, truth.as_ref(), &mut clock, true);
                 if reason != 0 {
                     return self.interrupted(reason, done, &clock).map(Outcome::Interrupted);
                 }
@@ -271,31 +281,35 @@ where
             .map(Outcome::Finished)
     }
 
-    /// The evaluation at step `done` (refreshing a model learner first if
-    /// `refresh`): records exactness and the curve row. Returns the stop
-    /// request that cut it short (0: none), leaving the check pending.
-    fn check(&mut self, done: u64, truth: &Table<D>, clock: &mut Clock, refresh: bool) -> usize {
+    /// The check at step `done` (refreshing a model learner first if
+    /// `refresh`): records exactness and, with a curve (`truth`), the
+    /// curve row. Returns the stop request that cut it short (0: none),
+    /// leaving the check pending.
+    fn check(&mut self, done: u64, truth: Option<&Table<D>>, clock: &mut Clock, refresh: bool) -> usize {
         self.phase(Phase::Checking(done));
         let t0 = Instant::now();
         if refresh {
             self.learner.refresh();
         }
-        let max_walks = if self.config.curve.is_some() { 2_000 } else { 0 };
+        self.evaluation = None;
         let stop = self.stop.clone();
-        let ev = evaluate_unless_stopped(
-            self.world,
-            self.learner.table(),
-            truth,
-            max_walks,
-            stop.as_deref(),
-        );
+        let outcome = match truth {
+            Some(truth) => {
+                let max_walks = if self.config.curve.is_some() { 2_000 } else { 0 };
+                evaluate_unless_stopped(self.world, self.learner.table(), truth, max_walks, stop.as_deref()).map(|ev| {
+                    self.curve_rows.push(curve_row(done, &ev));
+                    Some(ev)
+                })
+            }
+            None => self.check_exactness(stop.as_deref()),
+        };
         clock.checking += t0.elapsed();
-        match ev {
+        match outcome {
             Ok(ev) => {
-                if ev.is_exact() && self.exact_at.is_none() {
+                if ev.as_ref().is_some_and(Evaluation::is_exact) && self.exact_at.is_none() {
                     self.exact_at = Some(done);
                 }
-                self.curve_rows.push(curve_row(done, &ev));
+                self.evaluation = ev;
                 self.check_pending = false;
                 0
             }
@@ -303,6 +317,31 @@ where
                 self.check_pending = true;
                 reason
             }
+        }
+    }
+
+    /// Whether the table is exact, by the incremental check; once it says
+    /// so, the full evaluation against the model, which confirms it and is
+    /// the run's final evaluation. `Ok(None)`: not exact.
+    fn check_exactness(&mut self, stop: Option<&AtomicUsize>) -> std::result::Result<Option<Evaluation>, usize> {
+        let check = self.exactness.as_mut().expect("until-exact runs have a check");
+        if !check.is_exact(self.world, self.learner.table(), stop)? {
+            return Ok(None);
+        }
+        let halted = || stop.map_or(0, |f| f.load(Ordering::SeqCst)).max(1);
+        match evaluate_world(self.world, self.learner.table(), 0, stop) {
+            Ok(Some(ev)) => {
+                if !ev.is_exact() {
+                    // Cannot happen for a table learned in a fixed world
+                    // (its entries only come down); if it did, verify anew.
+                    debug_assert!(false, "the incremental check disagrees: {ev:?}");
+                    check.reset();
+                }
+                Ok(Some(ev))
+            }
+            Ok(None) => Err(halted()),
+            // The check's own model was built from the same costs.
+            Err(_) => Ok(None),
         }
     }
 
@@ -459,6 +498,7 @@ where
             checkpoint,
             already_finished,
             unsaved: self.unsaved,
+            evaluation: self.evaluation,
             table: self.learner.into_table(),
             truth,
         })

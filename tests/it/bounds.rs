@@ -208,7 +208,7 @@ fn the_default_memory_limit_is_what_the_machine_has() {
 }
 
 #[test]
-fn the_memory_limit_counts_the_truth_next_to_the_learner_or_table() {
+fn the_memory_limit_counts_the_truth_only_where_a_table_of_it_is_kept() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     // paper-arm:36 has 1064 states: a forward learner takes 3,396,288
@@ -217,7 +217,8 @@ fn the_memory_limit_counts_the_truth_next_to_the_learner_or_table() {
         d,
         &["learn", "paper-arm:36", "--steps", "10", "--memory-limit", "5"],
     );
-    let err = fails_in(
+    // --until-exact checks against the model, goal by goal: no second table.
+    ok_in(
         d,
         &[
             "learn",
@@ -229,9 +230,24 @@ fn the_memory_limit_counts_the_truth_next_to_the_learner_or_table() {
             "5",
         ],
     );
+    // A learning curve counts every pair at every check: it keeps the truth.
+    let err = fails_in(
+        d,
+        &[
+            "learn",
+            "paper-arm:36",
+            "--steps",
+            "10",
+            "--curve",
+            "c.csv",
+            "--memory-limit",
+            "5",
+        ],
+    );
     assert!(err.contains("a table for 1064 states needs"), "{err}");
     assert_eq!(named_limit(&err), 5 << 20);
     assert!(named_limit(&err) < 2 * 3_396_288);
+    assert!(!d.join("c.csv").exists());
     ok_in(
         d,
         &[
@@ -239,16 +255,17 @@ fn the_memory_limit_counts_the_truth_next_to_the_learner_or_table() {
             "paper-arm:36",
             "--steps",
             "10",
-            "--until-exact",
+            "--curve",
+            "c.csv",
             "--memory-limit",
             "8",
         ],
     );
-    // eval holds the table and the truth.
+    // eval holds the table and the model's transitions, not a second table.
     ok_in(d, &["solve", "paper-arm:36", "-o", "arm.tbl"]);
-    let err = fails_in(d, &["eval", "arm.tbl", "--memory-limit", "5"]);
-    assert!(err.contains("a table for 1064 states needs"), "{err}");
-    ok_in(d, &["eval", "arm.tbl", "--memory-limit", "8", "--no-walks"]);
+    let err = fails_in(d, &["eval", "arm.tbl", "--memory-limit", "3"]);
+    assert!(err.contains("needs"), "{err}");
+    ok_in(d, &["eval", "arm.tbl", "--memory-limit", "4", "--no-walks"]);
 }
 
 /// Runs asad under `ulimit -v KIB` (through `sh`), in `dir`.
@@ -282,15 +299,13 @@ fn memory_the_system_refuses_is_a_clean_error() {
             "error: cannot allocate 192000000 bytes for the learner: the system refused the memory (is a ulimit, cgroup or overcommit limit in force?)\n"
         );
     }
-    // eval: a table of few rows loads, but its world's exact solution does not fit.
+    // eval: a table of few rows loads, and its evaluation needs no table of
+    // the exact solution (which would not fit), only the model's transitions.
     ok_in(d, &["learn", "grid:60x60", "--steps", "10", "-o", "t.tbl"]);
     let o = under_ulimit(d, 20_000, &["eval", "t.tbl", "--memory-limit", "100000"]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(
-        err.starts_with("error: cannot allocate ") && err.contains("bytes for the exact solution"),
-        "{err}"
-    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("exact"), "{out}");
 }
 
 #[test]

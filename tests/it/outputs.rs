@@ -375,11 +375,13 @@ fn a_stop_during_the_exact_solution_ends_the_search() {
         None
     );
 
-    // A run stopped while it computes the truth for --until-exact ends
-    // before its first step, and has nothing to checkpoint.
+    // A run stopped while it computes the truth for a learning curve ends
+    // before its first step, and has nothing to checkpoint. (--until-exact
+    // alone needs no truth table: it checks against the model.)
     let dir = tempfile::tempdir().unwrap();
     let mut config = Config::new(None, u128::MAX);
     config.until_exact = true;
+    config.curve = Some(dir.path().join("c.csv"));
     config.checkpoint = Some(dir.path().join("c.ckpt"));
     let session = Session::<u16>::new(&*w.world, w.source.clone(), config).unwrap();
     let flag = Arc::new(AtomicUsize::new(15));

@@ -212,7 +212,7 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
     }
     let kind = distance_kind_for(w);
     let mut config = Config::new(args.rule, limit);
-    let truth = args.until_exact || args.curve.is_some();
+    let truth = args.curve.is_some();
     train::check_memory(w, kind, config.rule, limit, truth).map_err(memory_hint)?;
     let threads = args.threads.unwrap_or(1);
     check_threads(&args, threads, config.rule)?;
@@ -295,7 +295,7 @@ fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
         check_output(out)?;
     }
     let kind = ckpt.meta().distance;
-    let truth = config.until_exact || config.curve.is_some();
+    let truth = config.needs_truth();
     train::check_memory(&*world, kind, config.rule, limit, truth).map_err(memory_hint)?;
     Ok(Plan {
         loaded: world::LoadedWorld {
@@ -407,7 +407,7 @@ where
                 status: &|text| status.borrow_mut().phase(text),
                 stop: &stop,
             };
-            let out = finish(&plan, done.table, walked, done.truth, &ending);
+            let out = finish(&plan, done.table, walked, (done.evaluation, done.truth), &ending);
             status.into_inner().clear();
             out
         }
@@ -484,7 +484,7 @@ fn learn_shared(plan: Plan) -> Result<String> {
         status: &|_| {},
         stop: &stop,
     };
-    with_table!(out.table, t => finish(&plan, t, walked, None, &ending))
+    with_table!(out.table, t => finish(&plan, t, walked, (None, None), &ending))
 }
 
 /// The progress bar of a run on a terminal: shown once the run has taken

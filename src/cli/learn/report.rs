@@ -6,9 +6,8 @@ use std::fmt::Write as _;
 use std::sync::atomic::AtomicUsize;
 
 use anyhow::{Context, Result, anyhow};
-use asad::baseline::all_pairs_bfs_unless_stopped;
 use asad::eval::Evaluation;
-use asad::eval::evaluate_unless_stopped;
+use asad::eval::{evaluate_unless_stopped, evaluate_world, evaluate_world_bytes};
 use asad::persist::{self, Method, TableFile, TableMeta};
 use asad::table::{AnyTable, Table};
 use asad::train::{Finished, Unsaved};
@@ -104,19 +103,20 @@ impl<D: Distance> From<&Finished<D>> for Walked {
 }
 
 /// Evaluates, reports and saves a learned table.
-/// `truth`: the ground truth, if the walk computed it already.
+/// `done`: the evaluation of the table and the ground truth, if the walk
+/// made them already.
 pub(super) fn finish<D: Distance>(
     plan: &Plan,
     owned: Table<D>,
     mut walked: Walked,
-    truth: Option<Table<D>>,
+    done: (Option<Evaluation>, Option<Table<D>>),
     ending: &Ending<'_>,
 ) -> Result<String>
 where
     Table<D>: Into<AnyTable>,
 {
     let w: &dyn Model = &*plan.loaded.world;
-    let (evaluation, skipped, stopped_by) = final_evaluation(w, &owned, truth, plan, ending)?;
+    let (evaluation, skipped, stopped_by) = final_evaluation(w, &owned, done, plan, ending)?;
     let start = owned.states().first().map(|&s| w.state_label(s).into_owned());
     let report = report(plan, &owned, &walked, evaluation.as_ref(), skipped, start.clone());
     let mut saved = None;
@@ -163,44 +163,46 @@ where
     .into())
 }
 
-/// The final evaluation: against the truth the walk computed, or BFS
-/// over the model; `None` with the reason when it is skipped (too large,
-/// or cut short by a signal, whose number comes third).
+/// The final evaluation: the one the run made when it stopped, or against
+/// the truth the walk computed, or against the world's model goal by goal;
+/// `None` with the reason when it is skipped (too large, or cut short by a
+/// signal, whose number comes third).
 #[allow(clippy::type_complexity)]
 fn final_evaluation<D: Distance>(
     w: &dyn Model,
     table: &Table<D>,
-    truth: Option<Table<D>>,
+    done: (Option<Evaluation>, Option<Table<D>>),
     plan: &Plan,
     ending: &Ending<'_>,
 ) -> Result<(Option<Evaluation>, Option<String>, usize)> {
-    let truth = match truth {
-        Some(truth) => truth,
-        None => {
-            (ending.status)("computing the exact solution");
-            // The learned table is still in memory: the truth gets the rest.
-            let room = plan.config.limit.saturating_sub(table.memory_bytes() as u128);
-            match all_pairs_bfs_unless_stopped::<D, _>(w, room, ending.stop) {
-                Ok(Some(truth)) => truth,
-                Ok(None) => {
-                    let sig = ending.stop.load(std::sync::atomic::Ordering::SeqCst);
-                    return Ok((None, Some(format!("interrupted by {}", signal_name(sig))), sig));
-                }
-                // Too big to check: the learned table is kept and saved all the same.
-                Err(e @ (asad::Error::TooLarge { .. } | asad::Error::OutOfMemory { .. })) => {
-                    return Ok((None, Some(format!("{e}")), 0));
-                }
-                Err(e) => return Err(e).context("computing the ground truth"),
-            }
-        }
-    };
+    let interrupted = |sig: usize| (None, Some(format!("interrupted by {}", signal_name(sig))), sig);
+    let (evaluation, truth) = done;
+    if let Some(ev) = evaluation {
+        return Ok((Some(ev), None, 0));
+    }
     (ending.status)("evaluating the table against the exact solution");
-    Ok(
-        match evaluate_unless_stopped(w, table, &truth, 0, Some(ending.stop)) {
+    if let Some(truth) = truth {
+        return Ok(match evaluate_unless_stopped(w, table, &truth, 0, Some(ending.stop)) {
             Ok(ev) => (Some(ev), None, 0),
-            Err(sig) => (None, Some(format!("interrupted by {}", signal_name(sig))), sig),
-        },
-    )
+            Err(sig) => interrupted(sig),
+        });
+    }
+    // The learned table is in memory: the evaluation gets the rest.
+    let room = plan.config.limit.saturating_sub(table.memory_bytes() as u128);
+    let needs = evaluate_world_bytes::<D>(w.state_count(), w.action_count());
+    if needs > room {
+        let e = asad::Error::TooLarge {
+            states: w.state_count(),
+            bytes: needs,
+            limit: room,
+        };
+        // Too big to check: the learned table is kept and saved all the same.
+        return Ok((None, Some(format!("{e}")), 0));
+    }
+    Ok(match evaluate_world(w, table, 0, Some(ending.stop)).context("evaluating the table")? {
+        Some(ev) => (Some(ev), None, 0),
+        None => interrupted(ending.stop.load(std::sync::atomic::Ordering::SeqCst)),
+    })
 }
 
 /// The error of a run whose outputs were not all written, saying where
