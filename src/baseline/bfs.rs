@@ -92,9 +92,11 @@ pub(crate) use crate::world::transitions::NO_EDGE;
 /// Overwrites every entry of `table` with the exact shortest times over the
 /// transitions `succ[row * A + action] = (next row, cost)`, where a next row
 /// of [`NO_EDGE`] means the transition is unknown. Rows are the table's rows.
-pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(u32, D)], unit: bool) {
+/// Returns whether any entry changed (found row by row, without a copy of
+/// the table).
+pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(u32, D)], unit: bool) -> bool {
     let never = AtomicUsize::new(0);
-    solve_unless_stopped(table, succ, unit, &never);
+    solve_goals_unless_stopped(table, succ, unit, &never, true).1
 }
 
 /// [`solve_from_successors`], stopping before the next goal once `stop` is
@@ -105,6 +107,19 @@ fn solve_unless_stopped<D: Distance>(
     unit: bool,
     stop: &AtomicUsize,
 ) -> bool {
+    solve_goals_unless_stopped(table, succ, unit, stop, false).0
+}
+
+/// Solves every goal row of `table` (see [`solve_from_successors`]);
+/// returns whether every goal was solved and, with `compare`, whether any
+/// entry changed.
+fn solve_goals_unless_stopped<D: Distance>(
+    table: &mut Table<D>,
+    succ: &[(u32, D)],
+    unit: bool,
+    stop: &AtomicUsize,
+    compare: bool,
+) -> (bool, bool) {
     let n = table.len();
     let a_count = table.action_count();
     debug_assert_eq!(succ.len(), n * a_count);
@@ -116,19 +131,36 @@ fn solve_unless_stopped<D: Distance>(
     // of goal rows, each with its own search buffers. The result does not
     // depend on the split.
     if n == 0 || stride == 0 {
-        return true; // nothing to solve (and no rows to split)
+        return (true, false); // nothing to solve (and no rows to split)
     }
     let threads = search_threads(n);
     let per = n.div_ceil(threads).max(1);
     let solve_goals = |first: usize, dist: &mut [D], best: &mut [u8]| {
         let mut search = GoalSearch::new(succ, &pred, n, a_count, unit);
+        let mut changed = false;
+        // With `compare`, each row is solved beside the old one first.
+        let (mut new_dist, mut new_best) = if compare {
+            (vec![D::INFINITY; n], vec![0u8; n])
+        } else {
+            (Vec::new(), Vec::new())
+        };
         for (i, (dist, best)) in dist.chunks_mut(stride).zip(best.chunks_mut(stride)).enumerate() {
             if stop.load(AtomicOrdering::Relaxed) != 0 {
-                return false;
+                return (false, changed);
             }
-            search.goal_row(first + i, &mut dist[..n], &mut best[..n]);
+            let (dist, best) = (&mut dist[..n], &mut best[..n]);
+            if compare {
+                search.goal_row(first + i, &mut new_dist, &mut new_best);
+                if !changed && (new_dist[..] != dist[..] || new_best[..] != best[..]) {
+                    changed = true;
+                }
+                dist.copy_from_slice(&new_dist);
+                best.copy_from_slice(&new_best);
+            } else {
+                search.goal_row(first + i, dist, best);
+            }
         }
-        true
+        (true, changed)
     };
     if threads == 1 {
         return solve_goals(0, dist, best);
@@ -144,11 +176,11 @@ fn solve_unless_stopped<D: Distance>(
             })
             .collect();
         // Every thread is joined, whatever the others found.
-        let results: Vec<bool> = handles
+        let results: Vec<(bool, bool)> = handles
             .into_iter()
             .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
             .collect();
-        results.into_iter().all(|done| done)
+        (results.iter().all(|r| r.0), results.iter().any(|r| r.1))
     })
 }
 

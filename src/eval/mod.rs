@@ -609,13 +609,13 @@ mod tests {
 
     /// Learned tables at every stage of learning, of every rule, in worlds
     /// of unit, integer and real costs.
-    fn learning_stages(spec: &str, mut at: impl FnMut(&dyn Model, &Learner<u32>, &Learner<f64>)) {
+    fn learning_stages(spec: &str, explorer: ExplorerKind, mut at: impl FnMut(&dyn Model, &Learner<u32>, &Learner<f64>)) {
         let w = crate::world::load(spec).unwrap().world;
         for rule in [Rule::Paper, Rule::Forward, Rule::Model] {
             let mut a = Learner::<u32>::new(rule, w.action_count());
             let mut b = Learner::<f64>::new(rule, w.action_count());
             let (mut ra, mut rb) = (SeededRng::seed_from_u64(5), SeededRng::seed_from_u64(5));
-            let (mut ea, mut eb) = (ExplorerKind::Random.build(), ExplorerKind::Random.build());
+            let (mut ea, mut eb) = (explorer.build(), explorer.build());
             for steps in [0, 1, 30, 300, 3_000, 30_000] {
                 run(&*w, &mut a, &mut *ea, &mut ra, steps, |_| {}).unwrap();
                 run(&*w, &mut b, &mut *eb, &mut rb, steps, |_| {}).unwrap();
@@ -638,7 +638,7 @@ mod tests {
             let model32 = verify::ModelRows::new(&*w).unwrap();
             let model64 = verify::ModelRows::new(&*w).unwrap();
             let mut exact_seen = false;
-            learning_stages(spec, |w, a, b| {
+            learning_stages(spec, ExplorerKind::Random, |w, a, b| {
                 for walks in [0, 37, u64::MAX] {
                     let want = evaluate_sampled(w, a.table(), &truth32, walks);
                     for threads in [1, 2] {
@@ -671,14 +671,15 @@ mod tests {
     /// checked after every stage of learning, whichever way it gets there.
     #[test]
     fn the_exactness_check_agrees_with_the_evaluation() {
-        for spec in ["paper-arm:10", "grid:9x9:0.3:2", "paper-graph"] {
+        // (grid:24x24:0.1:1 has over 512 states: the check splits over threads.)
+        for spec in ["paper-arm:10", "grid:9x9:0.3:2", "paper-graph", "grid:24x24:0.1:1"] {
             let w = crate::world::load(spec).unwrap().world;
             let truth32 = all_pairs_bfs::<u32, _>(&*w, u128::MAX).unwrap();
             let truth64 = all_pairs_bfs::<f64, _>(&*w, u128::MAX).unwrap();
             let mut checks: Option<(ExactnessCheck<u32>, ExactnessCheck<f64>)> = None;
             let mut last_rule_steps = 0;
             let mut verdicts = [0usize; 2];
-            learning_stages(spec, |w, a, b| {
+            learning_stages(spec, ExplorerKind::Frontier, |w, a, b| {
                 if a.steps() < last_rule_steps || checks.is_none() {
                     // A new rule's learner: a new check.
                     checks = Some((ExactnessCheck::new(w).unwrap(), ExactnessCheck::new(w).unwrap()));
@@ -686,9 +687,14 @@ mod tests {
                 last_rule_steps = a.steps();
                 let (ca, cb) = checks.as_mut().unwrap();
                 let want = evaluate(w, a.table(), &truth32, false).is_exact();
-                assert_eq!(ca.is_exact(w, a.table(), None), Ok(want), "{spec} u32 at {}", a.steps());
+                assert_eq!(ca.check(w, a.table(), None).map(|e| e.is_some()), Ok(want), "{spec} u32 at {}", a.steps());
                 let want64 = evaluate(w, b.table(), &truth64, false).is_exact();
-                assert_eq!(cb.is_exact(w, b.table(), None), Ok(want64), "{spec} f64 at {}", b.steps());
+                assert_eq!(cb.check(w, b.table(), None).map(|e| e.is_some()), Ok(want64), "{spec} f64 at {}", b.steps());
+                if want {
+                    // Once exact, the check's evaluation is the evaluation's.
+                    assert_eq!(ca.check(w, a.table(), None), Ok(Some(evaluate(w, a.table(), &truth32, false))));
+                    assert_eq!(cb.check(w, b.table(), None), Ok(Some(evaluate(w, b.table(), &truth64, false))));
+                }
                 verdicts[usize::from(want)] += 1;
             });
             assert!(verdicts[0] > 0 && verdicts[1] > 0, "{spec}: both verdicts seen {verdicts:?}");

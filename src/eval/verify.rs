@@ -137,6 +137,69 @@ impl<D: Distance> LearnedSuccessors<D> {
         let (column, _) = learned.goal_row(goal);
         (start..self.rows.len()).find(|&i| !self.consistent_at(column, goal, i))
     }
+
+    /// Verifies the goal row of the universe's state `gi`: `Ok` with its
+    /// finite entries if it is exact, `Err` with the first state whose entry
+    /// is wrong.
+    fn verify_goal(&self, learned: &Table<D>, gi: usize) -> std::result::Result<u64, usize> {
+        let goal = self.rows[gi];
+        let (column, _) = learned.goal_row(goal);
+        let mut finite = 0;
+        for i in 0..self.rows.len() {
+            if !self.consistent_at(column, goal, i) {
+                return Err(i);
+            }
+            finite += u64::from(column[self.rows[i]].is_finite());
+        }
+        Ok(finite)
+    }
+
+    /// Verifies goals `goals` in order, up to the first that is wrong;
+    /// gives up early where a goal before its own was found wrong
+    /// (`first_wrong`, shared by the threads of one check).
+    fn scan(
+        &self,
+        learned: &Table<D>,
+        goals: std::ops::Range<usize>,
+        stop: Option<&AtomicUsize>,
+        first_wrong: &AtomicUsize,
+    ) -> std::result::Result<Scan, usize> {
+        let mut finite = 0;
+        for gi in goals.clone() {
+            if let Some(why) = stop.map(|f| f.load(Ordering::SeqCst)).filter(|&w| w != 0) {
+                return Err(why);
+            }
+            if first_wrong.load(Ordering::Relaxed) < gi {
+                break; // an earlier goal decides
+            }
+            match self.verify_goal(learned, gi) {
+                Ok(f) => finite += f,
+                Err(i) => {
+                    first_wrong.fetch_min(gi, Ordering::Relaxed);
+                    return Ok(Scan {
+                        verified_to: gi,
+                        finite,
+                        wrong: Some(i),
+                    });
+                }
+            }
+        }
+        Ok(Scan {
+            verified_to: goals.end,
+            finite,
+            wrong: None,
+        })
+    }
+}
+
+/// What [`LearnedSuccessors::scan`] found.
+struct Scan {
+    /// The first goal not verified.
+    verified_to: usize,
+    /// Finite entries of the verified goals.
+    finite: u64,
+    /// The source whose entry toward `verified_to` is wrong.
+    wrong: Option<usize>,
 }
 
 /// Whether a table that is learning is exact yet, at a cost that adds up to
@@ -147,18 +210,28 @@ impl<D: Distance> LearnedSuccessors<D> {
 /// over the goals, verified up to it, and the state that broke the goal at
 /// the cursor last time (the witness). While the witness is still wrong a
 /// check costs one state's actions; when it is right the check goes on
-/// from there. Integer distances are verified by Bellman's equation
-/// ([`LearnedSuccessors`]), real ones against the goal's searched truth.
-/// Call [`reset`](Self::reset) if entries can rise (the world changed).
+/// from there, over the cores. Integer distances are verified by Bellman's
+/// equation ([`LearnedSuccessors`]), real ones against the goal's searched
+/// truth. Call [`reset`](Self::reset) if entries can rise (the world
+/// changed).
 ///
-/// A table the check calls exact is exact on every pair of
-/// [`evaluate_world`](super::evaluate_world); it does not walk, nor count.
+/// # Examples
+/// ```
+/// use asad::eval::ExactnessCheck;
+/// let w = asad::world::load("paper-graph").unwrap().world;
+/// let truth = asad::baseline::all_pairs_bfs::<u16, _>(&*w, u128::MAX).unwrap();
+/// let mut check = ExactnessCheck::<u16>::new(&*w).unwrap();
+/// let ev = check.check(&*w, &truth, None).unwrap().expect("the truth is exact");
+/// assert_eq!(ev, asad::eval::evaluate(&*w, &truth, &truth, false));
+/// ```
 pub struct ExactnessCheck<D: Distance> {
     model: ModelRows<D>,
     universe: Vec<StateId>,
     learned: Option<LearnedSuccessors<D>>,
     /// Goals `universe[..next_goal]` are verified exact.
     next_goal: usize,
+    /// Finite entries toward the verified goals.
+    finite: u64,
     /// The universe index of a source whose entry toward `next_goal` was wrong.
     witness: Option<usize>,
     /// Real distances: the truth toward `universe[next_goal]`, by world state.
@@ -177,6 +250,7 @@ impl<D: Distance> ExactnessCheck<D> {
             universe: Vec::new(),
             learned: None,
             next_goal: 0,
+            finite: 0,
             witness: None,
             truth: None,
         })
@@ -195,38 +269,125 @@ impl<D: Distance> ExactnessCheck<D> {
     /// Forgets what was verified: for a table whose entries may have risen.
     pub fn reset(&mut self) {
         self.next_goal = 0;
+        self.finite = 0;
         self.witness = None;
         self.truth = None;
     }
 
     /// Whether `learned` (a table learned in this check's world, from the
-    /// start in its first row) equals the truth on every pair.
+    /// start in its first row) equals the truth on every pair: if it does,
+    /// its [`Evaluation`] (that of [`evaluate_world`](super::evaluate_world)
+    /// without walks), else `None`.
     ///
     /// # Errors
     /// The value of `stop`, if it became non-zero (looked at before each goal).
-    pub fn is_exact<W: Model + ?Sized>(
+    pub fn check<W: Model + ?Sized>(
         &mut self,
         world: &W,
         learned: &Table<D>,
         stop: Option<&AtomicUsize>,
-    ) -> std::result::Result<bool, usize> {
+    ) -> std::result::Result<Option<super::Evaluation>, usize> {
         let Some(&start) = learned.states().first() else {
-            return Ok(false);
+            return Ok(None);
         };
         if self.universe.is_empty() {
             self.universe = super::reachable_from(world, start);
         }
         if learned.len() < self.universe.len() {
-            return Ok(false); // a reachable state not yet visited
+            return Ok(None); // a reachable state not yet visited
         }
         if self.learned.is_none() && super::exact_sums::<D>() {
             let rows: Option<Vec<Row>> = self.universe.iter().map(|&s| learned.row_of(s)).collect();
             let Some(rows) = rows else {
-                return Ok(false);
+                return Ok(None);
             };
             // Rows, once given, are a state's for good.
             self.learned = Some(LearnedSuccessors::new(&self.model, &self.universe, rows));
         }
+        let exact = match self.learned.take() {
+            Some(successors) => {
+                let exact = self.check_by_bellman(&successors, learned, stop);
+                self.learned = Some(successors);
+                exact?
+            }
+            None => self.check_by_truth(learned, stop)?,
+        };
+        Ok(exact.then(|| {
+            let u = self.universe.len();
+            super::Evaluation {
+                states: u,
+                states_visited: u,
+                pairs: self.finite,
+                exact: self.finite,
+                reached: self.finite,
+                below_truth: 0,
+                mean_excess: 0.0,
+                walks_optimal: 0,
+                walks_reached: 0,
+                walks_checked: 0,
+            }
+        }))
+    }
+
+    /// Integer distances: the goals from the cursor on, by Bellman's
+    /// equation, split over the cores.
+    fn check_by_bellman(
+        &mut self,
+        successors: &LearnedSuccessors<D>,
+        learned: &Table<D>,
+        stop: Option<&AtomicUsize>,
+    ) -> std::result::Result<bool, usize> {
+        let goals = self.universe.len();
+        if self.next_goal >= goals {
+            return Ok(true);
+        }
+        if let Some(i) = self.witness {
+            let goal = successors.rows[self.next_goal];
+            let (column, _) = learned.goal_row(goal);
+            if !successors.consistent_at(column, goal, i) {
+                return Ok(false);
+            }
+        }
+        let first = self.next_goal;
+        let threads = crate::baseline::bfs::search_threads(goals - first);
+        let per = (goals - first).div_ceil(threads);
+        let first_wrong = AtomicUsize::new(usize::MAX);
+        let parts: Vec<std::result::Result<Scan, usize>> = if threads <= 1 {
+            vec![successors.scan(learned, first..goals, stop, &first_wrong)]
+        } else {
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = (0..threads)
+                    .map(|k| {
+                        let range = (first + k * per).min(goals)..(first + (k + 1) * per).min(goals);
+                        let first_wrong = &first_wrong;
+                        scope.spawn(move || successors.scan(learned, range, stop, first_wrong))
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                    .collect()
+            })
+        };
+        let mut finite = 0;
+        for part in parts {
+            let part = part?;
+            finite += part.finite;
+            if let Some(i) = part.wrong {
+                self.next_goal = part.verified_to;
+                self.finite += finite;
+                self.witness = Some(i);
+                return Ok(false);
+            }
+        }
+        self.next_goal = goals;
+        self.finite += finite;
+        self.witness = None;
+        Ok(true)
+    }
+
+    /// Real distances: goal by goal against the goal's searched truth.
+    fn check_by_truth(&mut self, learned: &Table<D>, stop: Option<&AtomicUsize>) -> std::result::Result<bool, usize> {
         let mut search = None;
         while self.next_goal < self.universe.len() {
             if let Some(why) = stop.map(|f| f.load(Ordering::SeqCst)).filter(|&w| w != 0) {
@@ -236,50 +397,37 @@ impl<D: Distance> ExactnessCheck<D> {
             let Some(lg) = learned.row_of(goal) else {
                 return Ok(false);
             };
-            let wrong = match &self.learned {
-                Some(successors) => {
-                    let (column, _) = learned.goal_row(lg);
-                    if let Some(i) = self.witness
-                        && !successors.consistent_at(column, lg, i)
-                    {
-                        return Ok(false);
-                    }
-                    successors.first_inconsistent(learned, lg, 0)
-                }
-                None => {
-                    let cached = matches!(&self.truth, Some((g, _)) if *g == self.next_goal);
-                    if !cached {
-                        let search = search.get_or_insert_with(|| self.model.search());
-                        self.truth = Some((self.next_goal, search.truth(goal as usize).to_vec()));
-                    }
-                    let truth = &self.truth.as_ref().expect("just searched").1;
-                    let wrong_at = |i: usize| {
-                        let t = truth[self.universe[i] as usize].to_f64();
-                        t.is_finite()
-                            && !learned.row_of(self.universe[i]).is_some_and(|lf| {
-                                let l = learned.get(lf, lg).to_f64();
-                                l.is_finite() && super::same_distance(l, t)
-                            })
-                    };
-                    if let Some(i) = self.witness
-                        && wrong_at(i)
-                    {
-                        return Ok(false);
-                    }
-                    (0..self.universe.len()).find(|&i| wrong_at(i))
-                }
-            };
-            match wrong {
-                Some(i) => {
-                    self.witness = Some(i);
-                    return Ok(false);
-                }
-                None => {
-                    self.next_goal += 1;
-                    self.witness = None;
-                    self.truth = None;
-                }
+            let cached = matches!(&self.truth, Some((g, _)) if *g == self.next_goal);
+            if !cached {
+                let search = search.get_or_insert_with(|| self.model.search());
+                self.truth = Some((self.next_goal, search.truth(goal as usize).to_vec()));
             }
+            let truth = &self.truth.as_ref().expect("just searched").1;
+            let universe = &self.universe;
+            let wrong_at = |i: usize| {
+                let t = truth[universe[i] as usize].to_f64();
+                t.is_finite()
+                    && !learned.row_of(universe[i]).is_some_and(|lf| {
+                        let l = learned.get(lf, lg).to_f64();
+                        l.is_finite() && super::same_distance(l, t)
+                    })
+            };
+            if let Some(i) = self.witness
+                && wrong_at(i)
+            {
+                return Ok(false);
+            }
+            if let Some(i) = (0..universe.len()).find(|&i| wrong_at(i)) {
+                self.witness = Some(i);
+                return Ok(false);
+            }
+            self.finite += universe
+                .iter()
+                .filter(|&&s| truth[s as usize].is_finite())
+                .count() as u64;
+            self.next_goal += 1;
+            self.witness = None;
+            self.truth = None;
         }
         Ok(true)
     }

@@ -96,15 +96,18 @@ const CRC_LEN: usize = 4;
 /// # Errors
 /// [`Error::Io`] naming the path; as [`encode`].
 pub fn save(path: &Path, file: &TableFile) -> Result<()> {
-    atomic_file::write(path, &encode(file)?)
+    let encoder = encoding::Encoder::new(file, None)?;
+    atomic_file::write_with(path, |w| encoder.write_to(w)).map(|_| ())
 }
 
 /// [`save`] for a checkpoint: [`encode_with_state`], written atomically.
+/// Returns the file's size in bytes.
 ///
 /// # Errors
 /// As [`save`].
-pub fn save_with_state(path: &Path, file: &TableFile, state: &[u8]) -> Result<()> {
-    atomic_file::write(path, &encode_with_state(file, state)?)
+pub fn save_with_state(path: &Path, file: &TableFile, state: &[u8]) -> Result<u64> {
+    let encoder = encoding::Encoder::new(file, Some(state))?;
+    atomic_file::write_with(path, |w| encoder.write_to(w))
 }
 
 /// Reads and checks a table file; see [`decode`]. Tables that would need more

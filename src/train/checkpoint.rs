@@ -261,9 +261,7 @@ where
     meta.steps = Some(learner.steps());
     meta.start = Some(world.state_label(learner.table.state(0)).into_owned());
     let state = encode_state(&run, plan)?;
-    let bytes = persist::encode_with_state(&TableFile { meta, table }, &state)?;
-    crate::atomic_file::write(path, &bytes)?;
-    Ok(bytes.len() as u64)
+    persist::save_with_state(path, &TableFile { meta, table }, &state)
 }
 
 /// Reads a checkpoint, rebuilds its world from the source stored in it, and

@@ -320,29 +320,21 @@ where
         }
     }
 
-    /// Whether the table is exact, by the incremental check; once it says
-    /// so, the full evaluation against the model, which confirms it and is
-    /// the run's final evaluation. `Ok(None)`: not exact.
+    /// Whether the table is exact, by the incremental check, which gives
+    /// the table's evaluation (no walks) once it is: the run's final one.
+    /// `Ok(None)`: not exact.
     fn check_exactness(&mut self, stop: Option<&AtomicUsize>) -> std::result::Result<Option<Evaluation>, usize> {
         let check = self.exactness.as_mut().expect("until-exact runs have a check");
-        if !check.is_exact(self.world, self.learner.table(), stop)? {
-            return Ok(None);
+        let ev = check.check(self.world, self.learner.table(), stop)?;
+        if cfg!(debug_assertions)
+            && let Some(ev) = &ev
+        {
+            // The check trusts that entries only come down (a fixed world);
+            // the tests confirm it against the whole evaluation.
+            let full = evaluate_world(self.world, self.learner.table(), 0, None);
+            assert_eq!(full.ok().flatten().as_ref(), Some(ev), "the incremental check disagrees");
         }
-        let halted = || stop.map_or(0, |f| f.load(Ordering::SeqCst)).max(1);
-        match evaluate_world(self.world, self.learner.table(), 0, stop) {
-            Ok(Some(ev)) => {
-                if !ev.is_exact() {
-                    // Cannot happen for a table learned in a fixed world
-                    // (its entries only come down); if it did, verify anew.
-                    debug_assert!(false, "the incremental check disagrees: {ev:?}");
-                    check.reset();
-                }
-                Ok(Some(ev))
-            }
-            Ok(None) => Err(halted()),
-            // The check's own model was built from the same costs.
-            Err(_) => Ok(None),
-        }
+        Ok(ev)
     }
 
     /// Walks up to `steps` steps, checkpointing on the cadence; returns the
