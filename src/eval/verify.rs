@@ -232,6 +232,9 @@ pub struct ExactnessCheck<D: Distance> {
     next_goal: usize,
     /// Finite entries toward the verified goals.
     finite: u64,
+    /// Real distances: the sum of (learned − true) over them, added in the
+    /// evaluation's order (exact pairs of reals may differ in the last bits).
+    excess_sum: f64,
     /// The universe index of a source whose entry toward `next_goal` was wrong.
     witness: Option<usize>,
     /// Real distances: the truth toward `universe[next_goal]`, by world state.
@@ -251,6 +254,7 @@ impl<D: Distance> ExactnessCheck<D> {
             learned: None,
             next_goal: 0,
             finite: 0,
+            excess_sum: 0.0,
             witness: None,
             truth: None,
         })
@@ -270,6 +274,7 @@ impl<D: Distance> ExactnessCheck<D> {
     pub fn reset(&mut self) {
         self.next_goal = 0;
         self.finite = 0;
+        self.excess_sum = 0.0;
         self.witness = None;
         self.truth = None;
     }
@@ -321,7 +326,11 @@ impl<D: Distance> ExactnessCheck<D> {
                 exact: self.finite,
                 reached: self.finite,
                 below_truth: 0,
-                mean_excess: 0.0,
+                mean_excess: if self.finite == 0 {
+                    0.0
+                } else {
+                    self.excess_sum / self.finite as f64
+                },
                 walks_optimal: 0,
                 walks_reached: 0,
                 walks_checked: 0,
@@ -421,10 +430,14 @@ impl<D: Distance> ExactnessCheck<D> {
                 self.witness = Some(i);
                 return Ok(false);
             }
-            self.finite += universe
-                .iter()
-                .filter(|&&s| truth[s as usize].is_finite())
-                .count() as u64;
+            for &s in universe {
+                let t = truth[s as usize].to_f64();
+                if t.is_finite() {
+                    let lf = learned.row_of(s).expect("verified: known");
+                    self.finite += 1;
+                    self.excess_sum += learned.get(lf, lg).to_f64() - t;
+                }
+            }
             self.next_goal += 1;
             self.witness = None;
             self.truth = None;
