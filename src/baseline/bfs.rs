@@ -94,7 +94,11 @@ pub(crate) use crate::world::transitions::NO_EDGE;
 /// of [`NO_EDGE`] means the transition is unknown. Rows are the table's rows.
 /// Returns whether any entry changed (found row by row, without a copy of
 /// the table).
-pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(u32, D)], unit: bool) -> bool {
+pub(crate) fn solve_from_successors<D: Distance>(
+    table: &mut Table<D>,
+    succ: &[(u32, D)],
+    unit: bool,
+) -> bool {
     let never = AtomicUsize::new(0);
     solve_goals_unless_stopped(table, succ, unit, &never, true).1
 }
@@ -201,7 +205,13 @@ pub(crate) struct GoalSearch<'a, D: Distance> {
 impl<'a, D: Distance> GoalSearch<'a, D> {
     /// Searches over `succ[s * a_count + a] = (next, cost)` for `n` states,
     /// `pred` its reverse; `unit`: every cost is 1 (breadth-first search).
-    pub(crate) fn new(succ: &'a [(u32, D)], pred: &'a Predecessors<D>, n: usize, a_count: usize, unit: bool) -> Self {
+    pub(crate) fn new(
+        succ: &'a [(u32, D)],
+        pred: &'a Predecessors<D>,
+        n: usize,
+        a_count: usize,
+        unit: bool,
+    ) -> Self {
         GoalSearch {
             succ,
             pred,

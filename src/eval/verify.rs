@@ -51,7 +51,10 @@ impl<D: Distance> ModelRows<D> {
     /// `states` states and `actions` actions.
     pub(super) fn bytes(states: usize, actions: usize) -> u128 {
         let (n, edge) = (states as u128, std::mem::size_of::<(StateId, D)>() as u128);
-        2 * n * actions as u128 * edge + 8 * (n + 1) + GoalSearch::<D>::scratch_bytes(states) + n * (D::BYTES as u128 + 1)
+        2 * n * actions as u128 * edge
+            + 8 * (n + 1)
+            + GoalSearch::<D>::scratch_bytes(states)
+            + n * (D::BYTES as u128 + 1)
     }
 
     /// The successor list `succ[s * A + a] = (next, cost)`.
@@ -396,7 +399,11 @@ impl<D: Distance> ExactnessCheck<D> {
     }
 
     /// Real distances: goal by goal against the goal's searched truth.
-    fn check_by_truth(&mut self, learned: &Table<D>, stop: Option<&AtomicUsize>) -> std::result::Result<bool, usize> {
+    fn check_by_truth(
+        &mut self,
+        learned: &Table<D>,
+        stop: Option<&AtomicUsize>,
+    ) -> std::result::Result<bool, usize> {
         let mut search = None;
         while self.next_goal < self.universe.len() {
             if let Some(why) = stop.map(|f| f.load(Ordering::SeqCst)).filter(|&w| w != 0) {

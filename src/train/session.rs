@@ -296,7 +296,14 @@ where
         let outcome = match truth {
             Some(truth) => {
                 let max_walks = if self.config.curve.is_some() { 2_000 } else { 0 };
-                evaluate_unless_stopped(self.world, self.learner.table(), truth, max_walks, stop.as_deref()).map(|ev| {
+                evaluate_unless_stopped(
+                    self.world,
+                    self.learner.table(),
+                    truth,
+                    max_walks,
+                    stop.as_deref(),
+                )
+                .map(|ev| {
                     self.curve_rows.push(curve_row(done, &ev));
                     Some(ev)
                 })
@@ -323,7 +330,10 @@ where
     /// Whether the table is exact, by the incremental check, which gives
     /// the table's evaluation (no walks) once it is: the run's final one.
     /// `Ok(None)`: not exact.
-    fn check_exactness(&mut self, stop: Option<&AtomicUsize>) -> std::result::Result<Option<Evaluation>, usize> {
+    fn check_exactness(
+        &mut self,
+        stop: Option<&AtomicUsize>,
+    ) -> std::result::Result<Option<Evaluation>, usize> {
         let check = self.exactness.as_mut().expect("until-exact runs have a check");
         let ev = check.check(self.world, self.learner.table(), stop)?;
         if cfg!(debug_assertions)
@@ -332,7 +342,11 @@ where
             // The check trusts that entries only come down (a fixed world);
             // the tests confirm it against the whole evaluation.
             let full = evaluate_world(self.world, self.learner.table(), 0, None);
-            assert_eq!(full.ok().flatten().as_ref(), Some(ev), "the incremental check disagrees");
+            assert_eq!(
+                full.ok().flatten().as_ref(),
+                Some(ev),
+                "the incremental check disagrees"
+            );
         }
         Ok(ev)
     }
