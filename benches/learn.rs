@@ -3,7 +3,7 @@
 //! `cargo bench --features bench --bench learn` — figures and machine in docs/benchmarks.md.
 
 use asad::baseline::{all_pairs_bfs, floyd_warshall};
-use asad::learn::{self, ExplorerKind, Learner, Rule, parallel};
+use asad::learn::{self, ExplorerKind, Learner, Rule};
 use asad::world::{self, Model};
 use asad::{Distance, SeededRng};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
@@ -92,34 +92,25 @@ fn fresh(c: &mut Criterion) {
     g.finish();
 }
 
-/// `--threads`: a single `Learner` against the shared table with one and two
-/// agents, 200,000 steps in all from nothing (no consolidation).
+/// `--threads`: the parts of a run that split over the cores, with one
+/// thread and with two: the exact solution (BFS per goal, as consolidation
+/// runs it) and the evaluation against the model (a verifying pass per goal).
 fn threads(c: &mut Criterion) {
     let w = paper_arm();
     let mut g = c.benchmark_group("threads-paper-arm-64");
     g.sample_size(10).measurement_time(Duration::from_secs(8));
-    let steps = 200_000;
-    g.throughput(Throughput::Elements(steps));
-    for rule in [Rule::Paper, Rule::Forward] {
-        g.bench_function(BenchmarkId::new("learner", rule.name()), |b| {
-            b.iter(|| learn_steps::<u16>(&*w, rule, steps, 3))
+    let truth = asad::baseline::all_pairs_bfs::<u16, _>(&*w, u128::MAX).expect("fits");
+    for threads in [1, 2] {
+        g.bench_function(BenchmarkId::new("bfs", threads), |b| {
+            asad::threads::set_max_threads(threads);
+            b.iter(|| asad::baseline::all_pairs_bfs::<u16, _>(&*w, u128::MAX).expect("fits"))
         });
-        for agents in [1, 2] {
-            let config = parallel::Config {
-                rule,
-                explorer: ExplorerKind::Random,
-                threads: agents,
-                steps,
-                seed: 3,
-                consolidate: false,
-                start: None,
-                limit: u128::MAX,
-            };
-            g.bench_function(BenchmarkId::new(format!("shared-{agents}"), rule.name()), |b| {
-                b.iter(|| parallel::learn::<u16, _>(&*w, &config).expect("learning runs"))
-            });
-        }
+        g.bench_function(BenchmarkId::new("evaluate-world", threads), |b| {
+            asad::threads::set_max_threads(threads);
+            b.iter(|| asad::eval::evaluate_world(&*w, &truth, 0, None).expect("fits"))
+        });
     }
+    asad::threads::set_max_threads(0);
     g.finish();
 }
 

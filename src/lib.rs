@@ -62,6 +62,7 @@ pub mod persist;
 pub mod render;
 pub mod rng;
 pub mod table;
+pub mod threads;
 pub mod train;
 pub mod world;
 

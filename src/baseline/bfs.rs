@@ -73,16 +73,10 @@ pub fn all_pairs_bfs_bytes<D: Distance>(states: usize, actions: usize) -> u128 {
         + per_thread * search_threads(states) as u128
 }
 
-/// How many threads solve the goals of a table of `n` rows: small tables
-/// stay on one thread (spawning costs more than they do).
+/// How many threads solve the goals of a table of `n` rows
+/// ([`crate::threads`]).
 pub(crate) fn search_threads(n: usize) -> usize {
-    if n < 512 {
-        1 // (and no system call to count the cores)
-    } else {
-        std::thread::available_parallelism()
-            .map_or(1, |t| t.get())
-            .min(n / 256)
-    }
+    crate::threads::for_goals(n)
 }
 
 /// Marks an unobserved transition in a successor list (the learners' name

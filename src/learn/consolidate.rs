@@ -1,6 +1,5 @@
 //! Consolidation: the table rewritten from itself as the shortest paths over
-//! every transition observed so far, shared by the single learner and the
-//! shared-table run.
+//! every transition observed so far.
 
 use crate::baseline::bfs::{NO_EDGE, solve_from_successors};
 use crate::distance::Distance;

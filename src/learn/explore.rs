@@ -8,9 +8,8 @@ use crate::world::{ActionId, StateId};
 use rand::RngExt;
 
 /// What an explorer may look at: one agent's walk (where it is, what it
-/// did and tried) and the table it learns. [`Learner`] is one; so is each
-/// agent of a [shared-table run](crate::learn::parallel), whose table other
-/// agents update at the same time. Rows are table rows.
+/// did and tried) and the table it learns. [`Learner`] is one. Rows are
+/// table rows.
 pub trait AgentView<D: Distance> {
     /// Number of actions of the world.
     fn action_count(&self) -> usize;

@@ -4,10 +4,6 @@
 //! portable function over slices, and compiled twice by `avx2_dispatch!`:
 //! for AVX2 where the processor has it, and as it is. They work in blocks of
 //! [`BLOCK`] entries, and skip every block that cannot improve.
-//!
-//! The shared-table learner ([`crate::learn::parallel`]) works on packed
-//! atomic words instead of these split distance and action rows, so it has
-//! kernels of its own; it shares the block size and the prefetch.
 
 use crate::distance::Distance;
 use crate::table::Row;

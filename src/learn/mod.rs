@@ -9,8 +9,7 @@
 //! (learner.rs) keeps its memory (memory.rs) and applies the update with
 //! the row kernels (kernels.rs); consolidation (consolidate.rs) closes the
 //! table over what was observed; [`run_ticked`] (run.rs) is the one step
-//! loop; [`explore`] chooses actions; [`parallel`] shares one table between
-//! threads. Training runs with stopping rules, curves and checkpoints are
+//! loop; [`explore`] chooses actions. Training runs with stopping rules, curves and checkpoints are
 //! [`crate::train`]'s, one level up.
 
 mod consolidate;
@@ -18,7 +17,6 @@ pub mod explore;
 mod kernels;
 mod learner;
 mod memory;
-pub mod parallel;
 mod rule;
 mod run;
 

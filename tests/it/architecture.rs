@@ -8,7 +8,7 @@ use std::path::Path;
 
 /// Floors from the ground up; a module may import only from lower floors.
 const FLOORS: &[&[&str]] = &[
-    &["ids", "rng", "distance", "error", "names", "simd"],
+    &["ids", "rng", "distance", "error", "names", "simd", "threads"],
     &["input", "memory"],
     &["path", "atomic_file", "world"],
     &["table"],

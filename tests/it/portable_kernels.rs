@@ -4,8 +4,8 @@
 //! every learner's table and the Floyd–Warshall table, entry for entry.
 
 use asad::baseline::floyd_warshall::floyd_warshall;
-use asad::learn::{ExplorerKind, Learner, Rule, parallel};
-use asad::{Distance, Table, simd, world};
+use asad::learn::{ExplorerKind, Learner, Rule};
+use asad::{Distance, simd, world};
 
 use crate::common::learned;
 
@@ -55,23 +55,8 @@ fn every_rule_learns_the_same_table_with_the_portable_kernels() {
 }
 
 #[test]
-fn floyd_warshall_and_the_shared_table_agree_with_the_portable_kernels() {
+fn floyd_warshall_agrees_with_the_portable_kernels() {
     let grid = world::load("grid:21x21:0.2:5").unwrap().world;
     let (a, b) = both_ways(|| floyd_warshall::<u16, _>(&*grid, u128::MAX).unwrap());
     assert_eq!(a, b, "Floyd–Warshall");
-    for rule in [Rule::Paper, Rule::Forward, Rule::Bellman] {
-        let config = parallel::Config {
-            rule,
-            explorer: ExplorerKind::Frontier,
-            threads: 1,
-            steps: 5_000,
-            seed: 2,
-            consolidate: false,
-            start: None,
-            limit: u128::MAX,
-        };
-        let (a, b): (Table<u16>, Table<u16>) =
-            both_ways(|| parallel::learn::<u16, _>(&*grid, &config).unwrap().table);
-        assert_eq!(a, b, "shared table, rule {}", rule.name());
-    }
 }

@@ -9,12 +9,12 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use asad::learn::Progress;
-use asad::learn::{ExplorerKind, Rule, parallel};
+use asad::learn::{ExplorerKind, Rule};
 use asad::table::{AnyTable, Table};
 use asad::train::checkpoint::{self, AnyCheckpoint};
 use asad::train::{self, Config, Outcome, Phase, ResumeOverrides, Session};
 use asad::world::{self, analysis::distance_kind_for};
-use asad::{Distance, DistanceKind, Model, with_table};
+use asad::{Distance, DistanceKind, Model};
 use indicatif::{ProgressBar, ProgressStyle};
 
 mod report;
@@ -95,15 +95,13 @@ pub struct Args {
     #[arg(
         long,
         value_name = "FILE",
-        conflicts_with_all = ["world", "rule", "explore", "until_exact", "until_stable", "no_consolidate", "curve", "seed", "start", "threads"]
+        conflicts_with_all = ["world", "rule", "explore", "until_exact", "until_stable", "no_consolidate", "curve", "seed", "start"]
     )]
     resume: Option<PathBuf>,
-    /// Run T agents at once, one thread each, sharing one table. --steps is
-    /// then the total over all agents, split evenly; agent i's random
-    /// choices derive from --seed and i. With T > 1 the result depends on
-    /// how the threads interleave; --rule model, real-valued costs,
-    /// checkpoints, --until-exact, --until-stable and --curve are not
-    /// supported. [default: 1]
+    /// Use at most T threads for the parts of the run that split over the
+    /// cores: consolidation, the exactness checks and the evaluation. The
+    /// walk is one agent, so every result is the same for any T.
+    /// [default: the number of cores]
     #[arg(long, value_name = "T")]
     threads: Option<usize>,
     /// Let this run's checkpoints (--checkpoint, or the one an interrupt
@@ -152,7 +150,7 @@ struct Plan {
     json: bool,
     /// The checkpoint this run continues, and its file.
     resume: Option<(AnyCheckpoint, PathBuf)>,
-    /// Agents sharing one table (1: a single learner).
+    /// Threads of the parts that split over the cores.
     threads: usize,
 }
 
@@ -161,9 +159,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         Some(path) => resume_plan(path.clone(), args, limit)?,
         None => validate(args, limit)?,
     };
-    if plan.threads > 1 {
-        return learn_shared(plan);
-    }
+    asad::threads::set_max_threads(plan.threads);
     asad::with_distance!(plan.kind, D => learn_as::<D>(plan))
 }
 
@@ -214,8 +210,7 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
     let mut config = Config::new(args.rule, limit);
     let truth = args.curve.is_some();
     train::check_memory(w, kind, config.rule, limit, truth).map_err(memory_hint)?;
-    let threads = args.threads.unwrap_or(1);
-    check_threads(&args, threads, config.rule)?;
+    let threads = threads_of(&args)?;
     if let Some(explorer) = args.explore {
         config.explorer = explorer;
     }
@@ -247,33 +242,13 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
     })
 }
 
-/// Refuses what a shared-table run does not support, naming the flag.
-fn check_threads(args: &Args, threads: usize, rule: Rule) -> Result<()> {
-    if threads == 0 {
-        bail!("--threads 0: expected a number of agents, 1 or more");
+/// The threads a run uses: `--threads`, or every core.
+fn threads_of(args: &Args) -> Result<usize> {
+    match args.threads {
+        Some(0) => bail!("--threads 0: expected a number of threads, 1 or more"),
+        Some(t) => Ok(t),
+        None => Ok(asad::threads::cores()),
     }
-    if threads == 1 {
-        return Ok(());
-    }
-    let unsupported = [
-        (args.checkpoint.is_some(), "--checkpoint"),
-        (args.checkpoint_every.is_some(), "--checkpoint-every"),
-        (args.checkpoint_secs.is_some(), "--checkpoint-secs"),
-        (args.until_exact, "--until-exact"),
-        (args.until_stable.is_some(), "--until-stable"),
-        (args.curve.is_some(), "--curve"),
-    ];
-    if let Some((_, flag)) = unsupported.iter().find(|(set, _)| *set) {
-        bail!(
-            "{flag} is not supported with --threads {threads}: the agents run without pausing until their steps are done (drop {flag}, or use --threads 1)"
-        );
-    }
-    if rule == Rule::Model {
-        bail!(
-            "--threads {threads}: rule model cannot share a table (it keeps every observed transition per learner); use --threads 1"
-        );
-    }
-    Ok(())
 }
 
 /// The plan of a run resumed from a checkpoint: everything from the file,
@@ -281,6 +256,7 @@ fn check_threads(args: &Args, threads: usize, rule: Rule) -> Result<()> {
 /// checkpoint file and cadence).
 fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
     check_checkpoint_args(&args)?;
+    let threads = threads_of(&args)?;
     let (ckpt, world) = checkpoint::load(&path, limit).map_err(memory_hint)?;
     let overrides = ResumeOverrides {
         steps: args.steps,
@@ -306,7 +282,7 @@ fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
         kind,
         json: args.json,
         resume: Some((ckpt, path)),
-        threads: 1,
+        threads,
     })
 }
 
@@ -446,45 +422,6 @@ fn phase_text(p: Phase) -> String {
         Phase::Curve => "writing the learning curve".to_string(),
         _ => "working".to_string(),
     }
-}
-
-/// `asad learn --threads T` with T > 1: agents sharing one table
-/// ([`asad::learn::parallel`]).
-fn learn_shared(plan: Plan) -> Result<String> {
-    let c = &plan.config;
-    let config = parallel::Config {
-        rule: c.rule,
-        explorer: c.explorer,
-        threads: plan.threads,
-        steps: c.steps,
-        seed: c.seed,
-        consolidate: c.consolidate,
-        start: c.start,
-        limit: c.limit,
-    };
-    let out = parallel::learn_any(&*plan.loaded.world, plan.kind, &config).map_err(memory_hint)?;
-    let steps = out.steps();
-    let walked = Walked {
-        steps,
-        stopped: "steps",
-        exact_at: None,
-        fraction_tried: out.fraction_tried,
-        steps_since_improvement: out.steps_since_improvement,
-        seconds: out.seconds,
-        session_steps: steps,
-        session_seconds: out.seconds,
-        resumed_from: None,
-        resumed_at: None,
-        checkpoint: None,
-        already_finished: false,
-        unsaved: Vec::new(),
-    };
-    let stop = AtomicUsize::new(0);
-    let ending = Ending {
-        status: &|_| {},
-        stop: &stop,
-    };
-    with_table!(out.table, t => finish(&plan, t, walked, (None, None), &ending))
 }
 
 /// The progress bar of a run on a terminal: shown once the run has taken

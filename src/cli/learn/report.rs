@@ -295,13 +295,6 @@ fn walk_text(r: &Report, ev: Option<&Evaluation>, plan: &Plan) -> String {
         _ => String::new(),
     };
     let _ = writeln!(s, "  steps           {}{stop}", r.steps);
-    if r.threads > 1 {
-        let _ = writeln!(
-            s,
-            "  threads         {} threads sharing one table (steps and rates: all agents together)",
-            r.threads
-        );
-    }
     if plan.config.until_exact || plan.config.curve.is_some() {
         match r.exact_at {
             Some(at) => {
