@@ -444,7 +444,20 @@ fn tally_goals<D: Distance>(
                     // The learned row is the truth.
                     let (learned, rows) = (p.learned, p.learned_rows);
                     let truth_at = |fi: usize| learned.get(rows[fi].expect("verified: all known"), lg);
-                    tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
+                    let descends = p.every != u64::MAX
+                        && p.verifiable
+                            .as_ref()
+                            .is_some_and(|v| v.best_actions_descend(p.learned, lg));
+                    if descends {
+                        // Every best action keeps Bellman's equation, so
+                        // each walk comes down the exact distances to the
+                        // goal: it arrives, at the truth's cost.
+                        let mut arrives =
+                            |_: &mut GoalWalks, lf: Row, _from, _goal| Some(learned.get(lf, lg).to_f64());
+                        tally_pairs(p, &goal_pairs, truth_at, &mut walks, &mut arrives, &mut tally);
+                    } else {
+                        tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
+                    }
                 } else {
                     let column = search.truth(goal as usize);
                     let truth_at = |fi: usize| column[p.universe[fi] as usize];
@@ -763,6 +776,21 @@ mod tests {
         let want = evaluate(&*a, &foreign, &truth, true);
         assert!(!want.is_exact() && want.below_truth > 0, "{want:?}");
         assert_eq!(evaluate_world(&*a, &foreign, u64::MAX, None).unwrap(), Some(want));
+        // Exact distances with a best action that does not come down: the
+        // walks through it are walked, and fail.
+        let mut wrong = truth.clone();
+        let (g, s) = (wrong.row_of(10).unwrap(), wrong.row_of(11).unwrap());
+        let off = (0..a.action_count())
+            .find(|&x| Some(x) != wrong.best(s, g))
+            .unwrap();
+        let d = wrong.get(s, g);
+        wrong.set(s, g, d, Some(off));
+        let want = evaluate(&*a, &wrong, &truth, true);
+        assert!(
+            want.is_exact() && want.walks_optimal < want.walks_checked,
+            "{want:?}"
+        );
+        assert_eq!(evaluate_world(&*a, &wrong, u64::MAX, None).unwrap(), Some(want));
         // A stop is seen.
         let flag = AtomicUsize::new(2);
         assert_eq!(evaluate_world(&*a, &truth, 0, Some(&flag)).unwrap(), None);

@@ -141,6 +141,32 @@ impl<D: Distance> LearnedSuccessors<D> {
         (start..self.rows.len()).find(|&i| !self.consistent_at(column, goal, i))
     }
 
+    /// Whether, in a goal row that is exact, every state with a finite
+    /// entry has a best action that keeps Bellman's equation: its cost plus
+    /// the next state's entry (0 at the goal) is the state's entry. Then
+    /// every exploit walk toward the goal strictly comes down and arrives,
+    /// at the exact cost, without being walked.
+    pub(super) fn best_actions_descend(&self, learned: &Table<D>, goal: Row) -> bool {
+        let (column, best) = learned.goal_row(goal);
+        self.rows.iter().enumerate().all(|(i, &r)| {
+            let d = column[r];
+            if !d.is_finite() {
+                return true;
+            }
+            let Some(&(next, cost)) =
+                self.succ[i * self.a_count..(i + 1) * self.a_count].get(best[r] as usize)
+            else {
+                return false; // no best action
+            };
+            let rest = if next as usize == goal {
+                D::ZERO
+            } else {
+                column[next as usize]
+            };
+            cost.add(rest) == d
+        })
+    }
+
     /// Verifies the goal row of the universe's state `gi`: `Ok` with its
     /// finite entries if it is exact, `Err` with the first state whose entry
     /// is wrong.

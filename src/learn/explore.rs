@@ -29,6 +29,10 @@ pub trait AgentView<D: Distance> {
     fn steps(&self) -> u64;
     /// Whether a row is marked terminal ([`Learner::mark_terminal`]).
     fn is_terminal(&self, row: Row) -> bool;
+    /// Whether a row has actions not yet tried (a row marked terminal has none).
+    fn has_untried(&self, row: Row) -> bool {
+        !self.is_terminal(row) && (0..self.action_count()).any(|a| self.tried(row, a) == 0)
+    }
     /// The table's distance from row `from` to row `to` (`D::INFINITY` if unknown).
     fn distance(&self, from: Row, to: Row) -> D;
     /// The table's best action from row `from` toward row `to`.
@@ -62,6 +66,12 @@ impl<D: Distance> AgentView<D> for Learner<D> {
     }
     fn is_terminal(&self, row: Row) -> bool {
         Learner::is_terminal(self, row)
+    }
+    fn has_untried(&self, row: Row) -> bool {
+        // One contiguous slice, not a call per action: the frontier asks
+        // this of every row when it picks a target.
+        let a = self.table().action_count();
+        !self.rows.terminal[row] && self.pairs.tried[row * a..(row + 1) * a].contains(&0)
     }
     fn distance(&self, from: Row, to: Row) -> D {
         self.table().get(from, to)
@@ -309,7 +319,7 @@ pub struct Frontier {
 impl Frontier {
     /// Whether a row has actions left to try; a row marked terminal has none.
     fn has_untried<D: Distance>(learner: &dyn AgentView<D>, row: Row) -> bool {
-        !learner.is_terminal(row) && (0..learner.action_count()).any(|a| learner.tried(row, a) == 0)
+        learner.has_untried(row)
     }
 
     /// The known state with untried actions that the table says is nearest.
