@@ -184,7 +184,17 @@ impl<D: Distance> Learner<D> {
     fn consolidate_if_all_tried(&mut self) {
         if self.consolidate_when_all_tried && self.counts.pairs_tried == self.pairs_to_try() {
             self.consolidate();
+            self.derived.closed = self.counts.terminal_count == 0;
         }
+    }
+
+    /// Whether the table is, by construction, the exact solution of the
+    /// world it was learned in, if that world is fixed and deterministic:
+    /// it was [consolidated](Self::with_consolidation) once every action of
+    /// every known state had been tried, so every transition there is had
+    /// been seen. (False after a checkpoint is loaded: it is not saved.)
+    pub fn exact_by_construction(&self) -> bool {
+        self.derived.closed
     }
 
     /// Consolidation: rewrites the table, from the table alone, as the

@@ -102,6 +102,12 @@ pub(crate) struct Derived<D> {
     pub(crate) mirror_stride: usize,
     /// The table's stride when `block_max` and `mirror` were last rebuilt.
     pub(crate) stride: usize,
+    /// The table is the exact solution of a fixed world: it was consolidated
+    /// when every action of every known state had been tried (none marked
+    /// terminal). Each transition's cost then bounds its one-step entry, so
+    /// the closure is over every transition there is. Not restored from a
+    /// checkpoint (a check then verifies instead).
+    pub(crate) closed: bool,
 }
 
 // Empty, whatever `D` is (a derived `Default` would ask `D: Default`).
@@ -133,6 +139,7 @@ impl<D> Default for Derived<D> {
             since_min: Vec::new(),
             block_max: Vec::new(),
             block_stride: 0,
+            closed: false,
             mirror: Vec::new(),
             mirror_stride: 0,
             stride: 0,

@@ -335,7 +335,16 @@ where
         stop: Option<&AtomicUsize>,
     ) -> std::result::Result<Option<Evaluation>, usize> {
         let check = self.exactness.as_mut().expect("until-exact runs have a check");
-        let ev = check.check(self.world, self.learner.table(), stop)?;
+        // Consolidated once everything was tried: exact, nothing to verify.
+        let known = if self.learner.exact_by_construction() {
+            check.exact_by_construction(self.world, self.learner.table())
+        } else {
+            None
+        };
+        let ev = match known {
+            Some(ev) => Some(ev),
+            None => check.check(self.world, self.learner.table(), stop)?,
+        };
         if cfg!(debug_assertions)
             && let Some(ev) = &ev
         {
