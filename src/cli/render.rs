@@ -1,4 +1,5 @@
-//! `asad render`: a PNG picture of a world and a path.
+//! `asad render`: a PNG picture of a world and a path, or (`--animate`) a
+//! GIF of the agent walking it.
 
 use std::fmt::Write as _;
 use std::io::Read as _;
@@ -34,19 +35,25 @@ pub struct Args {
     /// Label of the path's goal (the same as --from draws the shortest cycle).
     #[arg(long, value_name = "STATE", requires = "from")]
     to: Option<String>,
-    /// The PNG file to write. With `--view both`, the workspace picture goes
-    /// beside it, named with `-workspace` added (out.png, out-workspace.png).
-    #[arg(short, long, value_name = "PNG")]
+    /// The PNG file to write (with --animate, the GIF file). With `--view
+    /// both`, the workspace picture goes beside it, named with `-workspace`
+    /// added (out.png, out-workspace.png).
+    #[arg(short, long, value_name = "PNG|GIF")]
     output: PathBuf,
     /// `cells`: a grid or map, an arm's configuration space (θ1 rows, θ2
     /// columns), a graph; `workspace`: an arm in its workspace; `both`: both
-    /// pictures of an arm.
-    #[arg(long, value_enum, default_value_t = ViewArg::Cells)]
-    view: ViewArg,
+    /// pictures of an arm (side by side in one animation). Default: cells,
+    /// or both for an animation of an arm.
+    #[arg(long, value_enum)]
+    view: Option<ViewArg>,
+    /// Write a GIF animation of the agent walking the path (one frame per
+    /// step, at most 400) instead of a still picture; needs --from and --to.
+    #[arg(long, requires = "from")]
+    animate: bool,
     /// Side length of the drawing in pixels (title, axes and legend come on
-    /// top), from 64 to 4096.
-    #[arg(long, value_name = "PX", default_value_t = render::DEFAULT_SIZE)]
-    size: u32,
+    /// top), from 64 to 4096. Default 768, or 360 per panel for --animate.
+    #[arg(long, value_name = "PX")]
+    size: Option<u32>,
     /// Print what was written as one JSON object (schema asad.render.v1).
     #[arg(long)]
     json: bool,
@@ -79,6 +86,9 @@ struct Report {
     world: String,
     world_kind: &'static str,
     files: Vec<FileJson>,
+    /// Frames of an animation (absent for a still picture).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    frames: Option<usize>,
     from: Option<String>,
     to: Option<String>,
     path_source: Option<String>,
@@ -109,12 +119,13 @@ fn workspace_path(output: &Path) -> PathBuf {
 }
 
 pub fn run(args: Args) -> Result<String> {
-    check_file(
-        &args.output,
-        "-o takes the path of the PNG file to write",
-        "save the picture",
-    )?;
-    if let ViewArg::Both = args.view {
+    let what = if args.animate {
+        "-o takes the path of the GIF file to write"
+    } else {
+        "-o takes the path of the PNG file to write"
+    };
+    check_file(&args.output, what, "save the picture")?;
+    if let (Some(ViewArg::Both), false) = (args.view, args.animate) {
         let workspace = workspace_path(&args.output);
         check_file(
             &workspace,
@@ -136,12 +147,23 @@ pub fn run(args: Args) -> Result<String> {
         }
         _ => None,
     };
-    let views = views(&args, world_kind, &name)?;
     let options = Options {
         name: name.clone(),
-        size: args.size,
+        size: args.size.unwrap_or(if args.animate {
+            ANIMATION_SIZE
+        } else {
+            render::DEFAULT_SIZE
+        }),
     };
-    let files = draw_views(w, views, route.as_ref(), &options)?;
+    let mut frames = None;
+    let files = if args.animate {
+        let route = route.as_ref().expect("--animate requires --from and --to");
+        let (file, n) = animate(&args, world_kind, &name, w, route, &options)?;
+        frames = Some(n);
+        vec![file]
+    } else {
+        draw_views(w, views(&args, world_kind, &name)?, route.as_ref(), &options)?
+    };
     let path = route.as_ref().and_then(|r| r.path.as_ref().ok());
     let report = Report {
         schema: "asad.render.v1",
@@ -150,6 +172,7 @@ pub fn run(args: Args) -> Result<String> {
         world: name,
         world_kind,
         files,
+        frames,
         from: args.from.clone(),
         to: args.to.clone(),
         path_source: route.as_ref().map(|r| r.source.clone()),
@@ -190,9 +213,45 @@ fn world_kind(w: &dyn Model) -> &'static str {
     }
 }
 
+/// Side length of each panel of an animation unless --size says otherwise:
+/// an arm's two panels side by side stay under 1,000 pixels wide.
+const ANIMATION_SIZE: u32 = 360;
+
+/// Writes the animation of `route`: the file written and its frame count.
+fn animate(
+    args: &Args,
+    world_kind: &str,
+    name: &str,
+    w: &dyn Model,
+    route: &Route,
+    options: &Options,
+) -> Result<(FileJson, usize)> {
+    let arm = world_kind == "arm";
+    let (views, view_name): (&[View], _) = match args.view {
+        None if arm => (&[View::Workspace, View::Cells], "workspace+cells"),
+        Some(ViewArg::Both) if arm => (&[View::Workspace, View::Cells], "workspace+cells"),
+        Some(ViewArg::Both) => bail!(
+            "--view both draws an arm's configuration space and workspace, but '{name}' is a {world_kind} world; use --view cells"
+        ),
+        Some(ViewArg::Workspace) => (&[View::Workspace], "workspace"),
+        None | Some(ViewArg::Cells) => (&[View::Cells], "cells"),
+    };
+    let anim = render::animate::animate(w, views, route, options)?;
+    anim.save(&args.output)?;
+    Ok((
+        FileJson {
+            path: args.output.display().to_string(),
+            view: view_name,
+            width: anim.width,
+            height: anim.height,
+        },
+        anim.frames,
+    ))
+}
+
 /// The pictures to draw: view, file and view name of each.
 fn views(args: &Args, world_kind: &str, name: &str) -> Result<Vec<(View, PathBuf, &'static str)>> {
-    Ok(match args.view {
+    Ok(match args.view.unwrap_or(ViewArg::Cells) {
         ViewArg::Cells => vec![(View::Cells, args.output.clone(), "cells")],
         ViewArg::Workspace => vec![(View::Workspace, args.output.clone(), "workspace")],
         ViewArg::Both => {
@@ -234,11 +293,23 @@ fn draw_views(
 fn report_text(w: &dyn Model, report: &Report, route: Option<&Route>) -> String {
     let mut s = String::new();
     for f in &report.files {
-        let _ = writeln!(
-            s,
-            "wrote {} ({} view, {}x{} px)",
-            f.path, f.view, f.width, f.height
-        );
+        match report.frames {
+            Some(n) => writeln!(
+                s,
+                "wrote {} (animation, {} view, {}x{} px, {})",
+                f.path,
+                f.view,
+                f.width,
+                f.height,
+                count_text(n as u64, "frame", "frames")
+            ),
+            None => writeln!(
+                s,
+                "wrote {} ({} view, {}x{} px)",
+                f.path, f.view, f.width, f.height
+            ),
+        }
+        .expect("writing to a String");
     }
     if let Some(r) = route {
         let (from, to) = (w.state_label(r.from), w.state_label(r.to));

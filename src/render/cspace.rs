@@ -3,8 +3,8 @@
 
 use super::frame::{Axis, Frame, Swatch, nice_step, ticks_between};
 use super::{
-    FREE, GOAL, INK, Image, Options, PATH, PROHIBITED, Picture, PixelMap, Rgb, Route, START, WRAP,
-    route_lines,
+    AGENT, FREE, GOAL, INK, Image, Options, PATH, PROHIBITED, Picture, PixelMap, Rgb, Route, START, WRAP,
+    route_lines, step_line,
 };
 use crate::world::arm::{ArmWorld, JointRange};
 use crate::world::grid::{GridWorld, Moves};
@@ -156,7 +156,10 @@ impl AxisSpec {
 }
 
 /// Draws a grid or map.
-pub(super) fn grid(g: &GridWorld, route: Option<&Route>, options: &Options) -> Picture {
+///
+/// `at`, for a frame of an animation: the index in the route's path of the
+/// state the agent is in; the path is drawn up to there and the agent marked.
+pub(super) fn grid(g: &GridWorld, route: Option<&Route>, at: Option<usize>, options: &Options) -> Picture {
     let (w, h) = (g.width(), g.height());
     let prohibited = w * h - g.free_count();
     let moves = match g.moves() {
@@ -185,6 +188,7 @@ pub(super) fn grid(g: &GridWorld, route: Option<&Route>, options: &Options) -> P
         AxisSpec::index("x (column)", w),
         AxisSpec::index("y (row)", h),
         route,
+        at,
         options,
         "free cell",
         "prohibited cell",
@@ -192,7 +196,8 @@ pub(super) fn grid(g: &GridWorld, route: Option<&Route>, options: &Options) -> P
 }
 
 /// Draws an arm's configuration space.
-pub(super) fn arm(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Picture {
+/// (`at` as for [`grid`]).
+pub(super) fn arm(a: &ArmWorld, route: Option<&Route>, at: Option<usize>, options: &Options) -> Picture {
     let (n1, n2) = a.resolution();
     let joints = a.scene().joints;
     let prohibited = n1 * n2 - a.free_count();
@@ -214,6 +219,7 @@ pub(super) fn arm(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pic
         AxisSpec::joint("θ2, joint 2 (relative to link 1)", joints[1].range, n2),
         AxisSpec::joint("θ1, joint 1", joints[0].range, n1),
         route,
+        at,
         options,
         "free configuration",
         "prohibited (collision)",
@@ -227,6 +233,7 @@ fn draw(
     x_spec: AxisSpec,
     y_spec: AxisSpec,
     route: Option<&Route>,
+    at: Option<usize>,
     options: &Options,
     free_name: &str,
     prohibited_name: &str,
@@ -244,9 +251,14 @@ fn draw(
     if !wraps.is_empty() {
         legend.push((Swatch::Fill(WRAP), "path wraps around".into()));
     }
+    let mut lines = route_lines(cells.world, route);
+    if let (Some(r), Some(k)) = (route, at) {
+        legend.push((Swatch::Fill(AGENT), "the agent".into()));
+        lines.extend(step_line(cells.world, r, k));
+    }
     let frame = Frame {
         title,
-        lines: route_lines(cells.world, route),
+        lines,
         body: (bw, bh),
         x_axis: Some(x_spec.axis(cols, cell_px, k)),
         y_axis: Some(y_spec.axis(rows, cell_px, k)),
@@ -268,7 +280,7 @@ fn draw(
     }
     paint_cells(&mut img, &blocks);
     if let Some(r) = route {
-        paint_route(&mut img, &blocks, r, cell_px);
+        paint_route(&mut img, &blocks, r, at, cell_px);
     }
     frame.decorate(&mut img);
     // On top of the outline, small enough to leave the tick labels be.
@@ -378,11 +390,14 @@ fn paint_cells(img: &mut Image, blocks: &Blocks<'_>) {
     }
 }
 
-/// Paints the route: its path, then the start and the goal (marked by a
-/// disc too when cells are small).
-fn paint_route(img: &mut Image, blocks: &Blocks<'_>, r: &Route, cell_px: u32) {
+/// Paints the route: its path (up to the agent at index `at`, if given),
+/// then the start and the goal (marked by a disc too when cells are small),
+/// then the agent.
+fn paint_route(img: &mut Image, blocks: &Blocks<'_>, r: &Route, at: Option<usize>, cell_px: u32) {
+    let last =
+        |path: &crate::exploit::Path| at.map_or(path.states.len() - 1, |k| k.min(path.states.len() - 1));
     if let Ok(path) = &r.path {
-        let inner_states = &path.states[1..path.states.len() - 1];
+        let inner_states = &path.states[1..last(path).max(1)];
         if cell_px >= MARK_BELOW_PX {
             for &st in inner_states {
                 blocks.fill(img, blocks.of(st), PATH);
@@ -392,8 +407,7 @@ fn paint_route(img: &mut Image, blocks: &Blocks<'_>, r: &Route, cell_px: u32) {
             // better than scattered pixels, and joins diagonal moves.
             // A dark rim keeps it visible over a busy map.
             let width = (cell_px as f64).max(3.0);
-            let steps: Vec<_> = path
-                .states
+            let steps: Vec<_> = path.states[..=last(path)]
                 .windows(2)
                 .map(|pair| (blocks.of(pair[0]), blocks.of(pair[1])))
                 .filter(|(a, b)| a.0.abs_diff(b.0) <= 1 && a.1.abs_diff(b.1) <= 1)
@@ -414,6 +428,12 @@ fn paint_route(img: &mut Image, blocks: &Blocks<'_>, r: &Route, cell_px: u32) {
             img.fill_circle(x, y, rad + 1.5, INK, 1.0);
             img.fill_circle(x, y, rad, color, 1.0);
         }
+    }
+    if let (Ok(path), Some(_)) = (&r.path, at) {
+        let (x, y) = blocks.centre(blocks.of(path.states[last(path)]));
+        let rad = (cell_px as f64 * 0.42).max(4.0);
+        img.fill_circle(x, y, rad + 1.5, INK, 1.0);
+        img.fill_circle(x, y, rad, AGENT, 1.0);
     }
 }
 

@@ -33,6 +33,7 @@
 //! assert_eq!(pic.image.pixel(x, y), render::START);
 //! ```
 
+pub mod animate;
 mod canvas;
 mod cspace;
 mod frame;
@@ -60,6 +61,8 @@ pub const START: Rgb = [44, 170, 72];
 pub const GOAL: Rgb = [250, 212, 30];
 /// The path: turquoise.
 pub const PATH: Rgb = [40, 196, 184];
+/// The agent where it is now, in a frame of an animation: magenta.
+pub const AGENT: Rgb = [200, 30, 150];
 /// Where a path wraps around a torus (a joint without limits, a `:wrap`
 /// grid), leaving the drawing at one edge and coming back at the opposite
 /// one: a red disc on each edge.
@@ -239,6 +242,18 @@ impl Picture {
 /// O(cells + pixels) for cells; O(pixels · poses) at worst for the
 /// workspace, in practice the pixels each pose covers.
 pub fn draw(world: &dyn Model, view: View, route: Option<&Route>, options: &Options) -> Result<Picture> {
+    draw_at(world, view, route, None, options)
+}
+
+/// [`draw`], or with `at` a frame of an animation: the agent at index `at`
+/// of the route's path.
+fn draw_at(
+    world: &dyn Model,
+    view: View,
+    route: Option<&Route>,
+    at: Option<usize>,
+    options: &Options,
+) -> Result<Picture> {
     text::ensure_font()?;
     if !(64..=4096).contains(&options.size) {
         return Err(Error::Picture(format!(
@@ -258,9 +273,13 @@ pub fn draw(world: &dyn Model, view: View, route: Option<&Route>, options: &Opti
         }
     }
     match (world.layout(), view) {
-        (Layout::Grid(g), View::Cells) => Ok(cspace::grid(g, route, options)),
-        (Layout::Arm(a), View::Cells) => Ok(cspace::arm(a, route, options)),
-        (Layout::Arm(a), View::Workspace) => Ok(workspace::draw(a, route, options)),
+        (Layout::Grid(g), View::Cells) => Ok(cspace::grid(g, route, at, options)),
+        (Layout::Arm(a), View::Cells) => Ok(cspace::arm(a, route, at, options)),
+        (Layout::Arm(a), View::Workspace) => Ok(workspace::draw(a, route, at, options)),
+        (Layout::Graph(_), View::Cells) if at.is_some() => Err(Error::Picture(format!(
+            "world '{}' is a graph: animations exist for grids, maps and arms",
+            options.name
+        ))),
         (Layout::Graph(_), View::Cells) => graph::draw(world, route, options),
         (Layout::Grid(_) | Layout::Graph(_), View::Workspace) => Err(Error::Picture(format!(
             "world '{}' has no workspace view: only arm worlds (paper-arm, .toml scenes) do; draw its cells instead",
@@ -300,6 +319,17 @@ pub(crate) fn route_lines(world: &dyn World, route: Option<&Route>) -> Vec<Strin
         Err(why) => format!("no path from {from} to {to}: {why}"),
     };
     vec![first, format!("from: {}", r.source)]
+}
+
+/// The title line of a frame of an animation: `step 12 of 52: at 9,31`.
+pub(crate) fn step_line(world: &dyn World, route: &Route, k: usize) -> Option<String> {
+    let p = route.path.as_ref().ok()?;
+    let moves = p.actions.len();
+    let k = k.min(moves);
+    Some(format!(
+        "step {k} of {moves}: at {}",
+        world.state_label(p.states[k]),
+    ))
 }
 
 #[cfg(test)]

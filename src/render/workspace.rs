@@ -3,10 +3,9 @@
 
 use super::frame::{Axis, Frame, Swatch, nice_step, ticks_between};
 use super::{
-    ARM, BACKGROUND, INK, Image, OBSTACLE, Options, Picture, PixelMap, REACH, Route, START, WORKSPACE,
-    number, route_lines,
+    ARM, BACKGROUND, GOAL, INK, Image, OBSTACLE, Options, Picture, PixelMap, REACH, Route, START, WORKSPACE,
+    number, route_lines, step_line,
 };
-use crate::exploit::Path as Walk;
 use crate::world::StateId;
 use crate::world::arm::{ArmWorld, Obstacle, Point, Scene};
 
@@ -16,15 +15,32 @@ const MAX_POSES: usize = 40;
 /// Opacity of the first and last in-between pose.
 const FADE: (f64, f64) = (0.12, 0.55);
 const TRACE: [u8; 3] = [110, 110, 125];
+/// Opacity of the start and goal poses in a frame of an animation, behind
+/// the arm where it is now.
+const GHOST: f64 = 0.4;
 
-pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Picture {
+/// Draws the workspace; `at`, for a frame of an animation, is the index in
+/// the route's path of the arm's pose now: the start and goal poses are
+/// then faint, the tip's path drawn up to there and the arm solid there.
+pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, at: Option<usize>, options: &Options) -> Picture {
     let scene = a.scene();
     let (min, max) = extent(scene);
     let (ww, wh) = (max.x - min.x, max.y - min.y);
     let scale = options.size as f64 / ww.max(wh);
     let (bw, bh) = ((ww * scale).round() as u32, (wh * scale).round() as u32);
     let [l1, l2] = scene.links;
-    let poses = route.map(|r| poses(a, r)).unwrap_or_default();
+    let now = match (route.map(|r| &r.path), at) {
+        (Some(Ok(p)), Some(k)) => Some((k.min(p.states.len() - 1), p)),
+        _ => None,
+    };
+    let poses = match now {
+        Some(_) => Vec::new(),
+        None => route.map(|r| poses(a, r)).unwrap_or_default(),
+    };
+    let mut lines = route_lines(a, route);
+    if let (Some(r), Some((k, _))) = (route, now) {
+        lines.extend(step_line(a, r, k));
+    }
     let frame = Frame {
         title: format!(
             "{}: the arm (links {} and {}) in its workspace, {} obstacle{}",
@@ -34,11 +50,15 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pi
             scene.obstacles.len(),
             if scene.obstacles.len() == 1 { "" } else { "s" }
         ),
-        lines: route_lines(a, route),
+        lines,
         body: (bw, bh),
         x_axis: Some(axis(min.x, max.x, false, "x", scale)),
         y_axis: Some(axis(min.y, max.y, true, "y", scale)),
-        legend: legend(route),
+        legend: if now.is_some() {
+            frame_legend()
+        } else {
+            legend(route)
+        },
         outline: true,
     };
     let (mut img, origin) = frame.canvas();
@@ -51,10 +71,15 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pi
     img.fill_rect(origin.0 as i64, origin.1 as i64, bw as i64, bh as i64, BACKGROUND);
     paint_scene(&mut img, scene, &plane);
     let link_w = (options.size as f64 / 90.0).max(3.0);
-    if let Some(Ok(path)) = route.map(|r| &r.path) {
-        draw_trace(&mut img, a, &plane, path);
-    }
     let arm_at = |img: &mut Image, s, color, alpha| draw_arm(img, a, &plane, link_w, s, color, alpha);
+    if let (Some(r), Some((k, path))) = (route, now) {
+        arm_at(&mut img, r.from, START, Some(GHOST));
+        arm_at(&mut img, r.to, GOAL, Some(GHOST));
+        draw_trace(&mut img, a, &plane, &path.states[..=k]);
+        arm_at(&mut img, path.states[k], ARM, None);
+    } else if let Some(Ok(path)) = route.map(|r| &r.path) {
+        draw_trace(&mut img, a, &plane, &path.states);
+    }
     let k = poses.len();
     for (n, &s) in poses.iter().enumerate().skip(1).take(k.saturating_sub(2)) {
         let t = if k > 3 {
@@ -64,7 +89,7 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pi
         };
         arm_at(&mut img, s, ARM, Some(FADE.0 + (FADE.1 - FADE.0) * t));
     }
-    if let Some(r) = route {
+    if let Some(r) = route.filter(|_| now.is_none()) {
         arm_at(&mut img, r.from, START, None);
         arm_at(&mut img, r.to, ARM, None);
     }
@@ -153,6 +178,18 @@ fn legend(route: Option<&Route>) -> Vec<(Swatch, String)> {
     legend
 }
 
+/// The legend of a frame of an animation.
+fn frame_legend() -> Vec<(Swatch, String)> {
+    vec![
+        (Swatch::Fill(OBSTACLE), "obstacle".to_string()),
+        (Swatch::Ring(REACH), "the arm's reach".to_string()),
+        (Swatch::Line(START), "start (faint)".into()),
+        (Swatch::Line(GOAL), "goal (faint)".into()),
+        (Swatch::Line(ARM), "the arm now".into()),
+        (Swatch::Line(TRACE), "tip's path so far".into()),
+    ]
+}
+
 /// Where the plane lies in the picture: `min` (bottom left) to `max`, y
 /// up, `scale` pixels per unit from `origin`.
 struct Plane {
@@ -223,10 +260,9 @@ fn paint_scene(img: &mut Image, scene: &Scene, plane: &Plane) {
     }
 }
 
-/// Draws the path of the arm's tip along `path`.
-fn draw_trace(img: &mut Image, a: &ArmWorld, plane: &Plane, path: &Walk) {
-    let tips: Vec<(f64, f64)> = path
-        .states
+/// Draws the path of the arm's tip through `states`.
+fn draw_trace(img: &mut Image, a: &ArmWorld, plane: &Plane, states: &[StateId]) {
+    let tips: Vec<(f64, f64)> = states
         .iter()
         .map(|&s| {
             let (i, j) = a.config_of(s);

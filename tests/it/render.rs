@@ -479,3 +479,180 @@ fn world_reports_grid_and_arm_geometry() {
         "{text}"
     );
 }
+
+/// Every frame of a GIF as the viewer shows it: each frame's rectangle
+/// painted over the last, its transparent pixels leaving what was there.
+/// Also each frame's rectangle, to see that frames hold only what changed.
+fn gif_frames(bytes: &[u8]) -> (Vec<Image>, Vec<(u16, u16)>) {
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::RGBA);
+    let mut d = opts.read_info(bytes).unwrap();
+    let (w, h) = (d.width() as u32, d.height() as u32);
+    let mut screen = Image::new(w, h, [0, 0, 0]);
+    let (mut frames, mut rects) = (Vec::new(), Vec::new());
+    while let Some(f) = d.read_next_frame().unwrap() {
+        for y in 0..f.height as u32 {
+            for x in 0..f.width as u32 {
+                let i = 4 * (y * f.width as u32 + x) as usize;
+                if f.buffer[i + 3] != 0 {
+                    let p = [f.buffer[i], f.buffer[i + 1], f.buffer[i + 2]];
+                    screen.set((x + f.left as u32) as i64, (y + f.top as u32) as i64, p);
+                }
+            }
+        }
+        rects.push((f.width, f.height));
+        frames.push(screen.clone());
+    }
+    (frames, rects)
+}
+
+#[test]
+fn a_grid_animation_walks_the_path_one_frame_per_step() {
+    let spec = "grid:10x10:0.2:7";
+    let w = world::load(spec).unwrap().world;
+    let route = Route::exact(&*w, state(&*w, "0,0"), state(&*w, "9,9"));
+    let path = route.path.clone().unwrap();
+    let mut o = Options::new(spec);
+    o.size = 200;
+    let anim = render::animate::animate(&*w, &[View::Cells], &route, &o).unwrap();
+    assert_eq!(
+        anim.frames,
+        path.states.len(),
+        "the start, then one frame per step"
+    );
+    assert_eq!(anim.states, path.states);
+    let (frames, rects) = gif_frames(&anim.bytes);
+    assert_eq!(frames.len(), path.actions.len() + 1);
+    assert_eq!((frames[0].width(), frames[0].height()), (anim.width, anim.height));
+    // Frame k shows the agent in the k-th cell of the path, and the path
+    // behind it: the previous cell is path-coloured (or the start).
+    let at = |s: StateId| {
+        let (x, y) = w
+            .state_label(s)
+            .split_once(',')
+            .map(|(a, b)| (a.parse().unwrap(), b.parse().unwrap()))
+            .unwrap();
+        anim.cell_pixel(y, x).unwrap()
+    };
+    for (k, frame) in frames.iter().enumerate() {
+        let (x, y) = at(path.states[k]);
+        assert_eq!(frame.pixel(x, y), render::AGENT, "frame {k}");
+        if k >= 2 {
+            let (x, y) = at(path.states[k - 1]);
+            assert_eq!(frame.pixel(x, y), render::PATH, "frame {k}: the cell just left");
+        }
+        let (gx, gy) = at(route.to);
+        if k < path.actions.len() {
+            assert_eq!(frame.pixel(gx, gy), render::GOAL, "frame {k}: the goal ahead");
+        }
+    }
+    // Only the first frame is whole: the others hold what changed.
+    let whole = (anim.width as u16, anim.height as u16);
+    assert_eq!(rects[0], whole);
+    assert!(
+        rects[1..]
+            .iter()
+            .all(|&(fw, fh)| (fw as u32) * (fh as u32) < (whole.0 as u32 * whole.1 as u32) / 2),
+        "{rects:?}"
+    );
+}
+
+#[test]
+fn an_arm_animation_shows_the_workspace_and_the_configuration_space() {
+    let arm = asad::world::ArmWorld::from_toml(TINY, "tiny.toml").unwrap();
+    let w: &dyn Model = &arm;
+    let (from, to) = (state(w, "0,1"), state(w, "1,2"));
+    let route = Route::exact(w, from, to);
+    let path = route.path.clone().unwrap();
+    let mut o = Options::new("tiny");
+    o.size = 160;
+    let anim = render::animate::animate(w, &[View::Workspace, View::Cells], &route, &o).unwrap();
+    let (frames, _) = gif_frames(&anim.bytes);
+    assert_eq!(frames.len(), path.states.len());
+    let (first, last) = (&frames[0], frames.last().unwrap());
+    let (fx, fy) = anim.cell_pixel(0, 1).unwrap();
+    let (tx, ty) = anim.cell_pixel(1, 2).unwrap();
+    assert_eq!(first.pixel(fx, fy), render::AGENT, "the dot starts at the start");
+    assert_eq!(last.pixel(tx, ty), render::AGENT, "and ends at the goal");
+    assert_ne!(first.pixel(tx, ty), render::AGENT);
+    // The workspace panel, left of the cells: the arm's tip at the goal
+    // pose is drawn in the arm's colour only in the last frame.
+    // The workspace panel, left of the cells: the arm (solid, in the arm's
+    // colour) is at the start pose in the first frame and at the goal pose
+    // in the last.
+    let on_link2 = |i: usize, j: usize| {
+        let [_, mid, tip] = arm.forward(i, j);
+        let p = Point {
+            x: (tip.x * 3.0 + mid.x) / 4.0,
+            y: (tip.y * 3.0 + mid.y) / 4.0,
+        };
+        anim.point_pixel(p).unwrap()
+    };
+    let arm_near = |img: &Image, (px, py): (u32, u32)| {
+        (px - 2..=px + 2).any(|x| (py - 2..=py + 2).any(|y| img.pixel(x, y) == render::ARM))
+    };
+    assert!(on_link2(0, 1).0 < fx, "workspace on the left");
+    assert!(arm_near(first, on_link2(0, 1)), "the arm at the start pose first");
+    assert!(arm_near(last, on_link2(1, 2)), "the arm at the goal pose last");
+}
+
+#[test]
+fn render_animate_end_to_end_and_its_refusals() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("walk.gif");
+    let v: serde_json::Value = serde_json::from_str(&ok(&[
+        "render",
+        "grid:10x10:0.2:7",
+        "--from",
+        "0,0",
+        "--to",
+        "9,9",
+        "--animate",
+        "--size",
+        "200",
+        "-o",
+        s(&out),
+        "--json",
+    ]))
+    .unwrap();
+    assert_eq!(v["frames"], 19);
+    assert_eq!(v["path_steps"], 18);
+    let bytes = std::fs::read(&out).unwrap();
+    let w = world::load("grid:10x10:0.2:7").unwrap().world;
+    let route = Route::exact(&*w, state(&*w, "0,0"), state(&*w, "9,9"));
+    let mut o = Options::new("grid:10x10:0.2:7");
+    o.size = 200;
+    let want = render::animate::animate(&*w, &[View::Cells], &route, &o).unwrap();
+    assert_eq!(bytes, want.bytes, "the file is the library's animation");
+    assert!(bytes.len() < 60_000, "small: {} bytes", bytes.len());
+
+    let o = s(&out);
+    let u = asad(&["render", "grid:10x10:0.2:7", "--animate", "-o", o]);
+    assert_eq!(u.status.code(), Some(2), "--animate needs --from and --to");
+    let e = fails(&[
+        "render",
+        "paper-graph",
+        "--from",
+        "A",
+        "--to",
+        "B",
+        "--animate",
+        "-o",
+        o,
+    ]);
+    assert!(e.contains("animations exist for grids, maps and arms"), "{e}");
+    let e = fails(&[
+        "render",
+        "grid:8x8:0:1:wrap",
+        "--from",
+        "0,0",
+        "--to",
+        "0,0",
+        "--animate",
+        "--view",
+        "both",
+        "-o",
+        o,
+    ]);
+    assert!(e.contains("--view both"), "{e}");
+}
