@@ -8,6 +8,7 @@ mod export;
 mod learn;
 mod query;
 mod render;
+mod serve;
 mod solve;
 mod world;
 
@@ -56,6 +57,9 @@ enum Command {
     Render(render::Args),
     /// Write a table file as NumPy arrays (.npy) and JSON labels.
     Export(export::Args),
+    /// A local web page: click a goal and watch the agent go there; an HTTP
+    /// API for next actions (docs/serve.md).
+    Serve(serve::Args),
 }
 
 /// Runs the parsed command line and returns what to print on standard output.
@@ -72,6 +76,7 @@ pub fn run(cli: Cli) -> Result<String> {
         Command::Compare(a) => compare::run(a, limit),
         Command::Render(a) => render::run(a),
         Command::Export(a) => export::run(a, limit),
+        Command::Serve(a) => serve::run(a, limit),
     }
 }
 

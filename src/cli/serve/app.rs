@@ -1,0 +1,501 @@
+//! What `asad serve` serves: the world, a table (given, or being learned in
+//! the background) and the answers of the HTTP API, as JSON values. The
+//! HTTP side (mod.rs) only routes requests here and writes the answers.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, RwLock};
+use std::time::{Duration, Instant};
+
+use asad::learn::{self, Learner};
+use asad::rng::SeededRng;
+use asad::table::Table;
+use asad::world::{Layout, StateId};
+use asad::{Distance, Model, exploit};
+use rand::SeedableRng;
+use serde_json::{Value, json};
+
+/// An answer that is not 200: the status and the message of the JSON error.
+#[derive(Debug)]
+pub struct Refusal {
+    pub status: u16,
+    pub message: String,
+}
+
+pub type Answer = std::result::Result<Value, Refusal>;
+
+pub fn bad(message: impl Into<String>) -> Refusal {
+    Refusal {
+        status: 400,
+        message: message.into(),
+    }
+}
+
+/// The most (from, goal) queries one batch request may hold.
+pub const MAX_BATCH: usize = 10_000;
+/// Points kept on the learning curve (older ones are thinned).
+const CURVE_POINTS: usize = 200;
+
+/// Where the table comes from.
+pub enum Source<D: Distance> {
+    /// A table file, fixed.
+    Fixed(Table<D>),
+    /// Learned in the background; the learning thread holds the lock only
+    /// for one short segment of the walk at a time.
+    Learning(Box<Mutex<Learner<D>>>),
+}
+
+/// The learning progress, as `/api/status` and the event stream report it.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct Status {
+    pub mode: &'static str,
+    /// What the background work is doing: `truth` (computing the exact
+    /// distances), `learning`, `done`, `stopped` or `failed: …`.
+    pub phase: String,
+    pub steps: u64,
+    pub states_known: usize,
+    pub pairs_known: u64,
+    pub pairs_exact: u64,
+    /// Pairs (s, g) with g reachable from s, by the exact solution; `None`
+    /// until it is computed or when it does not fit.
+    pub pairs_reachable: Option<u64>,
+    pub fraction_known: Option<f64>,
+    pub fraction_exact: Option<f64>,
+    pub done: bool,
+    /// `[steps, fraction known]`, at most 200 points.
+    pub curve: Vec<[f64; 2]>,
+    /// Increases on every change; the event stream sends a change once.
+    pub version: u64,
+}
+
+pub struct App<D: Distance> {
+    pub world: Box<dyn Model + Send + Sync>,
+    pub name: String,
+    pub source: Source<D>,
+    pub status: RwLock<Status>,
+    pub stop: Arc<AtomicBool>,
+    world_json: Value,
+}
+
+impl<D: Distance> App<D>
+where
+    Table<D>: Sync,
+{
+    pub fn new(world: Box<dyn Model + Send + Sync>, name: String, source: Source<D>) -> Self {
+        let mode = match source {
+            Source::Fixed(_) => "table",
+            Source::Learning(_) => "learning",
+        };
+        let world_json = world_json(&*world, &name, mode);
+        App {
+            world,
+            name,
+            source,
+            status: RwLock::new(Status {
+                mode,
+                phase: "truth".into(),
+                ..Status::default()
+            }),
+            stop: Arc::new(AtomicBool::new(false)),
+            world_json,
+        }
+    }
+
+    /// Runs `f` on the table as it is now.
+    fn with_table<T>(&self, f: impl FnOnce(&Table<D>) -> T) -> T {
+        match &self.source {
+            Source::Fixed(t) => f(t),
+            Source::Learning(m) => f(m.lock().unwrap_or_else(|e| e.into_inner()).table()),
+        }
+    }
+
+    pub fn world(&self) -> Value {
+        self.world_json.clone()
+    }
+
+    pub fn status(&self) -> Status {
+        self.status.read().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+
+    fn update(&self, f: impl FnOnce(&mut Status)) {
+        let mut s = self.status.write().unwrap_or_else(|e| e.into_inner());
+        f(&mut s);
+        s.version += 1;
+    }
+
+    /// The state a request names: a label (a JSON string, or a query
+    /// parameter) or an id (a JSON integer).
+    pub fn state(&self, what: &str, v: Option<&Value>) -> std::result::Result<StateId, Refusal> {
+        let n = self.world.state_count();
+        match v {
+            None | Some(Value::Null) => Err(bad(format!("missing '{what}': a state label or id"))),
+            Some(Value::String(label)) => self.world.state_by_label(label).ok_or_else(|| {
+                bad(format!(
+                    "unknown state '{}' for '{what}' in world '{}'",
+                    clip(label),
+                    self.name
+                ))
+            }),
+            Some(Value::Number(x)) => match x.as_u64() {
+                Some(id) if id < n as u64 => Ok(id as StateId),
+                _ => Err(bad(format!(
+                    "state id {x} for '{what}' is not in world '{}' (ids 0 to {})",
+                    self.name,
+                    n.saturating_sub(1)
+                ))),
+            },
+            Some(_) => Err(bad(format!(
+                "'{what}' must be a state label (string) or id (integer)"
+            ))),
+        }
+    }
+
+    /// One look-up: the best action from `from` toward `goal` and where it
+    /// leads.
+    pub fn next(&self, from: StateId, goal: StateId) -> Value {
+        let w = &*self.world;
+        let (action, learned) = self.with_table(|t| {
+            let action = exploit::next_action(t, from, goal).ok().flatten();
+            let learned = t
+                .distance(from, goal)
+                .map(|d| d.to_f64())
+                .filter(|d| d.is_finite());
+            (action, learned)
+        });
+        let mut v = json!({
+            "from": w.state_label(from),
+            "from_id": from,
+            "goal": w.state_label(goal),
+            "goal_id": goal,
+            "at_goal": from == goal,
+            "learned_distance": learned,
+        });
+        if from == goal {
+            v["action"] = Value::Null;
+            return v;
+        }
+        match action {
+            Some(a) => {
+                let step = w.step(from, a);
+                v["action"] = json!(w.action_label(a));
+                v["action_id"] = json!(a);
+                v["to"] = json!(w.state_label(step.to));
+                v["to_id"] = json!(step.to);
+                v["cost"] = json!(step.cost);
+            }
+            None => {
+                v["action"] = Value::Null;
+                v["reason"] = json!(if learned.is_none() {
+                    "the table knows no path to the goal from here (yet)"
+                } else {
+                    "the table has no action stored for this pair"
+                });
+            }
+        }
+        v
+    }
+
+    /// The learned walk from `from` to `goal`, the learned and the true
+    /// distance.
+    pub fn route(&self, from: StateId, goal: StateId) -> Value {
+        let w = &*self.world;
+        let truth = asad::baseline::shortest_path(w, from, goal);
+        let (learned, walk) = self.with_table(|t| {
+            (
+                t.distance(from, goal)
+                    .map(|d| d.to_f64())
+                    .filter(|d| d.is_finite()),
+                exploit::walk(w, t, from, goal),
+            )
+        });
+        let labels = |states: &[StateId]| states.iter().map(|&s| w.state_label(s)).collect::<Vec<_>>();
+        let mut v = json!({
+            "from": w.state_label(from),
+            "goal": w.state_label(goal),
+            "learned_distance": learned,
+            "true_distance": truth.as_ref().map(|p| p.cost),
+            "true_steps": truth.as_ref().map(|p| p.actions.len()),
+        });
+        match walk {
+            Ok(p) => {
+                v["path"] = json!(labels(&p.states));
+                v["steps"] = json!(p.actions.len());
+                v["cost"] = json!(p.cost);
+            }
+            Err(e) => {
+                v["path"] = Value::Null;
+                v["reason"] = json!(format!("{e:#}"));
+            }
+        }
+        v
+    }
+
+    /// Learned distances from `from` to every state, in state-id order
+    /// (`null`: not known).
+    pub fn distances(&self, from: StateId) -> Value {
+        let n = self.world.state_count();
+        let d: Vec<Option<f64>> = self.with_table(|t| {
+            (0..n)
+                .map(|g| {
+                    t.distance(from, g as StateId)
+                        .map(|d| d.to_f64())
+                        .filter(|d| d.is_finite())
+                })
+                .collect()
+        });
+        let max = d.iter().flatten().copied().fold(0.0, f64::max);
+        json!({"from": self.world.state_label(from), "max": max, "distances": d})
+    }
+
+    /// For an arm: the configuration whose tip is nearest workspace point
+    /// `(x, y)` among those the table can reach from `from` (and `from`
+    /// itself).
+    pub fn pick(&self, x: f64, y: f64, from: StateId) -> Answer {
+        let Layout::Arm(a) = self.world.layout() else {
+            return Err(bad(format!(
+                "world '{}' is not an arm: pick a cell's state instead",
+                self.name
+            )));
+        };
+        if !(x.is_finite() && y.is_finite()) {
+            return Err(bad("x and y must be finite numbers"));
+        }
+        let n = self.world.state_count();
+        let best = self.with_table(|t| {
+            (0..n as StateId)
+                .filter(|&s| s == from || t.distance(from, s).is_some_and(|d| d.to_f64().is_finite()))
+                .map(|s| {
+                    let (i, j) = a.config_of(s);
+                    let tip = a.forward(i, j)[2];
+                    (((tip.x - x).powi(2) + (tip.y - y).powi(2)).sqrt(), s, tip)
+                })
+                .min_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)))
+        });
+        let (d, s, tip) = best.expect("from itself is a candidate");
+        Ok(json!({
+            "state": self.world.state_label(s),
+            "state_id": s,
+            "tip": [tip.x, tip.y],
+            "distance_to_point": d,
+        }))
+    }
+
+    /// The background work: the exact solution (for the fraction of pairs
+    /// known and exact), then, when learning, the walk until the table is
+    /// exact or the server stops. `steps_per_second` (0: no limit) keeps
+    /// the learning slow enough to watch.
+    pub fn background(&self, limit: u128, steps_per_second: u64, seed: u64) {
+        let w = &*self.world;
+        let truth = match asad::baseline::all_pairs_bfs::<D, _>(w, limit) {
+            Ok(t) => Some(t),
+            Err(e) => {
+                self.update(|s| s.phase = format!("no exact solution: {e:#}"));
+                None
+            }
+        };
+        let reachable = truth.as_ref().map(|t| {
+            let (d, _, _) = t.storage();
+            d.iter().filter(|x| x.to_f64().is_finite()).count() as u64
+        });
+        self.update(|s| s.pairs_reachable = reachable);
+        let measure = |table: &Table<D>, steps: u64| {
+            let (known, exact) = compare(table, truth.as_ref());
+            self.update(|s| {
+                s.steps = steps;
+                s.states_known = table.len();
+                s.pairs_known = known;
+                s.pairs_exact = exact;
+                s.fraction_known = reachable.map(|r| if r == 0 { 1.0 } else { known as f64 / r as f64 });
+                s.fraction_exact = reachable.map(|r| if r == 0 { 1.0 } else { exact as f64 / r as f64 });
+                s.curve.push([steps as f64, s.fraction_known.unwrap_or(0.0)]);
+                if s.curve.len() > CURVE_POINTS {
+                    // Keep the first and every second point after it.
+                    let mut k = 0;
+                    s.curve.retain(|_| {
+                        k += 1;
+                        k % 2 == 1
+                    });
+                }
+            });
+            reachable.is_some_and(|r| exact == r)
+        };
+        let learner = match &self.source {
+            Source::Fixed(t) => {
+                measure(t, 0);
+                self.update(|s| {
+                    s.phase = "done".into();
+                    s.done = true;
+                });
+                return;
+            }
+            Source::Learning(m) => m,
+        };
+        self.update(|s| s.phase = "learning".into());
+        let mut explorer = asad::train::DEFAULT_EXPLORER.build::<D>();
+        let mut rng = SeededRng::seed_from_u64(seed);
+        // Short segments when the learning is slowed down, so that the
+        // page sees the table fill in.
+        let segment = match steps_per_second {
+            0 => learn::TICK,
+            n => (n / 20).clamp(16, learn::TICK),
+        };
+        measure(learner.lock().unwrap_or_else(|e| e.into_inner()).table(), 0);
+        let started = Instant::now();
+        let mut last_measure = Instant::now() - Duration::from_secs(1);
+        loop {
+            if self.stop.load(Ordering::SeqCst) {
+                self.update(|s| s.phase = "stopped".into());
+                return;
+            }
+            let steps = {
+                let mut l = learner.lock().unwrap_or_else(|e| e.into_inner());
+                if let Err(e) = learn::run(w, &mut l, &mut *explorer, &mut rng, segment, |_| {}) {
+                    self.update(|s| s.phase = format!("failed: {e:#}"));
+                    return;
+                }
+                let steps = l.steps();
+                if last_measure.elapsed() >= Duration::from_millis(200) {
+                    last_measure = Instant::now();
+                    if measure(l.table(), steps) {
+                        self.update(|s| {
+                            s.phase = "done".into();
+                            s.done = true;
+                        });
+                        return;
+                    }
+                }
+                steps
+            };
+            if steps_per_second > 0 {
+                let due = Duration::from_secs_f64(steps as f64 / steps_per_second as f64);
+                if let Some(wait) = due.checked_sub(started.elapsed()) {
+                    std::thread::sleep(wait.min(Duration::from_millis(250)));
+                }
+            }
+        }
+    }
+}
+
+/// Pairs the table knows (a finite distance) and pairs where it equals the
+/// truth.
+fn compare<D: Distance>(table: &Table<D>, truth: Option<&Table<D>>) -> (u64, u64) {
+    let rows = table.len();
+    let (mut known, mut exact) = (0u64, 0u64);
+    let map: Option<Vec<_>> = truth.map(|t| table.states().iter().map(|&s| t.row_of(s)).collect());
+    for g in 0..rows {
+        let (d, _) = table.goal_row(g as _);
+        for (f, x) in d.iter().enumerate() {
+            if !x.to_f64().is_finite() {
+                continue;
+            }
+            known += 1;
+            if let (Some(t), Some(map)) = (truth, &map)
+                && let (Some(tf), Some(tg)) = (map[f], map[g])
+                && t.get(tf, tg) == *x
+            {
+                exact += 1;
+            }
+        }
+    }
+    (known, exact)
+}
+
+/// A label cut to 64 characters for an error message.
+fn clip(s: &str) -> String {
+    if s.chars().count() <= 64 {
+        s.to_string()
+    } else {
+        format!("{}…", s.chars().take(64).collect::<String>())
+    }
+}
+
+/// What the page needs to draw the world.
+fn world_json(w: &dyn Model, name: &str, mode: &str) -> Value {
+    let n = w.state_count();
+    let labels: Vec<_> = (0..n as StateId).map(|s| w.state_label(s)).collect();
+    let actions: Vec<_> = (0..w.action_count()).map(|a| w.action_label(a as _)).collect();
+    let start = w.start_state(&mut SeededRng::seed_from_u64(0));
+    let mut v = json!({
+        "schema": "asad.serve.world.v1",
+        "name": name,
+        "mode": mode,
+        "states": n,
+        "actions": actions,
+        "labels": labels,
+        "start": w.state_label(start),
+    });
+    match w.layout() {
+        Layout::Grid(g) => {
+            let (cols, rows) = (g.width(), g.height());
+            let free: String = (0..rows)
+                .flat_map(|r| (0..cols).map(move |c| (r, c)))
+                .map(|(r, c)| if g.is_free(c, r) { '1' } else { '0' })
+                .collect();
+            let place: Vec<[usize; 2]> = (0..n as StateId)
+                .map(|s| {
+                    let (x, y) = g.cell_of(s);
+                    [y, x]
+                })
+                .collect();
+            v["kind"] = json!("grid");
+            v["cells"] = json!({"rows": rows, "cols": cols, "free": free, "place": place,
+                "row_label": "y (row)", "col_label": "x (column)"});
+        }
+        Layout::Arm(a) => {
+            let (n1, n2) = a.resolution();
+            let free: String = (0..n1)
+                .flat_map(|i| (0..n2).map(move |j| (i, j)))
+                .map(|(i, j)| if a.is_free(i, j) { '1' } else { '0' })
+                .collect();
+            let place: Vec<[usize; 2]> = (0..n as StateId)
+                .map(|s| {
+                    let (i, j) = a.config_of(s);
+                    [i, j]
+                })
+                .collect();
+            let poses: Vec<[f64; 4]> = (0..n as StateId)
+                .map(|s| {
+                    let (i, j) = a.config_of(s);
+                    let [_, e, t] = a.forward(i, j);
+                    [e.x, e.y, t.x, t.y]
+                })
+                .collect();
+            let sc = a.scene();
+            let obstacles: Vec<Value> = sc
+                .obstacles
+                .iter()
+                .filter_map(|o| match o {
+                    asad::world::arm::Obstacle::Circle { center, radius } => {
+                        Some(json!({"circle": [center.x, center.y, radius]}))
+                    }
+                    asad::world::arm::Obstacle::Rectangle(r) => Some(json!({"polygon": [
+                        [r.min.x, r.min.y], [r.max.x, r.min.y], [r.max.x, r.max.y], [r.min.x, r.max.y]
+                    ]})),
+                    asad::world::arm::Obstacle::Polygon(ps) => {
+                        Some(json!({"polygon": ps.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>()}))
+                    }
+                    _ => None,
+                })
+                .collect();
+            v["kind"] = json!("arm");
+            v["cells"] = json!({"rows": n1, "cols": n2, "free": free, "place": place,
+                "row_label": "θ1, joint 1 (cell)", "col_label": "θ2, joint 2 (cell)"});
+            v["arm"] = json!({
+                "base": [sc.base.x, sc.base.y],
+                "links": sc.links,
+                "workspace": [sc.workspace.min.x, sc.workspace.min.y, sc.workspace.max.x, sc.workspace.max.y],
+                "obstacles": obstacles,
+                "poses": poses,
+            });
+        }
+        _ => {
+            let edges: Vec<[StateId; 2]> = (0..n as StateId)
+                .flat_map(|s| (0..w.action_count()).map(move |a| (s, a)))
+                .map(|(s, a)| [s, w.step(s, a as _).to])
+                .filter(|[a, b]| a != b)
+                .collect();
+            v["kind"] = json!("graph");
+            v["edges"] = json!(edges);
+        }
+    }
+    v
+}

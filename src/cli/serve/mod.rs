@@ -1,0 +1,411 @@
+//! `asad serve`: a local web page to watch the agent, and an HTTP API for
+//! next actions (docs/serve.md). The page is three files compiled into the
+//! binary; nothing is read from disk after start-up.
+
+mod app;
+
+use std::io::{Read as _, Write as _};
+use std::net::SocketAddr;
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use asad::table::Table;
+use asad::train::Config;
+use asad::world::analysis::distance_kind_for;
+use asad::world::{self as lib_world};
+use asad::{Distance, Model, persist, with_table};
+use serde_json::{Value, json};
+use tiny_http::{Header, Method, Request, Response, Server};
+
+use app::{Answer, App, Refusal, Source, bad};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[arg(
+        help = concat!(
+            "A table file (from `learn -o` or `solve -o`), or a world to learn in the background (",
+            super::world_forms_brief!(),
+            ")"
+        ),
+        long_help = concat!(
+            "A table file (from `learn -o` or `solve -o`): the agent follows it. ",
+            "Or a world: it is learned in the background, and the page shows the table filling in. One of:\n",
+            super::world_forms!()
+        )
+    )]
+    input: String,
+    /// The port to listen on (0: any free port; the address is printed).
+    #[arg(long, short, default_value_t = 8017)]
+    port: u16,
+    /// The address to listen on. The default takes connections from this
+    /// machine only; anything else lets the network ask.
+    #[arg(long, default_value = "127.0.0.1")]
+    bind: std::net::IpAddr,
+    /// Threads answering requests.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u16).range(1..=64))]
+    threads: u16,
+    /// Learning a world: the most steps per second, so that the table
+    /// fills in slowly enough to watch (0: as fast as it goes).
+    #[arg(long, value_name = "N", default_value_t = 20_000)]
+    steps_per_second: u64,
+    /// Learning a world: the explorer's seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// Request bodies larger than this are refused (413).
+const MAX_BODY: usize = 1 << 20;
+/// Event streams open at once; more are refused (503) so that they cannot
+/// take every thread.
+const MAX_STREAMS: usize = 16;
+/// Worlds with more states than this are refused: the page draws every
+/// state and `/api/world` lists them.
+const MAX_STATES: usize = 1 << 20;
+
+const INDEX_HTML: &str = include_str!("page/index.html");
+const APP_JS: &str = include_str!("page/app.js");
+const STYLE_CSS: &str = include_str!("page/style.css");
+
+pub fn run(args: Args, limit: u128) -> Result<String> {
+    let mut magic = [0u8; 8];
+    let is_table = std::fs::File::open(&args.input)
+        .and_then(|mut f| f.read_exact(&mut magic))
+        .is_ok_and(|()| &magic == persist::MAGIC);
+    if is_table {
+        let (file, world) = persist::load_with_world(Path::new(&args.input))?;
+        check_size(&*world, &args.input)?;
+        let name = file.meta.world.spec.clone();
+        with_table!(file.table, t => serve(&args, limit, world, name, Source::Fixed(t)))
+    } else {
+        let loaded = lib_world::load(&args.input)?;
+        check_size(&*loaded.world, &args.input)?;
+        let kind = distance_kind_for(&*loaded.world);
+        let name = loaded.source.spec.clone();
+        let config = Config::new(None, limit);
+        asad::with_distance!(kind, D => {
+            let mut learner = asad::learn::Learner::<D>::new(config.rule, loaded.world.action_count())
+                .with_consolidation(config.consolidate);
+            learner.reserve(loaded.world.state_count());
+            serve(&args, limit, loaded.world, name, Source::Learning(Box::new(std::sync::Mutex::new(learner))))
+        })
+    }
+}
+
+fn check_size(w: &dyn Model, input: &str) -> Result<()> {
+    let n = w.state_count();
+    if n > MAX_STATES {
+        bail!(
+            "'{input}' has {n} states, more than the {MAX_STATES} the page can show; serve a smaller world"
+        );
+    }
+    Ok(())
+}
+
+fn serve<D: Distance>(
+    args: &Args,
+    limit: u128,
+    world: Box<dyn Model + Send + Sync>,
+    name: String,
+    source: Source<D>,
+) -> Result<String>
+where
+    Table<D>: Sync + Send,
+{
+    let addr = SocketAddr::new(args.bind, args.port);
+    let server = Server::http(addr)
+        .map_err(|e| anyhow::anyhow!("{e}"))
+        .with_context(|| format!("cannot listen on {addr} (is another server on that port? try --port)"))?;
+    let bound = server
+        .server_addr()
+        .to_ip()
+        .context("the server is not on an IP address")?;
+    let app = Arc::new(App::new(world, name, source));
+    let stop = Arc::clone(&app.stop);
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::new(AtomicBool::new(false)))
+            .and_then(|_| signal_hook::flag::register(sig, Arc::clone(&stop)))
+            .context("cannot handle SIGINT/SIGTERM")?;
+    }
+    // Standard output is the report at the end; the address goes to
+    // standard error now, so that a script can wait for it.
+    eprintln!("asad serve: {} on http://{bound}/ (Ctrl-C stops)", app.name);
+    let server = Arc::new(server);
+    let streams = Arc::new(AtomicUsize::new(0));
+    std::thread::scope(|scope| {
+        let bg = Arc::clone(&app);
+        let (steps_per_second, seed) = (args.steps_per_second, args.seed);
+        scope.spawn(move || bg.background(limit, steps_per_second, seed));
+        for _ in 0..args.threads {
+            let (server, app, streams) = (Arc::clone(&server), Arc::clone(&app), Arc::clone(&streams));
+            scope.spawn(move || {
+                while !app.stop.load(Ordering::SeqCst) {
+                    match server.recv_timeout(Duration::from_millis(200)) {
+                        Ok(Some(req)) => handle(&app, req, &streams),
+                        Ok(None) => {}
+                        Err(_) => break,
+                    }
+                }
+            });
+        }
+    });
+    Ok(format!("asad serve: stopped ({})\n", app.name))
+}
+
+/// A JSON response with `status`.
+fn json_response(status: u16, v: &Value) -> Response<std::io::Cursor<Vec<u8>>> {
+    Response::from_data(serde_json::to_vec(v).expect("JSON values serialise"))
+        .with_status_code(status)
+        .with_header(header("Content-Type", "application/json"))
+        .with_header(header("Cache-Control", "no-store"))
+}
+
+fn header(name: &str, value: &str) -> Header {
+    Header::from_bytes(name.as_bytes(), value.as_bytes()).expect("static header")
+}
+
+fn refuse(r: &Refusal) -> Response<std::io::Cursor<Vec<u8>>> {
+    json_response(r.status, &json!({"error": r.message, "status": r.status}))
+}
+
+/// Answers one request. Nothing here panics on a request: every way a
+/// request can be wrong is a 4xx with a JSON error.
+fn handle<D: Distance>(app: &Arc<App<D>>, mut req: Request, streams: &Arc<AtomicUsize>)
+where
+    Table<D>: Sync + Send,
+{
+    let url = req.url().to_string();
+    let (path, query) = url.split_once('?').unwrap_or((&url, ""));
+    let method = req.method().clone();
+    let response = match (&method, path) {
+        (Method::Get, "/" | "/index.html") => Ok(page(INDEX_HTML, "text/html; charset=utf-8")),
+        (Method::Get, "/app.js") => Ok(page(APP_JS, "text/javascript; charset=utf-8")),
+        (Method::Get, "/style.css") => Ok(page(STYLE_CSS, "text/css; charset=utf-8")),
+        (Method::Get, "/api/events") => {
+            let (app, streams) = (Arc::clone(app), Arc::clone(streams));
+            std::thread::spawn(move || events(&app, req, &streams));
+            return;
+        }
+        (Method::Get, p) if p.starts_with("/api/") => {
+            get(app, &p[5..], query).map(|v| json_response(200, &v))
+        }
+        (Method::Post, "/api/next") => body(&mut req)
+            .and_then(|b| post_next(app, &b))
+            .map(|v| json_response(200, &v)),
+        (_, "/" | "/index.html" | "/app.js" | "/style.css" | "/api/next") | (_, "/api/events") => {
+            Err(Refusal {
+                status: 405,
+                message: format!("{method} is not allowed on {path}"),
+            })
+        }
+        _ => Err(Refusal {
+            status: 404,
+            message: format!("no such page or endpoint: {}", clip_path(path)),
+        }),
+    };
+    let response = response.unwrap_or_else(|r| refuse(&r));
+    // A client that went away: nothing to do.
+    let _ = req.respond(response);
+}
+
+fn clip_path(p: &str) -> String {
+    p.chars().take(100).collect()
+}
+
+fn page(text: &'static str, kind: &str) -> Response<std::io::Cursor<Vec<u8>>> {
+    Response::from_data(text.as_bytes().to_vec())
+        .with_header(header("Content-Type", kind))
+        .with_header(header("Cache-Control", "no-cache"))
+}
+
+/// The request body, at most [`MAX_BODY`] bytes, as JSON.
+fn body(req: &mut Request) -> std::result::Result<Value, Refusal> {
+    let too_big = || Refusal {
+        status: 413,
+        message: format!("request body over {MAX_BODY} bytes"),
+    };
+    if req.body_length().is_some_and(|n| n > MAX_BODY) {
+        return Err(too_big());
+    }
+    let mut buf = Vec::new();
+    req.as_reader()
+        .take(MAX_BODY as u64 + 1)
+        .read_to_end(&mut buf)
+        .map_err(|e| bad(format!("cannot read the request body: {e}")))?;
+    if buf.len() > MAX_BODY {
+        return Err(too_big());
+    }
+    serde_json::from_slice(&buf).map_err(|e| bad(format!("the body is not JSON: {e}")))
+}
+
+/// Decoded query parameters (`a=1&b=x%2Cy`); the last of a repeated name.
+fn params(query: &str) -> std::result::Result<Vec<(String, String)>, Refusal> {
+    query
+        .split('&')
+        .filter(|p| !p.is_empty())
+        .map(|p| {
+            let (k, v) = p.split_once('=').unwrap_or((p, ""));
+            Ok((decode(k)?, decode(v)?))
+        })
+        .collect()
+}
+
+/// Percent-decoding (`+` is a space).
+fn decode(s: &str) -> std::result::Result<String, Refusal> {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        match b[i] {
+            b'%' => {
+                let hex = b
+                    .get(i + 1..i + 3)
+                    .and_then(|h| std::str::from_utf8(h).ok())
+                    .and_then(|h| u8::from_str_radix(h, 16).ok())
+                    .ok_or_else(|| bad("bad percent-encoding in the query"))?;
+                out.push(hex);
+                i += 3;
+            }
+            b'+' => {
+                out.push(b' ');
+                i += 1;
+            }
+            c => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8(out).map_err(|_| bad("the query is not UTF-8"))
+}
+
+/// The GET endpoints under /api/.
+fn get<D: Distance>(app: &App<D>, endpoint: &str, query: &str) -> Answer
+where
+    Table<D>: Sync,
+{
+    let q = params(query)?;
+    let param = |name: &str| {
+        q.iter()
+            .rev()
+            .find(|(k, _)| k == name)
+            .map(|(_, v)| Value::String(v.clone()))
+    };
+    let state = |name: &str| app.state(name, param(name).as_ref());
+    match endpoint {
+        "world" => Ok(app.world()),
+        "status" => Ok(serde_json::to_value(app.status()).expect("status serialises")),
+        "next" => Ok(app.next(state("from")?, state("goal")?)),
+        "route" => Ok(app.route(state("from")?, state("goal")?)),
+        "distances" => Ok(app.distances(state("from")?)),
+        "pick" => {
+            let num = |name: &str| -> std::result::Result<f64, Refusal> {
+                match param(name) {
+                    Some(Value::String(s)) => s
+                        .parse::<f64>()
+                        .map_err(|_| bad(format!("'{name}' must be a number, not '{}'", clip_path(&s)))),
+                    _ => Err(bad(format!("missing '{name}'"))),
+                }
+            };
+            app.pick(num("x")?, num("y")?, state("from")?)
+        }
+        _ => Err(Refusal {
+            status: 404,
+            message: format!("no such endpoint: /api/{}", clip_path(endpoint)),
+        }),
+    }
+}
+
+/// POST /api/next: one query `{"from": …, "goal": …}` or a batch
+/// `{"queries": [{"from": …, "goal": …}, …]}` (at most [`app::MAX_BATCH`]).
+fn post_next<D: Distance>(app: &App<D>, body: &Value) -> Answer
+where
+    Table<D>: Sync,
+{
+    let one = |q: &Value| -> Answer {
+        if !q.is_object() {
+            return Err(bad("a query is an object {\"from\": …, \"goal\": …}"));
+        }
+        Ok(app.next(
+            app.state("from", q.get("from"))?,
+            app.state("goal", q.get("goal"))?,
+        ))
+    };
+    match body.get("queries") {
+        None => one(body),
+        Some(Value::Array(qs)) if qs.len() > app::MAX_BATCH => Err(Refusal {
+            status: 413,
+            message: format!(
+                "{} queries, more than the {} one request may hold",
+                qs.len(),
+                app::MAX_BATCH
+            ),
+        }),
+        Some(Value::Array(qs)) => {
+            let answers = qs
+                .iter()
+                .enumerate()
+                .map(|(i, q)| {
+                    one(q).map_err(|r| Refusal {
+                        status: r.status,
+                        message: format!("query {i}: {}", r.message),
+                    })
+                })
+                .collect::<std::result::Result<Vec<_>, _>>()?;
+            Ok(json!({"answers": answers}))
+        }
+        Some(_) => Err(bad("'queries' must be an array")),
+    }
+}
+
+/// GET /api/events: server-sent events, one `progress` event per change of
+/// the status, a comment every few seconds to keep the connection. Runs on
+/// a thread of its own so that answering threads stay free.
+fn events<D: Distance>(app: &App<D>, req: Request, streams: &AtomicUsize)
+where
+    Table<D>: Sync,
+{
+    if streams.fetch_add(1, Ordering::SeqCst) >= MAX_STREAMS {
+        streams.fetch_sub(1, Ordering::SeqCst);
+        let r = Refusal {
+            status: 503,
+            message: format!("{MAX_STREAMS} event streams are open already"),
+        };
+        let _ = req.respond(refuse(&r));
+        return;
+    }
+    // The stream is written by hand after the headers: tiny_http would
+    // buffer a chunked body, and events must go out as they happen.
+    let head = Response::empty(200)
+        .with_header(header("Content-Type", "text/event-stream"))
+        .with_header(header("Cache-Control", "no-store"));
+    let mut out = req.upgrade("sse", head);
+    let status = || app.status();
+    let stop = &app.stop;
+    let mut seen = u64::MAX;
+    let mut quiet = 0u32;
+    loop {
+        if stop.load(Ordering::SeqCst) {
+            break;
+        }
+        let s = status();
+        let msg = if s.version != seen {
+            seen = s.version;
+            quiet = 0;
+            let data = serde_json::to_string(&s).expect("status serialises");
+            Some(format!("event: progress\ndata: {data}\n\n"))
+        } else {
+            quiet += 1;
+            quiet.is_multiple_of(25).then(|| ": keep-alive\n\n".to_string())
+        };
+        if let Some(m) = msg
+            && (out.write_all(m.as_bytes()).is_err() || out.flush().is_err())
+        {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    streams.fetch_sub(1, Ordering::SeqCst);
+}
