@@ -27,6 +27,7 @@ mod portable_kernels;
 mod properties;
 mod render;
 mod resume;
+mod serve;
 mod rules_oracle;
 mod table_equality;
 mod threads;

@@ -1,0 +1,283 @@
+//! `asad serve` over raw loopback HTTP: next actions that walk shortest
+//! paths, a world learned in the background, and requests meant to break
+//! it (path traversal, huge bodies, bad ids, bad methods), each a 4xx with
+//! a JSON error while the server goes on answering.
+
+use std::io::{BufRead as _, BufReader, Read as _, Write as _};
+use std::net::{SocketAddr, TcpStream};
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+
+use asad::baseline::all_pairs_bfs;
+use asad::world::{self, StateId};
+use serde_json::{Value, json};
+
+use crate::common::{asad_command, ok, s};
+
+/// `asad serve ARGS --port 0`, and the address it printed.
+struct Server {
+    child: Child,
+    addr: SocketAddr,
+}
+
+impl Server {
+    fn start(args: &[&str]) -> Server {
+        let mut child = asad_command()
+            .arg("serve")
+            .args(args)
+            .args(["--port", "0"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut line = String::new();
+        BufReader::new(child.stderr.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let addr = line
+            .split("http://")
+            .nth(1)
+            .and_then(|r| r.split('/').next())
+            .unwrap_or_else(|| panic!("no address in {line:?}"))
+            .parse()
+            .unwrap();
+        Server { child, addr }
+    }
+
+    /// Sends `raw` (a whole request) and returns the status and the body.
+    fn raw(&self, raw: &[u8]) -> (u16, Vec<u8>) {
+        let mut c = TcpStream::connect(self.addr).unwrap();
+        c.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+        // The server may answer (413) before reading a huge body; a
+        // reset while writing is fine as long as the answer came.
+        let _ = c.write_all(raw);
+        let mut out = Vec::new();
+        let _ = c.read_to_end(&mut out);
+        let text = String::from_utf8_lossy(&out);
+        let status = text
+            .split(' ')
+            .nth(1)
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no status in {text:?}"));
+        let body = match out.windows(4).position(|w| w == b"\r\n\r\n") {
+            Some(i) => out[i + 4..].to_vec(),
+            None => Vec::new(),
+        };
+        (status, body)
+    }
+
+    fn get(&self, path: &str) -> (u16, Value) {
+        let (st, body) = self.raw(format!("GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes());
+        (st, serde_json::from_slice(&body).unwrap_or(Value::Null))
+    }
+
+    fn post(&self, path: &str, body: &[u8]) -> (u16, Value) {
+        let mut req = format!(
+            "POST {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+            body.len()
+        )
+        .into_bytes();
+        req.extend_from_slice(body);
+        let (st, body) = self.raw(&req);
+        (st, serde_json::from_slice(&body).unwrap_or(Value::Null))
+    }
+
+    /// SIGTERM: the server stops cleanly, exit status 0.
+    fn stop(mut self) {
+        unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
+        let deadline = Instant::now() + Duration::from_secs(10);
+        loop {
+            if let Some(st) = self.child.try_wait().unwrap() {
+                assert!(st.success(), "{st:?}");
+                return;
+            }
+            assert!(Instant::now() < deadline, "serve did not stop on SIGTERM");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// An error answer: a status in 400..500 and a JSON `error` message.
+fn refused((status, v): (u16, Value), want: u16, says: &str) {
+    assert_eq!(status, want, "{v}");
+    let msg = v["error"].as_str().unwrap_or_else(|| panic!("no JSON error: {v}"));
+    assert!(msg.contains(says), "{msg:?} should say {says:?}");
+}
+
+#[test]
+fn next_actions_walk_shortest_paths_from_a_solved_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("g.tbl");
+    let spec = "grid:10x10:0.2:7";
+    ok(&["solve", spec, "-o", s(&table)]);
+    let srv = Server::start(&[s(&table)]);
+    let w = world::load(spec).unwrap().world;
+    let truth = all_pairs_bfs::<u16, _>(&*w, u128::MAX).unwrap();
+    let (st, info) = srv.get("/api/world");
+    assert_eq!(st, 200);
+    assert_eq!(info["kind"], "grid");
+    assert_eq!(info["mode"], "table");
+    assert_eq!(info["states"], w.state_count());
+    // From one corner to every state, by next actions alone: as many steps
+    // as the exact distance, ending at the goal.
+    let from = w.state_by_label("0,0").unwrap();
+    for goal in (0..w.state_count() as StateId).filter(|&g| g != from) {
+        let want = truth.distance(from, goal).unwrap();
+        let (mut at, mut steps) = (from, 0u16);
+        while at != goal {
+            let (st, v) = srv.get(&format!("/api/next?from={}&goal={}", w.state_label(at), w.state_label(goal)));
+            assert_eq!(st, 200, "{v}");
+            at = v["to_id"].as_u64().unwrap() as StateId;
+            steps += 1;
+            assert!(steps <= want, "longer than the shortest path to {goal}");
+        }
+        assert_eq!(steps, want, "to {}", w.state_label(goal));
+    }
+    // The route endpoint: learned and true distance and the walk.
+    let (_, r) = srv.get("/api/route?from=0,0&goal=9,9");
+    assert_eq!((r["learned_distance"].as_f64(), r["true_distance"].as_f64()), (Some(18.0), Some(18.0)));
+    assert_eq!(r["path"].as_array().unwrap().len(), 19);
+    // A batch, by labels and ids.
+    let (st, v) = srv.post(
+        "/api/next",
+        json!({"queries": [{"from": "0,0", "goal": "9,9"}, {"from": 0, "goal": 0}]}).to_string().as_bytes(),
+    );
+    assert_eq!(st, 200);
+    assert_eq!(v["answers"][0]["learned_distance"], 18.0);
+    assert_eq!(v["answers"][1]["at_goal"], true);
+    // Heat map: distances from a state, in state-id order.
+    let (_, d) = srv.get("/api/distances?from=0,0");
+    let d = d["distances"].as_array().unwrap();
+    assert_eq!(d.len(), w.state_count());
+    for (g, x) in d.iter().enumerate() {
+        assert_eq!(x.as_f64(), truth.distance(from, g as StateId).map(f64::from));
+    }
+    srv.stop();
+}
+
+#[test]
+fn a_world_is_learned_in_the_background_until_exact() {
+    let srv = Server::start(&["grid:12x12:0.2:5", "--steps-per-second", "0"]);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let status = loop {
+        let (st, v) = srv.get("/api/status");
+        assert_eq!(st, 200);
+        if v["done"] == true {
+            break v;
+        }
+        assert!(Instant::now() < deadline, "not exact in 60 s: {v}");
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert_eq!(status["mode"], "learning");
+    assert_eq!(status["fraction_known"], 1.0);
+    assert_eq!(status["fraction_exact"], 1.0);
+    assert_eq!(status["pairs_exact"], status["pairs_reachable"]);
+    // The event stream sends the same status.
+    let mut c = TcpStream::connect(srv.addr).unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    c.write_all(b"GET /api/events HTTP/1.1\r\nHost: x\r\n\r\n").unwrap();
+    let mut got = Vec::new();
+    let mut buf = [0u8; 4096];
+    while !String::from_utf8_lossy(&got).contains("\n\n{") && !String::from_utf8_lossy(&got).contains("}\n\n") {
+        let n = c.read(&mut buf).unwrap();
+        assert!(n > 0, "the stream closed: {}", String::from_utf8_lossy(&got));
+        got.extend_from_slice(&buf[..n]);
+    }
+    let text = String::from_utf8_lossy(&got);
+    assert!(text.contains("text/event-stream"), "{text}");
+    let data = text.split("data: ").nth(1).unwrap().split("\n\n").next().unwrap();
+    let v: Value = serde_json::from_str(data).unwrap();
+    assert_eq!(v["fraction_exact"], 1.0);
+    drop(c);
+    srv.stop();
+}
+
+#[test]
+fn bad_requests_get_4xx_json_errors_and_the_server_goes_on() {
+    let srv = Server::start(&["paper-arm:20", "--steps-per-second", "0"]);
+    // Nothing outside the three embedded files is served: no path reads a file.
+    for p in [
+        "/../../../../etc/passwd",
+        "/..%2f..%2fetc%2fpasswd",
+        "/%2e%2e/Cargo.toml",
+        "/src/main.rs",
+        "/app.js/../../Cargo.toml",
+        "//etc/passwd",
+        "/api/../Cargo.toml",
+    ] {
+        let (st, body) = srv.raw(format!("GET {p} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes());
+        assert_eq!(st, 404, "{p}");
+        let text = String::from_utf8_lossy(&body);
+        assert!(!text.contains("root:") && !text.contains("[package]"), "{p}: {text}");
+        assert!(serde_json::from_slice::<Value>(&body).unwrap()["error"].is_string());
+    }
+    refused(srv.get("/api/next?from=0,5&goal=nowhere"), 400, "unknown state 'nowhere'");
+    refused(srv.get("/api/next?goal=0,5"), 400, "missing 'from'");
+    refused(srv.get("/api/next?from=%ZZ&goal=0,5"), 400, "percent-encoding");
+    refused(srv.get("/api/next?from=%FF&goal=0,5"), 400, "UTF-8");
+    refused(srv.get("/api/pick?x=NaN&y=1&from=0,5"), 400, "finite");
+    refused(srv.get("/api/pick?x=abc&y=1&from=0,5"), 400, "number");
+    refused(srv.get("/api/nothing"), 404, "no such endpoint");
+    let long = "x".repeat(100_000);
+    refused(srv.get(&format!("/api/next?from={long}&goal=0,5")), 400, "unknown state");
+    for (body, says) in [
+        (&b"not json"[..], "not JSON"),
+        (br#"{"from": 99999, "goal": 0}"#, "state id 99999"),
+        (br#"{"from": -1, "goal": 0}"#, "state id -1"),
+        (br#"{"from": 1.5, "goal": 0}"#, "state id 1.5"),
+        (br#"{"from": [1], "goal": 0}"#, "label (string) or id"),
+        (br#"[1, 2]"#, "a query is an object"),
+        (br#"{"queries": 3}"#, "must be an array"),
+        (br#"{"queries": [{"from": 0, "goal": 0}, {"from": 0}]}"#, "query 1: missing 'goal'"),
+    ] {
+        refused(srv.post("/api/next", body), 400, says);
+    }
+    // Too big: the body, and the batch.
+    refused(srv.post("/api/next", &vec![b' '; 2 << 20]), 413, "over 1048576 bytes");
+    let many: Vec<Value> = (0..10_001).map(|_| json!({"from": 0, "goal": 1})).collect();
+    refused(srv.post("/api/next", json!({"queries": many}).to_string().as_bytes()), 413, "10001 queries");
+    let (st, _) = srv.raw(b"DELETE /api/next HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+    assert_eq!(st, 405);
+    let (st, _) = srv.raw(b"POST / HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Length: 0\r\n\r\n");
+    assert_eq!(st, 405);
+    // Garbage that is not HTTP: the connection is dropped or refused, the
+    // server lives on.
+    let mut c = TcpStream::connect(srv.addr).unwrap();
+    let _ = c.write_all(b"\x00\x01\x02 garbage\r\n\r\n");
+    drop(c);
+    // Still answering, the page too.
+    let (st, body) = srv.raw(b"GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+    assert_eq!(st, 200);
+    assert!(String::from_utf8_lossy(&body).contains("<canvas id=\"cells\""));
+    let (st, v) = srv.get("/api/pick?x=3&y=14&from=0,5");
+    assert_eq!(st, 200, "{v}");
+    assert!(v["distance_to_point"].as_f64().unwrap() < 3.0, "{v}");
+    // A grid has no workspace to pick in.
+    srv.stop();
+    let g = Server::start(&["grid:6x6:0:1"]);
+    refused(g.get("/api/pick?x=1&y=1&from=0,0"), 400, "not an arm");
+    g.stop();
+}
+
+#[test]
+fn serve_refuses_what_it_cannot_serve() {
+    let o = crate::common::asad(&["serve", "no-such-world", "--port", "0"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown world"));
+    let o = crate::common::asad(&["serve", "grid:2048x1024:0:1", "--port", "0"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("more than the 1048576"), "{o:?}");
+    // A port that is taken.
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port().to_string();
+    let o = crate::common::asad(&["serve", "grid:4x4:0:1", "--port", &port]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cannot listen on 127.0.0.1"), "{o:?}");
+}
