@@ -67,7 +67,8 @@ impl Server {
     }
 
     fn get(&self, path: &str) -> (u16, Value) {
-        let (st, body) = self.raw(format!("GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes());
+        let (st, body) =
+            self.raw(format!("GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes());
         (st, serde_json::from_slice(&body).unwrap_or(Value::Null))
     }
 
@@ -107,7 +108,9 @@ impl Drop for Server {
 /// An error answer: a status in 400..500 and a JSON `error` message.
 fn refused((status, v): (u16, Value), want: u16, says: &str) {
     assert_eq!(status, want, "{v}");
-    let msg = v["error"].as_str().unwrap_or_else(|| panic!("no JSON error: {v}"));
+    let msg = v["error"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no JSON error: {v}"));
     assert!(msg.contains(says), "{msg:?} should say {says:?}");
 }
 
@@ -132,7 +135,11 @@ fn next_actions_walk_shortest_paths_from_a_solved_table() {
         let want = truth.distance(from, goal).unwrap();
         let (mut at, mut steps) = (from, 0u16);
         while at != goal {
-            let (st, v) = srv.get(&format!("/api/next?from={}&goal={}", w.state_label(at), w.state_label(goal)));
+            let (st, v) = srv.get(&format!(
+                "/api/next?from={}&goal={}",
+                w.state_label(at),
+                w.state_label(goal)
+            ));
             assert_eq!(st, 200, "{v}");
             at = v["to_id"].as_u64().unwrap() as StateId;
             steps += 1;
@@ -142,12 +149,17 @@ fn next_actions_walk_shortest_paths_from_a_solved_table() {
     }
     // The route endpoint: learned and true distance and the walk.
     let (_, r) = srv.get("/api/route?from=0,0&goal=9,9");
-    assert_eq!((r["learned_distance"].as_f64(), r["true_distance"].as_f64()), (Some(18.0), Some(18.0)));
+    assert_eq!(
+        (r["learned_distance"].as_f64(), r["true_distance"].as_f64()),
+        (Some(18.0), Some(18.0))
+    );
     assert_eq!(r["path"].as_array().unwrap().len(), 19);
     // A batch, by labels and ids.
     let (st, v) = srv.post(
         "/api/next",
-        json!({"queries": [{"from": "0,0", "goal": "9,9"}, {"from": 0, "goal": 0}]}).to_string().as_bytes(),
+        json!({"queries": [{"from": "0,0", "goal": "9,9"}, {"from": 0, "goal": 0}]})
+            .to_string()
+            .as_bytes(),
     );
     assert_eq!(st, 200);
     assert_eq!(v["answers"][0]["learned_distance"], 18.0);
@@ -182,10 +194,12 @@ fn a_world_is_learned_in_the_background_until_exact() {
     // The event stream sends the same status.
     let mut c = TcpStream::connect(srv.addr).unwrap();
     c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    c.write_all(b"GET /api/events HTTP/1.1\r\nHost: x\r\n\r\n").unwrap();
+    c.write_all(b"GET /api/events HTTP/1.1\r\nHost: x\r\n\r\n")
+        .unwrap();
     let mut got = Vec::new();
     let mut buf = [0u8; 4096];
-    while !String::from_utf8_lossy(&got).contains("\n\n{") && !String::from_utf8_lossy(&got).contains("}\n\n") {
+    while !String::from_utf8_lossy(&got).contains("\n\n{") && !String::from_utf8_lossy(&got).contains("}\n\n")
+    {
         let n = c.read(&mut buf).unwrap();
         assert!(n > 0, "the stream closed: {}", String::from_utf8_lossy(&got));
         got.extend_from_slice(&buf[..n]);
@@ -212,13 +226,21 @@ fn bad_requests_get_4xx_json_errors_and_the_server_goes_on() {
         "//etc/passwd",
         "/api/../Cargo.toml",
     ] {
-        let (st, body) = srv.raw(format!("GET {p} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes());
+        let (st, body) =
+            srv.raw(format!("GET {p} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes());
         assert_eq!(st, 404, "{p}");
         let text = String::from_utf8_lossy(&body);
-        assert!(!text.contains("root:") && !text.contains("[package]"), "{p}: {text}");
+        assert!(
+            !text.contains("root:") && !text.contains("[package]"),
+            "{p}: {text}"
+        );
         assert!(serde_json::from_slice::<Value>(&body).unwrap()["error"].is_string());
     }
-    refused(srv.get("/api/next?from=0,5&goal=nowhere"), 400, "unknown state 'nowhere'");
+    refused(
+        srv.get("/api/next?from=0,5&goal=nowhere"),
+        400,
+        "unknown state 'nowhere'",
+    );
     refused(srv.get("/api/next?goal=0,5"), 400, "missing 'from'");
     refused(srv.get("/api/next?from=%ZZ&goal=0,5"), 400, "percent-encoding");
     refused(srv.get("/api/next?from=%FF&goal=0,5"), 400, "UTF-8");
@@ -226,7 +248,11 @@ fn bad_requests_get_4xx_json_errors_and_the_server_goes_on() {
     refused(srv.get("/api/pick?x=abc&y=1&from=0,5"), 400, "number");
     refused(srv.get("/api/nothing"), 404, "no such endpoint");
     let long = "x".repeat(100_000);
-    refused(srv.get(&format!("/api/next?from={long}&goal=0,5")), 400, "unknown state");
+    refused(
+        srv.get(&format!("/api/next?from={long}&goal=0,5")),
+        400,
+        "unknown state",
+    );
     for (body, says) in [
         (&b"not json"[..], "not JSON"),
         (br#"{"from": 99999, "goal": 0}"#, "state id 99999"),
@@ -235,14 +261,25 @@ fn bad_requests_get_4xx_json_errors_and_the_server_goes_on() {
         (br#"{"from": [1], "goal": 0}"#, "label (string) or id"),
         (br#"[1, 2]"#, "a query is an object"),
         (br#"{"queries": 3}"#, "must be an array"),
-        (br#"{"queries": [{"from": 0, "goal": 0}, {"from": 0}]}"#, "query 1: missing 'goal'"),
+        (
+            br#"{"queries": [{"from": 0, "goal": 0}, {"from": 0}]}"#,
+            "query 1: missing 'goal'",
+        ),
     ] {
         refused(srv.post("/api/next", body), 400, says);
     }
     // Too big: the body, and the batch.
-    refused(srv.post("/api/next", &vec![b' '; 2 << 20]), 413, "over 1048576 bytes");
+    refused(
+        srv.post("/api/next", &vec![b' '; 2 << 20]),
+        413,
+        "over 1048576 bytes",
+    );
     let many: Vec<Value> = (0..10_001).map(|_| json!({"from": 0, "goal": 1})).collect();
-    refused(srv.post("/api/next", json!({"queries": many}).to_string().as_bytes()), 413, "10001 queries");
+    refused(
+        srv.post("/api/next", json!({"queries": many}).to_string().as_bytes()),
+        413,
+        "10001 queries",
+    );
     let (st, _) = srv.raw(b"DELETE /api/next HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
     assert_eq!(st, 405);
     let (st, _) = srv.raw(b"POST / HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Length: 0\r\n\r\n");
@@ -273,11 +310,17 @@ fn serve_refuses_what_it_cannot_serve() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown world"));
     let o = crate::common::asad(&["serve", "grid:2048x1024:0:1", "--port", "0"]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("more than the 1048576"), "{o:?}");
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("more than the 1048576"),
+        "{o:?}"
+    );
     // A port that is taken.
     let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let port = taken.local_addr().unwrap().port().to_string();
     let o = crate::common::asad(&["serve", "grid:4x4:0:1", "--port", &port]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("cannot listen on 127.0.0.1"), "{o:?}");
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("cannot listen on 127.0.0.1"),
+        "{o:?}"
+    );
 }

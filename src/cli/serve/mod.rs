@@ -115,9 +115,10 @@ where
     Table<D>: Sync + Send,
 {
     let addr = SocketAddr::new(args.bind, args.port);
-    let server = Server::http(addr)
-        .map_err(|e| anyhow::anyhow!("{e}"))
+    let listener = std::net::TcpListener::bind(addr)
         .with_context(|| format!("cannot listen on {addr} (is another server on that port? try --port)"))?;
+    no_delay(&listener);
+    let server = Server::from_listener(listener, None).map_err(|e| anyhow::anyhow!("{e}"))?;
     let bound = server
         .server_addr()
         .to_ip()
@@ -154,9 +155,31 @@ where
     Ok(format!("asad serve: stopped ({})\n", app.name))
 }
 
+/// TCP_NODELAY on the listening socket, which the connections it accepts
+/// inherit (Linux): tiny_http writes a response in 1 KiB pieces, and
+/// without it the last piece of a larger answer waits for the client's
+/// delayed acknowledgement (40 ms). A failure only costs that latency.
+fn no_delay(listener: &std::net::TcpListener) {
+    use std::os::fd::AsRawFd as _;
+    let one: libc::c_int = 1;
+    // SAFETY: setsockopt reads `one` for the given length; the descriptor
+    // is the listener's own and open.
+    unsafe {
+        libc::setsockopt(
+            listener.as_raw_fd(),
+            libc::IPPROTO_TCP,
+            libc::TCP_NODELAY,
+            (&one as *const libc::c_int).cast(),
+            std::mem::size_of::<libc::c_int>() as libc::socklen_t,
+        );
+    }
+}
+
 /// A JSON response with `status`.
 fn json_response(status: u16, v: &Value) -> Response<std::io::Cursor<Vec<u8>>> {
+    // Always a Content-Length, never chunked: simpler for small clients.
     Response::from_data(serde_json::to_vec(v).expect("JSON values serialise"))
+        .with_chunked_threshold(usize::MAX)
         .with_status_code(status)
         .with_header(header("Content-Type", "application/json"))
         .with_header(header("Cache-Control", "no-store"))
@@ -216,6 +239,7 @@ fn clip_path(p: &str) -> String {
 
 fn page(text: &'static str, kind: &str) -> Response<std::io::Cursor<Vec<u8>>> {
     Response::from_data(text.as_bytes().to_vec())
+        .with_chunked_threshold(usize::MAX)
         .with_header(header("Content-Type", kind))
         .with_header(header("Cache-Control", "no-cache"))
 }
