@@ -41,6 +41,7 @@ from ._asad import (
     learn,
     load,
 )
+from . import render
 
 __all__ = [
     "DEFAULT_EXPLORER",
@@ -58,6 +59,7 @@ __all__ = [
     "learn",
     "load",
     "movingai",
+    "render",
     "world",
 ]
 

@@ -5,6 +5,7 @@
 //! (`python/asad/`) adds the world builders and the Gymnasium adapter on top.
 
 mod learner;
+mod render;
 mod table;
 mod world;
 

@@ -439,6 +439,32 @@ impl Table {
         })
     }
 
+    /// A GIF animation (bytes) of the agent following the table from
+    /// `source` to `goal`: one frame per step; an arm's workspace and
+    /// configuration space side by side, each `size` pixels (64 to 4096).
+    /// See `asad.render.animate`.
+    #[pyo3(signature = (source, goal, *, size = 360))]
+    fn animate<'py>(
+        &self,
+        py: Python<'py>,
+        source: &Bound<'py, PyAny>,
+        goal: &Bound<'py, PyAny>,
+        size: u32,
+    ) -> PyResult<Bound<'py, pyo3::types::PyBytes>> {
+        let w = self.world_or_err()?;
+        let (f, g) = (self.state_arg(source)?, self.state_arg(goal)?);
+        let p = with_table!(&self.file.table, t => asad::exploit::walk(&**w, t, f, g)).map_err(to_py)?;
+        let source = format!("learned table ({})", self.method());
+        crate::render::animate(py, &**w, &self.file.meta.world.spec, f, g, p, source, size)
+    }
+
+    /// The PNG Jupyter shows for the table: its world's picture (cells, or
+    /// an arm's configuration space); `None` for an external environment.
+    fn _repr_png_<'py>(&self, py: Python<'py>) -> Option<Bound<'py, pyo3::types::PyBytes>> {
+        let (w, _) = self.world.as_ref()?;
+        crate::render::png(py, &**w, &self.file.meta.world.spec, 480)
+    }
+
     /// Compares the table with the exact solution (BFS/Dijkstra over the
     /// world's model) on every pair reachable from the walk's start; see
     /// `asad eval`. `walks`: also follow best actions for every pair.

@@ -243,6 +243,13 @@ impl World {
         }
     }
 
+    /// The PNG Jupyter shows for the world: its cells (a grid, a map, an
+    /// arm's configuration space) or a small graph; `None` for a world
+    /// without a picture.
+    fn _repr_png_<'py>(&self, py: Python<'py>) -> Option<Bound<'py, pyo3::types::PyBytes>> {
+        crate::render::png(py, &*self.inner, &self.source.spec, 480)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "asad.World('{}': {}, {} states, {} actions)",

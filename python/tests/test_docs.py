@@ -18,3 +18,10 @@ def test_gym_docstring_examples():
 
     failed, attempted = doctest.testmod(asad.gym, verbose=False)
     assert attempted > 0 and failed == 0
+
+
+def test_render_docstring_examples():
+    import asad.render
+
+    failed, attempted = doctest.testmod(asad.render, verbose=False)
+    assert attempted > 0 and failed == 0

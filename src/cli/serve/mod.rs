@@ -64,6 +64,9 @@ const MAX_STREAMS: usize = 16;
 /// Worlds with more states than this are refused: the page draws every
 /// state and `/api/world` lists them.
 const MAX_STATES: usize = 1 << 20;
+/// The most memory the exact solution (for the fraction of pairs known and
+/// exact) may take; beyond it those fractions are not shown.
+const TRUTH_LIMIT: u128 = 1 << 30;
 
 const INDEX_HTML: &str = include_str!("page/index.html");
 const APP_JS: &str = include_str!("page/app.js");
@@ -86,9 +89,12 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         let name = loaded.source.spec.clone();
         let config = Config::new(None, limit);
         asad::with_distance!(kind, D => {
+            let n = loaded.world.state_count();
+            asad::table::check_size::<D>(n, limit)
+                .with_context(|| format!("learning '{}' to serve it", args.input))?;
             let mut learner = asad::learn::Learner::<D>::new(config.rule, loaded.world.action_count())
                 .with_consolidation(config.consolidate);
-            learner.reserve(loaded.world.state_count());
+            learner.reserve(n);
             serve(&args, limit, loaded.world, name, Source::Learning(Box::new(std::sync::Mutex::new(learner))))
         })
     }
@@ -138,7 +144,10 @@ where
     std::thread::scope(|scope| {
         let bg = Arc::clone(&app);
         let (steps_per_second, seed) = (args.steps_per_second, args.seed);
-        scope.spawn(move || bg.background(limit, steps_per_second, seed));
+        // The exact solution only measures progress: it gets at most
+        // TRUTH_LIMIT, so that serving a big world does not take the
+        // machine's memory for a figure on the page.
+        scope.spawn(move || bg.background(limit.min(TRUTH_LIMIT), steps_per_second, seed));
         for _ in 0..args.threads {
             let (server, app, streams) = (Arc::clone(&server), Arc::clone(&app), Arc::clone(&streams));
             scope.spawn(move || {

@@ -234,9 +234,16 @@ async function drive(goal) {
   state.steps = 0;
   state.trail = [state.agent];
   const labels = state.world.labels;
-  $("status").textContent = "driving";
   $("learned").textContent = "…"; $("true").textContent = "…";
   redraw();
+  if (goal === state.agent) {
+    // Already there: no step to take (the table's diagonal is the shortest
+    // cycle, not this trip).
+    $("learned").textContent = "0"; $("true").textContent = "0";
+    $("status").textContent = "arrived";
+    return;
+  }
+  $("status").textContent = "driving";
   try {
     const route = await api(`/api/route?from=${encodeURIComponent(labels[state.agent])}&goal=${encodeURIComponent(labels[goal])}`);
     $("learned").textContent = fmt(route.learned_distance);
