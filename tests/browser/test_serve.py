@@ -127,7 +127,8 @@ def test_click_a_goal_and_the_arm_goes_there(browser, tmp_path):
 
 
 def test_learning_mode_fills_the_table_then_drives(browser):
-    srv = Server("grid:16x16:0.2:3", "--steps-per-second", "4000")
+    # Slow enough (about 4 s to exact) that the page sees it rise.
+    srv = Server("grid:20x20:0.2:3", "--steps-per-second", "1000")
     try:
         d = browser
         d.get(srv.url)

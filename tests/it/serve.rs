@@ -176,7 +176,10 @@ fn next_actions_walk_shortest_paths_from_a_solved_table() {
 
 #[test]
 fn a_world_is_learned_in_the_background_until_exact() {
-    let srv = Server::start(&["grid:12x12:0.2:5", "--steps-per-second", "0"]);
+    // 320 free cells, 2 of them walled off from the walk's start: the
+    // pairs to know are those of the other 318.
+    let spec = "grid:20x20:0.2:3";
+    let srv = Server::start(&[spec, "--steps-per-second", "0"]);
     let deadline = Instant::now() + Duration::from_secs(60);
     let status = loop {
         let (st, v) = srv.get("/api/status");
@@ -191,6 +194,14 @@ fn a_world_is_learned_in_the_background_until_exact() {
     assert_eq!(status["fraction_known"], 1.0);
     assert_eq!(status["fraction_exact"], 1.0);
     assert_eq!(status["pairs_exact"], status["pairs_reachable"]);
+    let w = world::load(spec).unwrap().world;
+    let truth = all_pairs_bfs::<u16, _>(&*w, u128::MAX).unwrap();
+    let all: u64 = (0..w.state_count() as StateId)
+        .flat_map(|a| (0..w.state_count() as StateId).map(move |b| (a, b)))
+        .filter(|&(a, b)| truth.distance(a, b).is_some_and(|d| d != u16::MAX))
+        .count() as u64;
+    let r = status["pairs_reachable"].as_u64().unwrap();
+    assert!(r < all && status["states_known"] == 318, "{status}");
     // The event stream sends the same status.
     let mut c = TcpStream::connect(srv.addr).unwrap();
     c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();

@@ -292,10 +292,29 @@ where
                 None
             }
         };
-        let reachable = truth.as_ref().map(|t| {
-            let (d, _, _) = t.storage();
-            d.iter().filter(|x| x.to_f64().is_finite()).count() as u64
-        });
+        // The pairs to know: from every state the walk can reach (or, for a
+        // table, every state it has) to every goal reachable from there,
+        // as `asad eval` counts them. Another component is not the
+        // learner's to know.
+        let pairs_from = |sources: &mut dyn Iterator<Item = StateId>| -> Option<u64> {
+            let t = truth.as_ref()?;
+            Some(
+                sources
+                    .filter_map(|s| t.row_of(s))
+                    .map(|r| (0..t.len()).filter(|&g| t.get(r, g).to_f64().is_finite()).count() as u64)
+                    .sum(),
+            )
+        };
+        let reachable = match &self.source {
+            Source::Fixed(t) => pairs_from(&mut t.states().iter().copied()),
+            Source::Learning(m) => {
+                let mut l = m.lock().unwrap_or_else(|e| e.into_inner());
+                let start = w.start_state(&mut SeededRng::seed_from_u64(seed));
+                l.begin_episode(start);
+                let seen = reachable_from(w, start);
+                pairs_from(&mut (0..w.state_count() as StateId).filter(|&s| seen[s as usize]))
+            }
+        };
         self.update(|s| s.pairs_reachable = reachable);
         let measure = |table: &Table<D>, steps: u64| {
             let (known, exact) = compare(table, truth.as_ref());
@@ -373,6 +392,22 @@ where
             }
         }
     }
+}
+
+/// Which states a walk from `start` can reach.
+fn reachable_from(w: &dyn Model, start: StateId) -> Vec<bool> {
+    let mut seen = vec![false; w.state_count()];
+    let mut stack = vec![start];
+    seen[start as usize] = true;
+    while let Some(s) = stack.pop() {
+        for a in 0..w.action_count() {
+            let to = w.step(s, a as _).to;
+            if !std::mem::replace(&mut seen[to as usize], true) {
+                stack.push(to);
+            }
+        }
+    }
+    seen
 }
 
 /// Pairs the table knows (a finite distance) and pairs where it equals the
