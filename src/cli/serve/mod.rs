@@ -155,7 +155,9 @@ where
                     match server.recv_timeout(Duration::from_millis(200)) {
                         Ok(Some(req)) => handle(&app, req, &streams),
                         Ok(None) => {}
-                        Err(_) => break,
+                        // A failed accept (a client that went away, no
+                        // file descriptors left): the server goes on.
+                        Err(_) => std::thread::sleep(Duration::from_millis(10)),
                     }
                 }
             });
