@@ -28,6 +28,7 @@ mod properties;
 mod render;
 mod resume;
 mod rules_oracle;
+mod serve;
 mod table_equality;
 mod threads;
 mod user_text;
