@@ -5,7 +5,7 @@ pub mod scen;
 mod verify;
 mod walks;
 
-pub use verify::ExactnessCheck;
+pub use verify::{ExactnessCheck, exact_by_construction};
 use walks::GoalWalks;
 
 use std::sync::atomic::{AtomicUsize, Ordering};

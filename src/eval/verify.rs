@@ -231,6 +231,45 @@ struct Scan {
     wrong: Option<usize>,
 }
 
+/// The [`Evaluation`](super::Evaluation) (no walks) of a table known to be
+/// exact by how it was made
+/// ([`Learner::exact_by_construction`](crate::learn::Learner::exact_by_construction)),
+/// counted without verifying: one pass over the entries instead of one over
+/// every action of every entry. `None` where that cannot be trusted to be
+/// the same as [`evaluate_world`](super::evaluate_world)'s: real distances
+/// (whose evaluation adds up excesses in the last bits), or a table whose
+/// rows are not the states reachable from its start.
+pub fn exact_by_construction<W: Model + ?Sized, D: Distance>(
+    world: &W,
+    learned: &Table<D>,
+) -> Option<super::Evaluation> {
+    let &start = learned.states().first()?;
+    if !super::exact_sums::<D>() {
+        return None;
+    }
+    let universe = super::reachable_from(world, start);
+    let n = learned.len();
+    if n != universe.len() || !universe.iter().all(|&s| learned.row_of(s).is_some()) {
+        return None;
+    }
+    // Every row is a universe state: each goal row is the universe's sources.
+    let finite: u64 = (0..n)
+        .map(|g| learned.goal_row(g).0.iter().filter(|d| d.is_finite()).count() as u64)
+        .sum();
+    Some(super::Evaluation {
+        states: n,
+        states_visited: n,
+        pairs: finite,
+        exact: finite,
+        reached: finite,
+        below_truth: 0,
+        mean_excess: 0.0,
+        walks_optimal: 0,
+        walks_reached: 0,
+        walks_checked: 0,
+    })
+}
+
 /// Whether a table that is learning is exact yet, at a cost that adds up to
 /// about one pass over the table for a whole run, not one per check.
 ///
@@ -365,48 +404,6 @@ impl<D: Distance> ExactnessCheck<D> {
                 walks_checked: 0,
             }
         }))
-    }
-
-    /// The [`Evaluation`](super::Evaluation) of [`check`](Self::check) for a
-    /// table known to be exact by how it was made
-    /// ([`Learner::exact_by_construction`](crate::learn::Learner::exact_by_construction)),
-    /// counted without verifying: one pass over the entries instead of one
-    /// over every action of every entry. `None` where that cannot be
-    /// trusted to be the same: real distances (whose evaluation adds up
-    /// excesses in the last bits), or a table whose rows are not the
-    /// states reachable from its start.
-    pub fn exact_by_construction<W: Model + ?Sized>(
-        &mut self,
-        world: &W,
-        learned: &Table<D>,
-    ) -> Option<super::Evaluation> {
-        let &start = learned.states().first()?;
-        if !super::exact_sums::<D>() {
-            return None;
-        }
-        if self.universe.is_empty() {
-            self.universe = super::reachable_from(world, start);
-        }
-        let n = learned.len();
-        if n != self.universe.len() || !self.universe.iter().all(|&s| learned.row_of(s).is_some()) {
-            return None;
-        }
-        // Every row is a universe state: each goal row is the universe's sources.
-        let finite: u64 = (0..n)
-            .map(|g| learned.goal_row(g).0.iter().filter(|d| d.is_finite()).count() as u64)
-            .sum();
-        Some(super::Evaluation {
-            states: n,
-            states_visited: n,
-            pairs: finite,
-            exact: finite,
-            reached: finite,
-            below_truth: 0,
-            mean_excess: 0.0,
-            walks_optimal: 0,
-            walks_reached: 0,
-            walks_checked: 0,
-        })
     }
 
     /// Integer distances: the goals from the cursor on, by Bellman's

@@ -35,6 +35,9 @@ pub(super) struct RowPass<'a, D> {
     pub(super) block_max: &'a mut [D],
     pub(super) since_min: &'a mut [D],
     pub(super) mirror: Mirror<'a, D>,
+    /// No entry can improve any more (an exact table of a fixed world):
+    /// the counters advance, and no block is read.
+    pub(super) settled: bool,
 }
 
 avx2_dispatch! {
@@ -101,6 +104,7 @@ fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
         block_max,
         since_min,
         mirror,
+        settled,
     } = pass;
     let n = dist.len();
     let since = &mut since[..n];
@@ -113,7 +117,7 @@ fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
     let full = n / BLOCK;
     macro_rules! wanted {
         ($b:expr) => {
-            VIA || (since_min[$b] <= recent && ($b >= full || since_min[$b] < block_max[$b]))
+            !settled && (VIA || (since_min[$b] <= recent && ($b >= full || since_min[$b] < block_max[$b])))
         };
     }
     // Ask for every block that will be read before reading any, so that

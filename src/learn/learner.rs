@@ -46,6 +46,9 @@ pub struct Learner<D: Distance> {
     /// `(NO_EDGE, _)` where not yet tried.
     pub(crate) observed: Vec<(u32, D)>,
     pub(crate) consolidate_when_all_tried: bool,
+    /// The world is fixed and deterministic (set by its driver, never saved):
+    /// a consolidation once everything was tried makes the table final.
+    pub(crate) fixed_world: bool,
 }
 
 impl<D: Distance> Learner<D> {
@@ -61,6 +64,7 @@ impl<D: Distance> Learner<D> {
             derived: Derived::default(),
             observed: Vec::new(),
             consolidate_when_all_tried: false,
+            fixed_world: false,
         }
     }
 
@@ -71,6 +75,19 @@ impl<D: Distance> Learner<D> {
     /// Off by default, so that a rule on its own is measured as it is.
     pub fn with_consolidation(mut self, when_all_tried: bool) -> Self {
         self.consolidate_when_all_tried = when_all_tried;
+        self
+    }
+
+    /// Tells the learner that its world is fixed and deterministic, as a
+    /// built-in world or a world file is (not a Gymnasium environment, whose
+    /// dynamics the learner cannot know). Then, once a consolidation has run
+    /// with every action of every known state tried, the table is the exact
+    /// solution ([`exact_by_construction`](Self::exact_by_construction)) and
+    /// no later step can improve it, so the steps after that only keep the
+    /// learner's memory (time since each visit, last actions) and read no
+    /// table row: the same results, at a fraction of the cost. Off by default.
+    pub fn in_a_fixed_world(mut self, fixed: bool) -> Self {
+        self.fixed_world = fixed;
         self
     }
 
@@ -184,15 +201,17 @@ impl<D: Distance> Learner<D> {
     fn consolidate_if_all_tried(&mut self) {
         if self.consolidate_when_all_tried && self.counts.pairs_tried == self.pairs_to_try() {
             self.consolidate();
-            self.derived.closed = self.counts.terminal_count == 0;
+            // Real sums: a later walk may find the same path summed in
+            // another order, an ulp shorter, and the rule would record it.
+            self.derived.closed = self.fixed_world && self.counts.terminal_count == 0 && D::NAME != "f64";
         }
     }
 
-    /// Whether the table is, by construction, the exact solution of the
-    /// world it was learned in, if that world is fixed and deterministic:
-    /// it was [consolidated](Self::with_consolidation) once every action of
-    /// every known state had been tried, so every transition there is had
-    /// been seen. (False after a checkpoint is loaded: it is not saved.)
+    /// Whether the table is, by construction, the exact solution of its
+    /// [fixed](Self::in_a_fixed_world) world: it was
+    /// [consolidated](Self::with_consolidation) once every action of every
+    /// known state had been tried, so every transition there is had been
+    /// seen. (False after a checkpoint is loaded: it is not saved.)
     pub fn exact_by_construction(&self) -> bool {
         self.derived.closed
     }
@@ -396,6 +415,7 @@ impl<D: Distance> Learner<D> {
                 stride: self.derived.mirror_stride,
                 column: goal,
             },
+            settled: self.derived.closed,
         };
         let improved = match (self.rule.backward(), forward) {
             (false, false) => update_row::<D, false, false>(pass, cost),
@@ -495,6 +515,45 @@ mod tests {
                     assert_derived_consistent(&l, &format!("{what} after reset {episode}"));
                 }
             }
+        }
+    }
+
+    /// In a fixed world the steps after the closing consolidation read no
+    /// table row, and change nothing: the table, the counters, the last
+    /// actions and every count are what a learner that keeps updating has,
+    /// at every stage, for every rule that consolidates.
+    #[test]
+    fn a_settled_table_skips_work_and_changes_nothing() {
+        let w = world::load("grid:12x12:0.2:3").unwrap().world;
+        for rule in [Rule::Paper, Rule::Forward, Rule::Bellman, Rule::Both] {
+            let learner = || Learner::<u16>::new(rule, w.action_count()).with_consolidation(true);
+            let mut settled = learner().in_a_fixed_world(true);
+            let mut plain = learner();
+            let (mut ra, mut rb) = (SeededRng::seed_from_u64(6), SeededRng::seed_from_u64(6));
+            let (mut ea, mut eb) = (ExplorerKind::Frontier.build(), ExplorerKind::Frontier.build());
+            let mut closed_at = None;
+            for stage in 0..40 {
+                run(&*w, &mut settled, &mut *ea, &mut ra, 250, |_| {}).unwrap();
+                run(&*w, &mut plain, &mut *eb, &mut rb, 250, |_| {}).unwrap();
+                let what = format!("{} stage {stage}", rule.name());
+                assert!(settled.table == plain.table, "{what}");
+                assert_eq!(settled.rows.since, plain.rows.since, "{what}");
+                assert_eq!(settled.rows.last_action, plain.rows.last_action, "{what}");
+                assert_eq!(settled.pairs.backed_up, plain.pairs.backed_up, "{what}");
+                assert_eq!(
+                    settled.counts.last_improvement, plain.counts.last_improvement,
+                    "{what}"
+                );
+                assert!(!plain.exact_by_construction());
+                if settled.exact_by_construction() && closed_at.is_none() {
+                    closed_at = Some(stage);
+                }
+            }
+            assert!(
+                closed_at.is_some_and(|s| s < 30),
+                "{}: closed at {closed_at:?}",
+                rule.name()
+            );
         }
     }
 }

@@ -346,6 +346,8 @@ pub fn restore<D: Distance>(
         derived: Derived::default(),
         observed,
         consolidate_when_all_tried: h.consolidate,
+        // Not saved: the driver says so again (Session does).
+        fixed_world: false,
     };
     learner.rebuild_derived();
     Ok(Checkpoint {

@@ -17,7 +17,9 @@ use super::until::Checkpoints;
 use crate::baseline::all_pairs_bfs_unless_stopped;
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
-use crate::eval::{Evaluation, ExactnessCheck, evaluate_unless_stopped, evaluate_world};
+use crate::eval::{
+    Evaluation, ExactnessCheck, evaluate_unless_stopped, evaluate_world, exact_by_construction,
+};
 #[cfg(doc)]
 use crate::learn::Rule;
 use crate::learn::{self, Explorer, Learner, Progress};
@@ -82,8 +84,9 @@ where
     /// [`Config::limit`].
     pub fn new(world: &'w dyn Model, source: WorldSource, config: Config) -> Result<Self> {
         before_walking::<D>(world, &source, &config, None)?;
-        let mut learner =
-            Learner::<D>::new(config.rule, world.action_count()).with_consolidation(config.consolidate);
+        let mut learner = Learner::<D>::new(config.rule, world.action_count())
+            .with_consolidation(config.consolidate)
+            .in_a_fixed_world(true);
         if let Some(s) = config.start {
             learner.reserve(world.state_count());
             learner.begin_episode(s);
@@ -124,7 +127,8 @@ where
     ) -> Result<Self> {
         before_walking::<D>(world, &source, &config, Some(path))?;
         let stored = stored_plan(&ckpt.plan, path)?;
-        let mut learner = ckpt.learner;
+        // A model's world is fixed (the learner is told again: it is not saved).
+        let mut learner = ckpt.learner.in_a_fixed_world(true);
         // Room for every state now, as a fresh run reserves it: only the
         // speed depends on it, never a result.
         learner.reserve(world.state_count());
@@ -337,7 +341,7 @@ where
         let check = self.exactness.as_mut().expect("until-exact runs have a check");
         // Consolidated once everything was tried: exact, nothing to verify.
         let known = if self.learner.exact_by_construction() {
-            check.exact_by_construction(self.world, self.learner.table())
+            exact_by_construction(self.world, self.learner.table())
         } else {
             None
         };
@@ -486,6 +490,20 @@ where
             }
         }
         self.learner.refresh();
+        if self.evaluation.is_none() && self.learner.exact_by_construction() {
+            // The final evaluation, without a pass over the model.
+            self.evaluation = exact_by_construction(self.world, self.learner.table());
+            if cfg!(debug_assertions)
+                && let Some(ev) = &self.evaluation
+            {
+                let full = evaluate_world(self.world, self.learner.table(), 0, None);
+                assert_eq!(
+                    full.ok().flatten().as_ref(),
+                    Some(ev),
+                    "not exact by construction"
+                );
+            }
+        }
         if let Some(path) = self.config.curve.clone() {
             self.phase(Phase::Curve);
             if let Err(error) = write_curve(&path, &self.curve_rows) {
