@@ -279,7 +279,7 @@ pub fn exact_by_construction<W: Model + ?Sized, D: Distance>(
 /// the cursor last time (the witness). While the witness is still wrong a
 /// check costs one state's actions; when it is right the check goes on
 /// from there, over the cores. Integer distances are verified by Bellman's
-/// equation ([`LearnedSuccessors`]), real ones against the goal's searched
+/// equation (see [`evaluate_world`](super::evaluate_world)), real ones against the goal's searched
 /// truth. Call [`reset`](Self::reset) if entries can rise (the world
 /// changed).
 ///
@@ -349,7 +349,7 @@ impl<D: Distance> ExactnessCheck<D> {
 
     /// Whether `learned` (a table learned in this check's world, from the
     /// start in its first row) equals the truth on every pair: if it does,
-    /// its [`Evaluation`] (that of [`evaluate_world`](super::evaluate_world)
+    /// its [`Evaluation`](super::Evaluation) (that of [`evaluate_world`](super::evaluate_world)
     /// without walks), else `None`.
     ///
     /// # Errors
