@@ -6,6 +6,7 @@
 
 pub mod analysis;
 pub mod arm;
+pub mod changing;
 pub mod graph;
 pub mod grid;
 pub mod movingai;
