@@ -1,0 +1,349 @@
+//! Noticing that the world changed, and repairing the table: a [`Watcher`]
+//! sits between the walk and a [`Learner`], compares every outcome with what
+//! the agent saw the last time it took the same action in the same state,
+//! and when they differ raises every entry that relied on the old outcome.
+//!
+//! It costs O(1) per step (one comparison against a per-(state, action)
+//! record of the last outcome) and nothing at all on runs that do not use
+//! it: the learner's own step is unchanged. Its memory is the agent's own
+//! one-step observations, O(N·A), the same transitions the table's
+//! one-step entries hold (see [`Learner::consolidate`]), indexed so that
+//! the check is O(1) instead of a scan of the state's column.
+//!
+//! # Repair
+//!
+//! When `(s, a)` no longer leads where it did, every entry `(x, g)` whose
+//! best-action path from `x` toward `g` reaches `s` and takes `a` there was
+//! computed through the old outcome and may be too short: it is raised to
+//! "unknown". Those are found per goal `g` with `best[s][g] = a` by following
+//! the best actions of every source along the recorded outcomes (O(N) per
+//! such goal). The table is then refilled by learning and, when the learner
+//! consolidates, by one consolidation from its one-step entries
+//! ([`Watcher::settle`]). A Lyapunov failure while exploiting (the learned
+//! distance did not fall by the step's cost) raises the same way for its one
+//! goal.
+
+use super::kernels::BLOCK;
+use super::{Learner, Rule};
+use crate::distance::Distance;
+use crate::error::{Error, Result};
+use crate::table::Row;
+use crate::world::{ActionId, StateId, Step};
+
+/// No outcome recorded yet.
+const NONE: u32 = u32::MAX;
+
+/// Outcome changes of one pair, at least, before it may count as
+/// non-deterministic...
+const NONDETERMINISTIC_CHANGES: u8 = 3;
+
+/// What a [`Watcher`] has noticed so far.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Detections {
+    /// Steps whose outcome led somewhere other than the last time.
+    pub outcome: u64,
+    /// Steps whose outcome cost something other than the last time (same place).
+    pub cost: u64,
+    /// Exploit steps after which the learned distance did not fall by the cost.
+    pub lyapunov: u64,
+    /// Table entries raised by repairs.
+    pub raised: u64,
+    /// Consolidations run to refill the table after repairs.
+    pub consolidations: u64,
+    /// (state, action) pairs that keep leading to different places.
+    pub nondeterministic_pairs: u64,
+}
+
+impl Detections {
+    /// Every detection: outcome, cost and Lyapunov.
+    pub fn total(&self) -> u64 {
+        self.outcome + self.cost + self.lyapunov
+    }
+}
+
+/// What one observed step showed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Noticed {
+    /// Nothing new, or a first try.
+    Nothing,
+    /// The outcome differed from the last time (and entries were raised).
+    Changed,
+    /// The pair now counts as non-deterministic (first time only).
+    NonDeterministic,
+}
+
+/// Watches a learner's walk for changes; see the [module docs](self).
+#[derive(Clone, Debug)]
+pub struct Watcher {
+    actions: usize,
+    /// Last outcome of each (row, action): target row (`NONE` if untried).
+    last_to: Vec<u32>,
+    /// ...and its cost.
+    last_cost: Vec<f64>,
+    /// Outcome changes per pair, saturating.
+    changes: Vec<u8>,
+    /// Raises since the last [`settle`](Self::settle).
+    pending: bool,
+    detections: Detections,
+    /// The first non-deterministic pair, as (state, action).
+    first_nondeterministic: Option<(StateId, ActionId)>,
+    /// Scratch: per row, 0 unknown, 1 clean, 2 relies on the change, 3 on the path.
+    status: Vec<u8>,
+    path: Vec<Row>,
+}
+
+impl Watcher {
+    /// A watcher for a world with `actions` actions.
+    pub fn new(actions: usize) -> Self {
+        Watcher {
+            actions,
+            last_to: Vec::new(),
+            last_cost: Vec::new(),
+            changes: Vec::new(),
+            pending: false,
+            detections: Detections::default(),
+            first_nondeterministic: None,
+            status: Vec::new(),
+            path: Vec::new(),
+        }
+    }
+
+    /// What it has noticed so far.
+    pub fn detections(&self) -> Detections {
+        self.detections
+    }
+
+    /// The first (state, action) found non-deterministic.
+    pub fn first_nondeterministic(&self) -> Option<(StateId, ActionId)> {
+        self.first_nondeterministic
+    }
+
+    /// Whether raises are waiting for [`settle`](Self::settle).
+    pub fn pending(&self) -> bool {
+        self.pending
+    }
+
+    fn grow(&mut self, rows: usize) {
+        let pairs = rows * self.actions;
+        if self.last_to.len() < pairs {
+            self.last_to.resize(pairs, NONE);
+            self.last_cost.resize(pairs, f64::NAN);
+            self.changes.resize(pairs, 0);
+        }
+    }
+
+    /// Feeds one step to `learner` ([`Learner::observe`]) after comparing
+    /// its outcome with the last one of the same (state, action); a
+    /// difference raises every entry that relied on the old outcome.
+    ///
+    /// # Errors
+    /// As [`Learner::observe`].
+    pub fn observe<D: Distance>(&mut self, learner: &mut Learner<D>, action: ActionId, step: Step) -> Result<Noticed> {
+        let from = learner.current_row().ok_or(Error::NoWalk { call: "observe" })?;
+        if action >= self.actions {
+            return Err(Error::ActionOutOfRange {
+                action,
+                actions: self.actions,
+            });
+        }
+        self.grow(learner.table().len());
+        let edge = from * self.actions + action;
+        let to_row = learner.table().row_of(step.to);
+        let mut noticed = Noticed::Nothing;
+        let last = self.last_to[edge];
+        if last != NONE {
+            let moved = to_row != Some(last as Row);
+            let recosted = !moved && self.last_cost[edge] != step.cost;
+            if moved || recosted {
+                if moved {
+                    self.detections.outcome += 1;
+                } else {
+                    self.detections.cost += 1;
+                }
+                noticed = Noticed::Changed;
+                self.changes[edge] = self.changes[edge].saturating_add(1);
+                self.raise_through(learner, from, action, None);
+                let tries = learner.tried(from, action);
+                if self.changes[edge] == NONDETERMINISTIC_CHANGES && u32::from(self.changes[edge]) * 4 >= tries {
+                    self.detections.nondeterministic_pairs += 1;
+                    if self.first_nondeterministic.is_none() {
+                        self.first_nondeterministic = Some((learner.table().state(from), action));
+                        noticed = Noticed::NonDeterministic;
+                    }
+                }
+            }
+        }
+        learner.observe(action, step)?;
+        self.grow(learner.table().len());
+        let to = learner.table().row_of(step.to).expect("observe inserts the state");
+        self.last_to[edge] = to as u32;
+        self.last_cost[edge] = step.cost;
+        Ok(noticed)
+    }
+
+    /// A Lyapunov failure seen while exploiting: from row `x` toward row
+    /// `goal` the best action `action` was taken, and the learned distance
+    /// did not fall by its cost. Raises every entry toward `goal` whose
+    /// best-action path runs through (`x`, `action`).
+    pub fn lyapunov_failure<D: Distance>(&mut self, learner: &mut Learner<D>, x: Row, goal: Row, action: ActionId) {
+        self.grow(learner.table().len());
+        self.detections.lyapunov += 1;
+        self.raise_through(learner, x, action, Some(goal));
+    }
+
+    /// After repairs: refills the table from what is left (one
+    /// consolidation, for a learner that consolidates; a refresh for the
+    /// model-based oracle). Returns whether anything was done.
+    pub fn settle<D: Distance>(&mut self, learner: &mut Learner<D>) -> bool {
+        if !self.pending {
+            return false;
+        }
+        self.pending = false;
+        if learner.rule() == Rule::Model {
+            learner.refresh();
+        } else if learner.consolidates() {
+            learner.consolidate();
+        } else {
+            return false;
+        }
+        self.detections.consolidations += 1;
+        true
+    }
+
+    /// Raises every entry `(x, g)` (for every goal, or `only`) whose
+    /// best-action path reaches row `s` and takes `a` there.
+    fn raise_through<D: Distance>(&mut self, learner: &mut Learner<D>, s: Row, a: ActionId, only: Option<Row>) {
+        let n = learner.table().len();
+        let goals: Vec<Row> = match only {
+            Some(g) => vec![g],
+            None => (0..n)
+                .filter(|&g| learner.table().best(s, g) == Some(a) && learner.table().get(s, g).is_finite())
+                .collect(),
+        };
+        if goals.is_empty() {
+            return;
+        }
+        self.status.resize(n, 0);
+        let mut raised = 0;
+        for g in goals {
+            self.status[..n].fill(0);
+            // The failing entry itself, for a Lyapunov failure whose chain
+            // may not come back to `s`.
+            self.status[s] = 2;
+            self.status[g] = if g == s { 2 } else { 1 };
+            for x in 0..n {
+                self.resolve(learner, x, g);
+            }
+            for x in 0..n {
+                if self.status[x] == 2 {
+                    learner.raise_entry(x, g);
+                    raised += 1;
+                }
+            }
+        }
+        if raised > 0 {
+            learner.entries_raised();
+            self.detections.raised += raised;
+            self.pending = true;
+        }
+    }
+
+    /// Whether row `x`'s best-action path toward `g` relies on the change
+    /// (status 2), following recorded outcomes; memoised in `status`.
+    fn resolve<D: Distance>(&mut self, learner: &Learner<D>, x: Row, g: Row) {
+        self.path.clear();
+        let mut cur = x;
+        let verdict = loop {
+            match self.status[cur] {
+                0 => {}
+                // A cycle of best actions cannot be trusted either.
+                3 => break 2,
+                v => break v,
+            }
+            let next = learner
+                .table()
+                .best(cur, g)
+                .map(|b| self.last_to[cur * self.actions + b])
+                .filter(|&t| t != NONE);
+            match next {
+                None => break 1,
+                Some(t) => {
+                    self.status[cur] = 3;
+                    self.path.push(cur);
+                    cur = t as Row;
+                }
+            }
+        };
+        for &p in &self.path {
+            self.status[p] = verdict;
+        }
+    }
+}
+
+impl<D: Distance> Learner<D> {
+    /// Raises entry (`from` → `goal`) to unknown, keeping what the learner
+    /// derives from the table valid (call [`entries_raised`](Self::entries_raised)
+    /// after a batch).
+    pub(crate) fn raise_entry(&mut self, from: Row, goal: Row) {
+        self.table.set(from, goal, D::INFINITY, None);
+        if self.rule.backward() {
+            self.derived.mirror[from * self.derived.mirror_stride + goal] = D::INFINITY;
+        }
+        // Block bounds are upper bounds and assume entries only fall.
+        let i = goal * self.derived.block_stride + from / BLOCK;
+        if let Some(bound) = self.derived.block_max.get_mut(i) {
+            *bound = D::INFINITY;
+        }
+    }
+
+    /// After raises: a backup skipped because its successor row had not
+    /// changed may now improve a raised entry, so every row counts as changed.
+    pub(crate) fn entries_raised(&mut self) {
+        self.rows.row_changed.fill(self.counts.steps);
+        self.counts.last_improvement = self.counts.steps;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{self, World};
+
+    #[test]
+    fn a_changed_outcome_raises_what_relied_on_it() {
+        // a -> b -> c -> d, then b's action is sent back to a.
+        let w = world::GraphWorld::parse("a go b\nb go c\nc go d\nd go d\n", "line").unwrap();
+        let mut l = Learner::<u16>::new(Rule::Bellman, 1);
+        let mut watch = Watcher::new(1);
+        let [a, b, c, d] = ["a", "b", "c", "d"].map(|s| w.state_by_label(s).unwrap());
+        l.begin_episode(a);
+        for _ in 0..3 {
+            let s = l.current_state().unwrap();
+            assert_eq!(watch.observe(&mut l, 0, w.step(s, 0)).unwrap(), Noticed::Nothing);
+        }
+        assert_eq!(l.table().distance(a, d), Some(3));
+        l.begin_episode(b);
+        assert_eq!(watch.observe(&mut l, 0, Step { to: a, cost: 1.0 }).unwrap(), Noticed::Changed);
+        let t = l.table();
+        assert_eq!(t.distance(a, d), Some(u16::MAX), "a -> d went through b's old outcome");
+        assert_eq!(t.distance(b, c), Some(u16::MAX));
+        assert_eq!(t.distance(c, d), Some(1), "c -> d did not use it");
+        assert_eq!(t.distance(b, a), Some(1), "the new outcome is learned");
+        assert_eq!(watch.detections().outcome, 1);
+        assert!(watch.detections().raised >= 3);
+    }
+
+    #[test]
+    fn outcomes_that_keep_changing_are_called_non_deterministic() {
+        let mut l = Learner::<u16>::new(Rule::Forward, 1);
+        let mut watch = Watcher::new(1);
+        l.begin_episode(0);
+        let mut seen = Vec::new();
+        for i in 0..12 {
+            l.begin_episode(0);
+            seen.push(watch.observe(&mut l, 0, Step { to: 1 + i % 2, cost: 1.0 }).unwrap());
+        }
+        assert_eq!(seen.iter().filter(|&&n| n == Noticed::NonDeterministic).count(), 1);
+        assert_eq!(watch.first_nondeterministic(), Some((0, 0)));
+    }
+}
