@@ -187,6 +187,17 @@ pub enum Error {
         /// The distance one step before.
         before: f64,
     },
+    /// The same (state, action) keeps leading to different places: the
+    /// world is not deterministic (under `--strict`).
+    #[error(
+        "state '{state}', action '{action}' keeps leading to different places: the world is not deterministic (asad learns deterministic worlds; its distances here would be optimistic)"
+    )]
+    NonDeterministic {
+        /// The state's label.
+        state: String,
+        /// The action's label.
+        action: String,
+    },
     /// A (source, goal) pair of rows beyond the table.
     #[error("row ({from}, {to}) out of range: the table has {rows} rows")]
     RowOutOfRange {

@@ -6,6 +6,7 @@ mod compare;
 mod eval;
 mod export;
 mod learn;
+mod live;
 mod query;
 mod render;
 mod solve;
@@ -56,6 +57,8 @@ enum Command {
     Render(render::Args),
     /// Write a table file as NumPy arrays (.npy) and JSON labels.
     Export(export::Args),
+    /// Live in a world that changes: drive to goals and explore, notice and repair.
+    Live(live::Args),
 }
 
 /// Runs the parsed command line and returns what to print on standard output.
@@ -72,6 +75,7 @@ pub fn run(cli: Cli) -> Result<String> {
         Command::Compare(a) => compare::run(a, limit),
         Command::Render(a) => render::run(a),
         Command::Export(a) => export::run(a, limit),
+        Command::Live(a) => live::run(a, limit),
     }
 }
 

@@ -6,6 +6,7 @@
 //! This is the floor above [`crate::learn`], [`crate::eval`] and
 //! [`crate::persist`]: it uses all three, and none of them uses it.
 
+pub mod changing;
 pub mod checkpoint;
 mod config;
 mod outcome;

@@ -38,6 +38,16 @@ pub struct Args {
     /// the nearest state with untried actions). [default: frontier]
     #[arg(long, value_parser = parse_explorer)]
     explore: Option<ExplorerKind>,
+    /// A world that changes while it is explored: a change schedule (a TOML
+    /// file, docs/changing-worlds.md) or random:K:SEED. The run notices the
+    /// changes from what it observes, repairs the table and reports its
+    /// detections (no table file, checkpoints or stopping rules yet).
+    #[arg(long, value_name = "FILE|random:K:SEED", conflicts_with_all = ["resume", "threads", "checkpoint", "output", "until_exact", "until_stable", "curve", "start"])]
+    changes: Option<String>,
+    /// With --changes: a (state, action) that keeps leading to different
+    /// places is an error instead of a warning.
+    #[arg(long, requires = "changes")]
+    strict: bool,
     /// Number of exploration steps (the most, with --until-exact or
     /// --until-stable). With --resume: the new total, counted from the
     /// start of the original run. [default: 100000]
@@ -157,6 +167,23 @@ struct Plan {
 }
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
+    if let (Some(changes), Some(world)) = (&args.changes, &args.world) {
+        let rule = args.rule.unwrap_or(asad::train::DEFAULT_RULE);
+        return super::live::learn_changes(
+            super::live::LearnChanges {
+                world,
+                changes,
+                rule,
+                explorer: args.explore.unwrap_or(asad::train::DEFAULT_EXPLORER),
+                consolidate: !args.no_consolidate && asad::train::default_consolidation(rule),
+                seed: args.seed.unwrap_or(0),
+                steps: args.steps.unwrap_or(asad::train::DEFAULT_STEPS),
+                strict: args.strict,
+                json: args.json,
+            },
+            limit,
+        );
+    }
     let plan = match &args.resume {
         Some(path) => resume_plan(path.clone(), args, limit)?,
         None => validate(args, limit)?,

@@ -1,0 +1,505 @@
+//! Living in a world that changes: the driver of `asad live` and of
+//! `asad learn --changes`. It walks a [`ChangingWorld`], makes its changes
+//! at the scheduled steps (the learner never sees them, only their effects),
+//! feeds every step through a [`Watcher`] that notices and repairs, and,
+//! for `live`, alternates between driving to goals drawn from the seed
+//! (exploit: one look-up per step) and exploring.
+//!
+//! It measures, against the truth of the world *as it is at that moment*
+//! (BFS/Dijkstra over the current version, recomputed after each change):
+//! per goal, whether it was reached, in how many steps, and the excess over
+//! the true distance; per change, how many steps the table took to be exact
+//! again and how many walks failed in between.
+
+use std::time::Instant;
+
+use rand::{RngExt, SeedableRng};
+
+use crate::baseline::all_pairs_bfs;
+use crate::distance::Distance;
+use crate::error::{Error, Result};
+use crate::eval::same_distance;
+use crate::learn::{Detections, Explorer, ExplorerKind, Learner, Noticed, Rule, Watcher};
+use crate::rng::SeededRng;
+use crate::table::Table;
+use crate::world::changing::ChangingWorld;
+use crate::world::{Model, StateId, World};
+
+/// Steps between consolidations after repairs.
+pub const SETTLE_EVERY: u64 = 256;
+
+/// How a life is lived.
+#[derive(Clone, Debug)]
+pub struct LiveConfig {
+    /// The update rule.
+    pub rule: Rule,
+    /// The explorer of the exploring phases.
+    pub explorer: ExplorerKind,
+    /// Consolidate when all pairs are tried, and after repairs.
+    pub consolidate: bool,
+    /// The seed of every random choice (start, explorer, goals).
+    pub seed: u64,
+    /// Steps in all.
+    pub steps: u64,
+    /// Drive to goals (`live`); `false`: explore only (`learn --changes`).
+    pub drive: bool,
+    /// Steps of exploration before the first goal.
+    pub warmup: u64,
+    /// Steps of exploration between two goals.
+    pub explore_steps: u64,
+    /// How often (in steps) the table is compared with the truth while it is
+    /// not exact; also the curve's resolution.
+    pub check_every: u64,
+    /// A non-deterministic (state, action) is an error instead of a warning.
+    pub strict: bool,
+    /// Memory limit for the table and the truth, bytes.
+    pub limit: u128,
+}
+
+/// One goal of a life.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct GoalReport {
+    /// The step at which the drive began.
+    pub at: u64,
+    /// Where it began.
+    pub from: String,
+    /// The goal.
+    pub goal: String,
+    /// Whether the goal was reached.
+    pub reached: bool,
+    /// Steps driven.
+    pub steps: u64,
+    /// The true distance when the drive began.
+    pub true_distance: f64,
+    /// What the drive cost less the true distance (reached goals only).
+    pub excess: Option<f64>,
+    /// Why it failed: "no path known", "too long".
+    pub failure: Option<&'static str>,
+    /// Changes made before the drive began.
+    pub changes_before: usize,
+    /// Whether the table was exact when the drive began.
+    pub table_exact: bool,
+}
+
+/// One change of a life.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ChangeReport {
+    /// The step after which it was made.
+    pub at: u64,
+    /// What it did.
+    pub what: String,
+    /// Transitions it rewrote.
+    pub transitions: usize,
+    /// Steps until the table was exact again (checked every
+    /// [`LiveConfig::check_every`]); `None`: not before the next change or
+    /// the end.
+    pub steps_to_exact: Option<u64>,
+    /// Detections (outcome, cost, Lyapunov) in the transient.
+    pub detections: u64,
+    /// Goals driven in the transient, and how many of them failed.
+    pub goals: u64,
+    /// ...failed.
+    pub failed_walks: u64,
+    /// Entries below the truth right after the change (what the change made wrong).
+    pub below_truth_after: u64,
+}
+
+/// One point of the curve.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct CurvePoint {
+    /// Steps taken.
+    pub steps: u64,
+    /// Fraction of reachable pairs whose learned distance is the truth.
+    pub fraction_exact: f64,
+    /// Pairs below the truth.
+    pub below_truth: u64,
+    /// Goals reached of the goals begun since the last point (`None`: none begun).
+    pub goal_success: Option<f64>,
+    /// Changes made so far.
+    pub changes: usize,
+}
+
+/// What a life did.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct LiveReport {
+    /// Steps taken.
+    pub steps: u64,
+    /// Per goal.
+    pub goals: Vec<GoalReport>,
+    /// Per change.
+    pub changes: Vec<ChangeReport>,
+    /// Everything the watcher noticed.
+    pub detections: Detections,
+    /// The curve.
+    pub curve: Vec<CurvePoint>,
+    /// Warnings (a non-deterministic pair).
+    pub warnings: Vec<String>,
+    /// Whether the table was exact for the final world.
+    pub exact_at_end: bool,
+    /// Steps spent exploring (the rest were driven).
+    pub explore_steps: u64,
+    /// Wall time, seconds (less the truth and the checks).
+    pub seconds: f64,
+    /// Wall time of the truth and the checks, seconds.
+    pub checking_seconds: f64,
+}
+
+/// How a table stands against the current truth.
+#[derive(Clone, Copy, Debug)]
+struct Standing {
+    pairs: u64,
+    exact: u64,
+    below: u64,
+}
+
+impl Standing {
+    fn is_exact(&self) -> bool {
+        self.exact == self.pairs && self.below == 0
+    }
+    fn fraction(&self) -> f64 {
+        if self.pairs == 0 { 1.0 } else { self.exact as f64 / self.pairs as f64 }
+    }
+}
+
+/// A life in `world`; returns its report and the learner.
+///
+/// # Errors
+/// As [`Learner::observe`]; [`Error::TooLarge`] if the truth does not fit;
+/// [`Error::NonDeterministic`] under [`LiveConfig::strict`].
+pub fn live<D: Distance>(world: &mut ChangingWorld, config: &LiveConfig) -> Result<(LiveReport, Learner<D>)> {
+    let mut life = Life::<D>::new(world, config)?;
+    life.run()?;
+    Ok(life.finish())
+}
+
+struct Life<'a, D: Distance> {
+    world: &'a mut ChangingWorld,
+    config: &'a LiveConfig,
+    learner: Learner<D>,
+    watcher: Watcher,
+    explorer: Box<dyn Explorer<D> + Send + Sync>,
+    rng: SeededRng,
+    goal_rng: SeededRng,
+    truth: Table<D>,
+    /// The current truth's standing is known exact (no more checks until the next change).
+    exact: bool,
+    report: LiveReport,
+    began: Instant,
+    checking: f64,
+    next_check: u64,
+    curve_goals: (u64, u64),
+}
+
+impl<'a, D: Distance> Life<'a, D> {
+    fn new(world: &'a mut ChangingWorld, config: &'a LiveConfig) -> Result<Self> {
+        world.apply_due(0);
+        let t0 = Instant::now();
+        let truth = all_pairs_bfs::<D, _>(&*world, config.limit)?;
+        let checking = t0.elapsed().as_secs_f64();
+        let mut rng = SeededRng::seed_from_u64(config.seed);
+        let mut learner = Learner::<D>::new(config.rule, world.action_count()).with_consolidation(config.consolidate);
+        learner.reserve(world.state_count());
+        learner.begin_episode(world.start_state(&mut rng));
+        let changes = (0..world.change_count())
+            .map(|i| {
+                let (at, what) = world.change(i);
+                ChangeReport {
+                    at,
+                    what: what.to_string(),
+                    transitions: world.change_edits(i),
+                    steps_to_exact: None,
+                    detections: 0,
+                    goals: 0,
+                    failed_walks: 0,
+                    below_truth_after: 0,
+                }
+            })
+            .collect();
+        Ok(Life {
+            watcher: Watcher::new(world.action_count()),
+            explorer: config.explorer.build::<D>(),
+            goal_rng: SeededRng::seed_from_u64(config.seed ^ 0x9e37_79b9_7f4a_7c15),
+            rng,
+            learner,
+            truth,
+            exact: false,
+            world,
+            config,
+            report: LiveReport {
+                steps: 0,
+                goals: Vec::new(),
+                changes,
+                detections: Detections::default(),
+                curve: Vec::new(),
+                warnings: Vec::new(),
+                exact_at_end: false,
+                explore_steps: 0,
+                seconds: 0.0,
+                checking_seconds: 0.0,
+            },
+            began: Instant::now(),
+            checking,
+            next_check: 0,
+            curve_goals: (0, 0),
+        })
+    }
+
+    fn steps(&self) -> u64 {
+        self.learner.steps()
+    }
+
+    /// One step of the walk with `action`; returns the step's outcome and
+    /// whether a change was noticed.
+    fn step(&mut self, action: usize) -> Result<(StateId, f64, Noticed)> {
+        let state = self.learner.current_state().expect("walk has begun");
+        let step = self.world.step(state, action);
+        let noticed = self.watcher.observe(&mut self.learner, action, step)?;
+        if noticed == Noticed::NonDeterministic {
+            let (s, a) = self.watcher.first_nondeterministic().expect("just found");
+            let (state, action) = (
+                self.world.state_label(s).into_owned(),
+                self.world.action_label(a).into_owned(),
+            );
+            if self.config.strict {
+                return Err(Error::NonDeterministic { state, action });
+            }
+            self.report.warnings.push(format!(
+                "state '{state}', action '{action}' keeps leading to different places: the world is not deterministic, and the learned distances are optimistic"
+            ));
+        }
+        if noticed != Noticed::Nothing
+            && let Some(c) = self.current_change()
+        {
+            self.report.changes[c].detections += 1;
+        }
+        let done = self.steps();
+        if done.is_multiple_of(SETTLE_EVERY) {
+            self.watcher.settle(&mut self.learner);
+        }
+        self.after_step(done)?;
+        Ok((step.to, step.cost, noticed))
+    }
+
+    /// The change whose transient we are in.
+    fn current_change(&self) -> Option<usize> {
+        self.world.applied().checked_sub(1)
+    }
+
+    /// Makes the changes that are due and checks exactness on its cadence.
+    fn after_step(&mut self, done: u64) -> Result<()> {
+        let made = self.world.apply_due(done);
+        if !made.is_empty() {
+            let t0 = Instant::now();
+            self.truth = all_pairs_bfs::<D, _>(&*self.world, self.config.limit)?;
+            self.checking += t0.elapsed().as_secs_f64();
+            self.exact = false;
+            let standing = self.standing();
+            self.report.changes[made.end - 1].below_truth_after = standing.below;
+            self.curve_point(done, standing);
+            self.next_check = done + self.config.check_every;
+            // An agent standing where the world no longer is: moved, a
+            // teleport (an episode boundary).
+            let here = self.learner.current_state().expect("walk has begun");
+            if !self.world.is_present(here) {
+                let to = self.world.start_state(&mut self.rng);
+                self.learner.begin_episode(to);
+            }
+        } else if !self.exact && done >= self.next_check {
+            self.next_check = done + self.config.check_every;
+            let standing = self.standing();
+            self.curve_point(done, standing);
+            if standing.is_exact() {
+                self.exact = true;
+                if let Some(c) = self.current_change() {
+                    let at = self.report.changes[c].at;
+                    self.report.changes[c].steps_to_exact.get_or_insert(done - at);
+                }
+            }
+        } else if done >= self.next_check {
+            self.next_check = done + self.config.check_every;
+            self.curve_point(done, Standing { pairs: 1, exact: 1, below: 0 });
+        }
+        Ok(())
+    }
+
+    fn curve_point(&mut self, steps: u64, s: Standing) {
+        let (begun, reached) = std::mem::take(&mut self.curve_goals);
+        self.report.curve.push(CurvePoint {
+            steps,
+            fraction_exact: s.fraction(),
+            below_truth: s.below,
+            goal_success: (begun > 0).then(|| reached as f64 / begun as f64),
+            changes: self.world.applied(),
+        });
+    }
+
+    /// The table against the current truth, over pairs of present states
+    /// reachable from where the agent is. A model learner is refreshed first.
+    fn standing(&mut self) -> Standing {
+        let t0 = Instant::now();
+        if self.learner.rule() == Rule::Model {
+            self.learner.refresh();
+        }
+        let here = self.learner.current_state().expect("walk has begun");
+        let n = self.world.state_count();
+        let mut s = Standing { pairs: 0, exact: 0, below: 0 };
+        let table = self.learner.table();
+        let reach = |x: StateId| self.truth.distance(here, x).is_some_and(|d| d.is_finite()) || x == here;
+        let reachable: Vec<StateId> = (0..n as StateId).filter(|&x| self.world.is_present(x) && reach(x)).collect();
+        for &g in &reachable {
+            let (truth_row, _) = self.truth.goal_row(self.truth.row_of(g).expect("truth has every state"));
+            let learned_row = table.row_of(g).map(|r| table.goal_row(r).0);
+            for &x in &reachable {
+                let t = truth_row[self.truth.row_of(x).expect("every state")];
+                let l = match (learned_row, table.row_of(x)) {
+                    (Some(row), Some(r)) => row[r],
+                    _ => D::INFINITY,
+                };
+                if t.is_finite() {
+                    s.pairs += 1;
+                    if same_distance(l.to_f64(), t.to_f64()) {
+                        s.exact += 1;
+                    }
+                }
+                if l.to_f64() < t.to_f64() && !same_distance(l.to_f64(), t.to_f64()) {
+                    s.below += 1;
+                }
+            }
+        }
+        self.checking += t0.elapsed().as_secs_f64();
+        s
+    }
+
+    fn run(&mut self) -> Result<()> {
+        let total = self.config.steps;
+        if !self.config.drive {
+            return self.explore(total);
+        }
+        self.explore(self.config.warmup.min(total))?;
+        while self.steps() < total {
+            self.drive(total)?;
+            let left = total - self.steps();
+            self.explore(self.config.explore_steps.min(left))?;
+        }
+        Ok(())
+    }
+
+    fn explore(&mut self, steps: u64) -> Result<()> {
+        for _ in 0..steps {
+            let action = self.explorer.choose(&self.learner, &mut self.rng);
+            self.step(action)?;
+            self.report.explore_steps += 1;
+        }
+        Ok(())
+    }
+
+    /// Drives to one goal drawn from the seed among the present states the
+    /// agent can reach, by best actions only, re-planning from the repaired
+    /// table after every detection.
+    fn drive(&mut self, total: u64) -> Result<()> {
+        let here = self.learner.current_state().expect("walk has begun");
+        let candidates: Vec<StateId> = (0..self.world.state_count() as StateId)
+            .filter(|&g| g != here && self.world.is_present(g) && self.truth.distance(here, g).is_some_and(|d| d.is_finite()))
+            .collect();
+        if candidates.is_empty() {
+            let left = total - self.steps();
+            return self.explore(self.config.explore_steps.clamp(1, left.max(1)).min(left));
+        }
+        let goal = candidates[self.goal_rng.random_range(0..candidates.len())];
+        let true_distance = self.truth.distance(here, goal).expect("a state").to_f64();
+        // Generous: an exact table needs true_distance / (least cost) steps.
+        let cap = (4.0 * true_distance).ceil() as u64 + 4 * self.world.action_count() as u64 + 16;
+        let at = self.steps();
+        let changes_before = self.world.applied();
+        let table_exact = self.exact;
+        let (mut steps, mut cost) = (0u64, 0.0);
+        let mut failure = None;
+        let mut cur = here;
+        while cur != goal {
+            if steps >= cap || self.steps() >= total {
+                failure = Some("too long");
+                break;
+            }
+            let (Some(x), Some(g)) = (self.learner.table().row_of(cur), self.learner.table().row_of(goal)) else {
+                failure = Some("no path known");
+                break;
+            };
+            let Some(action) = self.learner.table().best(x, g) else {
+                failure = Some("no path known");
+                break;
+            };
+            let before = self.learner.table().get(x, g);
+            let (to, c, noticed) = self.step(action)?;
+            steps += 1;
+            cost += c;
+            // The agent may have been moved by a change.
+            let now = self.learner.current_state().expect("walk has begun");
+            if now != to {
+                cur = now;
+                continue;
+            }
+            if noticed == Noticed::Nothing
+                && let (Some(y), Some(g)) = (self.learner.table().row_of(to), self.learner.table().row_of(goal))
+            {
+                let after = self.learner.table().get(y, g);
+                // Lyapunov: the learned distance must fall by the step's cost.
+                let fell = after.is_finite() && before.is_finite() && after.to_f64() + c <= before.to_f64() + 1e-9;
+                if !fell && to != goal {
+                    self.watcher.lyapunov_failure(&mut self.learner, x, g, action);
+                    if let Some(ch) = self.current_change() {
+                        self.report.changes[ch].detections += 1;
+                    }
+                }
+            }
+            cur = to;
+        }
+        let reached = failure.is_none();
+        self.curve_goals.0 += 1;
+        if reached {
+            self.curve_goals.1 += 1;
+        }
+        if let Some(ch) = changes_before.checked_sub(1)
+            && !table_exact
+        {
+            let r = &mut self.report.changes[ch];
+            r.goals += 1;
+            if !reached {
+                r.failed_walks += 1;
+            }
+        }
+        self.report.goals.push(GoalReport {
+            at,
+            from: self.world.state_label(here).into_owned(),
+            goal: self.world.state_label(goal).into_owned(),
+            reached,
+            steps,
+            true_distance,
+            excess: reached.then(|| cost - true_distance),
+            failure,
+            changes_before,
+            table_exact,
+        });
+        Ok(())
+    }
+
+    fn finish(mut self) -> (LiveReport, Learner<D>) {
+        self.learner.refresh();
+        let standing = self.standing();
+        self.report.exact_at_end = standing.is_exact();
+        self.report.steps = self.steps();
+        self.report.detections = self.watcher.detections();
+        self.report.checking_seconds = self.checking;
+        self.report.seconds = (self.began.elapsed().as_secs_f64() - self.checking).max(0.0);
+        (self.report, self.learner)
+    }
+}
+
+/// The curve as CSV: `steps,fraction_exact,below_truth,goal_success,changes`.
+pub fn curve_csv(curve: &[CurvePoint]) -> String {
+    let mut csv = String::from("steps,fraction_exact,below_truth,goal_success,changes\n");
+    for p in curve {
+        let success = p.goal_success.map_or(String::new(), |g| g.to_string());
+        csv.push_str(&format!("{},{},{},{},{}\n", p.steps, p.fraction_exact, p.below_truth, success, p.changes));
+    }
+    csv
+}
