@@ -11,6 +11,7 @@ mod common;
 mod architecture;
 mod boundaries;
 mod bounds;
+mod changing;
 mod checkpoint;
 mod cli;
 mod different_explorer;
