@@ -37,7 +37,7 @@ pub struct Args {
     /// The update rule (paper, bellman, forward, both, model).
     #[arg(long, default_value = "forward")]
     rule: String,
-    /// The explorer (different, random, least-tried, anneal, frontier).
+    /// The explorer (different, random, least-tried, anneal, frontier, recent).
     #[arg(long, default_value = "frontier")]
     explore: String,
     /// Do not consolidate (after all pairs are tried, and after repairs).

@@ -149,6 +149,13 @@ pub enum ExplorerKind {
     /// none); once every action everywhere has been tried, explore
     /// least-tried.
     Frontier,
+    /// For worlds that change: [`Frontier`](ExplorerKind::Frontier) while
+    /// some known action is untried, then in each state the action tried
+    /// least recently there, in turn (a rotor-router walk: on a strongly
+    /// connected world it settles into a tour that re-tries every
+    /// (state, action) once per lap), so that changes, and openings above
+    /// all, are found again.
+    Recent,
 }
 
 impl ExplorerKind {
@@ -162,6 +169,7 @@ impl ExplorerKind {
             ExplorerKind::LeastTried => Box::new(LeastTried),
             ExplorerKind::Anneal => Box::new(Anneal::default()),
             ExplorerKind::Frontier => Box::new(Frontier::default()),
+            ExplorerKind::Recent => Box::new(Recent::default()),
         }
     }
 }
@@ -172,6 +180,7 @@ named_enum!(ExplorerKind {
     LeastTried => "least-tried",
     Anneal => "anneal",
     Frontier => "frontier",
+    Recent => "recent",
 });
 
 /// The paper's explorer; see [`ExplorerKind::Different`].
@@ -365,6 +374,67 @@ impl<D: Distance> Explorer<D> for Frontier {
             )));
         };
         self.target = word_row(target, rows, "frontier target")?;
+        Ok(())
+    }
+}
+
+/// See [`ExplorerKind::Recent`].
+#[derive(Clone, Debug, Default)]
+pub struct Recent {
+    frontier: Frontier,
+    /// Per row, the action to take there next once everything is tried.
+    rotor: Vec<u8>,
+}
+
+impl<D: Distance> Explorer<D> for Recent {
+    fn choose(&mut self, learner: &dyn AgentView<D>, rng: &mut SeededRng) -> ActionId {
+        if learner.fraction_tried() < 1.0 {
+            return self.frontier.choose(learner, rng);
+        }
+        let row = learner.current_row().expect("walk has begun");
+        if self.rotor.len() < learner.rows() {
+            self.rotor.resize(learner.rows(), 0);
+        }
+        let a_count = learner.action_count();
+        let a = self.rotor[row] as usize % a_count;
+        self.rotor[row] = ((a + 1) % a_count) as u8;
+        a
+    }
+
+    /// The frontier's target, the number of rotors, then the rotors, eight to a word.
+    fn state_words(&self) -> Vec<u64> {
+        let mut words = vec![row_word(self.frontier.target), self.rotor.len() as u64];
+        words.extend(self.rotor.chunks(8).map(|c| {
+            let mut b = [0u8; 8];
+            b[..c.len()].copy_from_slice(c);
+            u64::from_le_bytes(b)
+        }));
+        words
+    }
+
+    fn restore_words(&mut self, words: &[u64], rows: usize) -> Result<(), BadExplorerState> {
+        let [target, len, packed @ ..] = words else {
+            return Err(BadExplorerState(format!(
+                "recent keeps at least 2 words of state, not {}",
+                words.len()
+            )));
+        };
+        let len = usize::try_from(*len)
+            .ok()
+            .filter(|&n| n <= rows && packed.len() == n.div_ceil(8))
+            .ok_or_else(|| {
+                BadExplorerState(format!(
+                    "recent: {len} rotors in {} words, for a table of {rows} rows",
+                    packed.len()
+                ))
+            })?;
+        let mut rotor: Vec<u8> = packed.iter().flat_map(|w| w.to_le_bytes()).collect();
+        rotor.truncate(len);
+        if let Some(r) = rotor.iter().find(|&&r| r as usize >= crate::world::MAX_ACTIONS) {
+            return Err(BadExplorerState(format!("recent: a rotor at action {r}")));
+        }
+        self.frontier.target = word_row(*target, rows, "recent's frontier target")?;
+        self.rotor = rotor;
         Ok(())
     }
 }
