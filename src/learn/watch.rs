@@ -15,9 +15,10 @@
 //! When `(s, a)` no longer leads where it did, every entry `(x, g)` whose
 //! best-action path from `x` toward `g` reaches `s` and takes `a` there was
 //! computed through the old outcome and may be too short: it is raised to
-//! "unknown". Those are found per goal `g` with `best[s][g] = a` by following
-//! the best actions of every source along the recorded outcomes (O(N) per
-//! such goal). The table is then refilled by learning and, when the learner
+//! "unknown". Those are found per goal `g` with `best[s][g] = a`: the
+//! subtree of `s` in `g`'s tree of best actions, walked backwards from `s`
+//! over the recorded outcomes (O(subtree) per such goal, after O(N·A) to
+//! index the outcomes by target). The table is then refilled by learning and, when the learner
 //! consolidates, by one consolidation from its one-step entries
 //! ([`Watcher::settle`]). A Lyapunov failure while exploiting (the learned
 //! distance did not fall by the step's cost) raises the same way for its one
@@ -87,9 +88,26 @@ pub struct Watcher {
     detections: Detections,
     /// The first non-deterministic pair, as (state, action).
     first_nondeterministic: Option<(StateId, ActionId)>,
-    /// Scratch: per row, 0 unknown, 1 clean, 2 relies on the change, 3 on the path.
+    /// Scratch: per row, the stamp of the goal it was last raised for.
     status: Vec<u8>,
     path: Vec<Row>,
+    /// Scratch: the recorded outcomes indexed by target.
+    pred_start: Vec<usize>,
+    pred: Vec<(u32, u8)>,
+    /// Scratch: the rows raised for one goal.
+    subtree: Vec<Row>,
+}
+
+/// A distance as a heap key (never NaN).
+#[derive(Clone, Copy, Debug, PartialEq, PartialOrd)]
+struct Ordered(f64);
+
+impl Eq for Ordered {}
+
+impl Ord for Ordered {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
 }
 
 impl Watcher {
@@ -105,6 +123,9 @@ impl Watcher {
             first_nondeterministic: None,
             status: Vec::new(),
             path: Vec::new(),
+            pred_start: Vec::new(),
+            pred: Vec::new(),
+            subtree: Vec::new(),
         }
     }
 
@@ -161,7 +182,12 @@ impl Watcher {
                     self.detections.cost += 1;
                 }
                 noticed = Noticed::Changed;
+                // Even with nothing to raise (an opening), the table is
+                // refilled: the new outcome may shorten many entries.
+                self.pending = true;
                 self.changes[edge] = self.changes[edge].saturating_add(1);
+                // The old outcome is gone: the refill must not use it.
+                self.last_to[edge] = NONE;
                 self.raise_through(learner, from, action, None);
                 let tries = learner.tried(from, action);
                 if self.changes[edge] == NONDETERMINISTIC_CHANGES && u32::from(self.changes[edge]) * 4 >= tries {
@@ -178,6 +204,9 @@ impl Watcher {
         let to = learner.table().row_of(step.to).expect("observe inserts the state");
         self.last_to[edge] = to as u32;
         self.last_cost[edge] = step.cost;
+        if noticed != Noticed::Nothing {
+            self.propagate_decreases(learner, from, action);
+        }
         Ok(noticed)
     }
 
@@ -188,6 +217,7 @@ impl Watcher {
     pub fn lyapunov_failure<D: Distance>(&mut self, learner: &mut Learner<D>, x: Row, goal: Row, action: ActionId) {
         self.grow(learner.table().len());
         self.detections.lyapunov += 1;
+        self.pending = true;
         self.raise_through(learner, x, action, Some(goal));
     }
 
@@ -211,7 +241,10 @@ impl Watcher {
     }
 
     /// Raises every entry `(x, g)` (for every goal, or `only`) whose
-    /// best-action path reaches row `s` and takes `a` there.
+    /// best-action path reaches row `s` and takes `a` there: per goal, the
+    /// subtree of `s` in the goal's tree of best actions, found backwards
+    /// from `s` over the recorded outcomes (O(subtree) per goal, plus
+    /// O(N·A) once to index the outcomes by target).
     fn raise_through<D: Distance>(&mut self, learner: &mut Learner<D>, s: Row, a: ActionId, only: Option<Row>) {
         let n = learner.table().len();
         let goals: Vec<Row> = match only {
@@ -223,59 +256,161 @@ impl Watcher {
         if goals.is_empty() {
             return;
         }
+        self.index_predecessors(n);
+        self.status.clear();
         self.status.resize(n, 0);
         let mut raised = 0;
-        for g in goals {
-            self.status[..n].fill(0);
-            // The failing entry itself, for a Lyapunov failure whose chain
-            // may not come back to `s`.
-            self.status[s] = 2;
-            self.status[g] = if g == s { 2 } else { 1 };
-            for x in 0..n {
-                self.resolve(learner, x, g);
+        for (k, g) in goals.into_iter().enumerate() {
+            // Marks are per goal: a goal's stamp is its position, plus 1, mod 255.
+            let stamp = (k % 255) as u8 + 1;
+            if stamp == 1 && k > 0 {
+                self.status.fill(0);
             }
-            for x in 0..n {
-                if self.status[x] == 2 {
-                    learner.raise_entry(x, g);
-                    raised += 1;
+            self.path.clear();
+            self.subtree.clear();
+            self.path.push(s);
+            self.status[s] = stamp;
+            while let Some(cur) = self.path.pop() {
+                self.subtree.push(cur);
+                if cur == g {
+                    continue;
+                }
+                for i in self.pred_start[cur]..self.pred_start[cur + 1] {
+                    let (p, b) = self.pred[i];
+                    let p = p as Row;
+                    if self.status[p] != stamp && learner.table().best(p, g) == Some(b as ActionId) {
+                        self.status[p] = stamp;
+                        self.path.push(p);
+                    }
+                }
+            }
+            for &x in &self.subtree {
+                learner.raise_entry(x, g);
+            }
+            raised += self.subtree.len() as u64;
+            self.refill(learner, g, stamp);
+        }
+        learner.entries_raised();
+        self.detections.raised += raised;
+    }
+
+    /// Refills the raised entries toward `g` (the rows of `subtree`, marked
+    /// `stamp`) from the entries around them: a Dijkstra over the subtree
+    /// seeded by the recorded outcomes that leave it. Each refilled entry is
+    /// the length of a path of recorded outcomes, with its first action as
+    /// the best action, so the table stays a Lyapunov function; what it
+    /// cannot refill stays unknown until learnt again.
+    fn refill<D: Distance>(&mut self, learner: &mut Learner<D>, g: Row, stamp: u8) {
+        use std::cmp::Reverse;
+        use std::collections::BinaryHeap;
+        let a_count = self.actions;
+        let inside = |st: &[u8], y: Row| y != g && st[y] == stamp;
+        let mut heap = BinaryHeap::new();
+        for &x in &self.subtree {
+            for b in 0..a_count {
+                let y = self.last_to[x * a_count + b];
+                if y == NONE || inside(&self.status, y as Row) {
+                    continue;
+                }
+                let y = y as Row;
+                let rest = if y == g { D::ZERO } else { learner.table().get(y, g) };
+                let Some(c) = D::from_cost(self.last_cost[x * a_count + b]) else { continue };
+                let cand = c.add(rest);
+                if cand.is_finite() && cand < learner.table().get(x, g) {
+                    learner.repair_entry(x, g, cand, b);
+                    heap.push(Reverse((Ordered(cand.to_f64()), x)));
                 }
             }
         }
-        if raised > 0 {
-            learner.entries_raised();
-            self.detections.raised += raised;
-            self.pending = true;
+        while let Some(Reverse((Ordered(d), x))) = heap.pop() {
+            let dx = learner.table().get(x, g);
+            if d > dx.to_f64() || x == g {
+                continue;
+            }
+            for i in self.pred_start[x]..self.pred_start[x + 1] {
+                let (p, b) = self.pred[i];
+                let (p, b) = (p as Row, b as ActionId);
+                if !inside(&self.status, p) && p != g {
+                    continue;
+                }
+                let Some(c) = D::from_cost(self.last_cost[p * a_count + b]) else { continue };
+                let cand = c.add(dx);
+                if cand.is_finite() && cand < learner.table().get(p, g) {
+                    learner.repair_entry(p, g, cand, b);
+                    heap.push(Reverse((Ordered(cand.to_f64()), p)));
+                }
+            }
         }
     }
 
-    /// Whether row `x`'s best-action path toward `g` relies on the change
-    /// (status 2), following recorded outcomes; memoised in `status`.
-    fn resolve<D: Distance>(&mut self, learner: &Learner<D>, x: Row, g: Row) {
-        self.path.clear();
-        let mut cur = x;
-        let verdict = loop {
-            match self.status[cur] {
-                0 => {}
-                // A cycle of best actions cannot be trusted either.
-                3 => break 2,
-                v => break v,
+    /// After a new outcome of (`s`, `a`): for every goal it now leads to
+    /// sooner, lowers `s`'s entry and then, backwards over the recorded
+    /// outcomes, every entry that can now go through it (a Dijkstra per
+    /// goal over the entries that fall). An opening thus reaches the whole
+    /// table at once, in time proportional to what it changes.
+    fn propagate_decreases<D: Distance>(&mut self, learner: &mut Learner<D>, s: Row, a: ActionId) {
+        use std::cmp::Reverse;
+        use std::collections::BinaryHeap;
+        let a_count = self.actions;
+        let n = learner.table().len();
+        let t = self.last_to[s * a_count + a] as Row;
+        let Some(c) = D::from_cost(self.last_cost[s * a_count + a]) else { return };
+        self.index_predecessors(n);
+        let mut heap = BinaryHeap::new();
+        let mut lowered = false;
+        for g in 0..n {
+            let rest = if t == g { D::ZERO } else { learner.table().get(t, g) };
+            let cand = c.add(rest);
+            if !(cand.is_finite() && cand < learner.table().get(s, g)) {
+                continue;
             }
-            let next = learner
-                .table()
-                .best(cur, g)
-                .map(|b| self.last_to[cur * self.actions + b])
-                .filter(|&t| t != NONE);
-            match next {
-                None => break 1,
-                Some(t) => {
-                    self.status[cur] = 3;
-                    self.path.push(cur);
-                    cur = t as Row;
+            learner.repair_entry(s, g, cand, a);
+            lowered = true;
+            heap.push(Reverse((Ordered(cand.to_f64()), s)));
+            while let Some(Reverse((Ordered(d), x))) = heap.pop() {
+                let dx = learner.table().get(x, g);
+                if d > dx.to_f64() || x == g {
+                    continue;
+                }
+                for i in self.pred_start[x]..self.pred_start[x + 1] {
+                    let (p, b) = self.pred[i];
+                    let (p, b) = (p as Row, b as ActionId);
+                    let Some(c) = D::from_cost(self.last_cost[p * a_count + b]) else { continue };
+                    let cand = c.add(dx);
+                    if cand.is_finite() && cand < learner.table().get(p, g) {
+                        learner.repair_entry(p, g, cand, b);
+                        heap.push(Reverse((Ordered(cand.to_f64()), p)));
+                    }
                 }
             }
-        };
-        for &p in &self.path {
-            self.status[p] = verdict;
+        }
+        if lowered {
+            learner.entries_lowered();
+        }
+    }
+
+    /// Indexes the recorded outcomes by target row: `pred[pred_start[t]..pred_start[t + 1]]`
+    /// are the (row, action) pairs last seen to lead to `t`.
+    fn index_predecessors(&mut self, n: usize) {
+        self.pred_start.clear();
+        self.pred_start.resize(n + 1, 0);
+        let pairs = n * self.actions;
+        for &t in &self.last_to[..pairs] {
+            if t != NONE {
+                self.pred_start[t as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            self.pred_start[i + 1] += self.pred_start[i];
+        }
+        let mut fill = self.pred_start.clone();
+        self.pred.clear();
+        self.pred.resize(self.pred_start[n], (0, 0));
+        for (i, &t) in self.last_to[..pairs].iter().enumerate() {
+            if t != NONE {
+                self.pred[fill[t as usize]] = ((i / self.actions) as u32, (i % self.actions) as u8);
+                fill[t as usize] += 1;
+            }
         }
     }
 }
@@ -294,6 +429,23 @@ impl<D: Distance> Learner<D> {
         if let Some(bound) = self.derived.block_max.get_mut(i) {
             *bound = D::INFINITY;
         }
+    }
+
+    /// Sets entry (`from` → `goal`) to `d` by `action`, lower than it is,
+    /// keeping the mirror in step (the block bound was raised already).
+    pub(crate) fn repair_entry(&mut self, from: Row, goal: Row, d: D, action: ActionId) {
+        self.table.set(from, goal, d, Some(action));
+        if self.rule.backward() {
+            self.derived.mirror[from * self.derived.mirror_stride + goal] = d;
+        }
+    }
+
+    /// After entries were lowered outside the rules' own updates (block
+    /// bounds stay upper bounds): every row counts as changed, so that
+    /// backups over it run again.
+    pub(crate) fn entries_lowered(&mut self) {
+        self.rows.row_changed.fill(self.counts.steps);
+        self.counts.last_improvement = self.counts.steps;
     }
 
     /// After raises: a backup skipped because its successor row had not

@@ -25,7 +25,8 @@ use crate::table::Table;
 use crate::world::changing::ChangingWorld;
 use crate::world::{Model, StateId, World};
 
-/// Steps between consolidations after repairs.
+/// Fewest steps between consolidations after repairs (on worlds of more
+/// states: as many steps as states).
 pub const SETTLE_EVERY: u64 = 256;
 
 /// How a life is lived.
@@ -273,7 +274,10 @@ impl<'a, D: Distance> Life<'a, D> {
             self.report.changes[c].detections += 1;
         }
         let done = self.steps();
-        if done.is_multiple_of(SETTLE_EVERY) {
+        // Consolidation is O(N²·A): at most once per N steps (and per
+        // SETTLE_EVERY on small worlds); the repair itself is immediate.
+        let every = SETTLE_EVERY.max(self.world.state_count() as u64);
+        if done.is_multiple_of(every) {
             self.watcher.settle(&mut self.learner);
         }
         self.after_step(done)?;
@@ -344,24 +348,35 @@ impl<'a, D: Distance> Life<'a, D> {
         let n = self.world.state_count();
         let mut s = Standing { pairs: 0, exact: 0, below: 0 };
         let table = self.learner.table();
-        let reach = |x: StateId| self.truth.distance(here, x).is_some_and(|d| d.is_finite()) || x == here;
+        let truth = &self.truth;
+        let reach = |x: StateId| x == here || truth.distance(here, x).is_some_and(|d| d.is_finite());
         let reachable: Vec<StateId> = (0..n as StateId).filter(|&x| self.world.is_present(x) && reach(x)).collect();
-        for &g in &reachable {
-            let (truth_row, _) = self.truth.goal_row(self.truth.row_of(g).expect("truth has every state"));
-            let learned_row = table.row_of(g).map(|r| table.goal_row(r).0);
-            for &x in &reachable {
-                let t = truth_row[self.truth.row_of(x).expect("every state")];
-                let l = match (learned_row, table.row_of(x)) {
+        // Rows of each reachable state in the truth and in the table.
+        let truth_rows: Vec<usize> = reachable.iter().map(|&x| truth.row_of(x).expect("truth has every state")).collect();
+        let learned_rows: Vec<Option<usize>> = reachable.iter().map(|&x| table.row_of(x)).collect();
+        for (gi, _) in reachable.iter().enumerate() {
+            let (truth_row, _) = truth.goal_row(truth_rows[gi]);
+            let learned_row = learned_rows[gi].map(|r| table.goal_row(r).0);
+            for (xi, &tr) in truth_rows.iter().enumerate() {
+                let t = truth_row[tr];
+                let l = match (learned_row, learned_rows[xi]) {
                     (Some(row), Some(r)) => row[r],
                     _ => D::INFINITY,
                 };
-                if t.is_finite() {
-                    s.pairs += 1;
-                    if same_distance(l.to_f64(), t.to_f64()) {
+                if l == t {
+                    if t.is_finite() {
+                        s.pairs += 1;
                         s.exact += 1;
                     }
+                    continue;
                 }
-                if l.to_f64() < t.to_f64() && !same_distance(l.to_f64(), t.to_f64()) {
+                let (l, t) = (l.to_f64(), t.to_f64());
+                let same = same_distance(l, t);
+                if t.is_finite() {
+                    s.pairs += 1;
+                    s.exact += u64::from(same);
+                }
+                if l < t && !same {
                     s.below += 1;
                 }
             }
@@ -416,7 +431,11 @@ impl<'a, D: Distance> Life<'a, D> {
         let mut failure = None;
         let mut cur = here;
         while cur != goal {
-            if steps >= cap || self.steps() >= total {
+            if self.steps() >= total {
+                // The life ended on the way: not a goal that failed.
+                return Ok(());
+            }
+            if steps >= cap {
                 failure = Some("too long");
                 break;
             }
