@@ -63,6 +63,7 @@ def learn(
     rule: Optional[str] = None,
     explore: Optional[str] = None,
     consolidate: Optional[bool] = None,
+    strict: bool = False,
 ) -> Table:
     """Explores ``env`` for ``steps`` steps and returns the learned table.
 
@@ -78,6 +79,14 @@ def learn(
     consolidation the table is also relaxed through itself at the end,
     which makes it exact over every transition walked.
 
+    The learner watches its own outcomes (``Learner(watch=True)``): if the
+    environment's dynamics change between steps, the entries that relied on
+    the old outcome are raised and repaired. If the same (state, action)
+    keeps leading to different places (a slippery FrozenLake), the
+    environment is not deterministic and the learned distances are
+    optimistic: ``learn`` warns (``RuntimeWarning``) naming the state and
+    action, or with ``strict=True`` raises ``RuntimeError``.
+
     The table's states are the observations visited (``str(obs)`` labels);
     ``Table.save`` writes it for the ``asad`` command line, which can show
     it but cannot rebuild the environment.
@@ -86,7 +95,7 @@ def learn(
         raise ValueError(f"steps={steps}: expected a number of steps, at least 0")
     n_obs, obs0 = _discrete(env.observation_space, "observation")
     n_act, act0 = _discrete(env.action_space, "action")
-    learner = Learner(n_act, rule=rule, explore=explore, seed=seed, states=n_obs, consolidate=consolidate)
+    learner = Learner(n_act, rule=rule, explore=explore, seed=seed, states=n_obs, consolidate=consolidate, watch=True)
 
     def state(obs: Any) -> int:
         s = int(obs) - obs0
@@ -98,10 +107,12 @@ def learn(
     learner.begin_episode(state(obs))
     choose, observe, begin = learner.choose, learner.observe, learner.begin_episode
     step = env.step
-    for _ in range(steps):
+    for i in range(steps):
         action = choose()
         obs, _reward, terminated, truncated, _info = step(action + act0)
         observe(action, state(obs))
+        if strict and i % 1024 == 0 and learner.nondeterministic is not None:
+            _nondeterministic(learner, obs0, act0, strict)
         if terminated:
             # No action can be tried where the episode ended: tell the
             # explorer, or it would keep heading there to try them.
@@ -109,6 +120,8 @@ def learn(
         if terminated or truncated:
             obs, _info = env.reset()
             begin(state(obs))
+    if learner.nondeterministic is not None:
+        _nondeterministic(learner, obs0, act0, strict)
     if learner.consolidates:
         learner.consolidate()
     return learner.table(
@@ -116,6 +129,20 @@ def learn(
         state_offset=obs0,
         action_labels=[str(act0 + a) for a in range(n_act)],
     )
+
+
+def _nondeterministic(learner: Learner, obs0: int, act0: int, strict: bool) -> None:
+    import warnings
+
+    s, a = learner.nondeterministic
+    message = (
+        f"observation {s + obs0}, action {a + act0} keeps leading to different places: "
+        "the environment is not deterministic, and the learned distances are optimistic "
+        "(asad learns deterministic worlds)"
+    )
+    if strict:
+        raise RuntimeError(message)
+    warnings.warn(message, RuntimeWarning, stacklevel=3)
 
 
 class Policy:

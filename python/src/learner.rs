@@ -37,6 +37,8 @@ const DEFAULT_MAX_STATE: u64 = 1 << 24;
 pub(crate) struct Core<D: Distance> {
     pub(crate) learner: asad::learn::Learner<D>,
     explorer: Box<dyn Explorer<D> + Send + Sync>,
+    /// With `watch=True`: notices and repairs changes (`asad::learn::Watcher`).
+    watcher: Option<asad::learn::Watcher>,
 }
 
 asad::by_distance_enum! {
@@ -55,6 +57,7 @@ impl<D: Distance> Core<D> {
         Core {
             learner: asad::learn::Learner::new(rule, actions).with_consolidation(consolidate),
             explorer: explorer.build(),
+            watcher: None,
         }
     }
 
@@ -150,7 +153,16 @@ impl Learner {
     /// over everything walked each time the last untried (state, action)
     /// pair is tried, which makes it exact at that moment.
     #[new]
-    #[pyo3(signature = (actions, *, rule = None, explore = None, seed = 0, distance = None, states = None, consolidate = None))]
+    ///
+    /// `watch`: compare every outcome of `observe` with the last outcome of
+    /// the same (state, action); when the environment's dynamics changed,
+    /// raise and repair every entry that relied on the old outcome, so the
+    /// table keeps being true of the environment as it is now. It costs
+    /// O(1) per step and changes nothing on an environment that does not
+    /// change. `detections` counts what it noticed, and `nondeterministic`
+    /// names a (state, action) that keeps leading to different places.
+    #[pyo3(signature = (actions, *, rule = None, explore = None, seed = 0, distance = None, states = None, consolidate = None, watch = false))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         actions: &Bound<'_, PyAny>,
         rule: Option<&str>,
@@ -159,6 +171,7 @@ impl Learner {
         distance: Option<&str>,
         states: Option<u64>,
         consolidate: Option<bool>,
+        watch: bool,
     ) -> PyResult<Self> {
         let rule = rule.map_or(Ok(asad::train::DEFAULT_RULE), rule_named)?;
         let explorer = explore.map_or(Ok(asad::train::DEFAULT_EXPLORER), explorer_named)?;
@@ -199,8 +212,12 @@ impl Learner {
             };
             (count as usize, kind, max_state, None)
         };
+        let mut core = AnyCore::new(kind, rule, explorer, action_count, consolidate);
+        if watch {
+            with_core!(&mut core, c => c.watcher = Some(asad::learn::Watcher::new(action_count)));
+        }
         Ok(Learner {
-            core: AnyCore::new(kind, rule, explorer, action_count, consolidate),
+            core,
             rng: SeededRng::seed_from_u64(seed),
             rule,
             explorer,
@@ -224,7 +241,11 @@ impl Learner {
     /// `consolidate=True`) no longer wait for it. Not for `truncated`: a
     /// time limit says nothing about the state. Call `begin_episode` next.
     fn mark_terminal(&mut self) -> PyResult<()> {
-        with_core!(&mut self.core, c => c.learner.mark_terminal()).map_err(to_py)
+        with_core!(&mut self.core, c => match &mut c.watcher {
+            None => c.learner.mark_terminal(),
+            Some(w) => w.mark_terminal(&mut c.learner),
+        })
+        .map_err(to_py)
     }
 
     /// The explorer's next action in the current state.
@@ -244,7 +265,39 @@ impl Learner {
     fn observe(&mut self, action: i64, state: i64, cost: f64) -> PyResult<()> {
         let a = action_arg(action, self.action_count())?;
         let to = self.check_state(state)?;
-        with_core!(&mut self.core, c => c.learner.observe(a, Step { to, cost })).map_err(to_py)
+        with_core!(&mut self.core, c => match &mut c.watcher {
+            None => c.learner.observe(a, Step { to, cost }),
+            Some(w) => w.observe(&mut c.learner, a, Step { to, cost }).map(|_| {
+                if c.learner.steps().is_multiple_of(asad::train::changing::SETTLE_EVERY) {
+                    w.settle(&mut c.learner);
+                }
+            }),
+        })
+        .map_err(to_py)
+    }
+
+    /// With `watch=True`: what was noticed, as a dict (`outcome`, `cost`,
+    /// `lyapunov`, `raised`, `consolidations`, `nondeterministic_pairs`);
+    /// `None` without.
+    #[getter]
+    fn detections(&self, py: Python<'_>) -> PyResult<Option<Py<PyAny>>> {
+        let d = with_core!(&self.core, c => c.watcher.as_ref().map(|w| w.detections()));
+        let Some(d) = d else { return Ok(None) };
+        let dict = pyo3::types::PyDict::new(py);
+        dict.set_item("outcome", d.outcome)?;
+        dict.set_item("cost", d.cost)?;
+        dict.set_item("lyapunov", d.lyapunov)?;
+        dict.set_item("raised", d.raised)?;
+        dict.set_item("consolidations", d.consolidations)?;
+        dict.set_item("nondeterministic_pairs", d.nondeterministic_pairs)?;
+        Ok(Some(dict.into_any().unbind()))
+    }
+
+    /// With `watch=True`: the first (state, action) that kept leading to
+    /// different places (the environment is not deterministic), or `None`.
+    #[getter]
+    fn nondeterministic(&self) -> Option<(StateId, usize)> {
+        with_core!(&self.core, c => c.watcher.as_ref().and_then(|w| w.first_nondeterministic()))
     }
 
     /// Walks `world` for `steps` steps (starting at its start state if no

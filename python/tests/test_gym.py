@@ -244,3 +244,61 @@ def test_external_tables_save_load_and_the_cli(tmp_path, asad_bin):
         out = subprocess.run([asad_bin, *args], capture_output=True, text=True)
         assert out.returncode == 1
         assert "is an external environment that asad walked through but cannot rebuild" in out.stderr, out.stderr
+
+
+def test_a_slippery_frozenlake_is_not_learned_in_silence():
+    env = gym.make("FrozenLake-v1", is_slippery=True)
+    with pytest.warns(RuntimeWarning, match="keeps leading to different places"):
+        asad.gym.learn(env, steps=5_000, seed=0)
+    with pytest.raises(RuntimeError, match="not deterministic"):
+        asad.gym.learn(env, steps=5_000, seed=0, strict=True)
+
+
+class SwitchingMap(gym.Env):
+    """FrozenLake whose map changes part-way: the first ``switch`` steps
+    walk ``first``, the rest ``second`` (the same size, so the same states)."""
+
+    def __init__(self, first, second, switch):
+        self.envs = [gym.make("FrozenLake-v1", is_slippery=False, desc=d) for d in (first, second)]
+        self.observation_space = self.envs[0].observation_space
+        self.action_space = self.envs[0].action_space
+        self.switch, self.steps, self.now = switch, 0, 0
+
+    def reset(self, *, seed=None, options=None):
+        return self.envs[self.now].reset(seed=seed)
+
+    def step(self, action):
+        self.steps += 1
+        out = self.envs[self.now].step(action)
+        if self.steps == self.switch:
+            # The agent stays where it is; only the dynamics change.
+            here = self.envs[0].unwrapped.s if self.now == 0 else self.envs[1].unwrapped.s
+            self.now = 1
+            self.envs[1].reset()
+            self.envs[1].unwrapped.s = here
+        return out
+
+
+def test_frozenlake_whose_map_changes_is_relearned():
+    first = ["SFFF", "FHFH", "FFFH", "HFFG"]
+    second = ["SFFF", "FFFH", "FHFH", "HFFG"]  # one hole moves
+    env = SwitchingMap(first, second, switch=4_000)
+    table = asad.gym.learn(env, steps=12_000, seed=0, explore="recent")
+    # The truth of the second map. A cell that became a hole ends every
+    # episode there: nothing can be learned from it any more, so it is
+    # checked as a goal only.
+    states, dist = truth_from_P(env.envs[1])
+    d = table.distances(size=16)
+    holes = {s for s in states if "".join(second)[s] in "HG"}
+    wrong = [
+        (s, g, d[s, g], dist[s].get(g, math.inf))
+        for s in states
+        if s not in holes
+        for g in states
+        if d[s, g] != dist[s].get(g, math.inf)
+    ]
+    assert not wrong, f"{len(wrong)} pairs differ, e.g. {wrong[:5]}"
+    # It did have something to repair: the first map's table is wrong here.
+    first_table = asad.gym.learn(SwitchingMap(first, second, switch=10**9), steps=4_000, seed=0, explore="recent")
+    d1 = first_table.distances(size=16)
+    assert any(d1[s, g] != dist[s].get(g, math.inf) for s in states if s not in holes for g in states)

@@ -210,6 +210,29 @@ impl Watcher {
         Ok(noticed)
     }
 
+    /// The episode ended where the agent is ([`Learner::mark_terminal`],
+    /// which this calls): no action can be taken there. If actions were
+    /// taken there before, the state has become a dead end (a cell that
+    /// turned into a hole), and every entry whose path left it is raised.
+    ///
+    /// # Errors
+    /// As [`Learner::mark_terminal`].
+    pub fn mark_terminal<D: Distance>(&mut self, learner: &mut Learner<D>) -> Result<()> {
+        learner.mark_terminal()?;
+        let row = learner.current_row().expect("mark_terminal checked the walk");
+        self.grow(learner.table().len());
+        for b in 0..self.actions {
+            let edge = row * self.actions + b;
+            if self.last_to[edge] != NONE {
+                self.detections.outcome += 1;
+                self.last_to[edge] = NONE;
+                self.pending = true;
+                self.raise_through(learner, row, b, None);
+            }
+        }
+        Ok(())
+    }
+
     /// A Lyapunov failure seen while exploiting: from row `x` toward row
     /// `goal` the best action `action` was taken, and the learned distance
     /// did not fall by its cost. Raises every entry toward `goal` whose
