@@ -74,8 +74,8 @@ pub struct LearnChanges<'a> {
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
     let rule = Rule::from_name(&args.rule).with_context(|| format!("unknown rule '{}'", args.rule))?;
-    let explorer =
-        ExplorerKind::from_name(&args.explore).with_context(|| format!("unknown explorer '{}'", args.explore))?;
+    let explorer = ExplorerKind::from_name(&args.explore)
+        .with_context(|| format!("unknown explorer '{}'", args.explore))?;
     let config = LiveConfig {
         rule,
         explorer,
@@ -124,7 +124,8 @@ fn life(world_spec: &str, changes: &str, config: &LiveConfig) -> Result<LiveRepo
     let spec = match ScheduleSpec::parse_random(changes) {
         Some(r) => r?,
         None => {
-            let text = asad::input::read_text(changes.as_ref(), "change schedule", asad::input::MAX_TEXT_BYTES)?;
+            let text =
+                asad::input::read_text(changes.as_ref(), "change schedule", asad::input::MAX_TEXT_BYTES)?;
             ScheduleSpec::Given(Schedule::parse(&text, changes)?)
         }
     };
@@ -167,7 +168,9 @@ fn output(world: &str, r: &LiveReport, json: bool, schema: &str) -> Result<Strin
         d.consolidations
     )?;
     for (i, c) in r.changes.iter().enumerate() {
-        let exact = c.steps_to_exact.map_or("not exact again".to_string(), |s| format!("exact again after {s} steps"));
+        let exact = c.steps_to_exact.map_or("not exact again".to_string(), |s| {
+            format!("exact again after {s} steps")
+        });
         writeln!(
             out,
             "change {} at step {}: {} ({} transitions, {} entries below truth): {exact}; {} detections, {} of {} walks failed",
@@ -183,7 +186,11 @@ fn output(world: &str, r: &LiveReport, json: bool, schema: &str) -> Result<Strin
     }
     if !r.goals.is_empty() {
         let excess: Vec<f64> = r.goals.iter().filter_map(|g| g.excess).collect();
-        let mean = if excess.is_empty() { 0.0 } else { excess.iter().sum::<f64>() / excess.len() as f64 };
+        let mean = if excess.is_empty() {
+            0.0
+        } else {
+            excess.iter().sum::<f64>() / excess.len() as f64
+        };
         writeln!(out, "goals: mean excess over the true distance {mean:.3}")?;
     }
     for w in &r.warnings {
@@ -200,9 +207,16 @@ fn output(world: &str, r: &LiveReport, json: bool, schema: &str) -> Result<Strin
 }
 
 fn plot(path: &std::path::Path, world: &str, r: &LiveReport) -> Result<()> {
-    let exact: Vec<(f64, f64)> = r.curve.iter().map(|p| (p.steps as f64, p.fraction_exact)).collect();
-    let success: Vec<(f64, f64)> =
-        r.curve.iter().filter_map(|p| p.goal_success.map(|g| (p.steps as f64, g))).collect();
+    let exact: Vec<(f64, f64)> = r
+        .curve
+        .iter()
+        .map(|p| (p.steps as f64, p.fraction_exact))
+        .collect();
+    let success: Vec<(f64, f64)> = r
+        .curve
+        .iter()
+        .filter_map(|p| p.goal_success.map(|g| (p.steps as f64, g)))
+        .collect();
     // Each change as a vertical line from 0 to 1.
     let mut marks = Vec::new();
     for c in &r.changes {

@@ -99,10 +99,22 @@ pub struct Watcher {
 }
 
 /// A distance as a heap key (never NaN).
-#[derive(Clone, Copy, Debug, PartialEq, PartialOrd)]
+#[derive(Clone, Copy, Debug)]
 struct Ordered(f64);
 
+impl PartialEq for Ordered {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other).is_eq()
+    }
+}
+
 impl Eq for Ordered {}
+
+impl PartialOrd for Ordered {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
 
 impl Ord for Ordered {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
@@ -159,7 +171,12 @@ impl Watcher {
     ///
     /// # Errors
     /// As [`Learner::observe`].
-    pub fn observe<D: Distance>(&mut self, learner: &mut Learner<D>, action: ActionId, step: Step) -> Result<Noticed> {
+    pub fn observe<D: Distance>(
+        &mut self,
+        learner: &mut Learner<D>,
+        action: ActionId,
+        step: Step,
+    ) -> Result<Noticed> {
         let from = learner.current_row().ok_or(Error::NoWalk { call: "observe" })?;
         if action >= self.actions {
             return Err(Error::ActionOutOfRange {
@@ -190,7 +207,9 @@ impl Watcher {
                 self.last_to[edge] = NONE;
                 self.raise_through(learner, from, action, None);
                 let tries = learner.tried(from, action);
-                if self.changes[edge] == NONDETERMINISTIC_CHANGES && u32::from(self.changes[edge]) * 4 >= tries {
+                if self.changes[edge] == NONDETERMINISTIC_CHANGES
+                    && u32::from(self.changes[edge]) * 4 >= tries
+                {
                     self.detections.nondeterministic_pairs += 1;
                     if self.first_nondeterministic.is_none() {
                         self.first_nondeterministic = Some((learner.table().state(from), action));
@@ -201,7 +220,10 @@ impl Watcher {
         }
         learner.observe(action, step)?;
         self.grow(learner.table().len());
-        let to = learner.table().row_of(step.to).expect("observe inserts the state");
+        let to = learner
+            .table()
+            .row_of(step.to)
+            .expect("observe inserts the state");
         self.last_to[edge] = to as u32;
         self.last_cost[edge] = step.cost;
         if noticed != Noticed::Nothing {
@@ -237,7 +259,13 @@ impl Watcher {
     /// `goal` the best action `action` was taken, and the learned distance
     /// did not fall by its cost. Raises every entry toward `goal` whose
     /// best-action path runs through (`x`, `action`).
-    pub fn lyapunov_failure<D: Distance>(&mut self, learner: &mut Learner<D>, x: Row, goal: Row, action: ActionId) {
+    pub fn lyapunov_failure<D: Distance>(
+        &mut self,
+        learner: &mut Learner<D>,
+        x: Row,
+        goal: Row,
+        action: ActionId,
+    ) {
         self.grow(learner.table().len());
         self.detections.lyapunov += 1;
         self.pending = true;
@@ -268,7 +296,13 @@ impl Watcher {
     /// subtree of `s` in the goal's tree of best actions, found backwards
     /// from `s` over the recorded outcomes (O(subtree) per goal, plus
     /// O(N·A) once to index the outcomes by target).
-    fn raise_through<D: Distance>(&mut self, learner: &mut Learner<D>, s: Row, a: ActionId, only: Option<Row>) {
+    fn raise_through<D: Distance>(
+        &mut self,
+        learner: &mut Learner<D>,
+        s: Row,
+        a: ActionId,
+        only: Option<Row>,
+    ) {
         let n = learner.table().len();
         let goals: Vec<Row> = match only {
             Some(g) => vec![g],
@@ -336,8 +370,14 @@ impl Watcher {
                     continue;
                 }
                 let y = y as Row;
-                let rest = if y == g { D::ZERO } else { learner.table().get(y, g) };
-                let Some(c) = D::from_cost(self.last_cost[x * a_count + b]) else { continue };
+                let rest = if y == g {
+                    D::ZERO
+                } else {
+                    learner.table().get(y, g)
+                };
+                let Some(c) = D::from_cost(self.last_cost[x * a_count + b]) else {
+                    continue;
+                };
                 let cand = c.add(rest);
                 if cand.is_finite() && cand < learner.table().get(x, g) {
                     learner.repair_entry(x, g, cand, b);
@@ -356,7 +396,9 @@ impl Watcher {
                 if !inside(&self.status, p) && p != g {
                     continue;
                 }
-                let Some(c) = D::from_cost(self.last_cost[p * a_count + b]) else { continue };
+                let Some(c) = D::from_cost(self.last_cost[p * a_count + b]) else {
+                    continue;
+                };
                 let cand = c.add(dx);
                 if cand.is_finite() && cand < learner.table().get(p, g) {
                     learner.repair_entry(p, g, cand, b);
@@ -377,12 +419,18 @@ impl Watcher {
         let a_count = self.actions;
         let n = learner.table().len();
         let t = self.last_to[s * a_count + a] as Row;
-        let Some(c) = D::from_cost(self.last_cost[s * a_count + a]) else { return };
+        let Some(c) = D::from_cost(self.last_cost[s * a_count + a]) else {
+            return;
+        };
         self.index_predecessors(n);
         let mut heap = BinaryHeap::new();
         let mut lowered = false;
         for g in 0..n {
-            let rest = if t == g { D::ZERO } else { learner.table().get(t, g) };
+            let rest = if t == g {
+                D::ZERO
+            } else {
+                learner.table().get(t, g)
+            };
             let cand = c.add(rest);
             if !(cand.is_finite() && cand < learner.table().get(s, g)) {
                 continue;
@@ -398,7 +446,9 @@ impl Watcher {
                 for i in self.pred_start[x]..self.pred_start[x + 1] {
                     let (p, b) = self.pred[i];
                     let (p, b) = (p as Row, b as ActionId);
-                    let Some(c) = D::from_cost(self.last_cost[p * a_count + b]) else { continue };
+                    let Some(c) = D::from_cost(self.last_cost[p * a_count + b]) else {
+                        continue;
+                    };
                     let cand = c.add(dx);
                     if cand.is_finite() && cand < learner.table().get(p, g) {
                         learner.repair_entry(p, g, cand, b);
@@ -498,9 +548,16 @@ mod tests {
         }
         assert_eq!(l.table().distance(a, d), Some(3));
         l.begin_episode(b);
-        assert_eq!(watch.observe(&mut l, 0, Step { to: a, cost: 1.0 }).unwrap(), Noticed::Changed);
+        assert_eq!(
+            watch.observe(&mut l, 0, Step { to: a, cost: 1.0 }).unwrap(),
+            Noticed::Changed
+        );
         let t = l.table();
-        assert_eq!(t.distance(a, d), Some(u16::MAX), "a -> d went through b's old outcome");
+        assert_eq!(
+            t.distance(a, d),
+            Some(u16::MAX),
+            "a -> d went through b's old outcome"
+        );
         assert_eq!(t.distance(b, c), Some(u16::MAX));
         assert_eq!(t.distance(c, d), Some(1), "c -> d did not use it");
         assert_eq!(t.distance(b, a), Some(1), "the new outcome is learned");
@@ -516,9 +573,23 @@ mod tests {
         let mut seen = Vec::new();
         for i in 0..12 {
             l.begin_episode(0);
-            seen.push(watch.observe(&mut l, 0, Step { to: 1 + i % 2, cost: 1.0 }).unwrap());
+            seen.push(
+                watch
+                    .observe(
+                        &mut l,
+                        0,
+                        Step {
+                            to: 1 + i % 2,
+                            cost: 1.0,
+                        },
+                    )
+                    .unwrap(),
+            );
         }
-        assert_eq!(seen.iter().filter(|&&n| n == Noticed::NonDeterministic).count(), 1);
+        assert_eq!(
+            seen.iter().filter(|&&n| n == Noticed::NonDeterministic).count(),
+            1
+        );
         assert_eq!(watch.first_nondeterministic(), Some((0, 0)));
     }
 }

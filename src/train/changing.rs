@@ -158,7 +158,11 @@ impl Standing {
         self.exact == self.pairs && self.below == 0
     }
     fn fraction(&self) -> f64 {
-        if self.pairs == 0 { 1.0 } else { self.exact as f64 / self.pairs as f64 }
+        if self.pairs == 0 {
+            1.0
+        } else {
+            self.exact as f64 / self.pairs as f64
+        }
     }
 }
 
@@ -198,7 +202,8 @@ impl<'a, D: Distance> Life<'a, D> {
         let truth = all_pairs_bfs::<D, _>(&*world, config.limit)?;
         let checking = t0.elapsed().as_secs_f64();
         let mut rng = SeededRng::seed_from_u64(config.seed);
-        let mut learner = Learner::<D>::new(config.rule, world.action_count()).with_consolidation(config.consolidate);
+        let mut learner =
+            Learner::<D>::new(config.rule, world.action_count()).with_consolidation(config.consolidate);
         learner.reserve(world.state_count());
         learner.begin_episode(world.start_state(&mut rng));
         let changes = (0..world.change_count())
@@ -321,7 +326,14 @@ impl<'a, D: Distance> Life<'a, D> {
             }
         } else if done >= self.next_check {
             self.next_check = done + self.config.check_every;
-            self.curve_point(done, Standing { pairs: 1, exact: 1, below: 0 });
+            self.curve_point(
+                done,
+                Standing {
+                    pairs: 1,
+                    exact: 1,
+                    below: 0,
+                },
+            );
         }
         Ok(())
     }
@@ -346,13 +358,22 @@ impl<'a, D: Distance> Life<'a, D> {
         }
         let here = self.learner.current_state().expect("walk has begun");
         let n = self.world.state_count();
-        let mut s = Standing { pairs: 0, exact: 0, below: 0 };
+        let mut s = Standing {
+            pairs: 0,
+            exact: 0,
+            below: 0,
+        };
         let table = self.learner.table();
         let truth = &self.truth;
         let reach = |x: StateId| x == here || truth.distance(here, x).is_some_and(|d| d.is_finite());
-        let reachable: Vec<StateId> = (0..n as StateId).filter(|&x| self.world.is_present(x) && reach(x)).collect();
+        let reachable: Vec<StateId> = (0..n as StateId)
+            .filter(|&x| self.world.is_present(x) && reach(x))
+            .collect();
         // Rows of each reachable state in the truth and in the table.
-        let truth_rows: Vec<usize> = reachable.iter().map(|&x| truth.row_of(x).expect("truth has every state")).collect();
+        let truth_rows: Vec<usize> = reachable
+            .iter()
+            .map(|&x| truth.row_of(x).expect("truth has every state"))
+            .collect();
         let learned_rows: Vec<Option<usize>> = reachable.iter().map(|&x| table.row_of(x)).collect();
         for (gi, _) in reachable.iter().enumerate() {
             let (truth_row, _) = truth.goal_row(truth_rows[gi]);
@@ -414,7 +435,11 @@ impl<'a, D: Distance> Life<'a, D> {
     fn drive(&mut self, total: u64) -> Result<()> {
         let here = self.learner.current_state().expect("walk has begun");
         let candidates: Vec<StateId> = (0..self.world.state_count() as StateId)
-            .filter(|&g| g != here && self.world.is_present(g) && self.truth.distance(here, g).is_some_and(|d| d.is_finite()))
+            .filter(|&g| {
+                g != here
+                    && self.world.is_present(g)
+                    && self.truth.distance(here, g).is_some_and(|d| d.is_finite())
+            })
             .collect();
         if candidates.is_empty() {
             let left = total - self.steps();
@@ -439,7 +464,10 @@ impl<'a, D: Distance> Life<'a, D> {
                 failure = Some("too long");
                 break;
             }
-            let (Some(x), Some(g)) = (self.learner.table().row_of(cur), self.learner.table().row_of(goal)) else {
+            let (Some(x), Some(g)) = (
+                self.learner.table().row_of(cur),
+                self.learner.table().row_of(goal),
+            ) else {
                 failure = Some("no path known");
                 break;
             };
@@ -458,11 +486,13 @@ impl<'a, D: Distance> Life<'a, D> {
                 continue;
             }
             if noticed == Noticed::Nothing
-                && let (Some(y), Some(g)) = (self.learner.table().row_of(to), self.learner.table().row_of(goal))
+                && let (Some(y), Some(g)) =
+                    (self.learner.table().row_of(to), self.learner.table().row_of(goal))
             {
                 let after = self.learner.table().get(y, g);
                 // Lyapunov: the learned distance must fall by the step's cost.
-                let fell = after.is_finite() && before.is_finite() && after.to_f64() + c <= before.to_f64() + 1e-9;
+                let fell =
+                    after.is_finite() && before.is_finite() && after.to_f64() + c <= before.to_f64() + 1e-9;
                 if !fell && to != goal {
                     self.watcher.lyapunov_failure(&mut self.learner, x, g, action);
                     if let Some(ch) = self.current_change() {
@@ -493,7 +523,7 @@ impl<'a, D: Distance> Life<'a, D> {
             reached,
             steps,
             true_distance,
-            excess: reached.then(|| cost - true_distance),
+            excess: reached.then_some(cost - true_distance),
             failure,
             changes_before,
             table_exact,
@@ -518,7 +548,10 @@ pub fn curve_csv(curve: &[CurvePoint]) -> String {
     let mut csv = String::from("steps,fraction_exact,below_truth,goal_success,changes\n");
     for p in curve {
         let success = p.goal_success.map_or(String::new(), |g| g.to_string());
-        csv.push_str(&format!("{},{},{},{},{}\n", p.steps, p.fraction_exact, p.below_truth, success, p.changes));
+        csv.push_str(&format!(
+            "{},{},{},{},{}\n",
+            p.steps, p.fraction_exact, p.below_truth, success, p.changes
+        ));
     }
     csv
 }

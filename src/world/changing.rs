@@ -127,7 +127,12 @@ pub enum ChangeKind {
 impl ChangeKind {
     /// A short description for reports.
     pub fn describe(&self) -> String {
-        let cells = |v: &[(usize, usize)]| v.iter().map(|(x, y)| format!("{x},{y}")).collect::<Vec<_>>().join(" ");
+        let cells = |v: &[(usize, usize)]| {
+            v.iter()
+                .map(|(x, y)| format!("{x},{y}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
         match self {
             ChangeKind::Cells { block, free } => match (block.is_empty(), free.is_empty()) {
                 (false, true) => format!("block {}", cells(block)),
@@ -139,7 +144,12 @@ impl ChangeKind {
                 format!("move obstacle {} by [{}, {}]", obstacle + 1, by[0], by[1])
             }
             ChangeKind::RemoveObstacle { obstacle } => format!("remove obstacle {}", obstacle + 1),
-            ChangeKind::Edge { from, action, to, cost } => {
+            ChangeKind::Edge {
+                from,
+                action,
+                to,
+                cost,
+            } => {
                 let mut s = format!("edge {from} {action}");
                 if let Some(to) = to {
                     s.push_str(&format!(" -> {to}"));
@@ -178,7 +188,9 @@ impl ScheduleSpec {
             file: spec.to_string(),
             message: format!("expected random:K:SEED (K changes, at most {MAX_CHANGES}, from seed SEED)"),
         };
-        let parsed = rest.split_once(':').and_then(|(k, s)| Some((k.parse::<usize>().ok()?, s.parse::<u64>().ok()?)));
+        let parsed = rest
+            .split_once(':')
+            .and_then(|(k, s)| Some((k.parse::<usize>().ok()?, s.parse::<u64>().ok()?)));
         Some(match parsed {
             Some((count, seed)) if count <= MAX_CHANGES => Ok(ScheduleSpec::Random { count, seed }),
             _ => Err(bad()),
@@ -232,7 +244,11 @@ struct EdgeDef {
 
 /// 1-based line of byte `offset` in `text`.
 fn line_of(text: &str, offset: usize) -> usize {
-    text.as_bytes()[..offset.min(text.len())].iter().filter(|&&b| b == b'\n').count() + 1
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
 }
 
 impl Schedule {
@@ -259,10 +275,16 @@ impl Schedule {
             message,
         };
         let def: ScheduleDef = toml::from_str(text).map_err(|e| {
-            perr(e.span().map_or(1, |s| line_of(text, s.start)), e.message().trim_end().to_string())
+            perr(
+                e.span().map_or(1, |s| line_of(text, s.start)),
+                e.message().trim_end().to_string(),
+            )
         })?;
         if def.change.len() > MAX_CHANGES {
-            return Err(perr(1, format!("{} changes: at most {MAX_CHANGES}", def.change.len())));
+            return Err(perr(
+                1,
+                format!("{} changes: at most {MAX_CHANGES}", def.change.len()),
+            ));
         }
         let mut changes = Vec::with_capacity(def.change.len());
         let mut last_at = 0;
@@ -315,7 +337,10 @@ impl Schedule {
                     free: cells(&c.free)?,
                 }
             } else if let Some(circle) = &c.add_circle {
-                if !(circle.center.iter().all(|v| v.is_finite()) && circle.radius.is_finite() && circle.radius > 0.0) {
+                if !(circle.center.iter().all(|v| v.is_finite())
+                    && circle.radius.is_finite()
+                    && circle.radius > 0.0)
+                {
                     return Err(bad(format!(
                         "circle at {:?} of radius {}: expected a finite centre and a positive radius",
                         circle.center, circle.radius
@@ -337,7 +362,8 @@ impl Schedule {
                     max: pt([x[1], y[1]]),
                 }))
             } else if let Some(k) = c.move_obstacle {
-                let by = c.by.ok_or_else(|| bad("move_obstacle needs by = [dx, dy]".into()))?;
+                let by =
+                    c.by.ok_or_else(|| bad("move_obstacle needs by = [dx, dy]".into()))?;
                 if !by.iter().all(|v| v.is_finite()) {
                     return Err(bad(format!("by = {by:?}: expected finite numbers")));
                 }
@@ -427,7 +453,13 @@ impl ChangingWorld {
     /// [`Error::InvalidWorld`] for a world kind that cannot change (only
     /// grids, Moving AI maps, arm scenes and graph files can) or a version
     /// with no free state at all.
-    pub fn new(world: &dyn Model, name: &str, spec: &ScheduleSpec, steps: u64, schedule_file: &str) -> Result<Self> {
+    pub fn new(
+        world: &dyn Model,
+        name: &str,
+        spec: &ScheduleSpec,
+        steps: u64,
+        schedule_file: &str,
+    ) -> Result<Self> {
         let a_count = world.action_count();
         let n0 = world.state_count();
         let mut cw = ChangingWorld {
@@ -508,13 +540,21 @@ impl ChangingWorld {
                     let version = g.clone();
                     cw.compile_version(&version, &mut succ, &mut present, &mut edits);
                 }
-                (Current::Arm { scene }, kind @ (ChangeKind::AddObstacle(_) | ChangeKind::MoveObstacle { .. } | ChangeKind::RemoveObstacle { .. })) => {
+                (
+                    Current::Arm { scene },
+                    kind @ (ChangeKind::AddObstacle(_)
+                    | ChangeKind::MoveObstacle { .. }
+                    | ChangeKind::RemoveObstacle { .. }),
+                ) => {
                     let count = scene.obstacles.len();
                     match kind {
                         ChangeKind::AddObstacle(o) => scene.obstacles.push(o.clone()),
                         ChangeKind::MoveObstacle { obstacle, by } => {
                             let o = scene.obstacles.get_mut(*obstacle).ok_or_else(|| {
-                                bad(format!("obstacle {}: the scene has {count} obstacles now", obstacle + 1))
+                                bad(format!(
+                                    "obstacle {}: the scene has {count} obstacles now",
+                                    obstacle + 1
+                                ))
                             })?;
                             translate(o, *by);
                         }
@@ -532,8 +572,19 @@ impl ChangingWorld {
                     let version = ArmWorld::new(scene.clone(), name)?;
                     cw.compile_version(&version, &mut succ, &mut present, &mut edits);
                 }
-                (Current::Graph, ChangeKind::Edge { from, action, to, cost }) => {
-                    let s = *cw.by_label.get(from).ok_or_else(|| bad(format!("unknown state '{from}'")))?;
+                (
+                    Current::Graph,
+                    ChangeKind::Edge {
+                        from,
+                        action,
+                        to,
+                        cost,
+                    },
+                ) => {
+                    let s = *cw
+                        .by_label
+                        .get(from)
+                        .ok_or_else(|| bad(format!("unknown state '{from}'")))?;
                     let a = cw
                         .actions
                         .iter()
@@ -542,7 +593,10 @@ impl ChangingWorld {
                     let i = s as usize * a_count + a;
                     let mut step = succ[i];
                     if let Some(to) = to {
-                        step.to = *cw.by_label.get(to).ok_or_else(|| bad(format!("unknown state '{to}'")))?;
+                        step.to = *cw
+                            .by_label
+                            .get(to)
+                            .ok_or_else(|| bad(format!("unknown state '{to}'")))?;
                     }
                     if let Some(c) = cost {
                         step.cost = *c;
@@ -555,10 +609,15 @@ impl ChangingWorld {
                 (current, what) => {
                     let kind = match current {
                         Current::Grid { .. } => "a grid: it takes block and free",
-                        Current::Arm { .. } => "an arm scene: it takes add_circle, add_rectangle, move_obstacle and remove_obstacle",
+                        Current::Arm { .. } => {
+                            "an arm scene: it takes add_circle, add_rectangle, move_obstacle and remove_obstacle"
+                        }
                         Current::Graph => "a graph: it takes edge",
                     };
-                    return Err(bad(format!("'{}' does not apply to {name}, {kind}", what.describe())));
+                    return Err(bad(format!(
+                        "'{}' does not apply to {name}, {kind}",
+                        what.describe()
+                    )));
                 }
             }
             let presence = present
@@ -576,7 +635,11 @@ impl ChangingWorld {
                 presence,
             });
         }
-        cw.cost_kind = cost_kind_of(cw.succ.iter().chain(cw.changes.iter().flat_map(|c| c.edits.iter().map(|e| &e.2))));
+        cw.cost_kind = cost_kind_of(
+            cw.succ
+                .iter()
+                .chain(cw.changes.iter().flat_map(|c| c.edits.iter().map(|e| &e.2))),
+        );
         // Back to the initial version: states added by later versions are
         // absent and loop in place until their change is made.
         cw.present = (0..cw.labels.len()).map(|s| s < n0).collect();
@@ -772,7 +835,11 @@ fn random_schedule(current: &Current, cw: &ChangingWorld, count: usize, seed: u6
                             let (x, y) = (c % w, c / w);
                             [(0i64, 1i64), (1, 0), (0, -1), (-1, 0)].iter().any(|&(dx, dy)| {
                                 let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                                nx >= 0 && ny >= 0 && (nx as usize) < w && (ny as usize) < h && !blocked[ny as usize * w + nx as usize]
+                                nx >= 0
+                                    && ny >= 0
+                                    && (nx as usize) < w
+                                    && (ny as usize) < h
+                                    && !blocked[ny as usize * w + nx as usize]
                             })
                         }
                     })
@@ -795,7 +862,11 @@ fn random_schedule(current: &Current, cw: &ChangingWorld, count: usize, seed: u6
                 } else {
                     continue;
                 };
-                changes.push(Change { at: at(i), line: 0, what });
+                changes.push(Change {
+                    at: at(i),
+                    line: 0,
+                    what,
+                });
             }
         }
         Current::Arm { scene } => {
@@ -804,7 +875,10 @@ fn random_schedule(current: &Current, cw: &ChangingWorld, count: usize, seed: u6
             let (sx, sy) = ((ws.max.x - ws.min.x) / 10.0, (ws.max.y - ws.min.y) / 10.0);
             for i in 0..count {
                 let what = if n == 0 {
-                    let c = [rng.random_range(ws.min.x..=ws.max.x), rng.random_range(ws.min.y..=ws.max.y)];
+                    let c = [
+                        rng.random_range(ws.min.x..=ws.max.x),
+                        rng.random_range(ws.min.y..=ws.max.y),
+                    ];
                     ChangeKind::AddObstacle(Obstacle::Circle {
                         center: pt(c),
                         radius: sx.min(sy).max(f64::MIN_POSITIVE),
@@ -815,7 +889,11 @@ fn random_schedule(current: &Current, cw: &ChangingWorld, count: usize, seed: u6
                         by: [rng.random_range(-sx..=sx), rng.random_range(-sy..=sy)],
                     }
                 };
-                changes.push(Change { at: at(i), line: 0, what });
+                changes.push(Change {
+                    at: at(i),
+                    line: 0,
+                    what,
+                });
             }
         }
         Current::Graph => {
@@ -859,7 +937,9 @@ impl World for ChangingWorld {
         self.succ[state as usize * self.actions.len() + action]
     }
     fn start_state(&self, rng: &mut SeededRng) -> StateId {
-        let present: Vec<StateId> = (0..self.labels.len() as StateId).filter(|&s| self.is_present(s)).collect();
+        let present: Vec<StateId> = (0..self.labels.len() as StateId)
+            .filter(|&s| self.is_present(s))
+            .collect();
         present[rng.random_range(0..present.len())]
     }
     fn cost_kind(&self) -> CostKind {
@@ -882,6 +962,11 @@ impl Model for ChangingWorld {
             _ => Layout::Other,
         }
     }
+}
+
+/// A point from `[x, y]`.
+fn pt(p: [f64; 2]) -> Point {
+    Point { x: p[0], y: p[1] }
 }
 
 #[cfg(test)]
@@ -920,7 +1005,10 @@ mod tests {
         assert_eq!(cw.state_count(), 3);
         cw.apply_due(0);
         assert!(!cw.is_present(2));
-        assert!((0..2).all(|a| cw.step(1, a).to != 2), "no way into a blocked cell");
+        assert!(
+            (0..2).all(|a| cw.step(1, a).to != 2),
+            "no way into a blocked cell"
+        );
         cw.apply_due(5);
         assert!(cw.is_present(2));
         assert!((0..4).any(|a| cw.step(1, a).to == 2));
@@ -945,14 +1033,17 @@ mod tests {
                 assert_eq!(cw.state_label(cw.step(u, a).to), moved.state_label(t));
             }
         }
-        let present = (0..cw.state_count() as StateId).filter(|&s| cw.is_present(s)).count();
+        let present = (0..cw.state_count() as StateId)
+            .filter(|&s| cw.is_present(s))
+            .count();
         assert_eq!(present, moved.state_count());
     }
 
     #[test]
     fn a_graph_edge_changes_target_and_cost() {
         let w = world::load("paper-graph").unwrap().world;
-        let spec = given("[[change]]\nat = 3\nedge = { from = \"A\", action = \"2\", to = \"B\", cost = 2.5 }\n");
+        let spec =
+            given("[[change]]\nat = 3\nedge = { from = \"A\", action = \"2\", to = \"B\", cost = 2.5 }\n");
         let mut cw = ChangingWorld::new(&*w, "paper-graph", &spec, 10, "c.toml").unwrap();
         assert_eq!(cw.cost_kind(), CostKind::Real);
         let (a, b) = (cw.state_by_label("A").unwrap(), cw.state_by_label("B").unwrap());
@@ -963,14 +1054,37 @@ mod tests {
     #[test]
     fn changes_that_do_not_fit_the_world_name_their_line() {
         let w = world::load("paper-graph").unwrap().world;
-        let e = ChangingWorld::new(&*w, "paper-graph", &given("\n[[change]]\nat = 3\nblock = [\"1,1\"]\n"), 10, "c.toml")
-            .unwrap_err();
-        assert!(e.to_string().starts_with("c.toml:2: 'block 1,1' does not apply"), "{e}");
+        let e = ChangingWorld::new(
+            &*w,
+            "paper-graph",
+            &given("\n[[change]]\nat = 3\nblock = [\"1,1\"]\n"),
+            10,
+            "c.toml",
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().starts_with("c.toml:2: 'block 1,1' does not apply"),
+            "{e}"
+        );
         let g = world::load("grid:4x4:0").unwrap().world;
-        let e = ChangingWorld::new(&*g, "g", &given("[[change]]\nat = 3\nblock = [\"9,1\"]\n"), 10, "c.toml").unwrap_err();
+        let e = ChangingWorld::new(
+            &*g,
+            "g",
+            &given("[[change]]\nat = 3\nblock = [\"9,1\"]\n"),
+            10,
+            "c.toml",
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("cell 9,1 is off the 4x4 grid"), "{e}");
         let arm = world::load("paper-arm:8").unwrap().world;
-        let e = ChangingWorld::new(&*arm, "a", &given("[[change]]\nat = 3\nremove_obstacle = 7\n"), 10, "c.toml").unwrap_err();
+        let e = ChangingWorld::new(
+            &*arm,
+            "a",
+            &given("[[change]]\nat = 3\nremove_obstacle = 7\n"),
+            10,
+            "c.toml",
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("obstacle 7: the scene has"), "{e}");
     }
 
@@ -985,14 +1099,12 @@ mod tests {
             let ats: Vec<u64> = (0..4).map(|i| a.change(i).0).collect();
             assert_eq!(ats, [200, 400, 600, 800], "{spec}");
             assert_eq!(a.succ, b.succ);
-            assert_eq!((0..4).map(|i| b.change(i).1.to_string()).collect::<Vec<_>>(), (0..4).map(|i| a.change(i).1.to_string()).collect::<Vec<_>>());
+            assert_eq!(
+                (0..4).map(|i| b.change(i).1.to_string()).collect::<Vec<_>>(),
+                (0..4).map(|i| a.change(i).1.to_string()).collect::<Vec<_>>()
+            );
         }
         assert!(ScheduleSpec::parse_random("random:x:1").unwrap().is_err());
         assert!(ScheduleSpec::parse_random("changes.toml").is_none());
     }
-}
-
-/// A point from `[x, y]`.
-fn pt(p: [f64; 2]) -> Point {
-    Point { x: p[0], y: p[1] }
 }

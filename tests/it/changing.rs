@@ -32,18 +32,51 @@ fn config(rule: Rule, explorer: ExplorerKind, steps: u64, drive: bool, seed: u64
 fn bad_schedules_are_named_by_line() {
     let cases: &[(&str, &str)] = &[
         ("[[change]]\nat = 1\n", "c.toml:1: a change makes exactly one of"),
-        ("[[change]]\nat = 1\nblock = [\"a,b\"]\n", "c.toml:1: cell 'a,b': expected \"x,y\""),
-        ("\n\n[[change]]\nat = 1\nbloc = [\"1,1\"]\n", "c.toml:5: unknown field `bloc`"),
-        ("[[change]]\nat = 5\nblock = [\"1,1\"]\n[[change]]\nat = 2\nfree = [\"1,1\"]\n", "c.toml:4: change at step 2 comes after one at step 5"),
+        (
+            "[[change]]\nat = 1\nblock = [\"a,b\"]\n",
+            "c.toml:1: cell 'a,b': expected \"x,y\"",
+        ),
+        (
+            "\n\n[[change]]\nat = 1\nbloc = [\"1,1\"]\n",
+            "c.toml:5: unknown field `bloc`",
+        ),
+        (
+            "[[change]]\nat = 5\nblock = [\"1,1\"]\n[[change]]\nat = 2\nfree = [\"1,1\"]\n",
+            "c.toml:4: change at step 2 comes after one at step 5",
+        ),
         ("[[change]]\nat = -1\nblock = []\n", "c.toml:2:"),
-        ("[[change]]\nat = 1\nmove_obstacle = 0\nby = [1, 1]\n", "obstacles are numbered from 1"),
-        ("[[change]]\nat = 1\nmove_obstacle = 1\n", "move_obstacle needs by"),
-        ("[[change]]\nat = 1\nremove_obstacle = 1\nby = [1, 1]\n", "'by' belongs to move_obstacle"),
-        ("[[change]]\nat = 1\nadd_circle = { center = [0, 0], radius = 0 }\n", "expected a finite centre and a positive radius"),
-        ("[[change]]\nat = 1\nadd_rectangle = { x = [1, 0], y = [0, 1] }\n", "expected [min, max]"),
-        ("[[change]]\nat = 1\nedge = { from = \"A\", action = \"1\" }\n", "edge changes nothing"),
-        ("[[change]]\nat = 1\nedge = { from = \"A\", action = \"1\", cost = -2 }\n", "cost -2: expected a positive number"),
-        ("[[change]]\nat = 1\nblock = [\"1,1\"]\nedge = { from = \"A\", action = \"1\", cost = 2 }\n", "this one makes 2"),
+        (
+            "[[change]]\nat = 1\nmove_obstacle = 0\nby = [1, 1]\n",
+            "obstacles are numbered from 1",
+        ),
+        (
+            "[[change]]\nat = 1\nmove_obstacle = 1\n",
+            "move_obstacle needs by",
+        ),
+        (
+            "[[change]]\nat = 1\nremove_obstacle = 1\nby = [1, 1]\n",
+            "'by' belongs to move_obstacle",
+        ),
+        (
+            "[[change]]\nat = 1\nadd_circle = { center = [0, 0], radius = 0 }\n",
+            "expected a finite centre and a positive radius",
+        ),
+        (
+            "[[change]]\nat = 1\nadd_rectangle = { x = [1, 0], y = [0, 1] }\n",
+            "expected [min, max]",
+        ),
+        (
+            "[[change]]\nat = 1\nedge = { from = \"A\", action = \"1\" }\n",
+            "edge changes nothing",
+        ),
+        (
+            "[[change]]\nat = 1\nedge = { from = \"A\", action = \"1\", cost = -2 }\n",
+            "cost -2: expected a positive number",
+        ),
+        (
+            "[[change]]\nat = 1\nblock = [\"1,1\"]\nedge = { from = \"A\", action = \"1\", cost = 2 }\n",
+            "this one makes 2",
+        ),
         ("[[change]\n", "c.toml:1:"),
     ];
     for (text, expected) in cases {
@@ -121,12 +154,23 @@ proptest! {
 fn an_arm_obstacle_moves_and_the_agent_recovers() {
     let base = world::load("paper-arm:16").unwrap().world;
     let spec = ScheduleSpec::Given(
-        Schedule::parse("[[change]]\nat = 20000\nmove_obstacle = 1\nby = [0.6, 0.0]\n", "c.toml").unwrap(),
+        Schedule::parse(
+            "[[change]]\nat = 20000\nmove_obstacle = 1\nby = [0.6, 0.0]\n",
+            "c.toml",
+        )
+        .unwrap(),
     );
     let mut cw = ChangingWorld::new(&*base, "paper-arm:16", &spec, 60_000, "c.toml").unwrap();
-    let (report, _) = live::<u16>(&mut cw, &config(Rule::Forward, ExplorerKind::Frontier, 60_000, true, 3)).unwrap();
+    let (report, _) = live::<u16>(
+        &mut cw,
+        &config(Rule::Forward, ExplorerKind::Frontier, 60_000, true, 3),
+    )
+    .unwrap();
     let change = &report.changes[0];
-    assert!(change.transitions > 0 && change.below_truth_after > 0, "{change:?}");
+    assert!(
+        change.transitions > 0 && change.below_truth_after > 0,
+        "{change:?}"
+    );
     assert!(change.steps_to_exact.is_some(), "{change:?}");
     assert!(report.detections.outcome > 0);
     assert!(report.exact_at_end);
@@ -135,14 +179,35 @@ fn an_arm_obstacle_moves_and_the_agent_recovers() {
 #[test]
 fn the_oracle_recovers_too() {
     let base = world::load("grid:6x6:0.2:4").unwrap().world;
-    let mut cw = ChangingWorld::new(&*base, "g", &ScheduleSpec::Random { count: 2, seed: 1 }, 60_000, "random").unwrap();
-    let (report, _) = live::<u16>(&mut cw, &config(Rule::Model, ExplorerKind::Frontier, 60_000, true, 1)).unwrap();
+    let mut cw = ChangingWorld::new(
+        &*base,
+        "g",
+        &ScheduleSpec::Random { count: 2, seed: 1 },
+        60_000,
+        "random",
+    )
+    .unwrap();
+    let (report, _) = live::<u16>(
+        &mut cw,
+        &config(Rule::Model, ExplorerKind::Frontier, 60_000, true, 1),
+    )
+    .unwrap();
     assert!(report.exact_at_end, "{:?}", report.changes);
 }
 
 #[test]
 fn live_and_learn_changes_on_the_command_line() {
-    let out = ok(&["live", "grid:8x8:0.2:1", "--changes", "random:2:5", "--steps", "30000", "--warmup", "5000", "--json"]);
+    let out = ok(&[
+        "live",
+        "grid:8x8:0.2:1",
+        "--changes",
+        "random:2:5",
+        "--steps",
+        "30000",
+        "--warmup",
+        "5000",
+        "--json",
+    ]);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["schema"], "asad.live.v1");
     assert_eq!(v["changes"].as_array().unwrap().len(), 2);
@@ -151,16 +216,42 @@ fn live_and_learn_changes_on_the_command_line() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("c.csv");
     let png = dir.path().join("c.png");
-    ok(&["live", "grid:8x8:0.2:1", "--changes", "random:2:5", "--steps", "20000", "--warmup", "5000",
-        "--curve", csv.to_str().unwrap(), "--plot", png.to_str().unwrap()]);
+    ok(&[
+        "live",
+        "grid:8x8:0.2:1",
+        "--changes",
+        "random:2:5",
+        "--steps",
+        "20000",
+        "--warmup",
+        "5000",
+        "--curve",
+        csv.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
     let text = std::fs::read_to_string(&csv).unwrap();
     assert!(text.starts_with("steps,fraction_exact,below_truth,goal_success,changes\n"));
     assert!(std::fs::metadata(&png).unwrap().len() > 1000);
-    let sched = write(dir.path(), "s.toml", "[[change]]\nat = 500\nedge = { from = \"A\", action = \"2\", to = \"B\" }\n");
-    let out = ok(&["learn", "paper-graph", "--changes", sched.to_str().unwrap(), "--steps", "3000"]);
+    let sched = write(
+        dir.path(),
+        "s.toml",
+        "[[change]]\nat = 500\nedge = { from = \"A\", action = \"2\", to = \"B\" }\n",
+    );
+    let out = ok(&[
+        "learn",
+        "paper-graph",
+        "--changes",
+        sched.to_str().unwrap(),
+        "--steps",
+        "3000",
+    ]);
     assert!(out.contains("detections: 1 (outcome 1"), "{out}");
     assert!(out.contains("table exact for the final world"), "{out}");
     let bad = write(dir.path(), "b.toml", "[[change]]\nat = 5\nblock = [\"1,1\"]\n");
     let e = fails(&["learn", "paper-graph", "--changes", bad.to_str().unwrap()]);
-    assert!(e.contains("b.toml:1: 'block 1,1' does not apply to paper-graph"), "{e}");
+    assert!(
+        e.contains("b.toml:1: 'block 1,1' does not apply to paper-graph"),
+        "{e}"
+    );
 }

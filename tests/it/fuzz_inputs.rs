@@ -316,18 +316,23 @@ fn fuzz_change_schedules() {
     // as large as the world, not as the file.
     let grid = world::load("grid:8x8:0.2:1").unwrap().world;
     let graph = world::load("paper-graph").unwrap().world;
-    fuzz("changes", TEXT_TOKENS, |len| (1 << 20) + 256 * len, |b| {
-        use asad::world::changing::{ChangingWorld, Schedule, ScheduleSpec};
-        if let Ok(s) = Schedule::parse(&text(b), "fuzz.toml") {
-            let spec = ScheduleSpec::Given(s);
-            for w in [&grid, &graph] {
-                if let Ok(mut cw) = ChangingWorld::new(&**w, "fuzz", &spec, 1000, "fuzz.toml") {
-                    cw.apply_due(u64::MAX);
-                    exercise(&cw);
+    fuzz(
+        "changes",
+        TEXT_TOKENS,
+        |len| (1 << 20) + 256 * len,
+        |b| {
+            use asad::world::changing::{ChangingWorld, Schedule, ScheduleSpec};
+            if let Ok(s) = Schedule::parse(&text(b), "fuzz.toml") {
+                let spec = ScheduleSpec::Given(s);
+                for w in [&grid, &graph] {
+                    if let Ok(mut cw) = ChangingWorld::new(&**w, "fuzz", &spec, 1000, "fuzz.toml") {
+                        cw.apply_due(u64::MAX);
+                        exercise(&cw);
+                    }
                 }
             }
-        }
-    });
+        },
+    );
 }
 
 /// Table inputs: raw mutations (caught by the CRC), resealed mutations, and
