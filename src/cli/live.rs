@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use asad::Distance;
 use asad::learn::{ExplorerKind, Rule};
-use asad::train::changing::{LiveConfig, LiveReport, curve_csv, live};
+use asad::train::changing::{LiveConfig, LiveProgress, LiveReport, curve_csv, live_with_progress};
 use asad::world::analysis::distance_kind_for;
 use asad::world::changing::{ChangingWorld, Schedule, ScheduleSpec};
 use asad::world::{self};
@@ -135,7 +135,34 @@ fn life(world_spec: &str, changes: &str, config: &LiveConfig) -> Result<LiveRepo
 }
 
 fn life_as<D: Distance>(w: &mut ChangingWorld, config: &LiveConfig) -> Result<LiveReport> {
-    Ok(live::<D>(w, config)?.0)
+    use std::io::{IsTerminal, Write};
+    // A progress line on a terminal only: pipes and files get the report alone.
+    let show = std::io::stderr().is_terminal();
+    let total = config.steps;
+    let mut shown = false;
+    let progress = |p: &LiveProgress| {
+        if show {
+            let d = p.detections;
+            eprint!(
+                "\r{} of {total} steps, {} changes made, {} detections (outcome {}, cost {}, Lyapunov {}), {} of {} goals reached ",
+                p.steps,
+                p.changes,
+                d.total(),
+                d.outcome,
+                d.cost,
+                d.lyapunov,
+                p.reached,
+                p.goals
+            );
+            let _ = std::io::stderr().flush();
+            shown = true;
+        }
+    };
+    let report = live_with_progress::<D>(w, config, progress)?.0;
+    if shown {
+        eprintln!();
+    }
+    Ok(report)
 }
 
 fn output(world: &str, r: &LiveReport, json: bool, schema: &str) -> Result<String> {

@@ -172,12 +172,40 @@ impl Standing {
 /// As [`Learner::observe`]; [`Error::TooLarge`] if the truth does not fit;
 /// [`Error::NonDeterministic`] under [`LiveConfig::strict`].
 pub fn live<D: Distance>(world: &mut ChangingWorld, config: &LiveConfig) -> Result<(LiveReport, Learner<D>)> {
-    let mut life = Life::<D>::new(world, config)?;
+    live_with_progress(world, config, |_| {})
+}
+
+/// Where a life is, for a progress line.
+#[derive(Clone, Copy, Debug)]
+pub struct LiveProgress {
+    /// Steps taken.
+    pub steps: u64,
+    /// Changes made so far.
+    pub changes: usize,
+    /// What the watcher noticed so far.
+    pub detections: Detections,
+    /// Goals driven to, and reached.
+    pub goals: usize,
+    /// ...reached.
+    pub reached: usize,
+}
+
+/// [`live`], calling `on_progress` every [`crate::learn::TICK`] steps.
+///
+/// # Errors
+/// As [`live`].
+pub fn live_with_progress<D: Distance>(
+    world: &mut ChangingWorld,
+    config: &LiveConfig,
+    mut on_progress: impl FnMut(&LiveProgress),
+) -> Result<(LiveReport, Learner<D>)> {
+    let mut life = Life::<D>::new(world, config, &mut on_progress)?;
     life.run()?;
     Ok(life.finish())
 }
 
 struct Life<'a, D: Distance> {
+    on_progress: &'a mut dyn FnMut(&LiveProgress),
     world: &'a mut ChangingWorld,
     config: &'a LiveConfig,
     learner: Learner<D>,
@@ -196,7 +224,11 @@ struct Life<'a, D: Distance> {
 }
 
 impl<'a, D: Distance> Life<'a, D> {
-    fn new(world: &'a mut ChangingWorld, config: &'a LiveConfig) -> Result<Self> {
+    fn new(
+        world: &'a mut ChangingWorld,
+        config: &'a LiveConfig,
+        on_progress: &'a mut dyn FnMut(&LiveProgress),
+    ) -> Result<Self> {
         world.apply_due(0);
         let t0 = Instant::now();
         let truth = all_pairs_bfs::<D, _>(&*world, config.limit)?;
@@ -222,6 +254,7 @@ impl<'a, D: Distance> Life<'a, D> {
             })
             .collect();
         Ok(Life {
+            on_progress,
             watcher: Watcher::new(world.action_count()),
             explorer: config.explorer.build::<D>(),
             goal_rng: SeededRng::seed_from_u64(config.seed ^ 0x9e37_79b9_7f4a_7c15),
@@ -286,6 +319,16 @@ impl<'a, D: Distance> Life<'a, D> {
             self.watcher.settle(&mut self.learner);
         }
         self.after_step(done)?;
+        if done.is_multiple_of(crate::learn::TICK) {
+            let progress = LiveProgress {
+                steps: done,
+                changes: self.world.applied(),
+                detections: self.watcher.detections(),
+                goals: self.report.goals.len(),
+                reached: self.report.goals.iter().filter(|g| g.reached).count(),
+            };
+            (self.on_progress)(&progress);
+        }
         Ok((step.to, step.cost, noticed))
     }
 
