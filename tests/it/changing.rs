@@ -255,3 +255,31 @@ fn live_and_learn_changes_on_the_command_line() {
         "{e}"
     );
 }
+
+#[test]
+fn a_life_is_reproducible_from_its_seed() {
+    let base = world::load("paper-arm:12").unwrap().world;
+    let spec = ScheduleSpec::Random { count: 3, seed: 4 };
+    let run = |seed| {
+        let mut cw = ChangingWorld::new(&*base, "paper-arm:12", &spec, 40_000, "random").unwrap();
+        let (r, l) = live::<u16>(
+            &mut cw,
+            &config(Rule::Forward, ExplorerKind::Recent, 40_000, true, seed),
+        )
+        .unwrap();
+        let goals: Vec<_> = r
+            .goals
+            .iter()
+            .map(|g| (g.at, g.goal.clone(), g.reached, g.steps))
+            .collect();
+        let changes: Vec<_> = r
+            .changes
+            .iter()
+            .map(|c| (c.steps_to_exact, c.detections, c.failed_walks))
+            .collect();
+        (goals, changes, r.detections, l.into_table())
+    };
+    let (a, b) = (run(7), run(7));
+    assert!(a == b, "the same seed, the same life");
+    assert!(run(8).0 != a.0, "another seed, other goals");
+}
