@@ -103,7 +103,7 @@ def test_unknown_entries(paper):
 
 def test_every_rule_and_explorer_runs(paper):
     assert set(asad.RULES) == {"paper", "bellman", "forward", "both", "model"}
-    assert set(asad.EXPLORERS) == {"different", "random", "least-tried", "anneal", "frontier"}
+    assert set(asad.EXPLORERS) == {"different", "random", "least-tried", "anneal", "frontier", "recent"}
     for rule in asad.RULES:
         for explore in asad.EXPLORERS:
             t = asad.learn(paper, rule=rule, explore=explore, steps=3_000, seed=4, consolidate=True)

@@ -25,7 +25,7 @@ pub struct Args {
     #[arg(long, value_delimiter = ',', default_value = "paper,bellman,model")]
     rules: Vec<String>,
     /// Explorers to compare, comma-separated (different, random, least-tried,
-    /// anneal, frontier).
+    /// anneal, frontier, recent).
     #[arg(long, value_delimiter = ',', default_value = "random,least-tried,frontier")]
     explore: Vec<String>,
     /// Seeds per combination: 0..N.

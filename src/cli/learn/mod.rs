@@ -34,8 +34,10 @@ pub struct Args {
     #[arg(long, value_parser = parse_rule)]
     rule: Option<Rule>,
     /// How the next action is chosen: different (the paper's: not the last
-    /// action taken here), random, least-tried, anneal, or frontier (head for
-    /// the nearest state with untried actions). [default: frontier]
+    /// action taken here), random, least-tried, anneal, frontier (head for
+    /// the nearest state with untried actions), or recent (frontier, then
+    /// each state's least recently tried action: for worlds that change).
+    /// [default: frontier]
     #[arg(long, value_parser = parse_explorer)]
     explore: Option<ExplorerKind>,
     /// A world that changes while it is explored: a change schedule (a TOML
