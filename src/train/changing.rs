@@ -345,10 +345,6 @@ impl<'a, D: Distance> Life<'a, D> {
             self.truth = all_pairs_bfs::<D, _>(&*self.world, self.config.limit)?;
             self.checking += t0.elapsed().as_secs_f64();
             self.exact = false;
-            let standing = self.standing();
-            self.report.changes[made.end - 1].below_truth_after = standing.below;
-            self.curve_point(done, standing);
-            self.next_check = done + self.config.check_every;
             // An agent standing where the world no longer is: moved, a
             // teleport (an episode boundary).
             let here = self.learner.current_state().expect("walk has begun");
@@ -356,6 +352,10 @@ impl<'a, D: Distance> Life<'a, D> {
                 let to = self.world.start_state(&mut self.rng);
                 self.learner.begin_episode(to);
             }
+            let standing = self.standing();
+            self.report.changes[made.end - 1].below_truth_after = standing.below;
+            self.curve_point(done, standing);
+            self.next_check = done + self.config.check_every;
         } else if !self.exact && done >= self.next_check {
             self.next_check = done + self.config.check_every;
             let standing = self.standing();
@@ -368,6 +368,9 @@ impl<'a, D: Distance> Life<'a, D> {
                 }
             }
         } else if done >= self.next_check {
+            // Exact at the last check, and nothing makes an exact table
+            // wrong but a change (observations of this world only ever
+            // confirm it): no need to compare again.
             self.next_check = done + self.config.check_every;
             self.curve_point(
                 done,
