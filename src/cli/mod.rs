@@ -6,6 +6,7 @@ mod compare;
 mod eval;
 mod export;
 mod learn;
+mod live;
 mod query;
 mod render;
 mod serve;
@@ -60,6 +61,8 @@ enum Command {
     /// A local web page: click a goal and watch the agent go there; an HTTP
     /// API for next actions (docs/serve.md).
     Serve(serve::Args),
+    /// Live in a world that changes: drive to goals and explore, notice and repair.
+    Live(live::Args),
 }
 
 /// Runs the parsed command line and returns what to print on standard output.
@@ -77,6 +80,7 @@ pub fn run(cli: Cli) -> Result<String> {
         Command::Render(a) => render::run(a),
         Command::Export(a) => export::run(a, limit),
         Command::Serve(a) => serve::run(a, limit),
+        Command::Live(a) => live::run(a, limit),
     }
 }
 

@@ -19,6 +19,7 @@ mod learner;
 mod memory;
 mod rule;
 mod run;
+pub mod watch;
 
 use crate::distance::Distance;
 #[cfg(doc)]
@@ -29,6 +30,7 @@ pub use learner::Learner;
 pub(crate) use memory::{Counts, Derived, PairMemory, RowMemory};
 pub use rule::Rule;
 pub use run::{Progress, TICK, Tick, run, run_ticked, run_while};
+pub use watch::{Detections, Noticed, Watcher};
 
 /// Bytes a learner's tables need for `states` states under `rule`: the
 /// table ([`crate::table::table_bytes`]), plus the source-major copy of the
