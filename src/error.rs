@@ -333,7 +333,11 @@ impl std::fmt::Display for Holding {
 
 /// The end of [`Error::CostNotStorable`]'s message for distance type `name`.
 fn cost_hint(name: &str) -> &'static str {
-    if name == "f64" { "" } else { " integers that fit" }
+    match name {
+        "f64" => "",
+        "octile" => " whole numbers or whole multiples of √2 that fit",
+        _ => " integers that fit",
+    }
 }
 
 impl Error {

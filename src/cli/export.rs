@@ -139,9 +139,10 @@ fn one_step_breaks<D: Distance>(t: &Table<D>, world: &dyn Model) -> (u64, Option
             (t.row_of(step.to), step.cost)
         })
         .collect();
-    // Real costs add up in another order than the learner added them.
+    // Real costs add up in another order than the learner added them (and
+    // an octile distance's `f64` value is rounded once, its parts are not).
     let tolerance = |d: f64| {
-        if D::NAME == "f64" {
+        if D::NAME == "f64" || D::NAME == "octile" {
             1e-6 * d.abs().max(1.0)
         } else {
             0.0

@@ -135,7 +135,7 @@ fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
 fn distance_json(d: f64, kind: DistanceKind) -> serde_json::Value {
     if !d.is_finite() {
         serde_json::Value::Null
-    } else if kind == DistanceKind::F64 {
+    } else if matches!(kind, DistanceKind::F64 | DistanceKind::Octile) {
         serde_json::json!(d)
     } else {
         serde_json::json!(d as u64)

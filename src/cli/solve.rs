@@ -10,7 +10,7 @@ use asad::baseline::{all_pairs_bfs, floyd_warshall};
 use asad::persist::{self, Method, TableFile, TableMeta};
 use asad::table::AnyTable;
 use asad::world::{self, analysis::distance_kind_for};
-use asad::{DistanceKind, Model};
+use asad::{DistanceKind, Model, distance::Octile};
 
 use super::learn::check_output;
 use super::{
@@ -138,6 +138,10 @@ fn solve(w: &dyn Model, kind: DistanceKind, method: Method, limit: u128) -> Resu
         (DistanceKind::U16, _) => all_pairs_bfs::<u16, _>(w, limit).map_err(memory_hint)?.into(),
         (DistanceKind::U32, _) => all_pairs_bfs::<u32, _>(w, limit).map_err(memory_hint)?.into(),
         (DistanceKind::F64, _) => all_pairs_bfs::<f64, _>(w, limit).map_err(memory_hint)?.into(),
+        (DistanceKind::Octile, Method::FloydWarshall) => {
+            floyd_warshall::<Octile, _>(w, limit).map_err(memory_hint)?.into()
+        }
+        (DistanceKind::Octile, _) => all_pairs_bfs::<Octile, _>(w, limit).map_err(memory_hint)?.into(),
     })
 }
 

@@ -210,8 +210,9 @@ enum WalkBy {
     Walking,
 }
 
-/// Whether sums of `D` are exact in any order (integers), so that work
-/// may be shared or split without changing a result.
+/// Whether sums of `D` are exact in any order (integers, and the integer
+/// pairs of [`Octile`](crate::distance::Octile)), so that work may be
+/// shared or split without changing a result.
 pub(crate) fn exact_sums<D: Distance>() -> bool {
     D::NAME != "f64"
 }

@@ -291,6 +291,7 @@ pub fn load(path: &Path, limit: u128) -> Result<(AnyCheckpoint, Box<dyn Model + 
         AnyTable::U16(t) => restore(meta, t, &state, path)?.into(),
         AnyTable::U32(t) => restore(meta, t, &state, path)?.into(),
         AnyTable::F64(t) => restore(meta, t, &state, path)?.into(),
+        AnyTable::Octile(t) => restore(meta, t, &state, path)?.into(),
     };
     Ok((any, world))
 }

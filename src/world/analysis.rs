@@ -128,8 +128,12 @@ impl Tarjan {
 ///   65535` (no shortest path or shortest cycle is longer than that);
 /// - `u32` for other integer costs while `state_count_hint · max_cost` stays
 ///   below `u32::MAX`;
-/// - `f64` for real costs, and for integer costs when `u32` could overflow
-///   or the world gives no bound on its number of states.
+/// - [`Octile`](crate::distance::Octile) for costs of 1 and √2 when
+///   `state_count_hint < 65535` (no shortest path or cycle has 65535 moves
+///   of one kind): exact, in 4 bytes;
+/// - `f64` for real costs, and for integer or octile costs when `u32` (or
+///   `Octile`) could overflow or the world gives no bound on its number of
+///   states.
 ///
 /// Walked times longer than the type holds are not an error: the learner
 /// treats them as unknown (see [`crate::distance`]).
@@ -144,6 +148,12 @@ pub fn distance_kind_for<W: World + ?Sized>(world: &W) -> DistanceKind {
     let max_cost = match world.cost_kind() {
         CostKind::Unit => 1,
         CostKind::Integer { max } => max,
+        CostKind::Octile => {
+            return match world.state_count_hint() {
+                Some(states) if states < u16::MAX as usize => DistanceKind::Octile,
+                _ => DistanceKind::F64,
+            };
+        }
         CostKind::Real => return DistanceKind::F64,
     };
     let Some(states) = world.state_count_hint() else {

@@ -364,7 +364,7 @@ impl World for GridWorld {
     fn cost_kind(&self) -> CostKind {
         match self.moves {
             Moves::Four => CostKind::Unit,
-            Moves::Octile => CostKind::Real,
+            Moves::Octile => CostKind::Octile,
         }
     }
 
@@ -518,7 +518,11 @@ mod tests {
     #[test]
     fn diagonals_cost_sqrt2_and_never_cut_corners() {
         let g = open(3, 3, Moves::Octile, false);
-        assert_eq!(g.cost_kind(), CostKind::Real);
+        assert_eq!(g.cost_kind(), CostKind::Octile);
+        assert_eq!(
+            crate::world::analysis::distance_kind_for(&g),
+            crate::DistanceKind::Octile
+        );
         let s = g.state_by_label("1,1").unwrap();
         let step = g.step(s, 7);
         assert_eq!(g.state_label(step.to), "2,2");

@@ -45,6 +45,10 @@ pub enum CostKind {
     },
     /// Costs are positive real numbers.
     Real,
+    /// Every cost is 1 or √2 (`std::f64::consts::SQRT_2`): an 8-connected
+    /// grid. Shortest times are `a + b·√2`, which
+    /// [`Octile`](crate::distance::Octile) holds exactly.
+    Octile,
 }
 
 /// A deterministic world as the learner experiences it.

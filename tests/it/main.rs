@@ -19,6 +19,7 @@ mod external;
 mod fuzz_cli;
 mod fuzz_inputs;
 mod limits;
+mod octile;
 mod listing2_oracle;
 mod oracle;
 mod outputs;

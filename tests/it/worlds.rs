@@ -162,7 +162,7 @@ fn arena_scenarios_match_the_dijkstra_table() {
 
 /// A small 8-connected map with walls, a pillar and a corner that may not
 /// be cut: √2 costs everywhere, f64 tables.
-const SMALL_OCTILE: &str = "type octile\nheight 6\nwidth 7\nmap\n\
+pub(crate) const SMALL_OCTILE: &str = "type octile\nheight 6\nwidth 7\nmap\n\
     .......\n\
     .@@@.@.\n\
     ...@...\n\

@@ -156,7 +156,8 @@ pub fn agent_rng(seed: u64, agent: usize) -> SeededRng {
 /// [`learn`] for the distance type `kind`, returning an [`AnyTable`].
 ///
 /// # Errors
-/// As [`learn`]; and [`Error::SharedTable`] for [`DistanceKind::F64`] (a
+/// As [`learn`]; and [`Error::SharedTable`] for [`DistanceKind::F64`] and
+/// [`DistanceKind::Octile`] (a
 /// weighted world with non-integer costs) when `threads > 1`: a distance
 /// and its action cannot be updated together, lock-free, in one atomic
 /// word without narrowing the `f64`. (With one thread, use a [`Learner`].)
@@ -185,6 +186,11 @@ pub fn learn_any<W: World + Sync + ?Sized>(
             "a shared table needs integer distances: this world has non-integer costs (f64 distances), \
              and a distance and its best action cannot be updated together in one atomic word without \
              narrowing the f64; learn it with one thread"
+                .into(),
+        )),
+        DistanceKind::Octile => Err(Error::SharedTable(
+            "a shared table packs a distance and its best action in one atomic word, and has no packing \
+             for octile distances yet; learn this map with one thread"
                 .into(),
         )),
     }
