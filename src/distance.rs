@@ -281,7 +281,11 @@ impl Distance for Octile {
         (f64::from(n) * std::f64::consts::SQRT_2 == cost).then_some(Octile::new(0, n))
     }
     fn to_f64(self) -> f64 {
-        if self == Self::INFINITY { f64::INFINITY } else { self.value() }
+        if self == Self::INFINITY {
+            f64::INFINITY
+        } else {
+            self.value()
+        }
     }
     fn write_le(self, out: &mut Vec<u8>) {
         out.extend_from_slice(&self.straight.to_le_bytes());
@@ -454,8 +458,14 @@ mod tests {
         assert_eq!(u32::from_cost(3.0), Some(3));
         assert_eq!(f64::from_cost(-1.0), None);
         assert_eq!(Octile::from_cost(1.0), Some(Octile::new(1, 0)));
-        assert_eq!(Octile::from_cost(std::f64::consts::SQRT_2), Some(Octile::new(0, 1)));
-        assert_eq!(Octile::from_cost(3.0 * std::f64::consts::SQRT_2), Some(Octile::new(0, 3)));
+        assert_eq!(
+            Octile::from_cost(std::f64::consts::SQRT_2),
+            Some(Octile::new(0, 1))
+        );
+        assert_eq!(
+            Octile::from_cost(3.0 * std::f64::consts::SQRT_2),
+            Some(Octile::new(0, 3))
+        );
         assert_eq!(Octile::from_cost(1.0 + std::f64::consts::SQRT_2), None);
         assert_eq!(Octile::from_cost(1.5), None);
         assert_eq!(Octile::from_cost(0.0), None);
@@ -518,7 +528,10 @@ mod tests {
     fn octile_infinity_saturates_and_converts() {
         assert_eq!(Octile::INFINITY.add(Octile::new(1, 0)), Octile::INFINITY);
         assert_eq!(Octile::new(65534, 0).add(Octile::new(1, 0)), Octile::INFINITY);
-        assert_eq!(Octile::new(65534, 3).add(Octile::new(0, 1)), Octile::new(65534, 4));
+        assert_eq!(
+            Octile::new(65534, 3).add(Octile::new(0, 1)),
+            Octile::new(65534, 4)
+        );
         assert_eq!(Octile::INFINITY.to_f64(), f64::INFINITY);
         assert!(!Octile::INFINITY.is_finite());
         assert_eq!(Octile::new(u16::MAX, 0), Octile::INFINITY);
@@ -526,6 +539,9 @@ mod tests {
         // The nearest approach of whole numbers to multiples of √2 below
         // 65535: 47321 against 33461·√2 = 47321.0000106.
         assert!(Octile::new(47321, 0) < Octile::new(0, 33461));
-        assert_eq!(exact_cmp(Octile::new(47321, 0), Octile::new(0, 33461)), std::cmp::Ordering::Less);
+        assert_eq!(
+            exact_cmp(Octile::new(47321, 0), Octile::new(0, 33461)),
+            std::cmp::Ordering::Less
+        );
     }
 }

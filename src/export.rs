@@ -5,7 +5,8 @@
 //! - `distances.npy`: `float64`, shape `(N, N)`, C order, `dist[source,
 //!   goal]` (source-major, as NumPy users index it); `inf` where no path is
 //!   known. Every `u16` and `u32` distance is an integer below 2⁵³, so
-//!   `float64` holds it exactly.
+//!   `float64` holds it exactly; an [`Octile`](crate::distance::Octile)
+//!   `a + b·√2` is `a + b·SQRT_2` in `float64`, within 10⁻¹⁰.
 //! - `best_actions.npy`: `int16`, shape `(N, N)`, `best[source, goal]`: the
 //!   index of the best first action, `-1` where none is known.
 //! - `labels.json`: `states` (the label of each row/column index, in the

@@ -142,7 +142,8 @@ impl Learner {
     /// `actions` is the number of actions, or a `World` (which then also
     /// fixes the distance type and the states, and labels the tables).
     ///
-    /// `distance`: `"u16"`, `"u32"` or `"f64"`; by default the smallest that
+    /// `distance`: `"u16"`, `"u32"`, `"f64"` or `"octile"` (costs 1 and √2,
+    /// exactly); by default the smallest that
     /// the world's costs fit, and for a bare action count `"u16"` if
     /// `states` is below 65535, else `"u32"` (unit or integer costs: pass
     /// `"f64"` for fractional ones). `states`: the number of states, if

@@ -10,6 +10,7 @@ use asad::learn::{ExplorerKind, Rule};
 use asad::persist::{self, Method, TableFile, TableMeta};
 use asad::table::{AnyTable, NO_ACTION};
 use asad::world::{StateId, WorldSource};
+use asad::distance::Octile;
 use asad::{Distance, with_table};
 use numpy::ndarray::{Array1, Array2, ArrayView1, ArrayView2, ShapeBuilder};
 use numpy::{Element, IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
@@ -228,6 +229,23 @@ fn raw_distances<'py, D: Distance + Element>(
     }
 }
 
+/// An octile table's storage as `uint16` of shape `(n, n, 2)`: `[..., 0]`
+/// the straight and `[..., 1]` the diagonal moves of `a + b·√2`.
+fn raw_octile<'py>(t: &asad::Table<Octile>, owner: &Bound<'py, Table>) -> Bound<'py, PyAny> {
+    let (dist, _, stride) = t.storage();
+    let n = t.len();
+    // SAFETY: `Octile` is `repr(C)` of two `u16`s, so `dist` is `2 · len`
+    // `u16`s; entry (from, to) starts at u16 `2 · (to * stride + from)`,
+    // inside `dist` for (f, t) < (n, n); the table is frozen inside `owner`.
+    unsafe {
+        let view = numpy::ndarray::ArrayView3::from_shape_ptr(
+            (n, n, 2).strides((2, 2 * stride, 1)),
+            dist.as_ptr().cast::<u16>(),
+        );
+        borrowed(view, owner)
+    }
+}
+
 fn raw_best<'py, D: Distance>(t: &asad::Table<D>, owner: &Bound<'py, Table>) -> Bound<'py, PyAny> {
     let (_, best, stride) = t.storage();
     let n = t.len();
@@ -370,10 +388,16 @@ impl Table {
     /// The table's own storage, without a copy: a read-only `(n, n)` array
     /// indexed `[source_row, goal_row]` by row (discovery order; `states`
     /// gives each row's state id), in the table's distance type. Unknown
-    /// distances are `raw_infinity`.
+    /// distances are `raw_infinity`. An `"octile"` table's is `uint16` of
+    /// shape `(n, n, 2)`: `a` and `b` of `a + b·√2`.
     #[getter]
     fn raw_distances<'py>(slf: &Bound<'py, Self>) -> Bound<'py, PyAny> {
-        with_table!(&slf.get().file.table, t => raw_distances(t, slf))
+        match &slf.get().file.table {
+            AnyTable::U16(t) => raw_distances(t, slf),
+            AnyTable::U32(t) => raw_distances(t, slf),
+            AnyTable::F64(t) => raw_distances(t, slf),
+            AnyTable::Octile(t) => raw_octile(t, slf),
+        }
     }
 
     /// Best actions as `raw_distances` lays them out (`uint8`, 255 for none),
@@ -383,10 +407,12 @@ impl Table {
         with_table!(&slf.get().file.table, t => raw_best(t, slf))
     }
 
-    /// The value `raw_distances` holds for "unknown".
+    /// The value `raw_distances` holds for "unknown" (for an octile table,
+    /// both of its parts).
     #[getter]
     fn raw_infinity<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         match &self.file.table {
+            AnyTable::Octile(_) => Ok(u16::MAX.into_pyobject(py)?.into_any()),
             AnyTable::U16(_) => Ok(u16::INFINITY.into_pyobject(py)?.into_any()),
             AnyTable::U32(_) => Ok(u32::INFINITY.into_pyobject(py)?.into_any()),
             AnyTable::F64(_) => Ok(f64::INFINITY.into_pyobject(py)?.into_any()),
@@ -534,7 +560,7 @@ impl Table {
         self.file.meta.start.as_deref()
     }
 
-    /// `"u16"`, `"u32"` or `"f64"`.
+    /// `"u16"`, `"u32"`, `"f64"` or `"octile"` (exact `a + b·√2`).
     #[getter]
     fn distance_type(&self) -> &'static str {
         self.file.table.kind().name()

@@ -99,6 +99,26 @@ def test_moving_ai_map():
         asad.movingai(arena, moves=6)
 
 
+def test_octile_tables_are_exact_pairs():
+    # An 8-connected map learns in exact a + b*sqrt(2) distances (4 bytes).
+    g8 = asad.grid(["....", ".@..", "...."], moves=8)
+    t = asad.learn(g8, steps=20_000, seed=0)
+    assert t.distance_type == "octile"
+    raw = t.raw_distances
+    n = len(t)
+    assert raw.dtype == np.uint16 and raw.shape == (n, n, 2)
+    assert t.raw_infinity == 65535
+    rows = t.states.tolist()
+    dense = t.distances()
+    for i, s in enumerate(rows):
+        for j, g in enumerate(rows):
+            a, b = int(raw[i, j, 0]), int(raw[i, j, 1])
+            assert a < 65535, "every pair is known"
+            assert dense[s, g] == a + b * np.sqrt(2)
+    ev = t.evaluate()
+    assert ev["exact"] == ev["pairs"]
+
+
 def test_arm_scenes():
     paper = asad.arm(cells=20)
     assert paper.kind == "arm" and paper.spec == "paper-arm:20" and paper.state_count == 325

@@ -64,6 +64,7 @@ fn unwrap<D: Distance + 'static>(c: AnyCheckpoint) -> Checkpoint<D> {
         AnyCheckpoint::U16(c) => Box::new(c),
         AnyCheckpoint::U32(c) => Box::new(c),
         AnyCheckpoint::F64(c) => Box::new(c),
+        AnyCheckpoint::Octile(c) => Box::new(c),
         _ => unreachable!(),
     };
     *any.downcast::<Checkpoint<D>>()
@@ -165,6 +166,14 @@ fn every_rule_and_explorer_resumes_bit_identically() {
 fn every_distance_type_resumes_bit_identically() {
     let paper = world::load("paper-graph").unwrap();
     let real = real_graph();
+    let source = WorldSource {
+        spec: "small.map".into(),
+        text: Some(crate::worlds::SMALL_OCTILE.into()),
+    };
+    let octile = LoadedWorld {
+        world: world::from_source(&source).unwrap(),
+        source,
+    };
     for rule in Rule::ALL {
         for kind in [
             ExplorerKind::Anneal,
@@ -174,6 +183,7 @@ fn every_distance_type_resumes_bit_identically() {
             straight_vs_resumed::<u16>(&paper, rule, kind, 3, 3 * TICK + 5, 2);
             straight_vs_resumed::<u32>(&paper, rule, kind, 4, 3 * TICK + 5, 1);
             straight_vs_resumed::<f64>(&real, rule, kind, 5, 3 * TICK + 5, 2);
+            straight_vs_resumed::<asad::distance::Octile>(&octile, rule, kind, 6, 3 * TICK + 5, 2);
         }
     }
 }

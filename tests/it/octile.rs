@@ -7,9 +7,9 @@
 
 use asad::baseline::all_pairs_bfs;
 use asad::distance::Octile;
+use asad::table::AnyTable;
 use asad::table::Row;
 use asad::train::{Config, Outcome, Session};
-use asad::table::AnyTable;
 use asad::world::grid::Moves;
 use asad::world::movingai;
 use asad::world::{GridWorld, WorldSource, analysis::distance_kind_for};
@@ -30,7 +30,10 @@ fn maps() -> Vec<(String, GridWorld)> {
     ));
     out.push(("small".to_string(), crate::worlds::SMALL_OCTILE.to_string()));
     let corpus = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/corpus/map");
-    let mut files: Vec<_> = std::fs::read_dir(corpus).unwrap().map(|e| e.unwrap().path()).collect();
+    let mut files: Vec<_> = std::fs::read_dir(corpus)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     files.sort();
     for f in files {
         out.push((f.display().to_string(), std::fs::read_to_string(&f).unwrap()));
@@ -85,7 +88,10 @@ fn octile_dijkstra_equals_f64_dijkstra_on_every_map() {
                     assert_eq!(e.to_f64().to_bits(), f.to_bits(), "{name} ({s}, {t})");
                     whole += 1;
                 } else {
-                    assert!((e.to_f64() - f).abs() <= 1e-9 * f, "{name} ({s}, {t}): {e:?} vs {f}");
+                    assert!(
+                        (e.to_f64() - f).abs() <= 1e-9 * f,
+                        "{name} ({s}, {t}): {e:?} vs {f}"
+                    );
                 }
                 let (be, bf) = (exact.best(s, t), float.best(s, t));
                 if be != bf {
@@ -93,7 +99,11 @@ fn octile_dijkstra_equals_f64_dijkstra_on_every_map() {
                     // summed two equal lengths in different orders.
                     let (be, bf) = (be.unwrap(), bf.unwrap());
                     assert!(be < bf, "{name} ({s}, {t}): the lowest optimal action is {be}");
-                    assert_eq!(through(g, &exact, s, be, t), through(g, &exact, s, bf, t), "{name} ({s}, {t})");
+                    assert_eq!(
+                        through(g, &exact, s, be, t),
+                        through(g, &exact, s, bf, t),
+                        "{name} ({s}, {t})"
+                    );
                     ties += 1;
                 }
             }
@@ -135,15 +145,26 @@ fn learned_octile_tables_equal_dijkstra_and_the_f64_run() {
         let (mut differ, mut pairs) = (0, 0);
         for s in 0..o.len() {
             for t in 0..o.len() {
-                let (rs, rt) = (exact.row_of(o.state(s)).unwrap(), exact.row_of(o.state(t)).unwrap());
+                let (rs, rt) = (
+                    exact.row_of(o.state(s)).unwrap(),
+                    exact.row_of(o.state(t)).unwrap(),
+                );
                 let d = o.get(s, t);
-                assert_eq!(d, exact.get(rs, rt), "{name}: learned ({s}, {t}) is not Dijkstra's");
+                assert_eq!(
+                    d,
+                    exact.get(rs, rt),
+                    "{name}: learned ({s}, {t}) is not Dijkstra's"
+                );
                 if !d.is_finite() {
                     continue;
                 }
                 pairs += 1;
                 // The learned best action is optimal, exactly.
-                assert_eq!(through(g, o, s, o.best(s, t).unwrap(), t), Some(d), "{name} ({s}, {t})");
+                assert_eq!(
+                    through(g, o, s, o.best(s, t).unwrap(), t),
+                    Some(d),
+                    "{name} ({s}, {t})"
+                );
                 let (fs, ft) = (f.row_of(o.state(s)).unwrap(), f.row_of(o.state(t)).unwrap());
                 let fd = f.get(fs, ft);
                 if d.diagonal() == 0 {
@@ -154,7 +175,11 @@ fn learned_octile_tables_equal_dijkstra_and_the_f64_run() {
                 if o.best(s, t) != f.best(fs, ft) {
                     differ += 1;
                     let fb = f.best(fs, ft).unwrap();
-                    assert_eq!(through(g, o, s, fb, t), Some(d), "{name} ({s}, {t}): f64's action is not optimal");
+                    assert_eq!(
+                        through(g, o, s, fb, t),
+                        Some(d),
+                        "{name} ({s}, {t}): f64's action is not optimal"
+                    );
                 }
             }
         }
@@ -191,7 +216,10 @@ fn the_command_line_learns_maps_in_octile() {
     let eval = ok_in(dir.path(), &["eval", "t.tbl", "--json"]);
     let e: serde_json::Value = serde_json::from_str(&eval).unwrap();
     assert_eq!(e["evaluation"]["pairs_exact"], e["evaluation"]["pairs"], "{eval}");
-    assert_eq!(e["evaluation"]["walks_optimal"], e["evaluation"]["walks_reached"], "{eval}");
+    assert_eq!(
+        e["evaluation"]["walks_optimal"], e["evaluation"]["walks_reached"],
+        "{eval}"
+    );
     assert_eq!(e["distance_type"], "octile", "{eval}");
     ok_in(dir.path(), &["export", "t.tbl", "--format", "npy", "-o", "npy"]);
     let npy = std::fs::read(dir.path().join("npy/distances.npy")).unwrap();

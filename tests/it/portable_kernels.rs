@@ -41,6 +41,7 @@ fn every_rule_learns_the_same_table_with_the_portable_kernels() {
         "weighted",
     )
     .unwrap();
+    let octile = world::load(crate::common::ARENA_MAP).unwrap().world;
     for rule in [Rule::Paper, Rule::Bellman, Rule::Forward, Rule::Both, Rule::Model] {
         for explorer in [ExplorerKind::Random, ExplorerKind::Frontier] {
             let what = format!("{} {}", rule.name(), explorer.name());
@@ -50,6 +51,9 @@ fn every_rule_learns_the_same_table_with_the_portable_kernels() {
             same_learner(&a, &b, &format!("{what} u32"));
             let (a, b) = both_ways(|| learned::<f64, _>(&weighted, rule, explorer, 9, 400));
             same_learner(&a, &b, &format!("{what} f64"));
+            let (a, b) =
+                both_ways(|| learned::<asad::distance::Octile, _>(&*octile, rule, explorer, 10, 3_000));
+            same_learner(&a, &b, &format!("{what} octile"));
         }
     }
 }

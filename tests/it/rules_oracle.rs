@@ -173,6 +173,12 @@ fn rules_equal_their_definitions_with_weighted_costs_and_every_distance_type() {
         assert_rule_matches::<u32>(&integer, rule, 1, 1_200, 500, "weighted u32");
         assert_rule_matches::<f64>(&fractional, rule, 1, 1_200, 500, "weighted f64");
     }
+    // Costs 1 and √2 in exact octile distances (of a graph, not a grid:
+    // any world whose costs are 1 and √2 may use them).
+    let octile = random_world(130, 3, 4002, &[1.0, std::f64::consts::SQRT_2]);
+    for rule in RULES {
+        assert_rule_matches::<asad::distance::Octile>(&octile, rule, 1, 1_200, 500, "octile");
+    }
 }
 
 #[test]

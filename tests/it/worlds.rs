@@ -63,7 +63,7 @@ fn arena_map_loads_and_rebuilds_without_the_file() {
     };
     assert_eq!((g.width(), g.height(), g.moves()), (49, 49, Moves::Octile));
     assert_eq!(w.action_count(), 8);
-    assert_eq!(w.cost_kind(), asad::world::CostKind::Real);
+    assert_eq!(w.cost_kind(), asad::world::CostKind::Octile);
     // Column 0 of row 3 is 'T', column 1 is '.'.
     assert!(!g.is_free(0, 3) && g.is_free(1, 3));
     let free = std::fs::read_to_string(ARENA_MAP)
