@@ -232,12 +232,13 @@ impl Ord for Octile {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
         // Equal values are equal pairs (see the type's documentation), so
         // this agrees with the derived `Eq`.
-        if self == other {
-            std::cmp::Ordering::Equal
-        } else if self.value() < other.value() {
+        let (x, y) = (self.value(), other.value());
+        if x < y {
             std::cmp::Ordering::Less
-        } else {
+        } else if x > y {
             std::cmp::Ordering::Greater
+        } else {
+            std::cmp::Ordering::Equal
         }
     }
 }
@@ -268,6 +269,21 @@ impl Distance for Octile {
     #[inline(always)]
     fn min_of(self, other: Self) -> Self {
         if other.value() < self.value() { other } else { self }
+    }
+    /// A flag, not a distance: only whether it is `ZERO` is read.
+    #[inline(always)]
+    fn shortfall(self, cand: Self) -> Self {
+        Octile {
+            straight: u16::from(cand.value() < self.value()),
+            diagonal: 0,
+        }
+    }
+    #[inline(always)]
+    fn either(self, other: Self) -> Self {
+        Octile {
+            straight: self.straight | other.straight,
+            diagonal: self.diagonal | other.diagonal,
+        }
     }
     /// Whole costs are `(n, 0)`, whole multiples of √2 (as `n · SQRT_2`
     /// rounds them) are `(0, n)`; anything else, such as `1 + √2` as one

@@ -43,6 +43,11 @@ pub struct Args {
     /// pictures of an arm.
     #[arg(long, value_enum, default_value_t = ViewArg::Cells)]
     view: ViewArg,
+    /// For a 3-link arm (`paper-arm3`): the cell of joint 3 at which the
+    /// configuration-space picture cuts the 3-torus (default: the start's,
+    /// or 0); the path is projected onto the cut.
+    #[arg(long, value_name = "CELL")]
+    slice: Option<usize>,
     /// Side length of the drawing in pixels (title, axes and legend come on
     /// top), from 64 to 4096.
     #[arg(long, value_name = "PX", default_value_t = render::DEFAULT_SIZE)]
@@ -184,7 +189,7 @@ fn load_input(
 fn world_kind(w: &dyn Model) -> &'static str {
     match w.layout() {
         Layout::Grid(_) => "grid",
-        Layout::Arm(_) => "arm",
+        Layout::Arm(_) | Layout::Chain(_) => "arm",
         Layout::Graph(_) => "graph",
         _ => "other",
     }
@@ -193,7 +198,7 @@ fn world_kind(w: &dyn Model) -> &'static str {
 /// The pictures to draw: view, file and view name of each.
 fn views(args: &Args, world_kind: &str, name: &str) -> Result<Vec<(View, PathBuf, &'static str)>> {
     Ok(match args.view {
-        ViewArg::Cells => vec![(View::Cells, args.output.clone(), "cells")],
+        ViewArg::Cells => vec![(cells_view(args), args.output.clone(), "cells")],
         ViewArg::Workspace => vec![(View::Workspace, args.output.clone(), "workspace")],
         ViewArg::Both => {
             if world_kind != "arm" {
@@ -202,11 +207,16 @@ fn views(args: &Args, world_kind: &str, name: &str) -> Result<Vec<(View, PathBuf
                 );
             }
             vec![
-                (View::Cells, args.output.clone(), "cells"),
+                (cells_view(args), args.output.clone(), "cells"),
                 (View::Workspace, workspace_path(&args.output), "workspace"),
             ]
         }
     })
+}
+
+/// The configuration-space view: cut at `--slice` if given.
+fn cells_view(args: &Args) -> View {
+    args.slice.map_or(View::Cells, View::Slice)
 }
 
 /// Draws and writes each picture, in order.

@@ -6,7 +6,7 @@ use super::{
     FREE, GOAL, INK, Image, Options, PATH, PROHIBITED, Picture, PixelMap, Rgb, Route, START, WRAP,
     route_lines,
 };
-use crate::world::arm::{ArmWorld, JointRange};
+use crate::world::arm::{ArmWorld, ChainArm, JointRange};
 use crate::world::grid::{GridWorld, Moves};
 use crate::world::{Model, StateId};
 
@@ -206,6 +206,47 @@ pub(super) fn arm(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pic
         cols: n2,
         free: &|i, j| a.is_free(i, j),
         place: &|s| a.config_of(s),
+        world: a,
+    };
+    draw(
+        &cells,
+        title,
+        AxisSpec::joint("θ2, joint 2 (relative to link 1)", joints[1].range, n2),
+        AxisSpec::joint("θ1, joint 1", joints[0].range, n1),
+        route,
+        options,
+        "free configuration",
+        "prohibited (collision)",
+    )
+}
+
+/// Draws a 3-link arm's configuration space cut at joint 3's cell `k`
+/// (θ1 rows, θ2 columns): the configurations free at that θ3, and the
+/// route's path projected onto the plane (its θ3 may change on the way).
+pub(super) fn chain_slice(a: &ChainArm, k: usize, route: Option<&Route>, options: &Options) -> Picture {
+    let joints = &a.scene().joints;
+    let (n1, n2) = (joints[0].cells, joints[1].cells);
+    let free = |i: usize, j: usize| a.state_at(&[i, j, k]).is_some();
+    let prohibited = (0..n1)
+        .flat_map(|i| (0..n2).map(move |j| (i, j)))
+        .filter(|&(i, j)| !free(i, j))
+        .count();
+    let title = format!(
+        "{}: configuration space at θ3 = {:.1}° (cell {k} of {}), {n1} × {n2} (θ1 rows, θ2 columns), {prohibited} of {} prohibited{}",
+        options.name,
+        joints[2].angle(k).to_degrees(),
+        joints[2].cells,
+        n1 * n2,
+        if route.is_some() { "; path projected" } else { "" }
+    );
+    let cells = Cells {
+        rows: n1,
+        cols: n2,
+        free: &free,
+        place: &|s| {
+            let c = a.config_of(s);
+            (c[0], c[1])
+        },
         world: a,
     };
     draw(

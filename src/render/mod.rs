@@ -90,6 +90,10 @@ pub enum View {
     Cells,
     /// An arm in its workspace with the obstacles; arm worlds only.
     Workspace,
+    /// A 3-link arm's configuration space cut at joint 3's cell (θ1 rows,
+    /// θ2 columns), with the path projected onto it. [`Cells`](View::Cells)
+    /// of a 3-link arm is the cut through the route's start (or cell 0).
+    Slice(usize),
 }
 
 /// A start and goal, and the path between them if one is known.
@@ -262,6 +266,32 @@ pub fn draw(world: &dyn Model, view: View, route: Option<&Route>, options: &Opti
         (Layout::Arm(a), View::Cells) => Ok(cspace::arm(a, route, options)),
         (Layout::Arm(a), View::Workspace) => Ok(workspace::draw(a, route, options)),
         (Layout::Graph(_), View::Cells) => graph::draw(world, route, options),
+        (Layout::Chain(a), View::Workspace) => Ok(workspace::draw_chain(a, route, options)),
+        (Layout::Chain(a), View::Cells | View::Slice(_)) => {
+            let joints = &a.scene().joints;
+            if joints.len() != 3 {
+                return Err(Error::Picture(format!(
+                    "world '{}' has {} joints: configuration-space pictures of chains exist for 3 joints (a slice at one θ3); draw its workspace instead",
+                    options.name,
+                    joints.len()
+                )));
+            }
+            let k = match view {
+                View::Slice(k) => k,
+                _ => route.map_or(0, |r| a.config_of(r.from)[2]),
+            };
+            if k >= joints[2].cells {
+                return Err(Error::Picture(format!(
+                    "slice θ3 cell {k} is not a cell of world '{}' (joint 3 has {} cells)",
+                    options.name, joints[2].cells
+                )));
+            }
+            Ok(cspace::chain_slice(a, k, route, options))
+        }
+        (_, View::Slice(_)) => Err(Error::Picture(format!(
+            "a slice cuts a 3-link arm's configuration space (paper-arm3), and world '{}' is not one: draw its cells instead",
+            options.name
+        ))),
         (Layout::Grid(_) | Layout::Graph(_), View::Workspace) => Err(Error::Picture(format!(
             "world '{}' has no workspace view: only arm worlds (paper-arm, .toml scenes) do; draw its cells instead",
             options.name

@@ -7,8 +7,8 @@ use super::{
     number, route_lines,
 };
 use crate::exploit::Path as Walk;
-use crate::world::StateId;
-use crate::world::arm::{ArmWorld, Obstacle, Point, Scene};
+use crate::world::arm::{ArmWorld, ChainArm, Obstacle, Point, Rect};
+use crate::world::{Model, StateId};
 
 /// The most poses drawn between start and goal; longer paths show every
 /// k-th pose so that the arm stays readable.
@@ -17,24 +17,74 @@ const MAX_POSES: usize = 40;
 const FADE: (f64, f64) = (0.12, 0.55);
 const TRACE: [u8; 3] = [110, 110, 125];
 
+/// What the workspace picture needs of an arm of any number of links.
+struct Arm<'a> {
+    world: &'a dyn Model,
+    workspace: Rect,
+    base: Point,
+    links: Vec<f64>,
+    obstacles: &'a [Obstacle],
+    /// The joint points of a state, base first.
+    points: &'a dyn Fn(StateId) -> Vec<Point>,
+}
+
 pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Picture {
     let scene = a.scene();
-    let (min, max) = extent(scene);
+    let points = |s| {
+        let (i, j) = a.config_of(s);
+        a.forward(i, j).to_vec()
+    };
+    let arm = Arm {
+        world: a,
+        workspace: scene.workspace,
+        base: scene.base,
+        links: scene.links.to_vec(),
+        obstacles: &scene.obstacles,
+        points: &points,
+    };
+    draw_arm_scene(&arm, route, options)
+}
+
+/// [`draw`] for an arm of any number of links.
+pub(super) fn draw_chain(a: &ChainArm, route: Option<&Route>, options: &Options) -> Picture {
+    let scene = a.scene();
+    let points = |s| a.forward(s);
+    let arm = Arm {
+        world: a,
+        workspace: scene.workspace,
+        base: scene.base,
+        links: scene.links.clone(),
+        obstacles: &scene.obstacles,
+        points: &points,
+    };
+    draw_arm_scene(&arm, route, options)
+}
+
+/// `6 and 5`, `4, 4 and 3`.
+fn lengths(links: &[f64]) -> String {
+    let all: Vec<String> = links.iter().map(|&l| number(l)).collect();
+    match all.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+        _ => all.join(""),
+    }
+}
+
+fn draw_arm_scene(a: &Arm<'_>, route: Option<&Route>, options: &Options) -> Picture {
+    let (min, max) = extent(a.workspace, a.obstacles);
     let (ww, wh) = (max.x - min.x, max.y - min.y);
     let scale = options.size as f64 / ww.max(wh);
     let (bw, bh) = ((ww * scale).round() as u32, (wh * scale).round() as u32);
-    let [l1, l2] = scene.links;
-    let poses = route.map(|r| poses(a, r)).unwrap_or_default();
+    let poses = route.map(poses).unwrap_or_default();
     let frame = Frame {
         title: format!(
-            "{}: the arm (links {} and {}) in its workspace, {} obstacle{}",
+            "{}: the arm (link{} {}) in its workspace, {} obstacle{}",
             options.name,
-            number(l1),
-            number(l2),
-            scene.obstacles.len(),
-            if scene.obstacles.len() == 1 { "" } else { "s" }
+            if a.links.len() == 1 { "" } else { "s" },
+            lengths(&a.links),
+            a.obstacles.len(),
+            if a.obstacles.len() == 1 { "" } else { "s" }
         ),
-        lines: route_lines(a, route),
+        lines: route_lines(a.world, route),
         body: (bw, bh),
         x_axis: Some(axis(min.x, max.x, false, "x", scale)),
         y_axis: Some(axis(min.y, max.y, true, "y", scale)),
@@ -49,7 +99,7 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pi
         scale,
     };
     img.fill_rect(origin.0 as i64, origin.1 as i64, bw as i64, bh as i64, BACKGROUND);
-    paint_scene(&mut img, scene, &plane);
+    paint_scene(&mut img, a, &plane);
     let link_w = (options.size as f64 / 90.0).max(3.0);
     if let Some(Ok(path)) = route.map(|r| &r.path) {
         draw_trace(&mut img, a, &plane, path);
@@ -68,7 +118,7 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, options: &Options) -> Pi
         arm_at(&mut img, r.from, START, None);
         arm_at(&mut img, r.to, ARM, None);
     }
-    let (bx, by) = plane.to_px(scene.base);
+    let (bx, by) = plane.to_px(a.base);
     img.fill_circle(bx, by, link_w * 0.8, INK, 1.0);
     frame.decorate(&mut img);
     Picture {
@@ -99,8 +149,8 @@ fn axis(lo: f64, hi: f64, flip: bool, label: &str, scale: f64) -> Axis {
 }
 
 /// The drawing's extent: the workspace and every obstacle.
-fn extent(scene: &Scene) -> (Point, Point) {
-    let (mut min, mut max) = (scene.workspace.min, scene.workspace.max);
+fn extent(workspace: Rect, obstacles: &[Obstacle]) -> (Point, Point) {
+    let (mut min, mut max) = (workspace.min, workspace.max);
     let mut grow = |p: Point| {
         min = Point {
             x: min.x.min(p.x),
@@ -111,7 +161,7 @@ fn extent(scene: &Scene) -> (Point, Point) {
             y: max.y.max(p.y),
         };
     };
-    for o in &scene.obstacles {
+    for o in obstacles {
         match o {
             Obstacle::Circle { center, radius } => {
                 grow(Point {
@@ -173,7 +223,7 @@ impl Plane {
 }
 
 /// Paints the workspace rectangle, the arm's reach and the obstacles.
-fn paint_scene(img: &mut Image, scene: &Scene, plane: &Plane) {
+fn paint_scene(img: &mut Image, scene: &Arm<'_>, plane: &Plane) {
     let to_px = |p: Point| plane.to_px(p);
     let ws = scene.workspace;
     let (wx0, wy0) = to_px(Point {
@@ -191,10 +241,11 @@ fn paint_scene(img: &mut Image, scene: &Scene, plane: &Plane) {
         (wy1 - wy0).round() as i64,
         WORKSPACE,
     );
-    let [l1, l2] = scene.links;
+    // Summed from the base out, as `l1 + l2` for the paper's arm.
+    let reach = scene.links[1..].iter().fold(scene.links[0], |r, &l| r + l);
     let (bx, by) = to_px(scene.base);
-    img.stroke_circle(bx, by, (l1 + l2) * plane.scale, 1.5, REACH, 1.0);
-    for o in &scene.obstacles {
+    img.stroke_circle(bx, by, reach * plane.scale, 1.5, REACH, 1.0);
+    for o in scene.obstacles {
         match o {
             Obstacle::Circle { center, radius } => {
                 let (x, y) = to_px(*center);
@@ -224,14 +275,11 @@ fn paint_scene(img: &mut Image, scene: &Scene, plane: &Plane) {
 }
 
 /// Draws the path of the arm's tip along `path`.
-fn draw_trace(img: &mut Image, a: &ArmWorld, plane: &Plane, path: &Walk) {
+fn draw_trace(img: &mut Image, a: &Arm<'_>, plane: &Plane, path: &Walk) {
     let tips: Vec<(f64, f64)> = path
         .states
         .iter()
-        .map(|&s| {
-            let (i, j) = a.config_of(s);
-            plane.to_px(a.forward(i, j)[2])
-        })
+        .map(|&s| plane.to_px(*(a.points)(s).last().expect("an arm has a base")))
         .collect();
     for t in tips.windows(2) {
         img.stroke_segment(t[0], t[1], 1.5, TRACE, 0.9);
@@ -243,28 +291,32 @@ fn draw_trace(img: &mut Image, a: &ArmWorld, plane: &Plane, path: &Walk) {
 /// (`None`) at the start and the goal.
 fn draw_arm(
     img: &mut Image,
-    a: &ArmWorld,
+    a: &Arm<'_>,
     plane: &Plane,
     link_w: f64,
     s: StateId,
     color: [u8; 3],
     alpha: Option<f64>,
 ) {
-    let (i, j) = a.config_of(s);
-    let [p0, p1, p2] = a.forward(i, j).map(|p| plane.to_px(p));
+    let p: Vec<(f64, f64)> = (a.points)(s).into_iter().map(|p| plane.to_px(p)).collect();
     let (alpha, outline) = alpha.map_or((1.0, true), |alpha| (alpha, false));
     if outline {
-        img.stroke_segment(p0, p1, link_w + 3.0, INK, alpha);
-        img.stroke_segment(p1, p2, link_w + 3.0, INK, alpha);
+        for w in p.windows(2) {
+            img.stroke_segment(w[0], w[1], link_w + 3.0, INK, alpha);
+        }
     }
-    img.stroke_segment(p0, p1, link_w, color, alpha);
-    img.stroke_segment(p1, p2, link_w, color, alpha);
-    img.fill_circle(p1.0, p1.1, link_w * 0.35, INK, alpha);
+    for w in p.windows(2) {
+        img.stroke_segment(w[0], w[1], link_w, color, alpha);
+    }
+    // The joints between links (the paper's elbow).
+    for q in &p[1..p.len() - 1] {
+        img.fill_circle(q.0, q.1, link_w * 0.35, INK, alpha);
+    }
 }
 
 /// The poses to draw: the start, at most [`MAX_POSES`] evenly spread
 /// in-between poses, and the goal.
-fn poses(_a: &ArmWorld, r: &Route) -> Vec<StateId> {
+fn poses(r: &Route) -> Vec<StateId> {
     match &r.path {
         Ok(p) => {
             let inner = &p.states[1..p.states.len() - 1];

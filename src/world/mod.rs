@@ -102,6 +102,8 @@ pub enum Layout<'a> {
     Grid(&'a GridWorld),
     /// A 2-link arm in a scene.
     Arm(&'a ArmWorld),
+    /// An arm of any number of links ([`arm::chain`]).
+    Chain(&'a arm::ChainArm),
     /// Any other world.
     Other,
 }
@@ -165,17 +167,23 @@ pub struct LoadedWorld {
 }
 
 /// The built-in world specs, in the form error messages list them:
-/// `paper-graph`, `paper-arm[:R]` and `grid:WxH[:DENSITY[:SEED]][:wrap]`
-/// (see [`arm`] and [`grid`]).
-pub const BUILTIN_WORLDS: &[&str] = &["paper-graph", "paper-arm[:R]", "grid:WxH[:DENSITY[:SEED]][:wrap]"];
+/// `paper-graph`, `paper-arm[:R]`, `paper-arm3[:R]` and
+/// `grid:WxH[:DENSITY[:SEED]][:wrap]` (see [`arm`], [`arm::chain`] and [`grid`]).
+pub const BUILTIN_WORLDS: &[&str] = &[
+    "paper-graph",
+    "paper-arm[:R]",
+    "paper-arm3[:R]",
+    "grid:WxH[:DENSITY[:SEED]][:wrap]",
+];
 
 /// The paper's Figure 1 graph, as a graph-file text.
 pub const PAPER_GRAPH: &str = include_str!("../../examples/paper-graph.txt");
 
 /// Loads a world from a built-in spec or a file.
 ///
-/// - `paper-graph`, `paper-arm[:R]`, `grid:WxH[:DENSITY[:SEED]][:wrap]`:
-///   built-in worlds ([`graph`], [`arm`], [`grid`]).
+/// - `paper-graph`, `paper-arm[:R]`, `paper-arm3[:R]`,
+///   `grid:WxH[:DENSITY[:SEED]][:wrap]`: built-in worlds ([`graph`], [`arm`],
+///   [`arm::chain`], [`grid`]).
 /// - `PATH.map` (8-connected, octile costs), `PATH.map:8` (the same) or
 ///   `PATH.map:4` (4-connected, unit costs): a Moving AI map ([`movingai`]).
 /// - `PATH.toml`: an arm scene ([`arm`]).
@@ -312,6 +320,8 @@ fn builtin(spec: &str) -> Option<Result<Box<dyn Model + Send + Sync>>> {
         )))
     } else if spec == "paper-arm" || spec.starts_with("paper-arm:") {
         Some(ArmWorld::paper_spec(spec).map(|w| Box::new(w) as Box<dyn Model + Send + Sync>))
+    } else if spec == "paper-arm3" || spec.starts_with("paper-arm3:") {
+        Some(arm::ChainArm::paper3_spec(spec).map(|w| Box::new(w) as Box<dyn Model + Send + Sync>))
     } else if spec.starts_with("grid:") {
         Some(GridWorld::from_spec(spec).map(|w| Box::new(w) as Box<dyn Model + Send + Sync>))
     } else {

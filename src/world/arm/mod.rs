@@ -74,6 +74,7 @@
 //! assert_eq!((base.x, elbow.x, tip.x), (12.0, 18.0, 23.0));
 //! ```
 
+pub mod chain;
 mod geometry;
 mod scene;
 
@@ -81,6 +82,7 @@ use std::borrow::Cow;
 
 use rand::RngExt;
 
+pub use chain::{ChainArm, ChainScene};
 pub use geometry::{Joint, JointRange, Obstacle, Point, Rect, Scene};
 pub use scene::{PAPER_ARM_DEFAULT_CELLS, PAPER_ARM_SCENE};
 
