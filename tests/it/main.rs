@@ -9,6 +9,7 @@
 mod common;
 
 mod architecture;
+mod arms;
 mod boundaries;
 mod bounds;
 mod checkpoint;
