@@ -55,7 +55,7 @@ pub fn all_pairs_bfs_unless_stopped<D: Distance, W: Model + ?Sized>(
     let n = world.state_count();
     let mut table = Table::<D>::with_states(world.action_count(), &all_states(n), limit)?;
     let succ = successors::<D, W>(world)?;
-    let done = solve_unless_stopped(&mut table, &succ, world.cost_kind() == CostKind::Unit, stop);
+    let (done, _) = solve_unless_stopped(&mut table, &succ, world.cost_kind() == CostKind::Unit, stop);
     Ok(done.then_some(table))
 }
 
@@ -92,19 +92,26 @@ pub(crate) use crate::world::transitions::NO_EDGE;
 /// Overwrites every entry of `table` with the exact shortest times over the
 /// transitions `succ[row * A + action] = (next row, cost)`, where a next row
 /// of [`NO_EDGE`] means the transition is unknown. Rows are the table's rows.
-pub(crate) fn solve_from_successors<D: Distance>(table: &mut Table<D>, succ: &[(u32, D)], unit: bool) {
+/// Returns whether any entry changed (so that consolidation need not keep
+/// a copy of the table to find out).
+pub(crate) fn solve_from_successors<D: Distance>(
+    table: &mut Table<D>,
+    succ: &[(u32, D)],
+    unit: bool,
+) -> bool {
     let never = AtomicUsize::new(0);
-    solve_unless_stopped(table, succ, unit, &never);
+    solve_unless_stopped(table, succ, unit, &never).1
 }
 
 /// [`solve_from_successors`], stopping before the next goal once `stop` is
-/// non-zero; returns whether every goal was solved.
+/// non-zero; returns whether every goal was solved, and whether any entry
+/// changed.
 fn solve_unless_stopped<D: Distance>(
     table: &mut Table<D>,
     succ: &[(u32, D)],
     unit: bool,
     stop: &AtomicUsize,
-) -> bool {
+) -> (bool, bool) {
     let n = table.len();
     let a_count = table.action_count();
     debug_assert_eq!(succ.len(), n * a_count);
@@ -116,19 +123,20 @@ fn solve_unless_stopped<D: Distance>(
     // of goal rows, each with its own search buffers. The result does not
     // depend on the split.
     if n == 0 || stride == 0 {
-        return true; // nothing to solve (and no rows to split)
+        return (true, false); // nothing to solve (and no rows to split)
     }
     let threads = search_threads(n);
     let per = n.div_ceil(threads).max(1);
     let solve_goals = |first: usize, dist: &mut [D], best: &mut [u8]| {
         let mut search = GoalSearch::new(succ, &pred, n, a_count, unit);
+        let mut changed = false;
         for (i, (dist, best)) in dist.chunks_mut(stride).zip(best.chunks_mut(stride)).enumerate() {
             if stop.load(AtomicOrdering::Relaxed) != 0 {
-                return false;
+                return (false, changed);
             }
-            search.goal_row(first + i, &mut dist[..n], &mut best[..n]);
+            changed |= search.goal_row(first + i, &mut dist[..n], &mut best[..n]);
         }
-        true
+        (true, changed)
     };
     if threads == 1 {
         return solve_goals(0, dist, best);
@@ -144,11 +152,13 @@ fn solve_unless_stopped<D: Distance>(
             })
             .collect();
         // Every thread is joined, whatever the others found.
-        let results: Vec<bool> = handles
+        let results: Vec<(bool, bool)> = handles
             .into_iter()
             .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
             .collect();
-        results.into_iter().all(|done| done)
+        results
+            .into_iter()
+            .fold((true, false), |(done, changed), (d, c)| (done && d, changed || c))
     })
 }
 
@@ -195,7 +205,8 @@ impl<'a, D: Distance> GoalSearch<'a, D> {
     /// Writes goal `goal`'s row of the exact table: `dist[s]` the shortest
     /// time from `s` to `goal` (the shortest cycle for `s == goal`) and
     /// `best[s]` the lowest-numbered optimal action, for every state `s`.
-    pub(crate) fn goal_row(&mut self, goal: usize, dist: &mut [D], best: &mut [u8]) {
+    /// Returns whether any entry of `dist` or `best` changed.
+    pub(crate) fn goal_row(&mut self, goal: usize, dist: &mut [D], best: &mut [u8]) -> bool {
         let a_count = self.a_count;
         self.to_goal.fill(D::INFINITY);
         if self.unit {
@@ -204,6 +215,7 @@ impl<'a, D: Distance> GoalSearch<'a, D> {
             backward_dijkstra(goal, self.pred, &mut self.to_goal, &mut self.heap);
         }
         // d(goal, goal) = 0 here; the table's diagonal is the best cycle.
+        let mut changed = false;
         for (s, (dist, best)) in dist.iter_mut().zip(best.iter_mut()).enumerate() {
             let mut best_d = D::INFINITY;
             let mut best_a = crate::table::NO_ACTION;
@@ -217,9 +229,11 @@ impl<'a, D: Distance> GoalSearch<'a, D> {
                     best_a = a as u8;
                 }
             }
+            changed |= *dist != best_d || *best != best_a;
             *dist = best_d;
             *best = best_a;
         }
+        changed
     }
 }
 

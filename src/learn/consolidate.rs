@@ -20,7 +20,8 @@ use crate::table::{NO_ACTION, Table};
 /// table would.
 ///
 /// # Complexity
-/// O(N²·A) time; O(N·A) memory beyond a copy of the table.
+/// O(N²·A) time; O(N·A) memory besides the table (no copy of it: the
+/// searches say whether they changed an entry).
 pub(crate) fn consolidate_table<D: Distance>(table: &mut Table<D>, action_cost: &[D], unit: bool) -> bool {
     let n = table.len();
     let a_count = table.action_count();
@@ -33,7 +34,5 @@ pub(crate) fn consolidate_table<D: Distance>(table: &mut Table<D>, action_cost: 
             }
         }
     }
-    let before = table.clone();
-    solve_from_successors(table, &succ, unit);
-    *table != before
+    solve_from_successors(table, &succ, unit)
 }

@@ -4,14 +4,14 @@
 //! draws its workspace with poses and a slice of the 3-torus at a chosen θ3,
 //! and refuses slices it cannot draw.
 
+use asad::Table;
 use asad::baseline::all_pairs_bfs;
 use asad::render::{self, Options, Route, View};
 use asad::table::AnyTable;
 use asad::train::{Config, Outcome, Session};
+use asad::world::arm::Obstacle;
 use asad::world::arm::{ChainArm, Point};
 use asad::world::{self, Layout, World};
-use asad::Table;
-use asad::world::arm::Obstacle;
 
 use crate::common::{fails, ok};
 
@@ -101,7 +101,10 @@ fn a_three_link_arm_learns_to_exact() {
 #[test]
 fn render_draws_the_workspace_and_a_slice_of_the_three_torus() {
     let arm = chain("paper-arm3:16");
-    let (from, to) = (arm.state_by_label("0,2,0").unwrap(), arm.state_by_label("7,13,14").unwrap());
+    let (from, to) = (
+        arm.state_by_label("0,2,0").unwrap(),
+        arm.state_by_label("7,13,14").unwrap(),
+    );
     let route = Route::exact(&arm, from, to);
     assert!(route.path.is_ok());
     let options = Options::new("paper-arm3:16");
@@ -138,12 +141,26 @@ fn the_command_line_takes_paper_arm3() {
     let out = dir.path().join("arm3.png");
     let out_s = out.to_str().unwrap();
     let text = ok(&[
-        "render", "paper-arm3:16", "--from", "0,2,0", "--to", "7,13,14", "--view", "both", "--slice", "3", "-o", out_s,
+        "render",
+        "paper-arm3:16",
+        "--from",
+        "0,2,0",
+        "--to",
+        "7,13,14",
+        "--view",
+        "both",
+        "--slice",
+        "3",
+        "-o",
+        out_s,
     ]);
     assert!(text.contains("20 moves"), "{text}");
     assert!(out.exists() && dir.path().join("arm3-workspace.png").exists());
     let err = fails(&["render", "paper-arm:16", "--slice", "3", "-o", out_s]);
-    assert!(err.contains("a slice cuts a 3-link arm's configuration space"), "{err}");
+    assert!(
+        err.contains("a slice cuts a 3-link arm's configuration space"),
+        "{err}"
+    );
     let err = fails(&["world", "paper-arm3:300"]);
     assert!(err.contains("from 1 to 256"), "{err}");
     let world = ok(&["world", "paper-arm3:8"]);
