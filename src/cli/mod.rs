@@ -82,6 +82,8 @@ macro_rules! world_forms {
     () => {
         "  paper-graph                       the paper's Figure 1 graph
   paper-arm[:R]                     the paper's 2-link arm, R cells per joint (64 by default)
+  paper-arm3[:R]                    a 3-link arm (links 4, 4, 3) in the paper's scene, R cells
+                                    per joint (16 by default, at most 256)
   grid:WxH[:DENSITY[:SEED]][:wrap]  a random W×H grid, the fraction DENSITY of its cells blocked
                                     (default 0.2), drawn from SEED (default 0); :wrap joins
                                     opposite edges (a torus)
@@ -97,7 +99,7 @@ pub(crate) use world_forms;
 /// [`world_forms!`]).
 macro_rules! world_forms_brief {
     () => {
-        "paper-graph, paper-arm[:R], grid:WxH[:DENSITY[:SEED]][:wrap], PATH.map[:4|:8] (Moving AI), \
+        "paper-graph, paper-arm[:R], paper-arm3[:R], grid:WxH[:DENSITY[:SEED]][:wrap], PATH.map[:4|:8] (Moving AI), \
          PATH.toml (arm scene) or a graph file"
     };
 }

@@ -151,7 +151,7 @@ impl<D: Distance> LearnedSuccessors<D> {
 /// the cursor last time (the witness). While the witness is still wrong a
 /// check costs one state's actions; when it is right the check goes on
 /// from there. Integer distances are verified by Bellman's equation
-/// ([`LearnedSuccessors`]), real ones against the goal's searched truth.
+/// (`LearnedSuccessors`), real ones against the goal's searched truth.
 /// Call [`reset`](Self::reset) if entries can rise (the world changed).
 ///
 /// A table the check calls exact is exact on every pair of

@@ -7,6 +7,7 @@ use crate::distance::Distance;
 use crate::error::{Error, Result};
 use crate::table::{NO_ACTION, Table};
 use crate::with_table;
+use std::io::Write;
 
 /// Serialises a table file to bytes (the layout in the [module docs](crate::persist)).
 ///
@@ -27,7 +28,32 @@ pub fn encode_with_state(file: &TableFile, state: &[u8]) -> Result<Vec<u8>> {
 }
 
 fn encode_parts(file: &TableFile, state: Option<&[u8]>) -> Result<Vec<u8>> {
-    let version = if state.is_some() {
+    let (version, header) = prepare(file, state.is_some())?;
+    let n = file.table.len();
+    let bytes = distance_bytes(file.meta.distance);
+    let extra = state.map_or(0, |s| SECTION_LEN_LEN + s.len());
+    let mut out =
+        Vec::with_capacity(PREFIX_LEN + header.len() + n * n * (bytes + 1) + 4 * n + extra + CRC_LEN);
+    stream(file, version, &header, state, &mut out).expect("writing to a Vec cannot fail");
+    Ok(out)
+}
+
+/// Writes what [`encode`] (or, with `state`, [`encode_with_state`]) would
+/// return to `path`, atomically, streamed: the table is not copied into a
+/// file image first, so saving takes O(N) memory beside the table instead
+/// of a second table's worth.
+///
+/// # Errors
+/// As [`encode`]; [`Error::Io`] naming `path` if it cannot be written.
+pub(super) fn save_streamed(path: &std::path::Path, file: &TableFile, state: Option<&[u8]>) -> Result<()> {
+    let (version, header) = prepare(file, state.is_some())?;
+    crate::atomic_file::write_with(path, |w| stream(file, version, &header, state, w)).map(|_| ())
+}
+
+/// Checks that the metadata describes the table; returns the format
+/// version and the JSON header.
+fn prepare(file: &TableFile, checkpoint: bool) -> Result<(u32, Vec<u8>)> {
+    let version = if checkpoint {
         CHECKPOINT_VERSION
     } else {
         FORMAT_VERSION
@@ -60,41 +86,76 @@ fn encode_parts(file: &TableFile, state: Option<&[u8]>) -> Result<Vec<u8>> {
         what: "table metadata",
         message: format!("as JSON: {e}"),
     })?;
-    let header_len = u32::try_from(header.len()).map_err(|_| Error::HeaderTooLarge {
-        what: "table header",
-        bytes: header.len(),
-    })?;
-    let bytes = distance_bytes(meta.distance);
-    let extra = state.map_or(0, |s| SECTION_LEN_LEN + s.len());
-    let mut out =
-        Vec::with_capacity(PREFIX_LEN + header.len() + n * n * (bytes + 1) + 4 * n + extra + CRC_LEN);
-    out.extend_from_slice(MAGIC);
-    out.extend_from_slice(&version.to_le_bytes());
-    out.extend_from_slice(&header_len.to_le_bytes());
-    out.extend_from_slice(&header);
-    with_table!(&file.table, t => write_payload(t, &mut out));
-    if let Some(state) = state {
-        out.extend_from_slice(&(state.len() as u64).to_le_bytes());
-        out.extend_from_slice(state);
+    if u32::try_from(header.len()).is_err() {
+        return Err(Error::HeaderTooLarge {
+            what: "table header",
+            bytes: header.len(),
+        });
     }
-    let crc = crc32fast::hash(&out);
-    out.extend_from_slice(&crc.to_le_bytes());
-    Ok(out)
+    Ok((version, header))
 }
 
-fn write_payload<D: Distance>(t: &Table<D>, out: &mut Vec<u8>) {
+/// A writer that keeps the CRC-32 of everything written through it.
+struct Crc<'a> {
+    inner: &'a mut dyn Write,
+    hasher: crc32fast::Hasher,
+}
+
+impl Write for Crc<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.hasher.update(&buf[..n]);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+/// The file's bytes, in order, to `out`, ending with the CRC of the rest.
+fn stream(
+    file: &TableFile,
+    version: u32,
+    header: &[u8],
+    state: Option<&[u8]>,
+    out: &mut dyn Write,
+) -> std::io::Result<()> {
+    let mut w = Crc {
+        inner: out,
+        hasher: crc32fast::Hasher::new(),
+    };
+    w.write_all(MAGIC)?;
+    w.write_all(&version.to_le_bytes())?;
+    w.write_all(&(header.len() as u32).to_le_bytes())?;
+    w.write_all(header)?;
+    with_table!(&file.table, t => write_payload(t, &mut w))?;
+    if let Some(state) = state {
+        w.write_all(&(state.len() as u64).to_le_bytes())?;
+        w.write_all(state)?;
+    }
+    let Crc { inner, hasher } = w;
+    inner.write_all(&hasher.finalize().to_le_bytes())
+}
+
+/// The distances, best actions and row states, one goal row at a time.
+fn write_payload<D: Distance>(t: &Table<D>, out: &mut dyn Write) -> std::io::Result<()> {
     let n = t.len();
+    let mut row = Vec::with_capacity(n * D::BYTES.max(4));
     for goal in 0..n {
+        row.clear();
         for source in 0..n {
-            t.get(source, goal).write_le(out);
+            t.get(source, goal).write_le(&mut row);
         }
+        out.write_all(&row)?;
     }
     for goal in 0..n {
-        for source in 0..n {
-            out.push(t.best(source, goal).map_or(NO_ACTION, |a| a as u8));
-        }
+        row.clear();
+        row.extend((0..n).map(|source| t.best(source, goal).map_or(NO_ACTION, |a| a as u8)));
+        out.write_all(&row)?;
     }
+    row.clear();
     for &s in t.states() {
-        out.extend_from_slice(&s.to_le_bytes());
+        row.extend_from_slice(&s.to_le_bytes());
     }
+    out.write_all(&row)
 }

@@ -55,7 +55,6 @@ mod world;
 
 use std::path::Path;
 
-use crate::atomic_file;
 #[cfg(doc)]
 use crate::error::Error;
 use crate::error::Result;
@@ -96,7 +95,7 @@ const CRC_LEN: usize = 4;
 /// # Errors
 /// [`Error::Io`] naming the path; as [`encode`].
 pub fn save(path: &Path, file: &TableFile) -> Result<()> {
-    atomic_file::write(path, &encode(file)?)
+    encoding::save_streamed(path, file, None)
 }
 
 /// [`save`] for a checkpoint: [`encode_with_state`], written atomically.
@@ -104,7 +103,7 @@ pub fn save(path: &Path, file: &TableFile) -> Result<()> {
 /// # Errors
 /// As [`save`].
 pub fn save_with_state(path: &Path, file: &TableFile, state: &[u8]) -> Result<()> {
-    atomic_file::write(path, &encode_with_state(file, state)?)
+    encoding::save_streamed(path, file, Some(state))
 }
 
 /// Reads and checks a table file; see [`decode`]. Tables that would need more

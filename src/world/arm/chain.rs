@@ -154,10 +154,10 @@ impl ChainArm {
         let mut config_state = vec![NO_STATE; total];
         let mut state_config = Vec::new();
         let mut cells = vec![0; n];
-        for c in 0..total {
+        for (c, state) in config_state.iter_mut().enumerate() {
             decode(&scene.joints, c, &mut cells);
             if !scene.prohibited(&cells) {
-                config_state[c] = state_config.len() as StateId;
+                *state = state_config.len() as StateId;
                 state_config.push(c as u32);
             }
         }
@@ -317,7 +317,7 @@ impl World for ChainArm {
         let mut cells = self.config_of(state);
         let k = action / 2;
         let to = self.scene.joints[k]
-            .step(cells[k], action % 2 == 0)
+            .step(cells[k], action.is_multiple_of(2))
             .and_then(|c| {
                 cells[k] = c;
                 self.state_at(&cells)
