@@ -226,4 +226,14 @@ fn the_command_line_learns_maps_in_octile() {
     assert!(String::from_utf8_lossy(&npy[..64]).contains("'<f8'"));
     let solved = ok_in(dir.path(), &["solve", "small.map", "-o", "s.tbl", "--json"]);
     assert!(solved.contains("\"octile\""), "{solved}");
+    // The memory check counts 5 bytes a pair (4 of distance, 1 of action),
+    // not f64's 9: 10,000 cells need 500,000,000 bytes.
+    let row = format!("{}\n", ".".repeat(100));
+    let open = format!("type octile\nheight 100\nwidth 100\nmap\n{}", row.repeat(100));
+    std::fs::write(dir.path().join("open.map"), open).unwrap();
+    let err = crate::common::fails_in(dir.path(), &["learn", "open.map", "--memory-limit", "100"]);
+    assert!(
+        err.contains("a table for 10000 states needs 500000000 bytes"),
+        "{err}"
+    );
 }
