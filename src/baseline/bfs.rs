@@ -179,13 +179,7 @@ pub(crate) struct GoalSearch<'a, D: Distance> {
 impl<'a, D: Distance> GoalSearch<'a, D> {
     /// Searches over `succ[s * a_count + a] = (next, cost)` for `n` states,
     /// `pred` its reverse; `unit`: every cost is 1 (breadth-first search).
-    pub(crate) fn new(
-        succ: &'a [(u32, D)],
-        pred: &'a Predecessors<D>,
-        n: usize,
-        a_count: usize,
-        unit: bool,
-    ) -> Self {
+    pub(crate) fn new(succ: &'a [(u32, D)], pred: &'a Predecessors<D>, n: usize, a_count: usize, unit: bool) -> Self {
         GoalSearch {
             succ,
             pred,

@@ -101,9 +101,7 @@ pub fn scratch_bytes(states: usize) -> u128 {
 /// transitions, and per thread one goal's search.
 pub fn evaluate_world_bytes<D: Distance>(states: usize, actions: usize) -> u128 {
     let threads = crate::baseline::bfs::search_threads(states) as u128;
-    scratch_bytes(states)
-        + threads * verify::ModelRows::<D>::bytes(states, actions)
-        + ExactnessCheck::<D>::bytes(states, actions)
+    scratch_bytes(states) + threads * verify::ModelRows::<D>::bytes(states, actions) + ExactnessCheck::<D>::bytes(states, actions)
 }
 
 /// Compares `learned` with `truth` (a baseline table of the same world, rows
@@ -143,15 +141,7 @@ pub fn evaluate_unless_stopped<W: Model + ?Sized, D: Distance>(
     max_walks: u64,
     stop: Option<&AtomicUsize>,
 ) -> Result<Evaluation, usize> {
-    evaluate_with(
-        world,
-        learned,
-        Truth::Table(truth),
-        max_walks,
-        stop,
-        WalkBy::Fastest,
-        None,
-    )
+    evaluate_with(world, learned, Truth::Table(truth), max_walks, stop, WalkBy::Fastest, None)
 }
 
 /// [`evaluate_unless_stopped`] without a ground-truth table: each goal's
@@ -194,15 +184,7 @@ pub fn evaluate_world<W: Model + ?Sized, D: Distance>(
     stop: Option<&AtomicUsize>,
 ) -> crate::error::Result<Option<Evaluation>> {
     let model = verify::ModelRows::new(world)?;
-    match evaluate_with(
-        world,
-        learned,
-        Truth::Model(&model),
-        max_walks,
-        stop,
-        WalkBy::Fastest,
-        None,
-    ) {
+    match evaluate_with(world, learned, Truth::Model(&model), max_walks, stop, WalkBy::Fastest, None) {
         Ok(ev) => Ok(Some(ev)),
         Err(_) => Ok(None),
     }
@@ -346,8 +328,7 @@ fn evaluate_with<W: Model + ?Sized, D: Distance>(
                         let range = (k * per).min(goals)..((k + 1) * per).min(goals);
                         scope.spawn(move || {
                             let moves = walks::ByList { succ: list, a_count };
-                            let mut cost =
-                                |w: &mut GoalWalks, lf, _from, goal| w.cost(&moves, learned, lf, goal);
+                            let mut cost = |w: &mut GoalWalks, lf, _from, goal| w.cost(&moves, learned, lf, goal);
                             tally_goals(pairs, range, stop, &mut cost)
                         })
                     })
@@ -535,24 +516,8 @@ mod tests {
                 for steps in [30, 200, 1_000, 4_000, 20_000] {
                     run(&*w, &mut l, &mut *explorer, &mut rng, steps, |_| {}).unwrap();
                     for walks in [u64::MAX, 37] {
-                        let fast = evaluate_with(
-                            &*w,
-                            l.table(),
-                            Truth::Table(&truth),
-                            walks,
-                            None,
-                            WalkBy::Fastest,
-                            None,
-                        );
-                        let slow = evaluate_with(
-                            &*w,
-                            l.table(),
-                            Truth::Table(&truth),
-                            walks,
-                            None,
-                            WalkBy::Walking,
-                            None,
-                        );
+                        let fast = evaluate_with(&*w, l.table(), Truth::Table(&truth), walks, None, WalkBy::Fastest, None);
+                        let slow = evaluate_with(&*w, l.table(), Truth::Table(&truth), walks, None, WalkBy::Walking, None);
                         assert_eq!(fast, slow, "{spec} {} after {steps} more steps", rule.name());
                         checked += fast.unwrap().walks_checked;
                     }
@@ -565,26 +530,8 @@ mod tests {
         let b = crate::world::load("grid:7x7:0.2:4").unwrap().world;
         let foreign = all_pairs_bfs::<u16, _>(&*b, u128::MAX).unwrap();
         let truth = all_pairs_bfs::<u16, _>(&*a, u128::MAX).unwrap();
-        let fast = evaluate_with(
-            &*a,
-            &foreign,
-            Truth::Table(&truth),
-            u64::MAX,
-            None,
-            WalkBy::Fastest,
-            None,
-        )
-        .unwrap();
-        let slow = evaluate_with(
-            &*a,
-            &foreign,
-            Truth::Table(&truth),
-            u64::MAX,
-            None,
-            WalkBy::Walking,
-            None,
-        )
-        .unwrap();
+        let fast = evaluate_with(&*a, &foreign, Truth::Table(&truth), u64::MAX, None, WalkBy::Fastest, None).unwrap();
+        let slow = evaluate_with(&*a, &foreign, Truth::Table(&truth), u64::MAX, None, WalkBy::Walking, None).unwrap();
         assert_eq!(fast, slow);
         assert!(
             fast.walks_reached < fast.walks_checked,
@@ -621,26 +568,8 @@ mod tests {
                 let (rs, rg) = (t.row_of(s).unwrap(), t.row_of(g).unwrap());
                 t.set(rs, rg, dist, action);
             }
-            let fast = evaluate_with(
-                &w,
-                &t,
-                Truth::Table(&truth),
-                u64::MAX,
-                None,
-                WalkBy::Fastest,
-                None,
-            )
-            .unwrap();
-            let slow = evaluate_with(
-                &w,
-                &t,
-                Truth::Table(&truth),
-                u64::MAX,
-                None,
-                WalkBy::Walking,
-                None,
-            )
-            .unwrap();
+            let fast = evaluate_with(&w, &t, Truth::Table(&truth), u64::MAX, None, WalkBy::Fastest, None).unwrap();
+            let slow = evaluate_with(&w, &t, Truth::Table(&truth), u64::MAX, None, WalkBy::Walking, None).unwrap();
             assert_eq!(fast, slow, "case {i}");
         }
     }
@@ -703,12 +632,7 @@ mod tests {
     /// table gives, on learned tables, foreign tables and the truth itself.
     #[test]
     fn evaluating_against_the_model_equals_evaluating_against_the_truth() {
-        for spec in [
-            "paper-arm:10",
-            "grid:9x9:0.3:2",
-            "grid:6x6:0.2:1:wrap",
-            "paper-graph",
-        ] {
+        for spec in ["paper-arm:10", "grid:9x9:0.3:2", "grid:6x6:0.2:1:wrap", "paper-graph"] {
             let w = crate::world::load(spec).unwrap().world;
             let truth32 = all_pairs_bfs::<u32, _>(&*w, u128::MAX).unwrap();
             let truth64 = all_pairs_bfs::<f64, _>(&*w, u128::MAX).unwrap();
@@ -719,38 +643,17 @@ mod tests {
                 for walks in [0, 37, u64::MAX] {
                     let want = evaluate_sampled(w, a.table(), &truth32, walks);
                     for threads in [1, 2] {
-                        let got = evaluate_with(
-                            w,
-                            a.table(),
-                            Truth::Model(&model32),
-                            walks,
-                            None,
-                            WalkBy::Fastest,
-                            Some(threads),
-                        );
+                        let got = evaluate_with(w, a.table(), Truth::Model(&model32), walks, None, WalkBy::Fastest, Some(threads));
                         assert_eq!(got, Ok(want.clone()), "{spec} u32, {threads} threads");
                     }
                     let want = evaluate_sampled(w, b.table(), &truth64, walks);
-                    let got = evaluate_with(
-                        w,
-                        b.table(),
-                        Truth::Model(&model64),
-                        walks,
-                        None,
-                        WalkBy::Fastest,
-                        Some(2),
-                    );
+                    let got = evaluate_with(w, b.table(), Truth::Model(&model64), walks, None, WalkBy::Fastest, Some(2));
                     assert_eq!(got, Ok(want), "{spec} f64");
                 }
                 exact_seen |= evaluate(w, a.table(), &truth32, false).is_exact();
             });
             assert!(exact_seen, "{spec}: some stage is exact");
-            assert!(
-                evaluate_world(&*w, &truth32, 0, None)
-                    .unwrap()
-                    .unwrap()
-                    .is_exact()
-            );
+            assert!(evaluate_world(&*w, &truth32, 0, None).unwrap().unwrap().is_exact());
         }
         // A table of another world: verification fails, the search decides.
         let a = crate::world::load("grid:7x7:0.2:3").unwrap().world;
@@ -784,25 +687,12 @@ mod tests {
                 last_rule_steps = a.steps();
                 let (ca, cb) = checks.as_mut().unwrap();
                 let want = evaluate(w, a.table(), &truth32, false).is_exact();
-                assert_eq!(
-                    ca.is_exact(w, a.table(), None),
-                    Ok(want),
-                    "{spec} u32 at {}",
-                    a.steps()
-                );
+                assert_eq!(ca.is_exact(w, a.table(), None), Ok(want), "{spec} u32 at {}", a.steps());
                 let want64 = evaluate(w, b.table(), &truth64, false).is_exact();
-                assert_eq!(
-                    cb.is_exact(w, b.table(), None),
-                    Ok(want64),
-                    "{spec} f64 at {}",
-                    b.steps()
-                );
+                assert_eq!(cb.is_exact(w, b.table(), None), Ok(want64), "{spec} f64 at {}", b.steps());
                 verdicts[usize::from(want)] += 1;
             });
-            assert!(
-                verdicts[0] > 0 && verdicts[1] > 0,
-                "{spec}: both verdicts seen {verdicts:?}"
-            );
+            assert!(verdicts[0] > 0 && verdicts[1] > 0, "{spec}: both verdicts seen {verdicts:?}");
         }
     }
 }

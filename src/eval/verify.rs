@@ -51,10 +51,7 @@ impl<D: Distance> ModelRows<D> {
     /// `states` states and `actions` actions.
     pub(super) fn bytes(states: usize, actions: usize) -> u128 {
         let (n, edge) = (states as u128, std::mem::size_of::<(StateId, D)>() as u128);
-        2 * n * actions as u128 * edge
-            + 8 * (n + 1)
-            + GoalSearch::<D>::scratch_bytes(states)
-            + n * (D::BYTES as u128 + 1)
+        2 * n * actions as u128 * edge + 8 * (n + 1) + GoalSearch::<D>::scratch_bytes(states) + n * (D::BYTES as u128 + 1)
     }
 
     /// The successor list `succ[s * A + a] = (next, cost)`.

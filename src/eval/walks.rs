@@ -137,7 +137,13 @@ impl GoalWalks {
 
     /// One step of a walk toward `goal` from row `row`, checked as
     /// [`exploit::walk`](crate::exploit::walk) checks it.
-    fn step<M: Moves, D: Distance>(&self, moves: &M, table: &Table<D>, row: Row, goal: StateId) -> Step {
+    fn step<M: Moves, D: Distance>(
+        &self,
+        moves: &M,
+        table: &Table<D>,
+        row: Row,
+        goal: StateId,
+    ) -> Step {
         let g = self.goal_row;
         let Some(action) = table.best(row, g) else {
             return Step::Fails;

@@ -296,14 +296,7 @@ where
         let outcome = match truth {
             Some(truth) => {
                 let max_walks = if self.config.curve.is_some() { 2_000 } else { 0 };
-                evaluate_unless_stopped(
-                    self.world,
-                    self.learner.table(),
-                    truth,
-                    max_walks,
-                    stop.as_deref(),
-                )
-                .map(|ev| {
+                evaluate_unless_stopped(self.world, self.learner.table(), truth, max_walks, stop.as_deref()).map(|ev| {
                     self.curve_rows.push(curve_row(done, &ev));
                     Some(ev)
                 })
@@ -330,10 +323,7 @@ where
     /// Whether the table is exact, by the incremental check; once it says
     /// so, the full evaluation against the model, which confirms it and is
     /// the run's final evaluation. `Ok(None)`: not exact.
-    fn check_exactness(
-        &mut self,
-        stop: Option<&AtomicUsize>,
-    ) -> std::result::Result<Option<Evaluation>, usize> {
+    fn check_exactness(&mut self, stop: Option<&AtomicUsize>) -> std::result::Result<Option<Evaluation>, usize> {
         let check = self.exactness.as_mut().expect("until-exact runs have a check");
         if !check.is_exact(self.world, self.learner.table(), stop)? {
             return Ok(None);

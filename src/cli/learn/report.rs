@@ -182,12 +182,10 @@ fn final_evaluation<D: Distance>(
     }
     (ending.status)("evaluating the table against the exact solution");
     if let Some(truth) = truth {
-        return Ok(
-            match evaluate_unless_stopped(w, table, &truth, 0, Some(ending.stop)) {
-                Ok(ev) => (Some(ev), None, 0),
-                Err(sig) => interrupted(sig),
-            },
-        );
+        return Ok(match evaluate_unless_stopped(w, table, &truth, 0, Some(ending.stop)) {
+            Ok(ev) => (Some(ev), None, 0),
+            Err(sig) => interrupted(sig),
+        });
     }
     // The learned table is in memory: the evaluation gets the rest.
     let room = plan.config.limit.saturating_sub(table.memory_bytes() as u128);
@@ -201,12 +199,10 @@ fn final_evaluation<D: Distance>(
         // Too big to check: the learned table is kept and saved all the same.
         return Ok((None, Some(format!("{e}")), 0));
     }
-    Ok(
-        match evaluate_world(w, table, 0, Some(ending.stop)).context("evaluating the table")? {
-            Some(ev) => (Some(ev), None, 0),
-            None => interrupted(ending.stop.load(std::sync::atomic::Ordering::SeqCst)),
-        },
-    )
+    Ok(match evaluate_world(w, table, 0, Some(ending.stop)).context("evaluating the table")? {
+        Some(ev) => (Some(ev), None, 0),
+        None => interrupted(ending.stop.load(std::sync::atomic::Ordering::SeqCst)),
+    })
 }
 
 /// The error of a run whose outputs were not all written, saying where
