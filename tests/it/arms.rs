@@ -11,7 +11,7 @@ use asad::table::AnyTable;
 use asad::train::{Config, Outcome, Session};
 use asad::world::arm::Obstacle;
 use asad::world::arm::{ChainArm, Point};
-use asad::world::{self, Layout, World};
+use asad::world::{self, Layout, Model, World};
 
 use crate::common::{fails, ok};
 
@@ -133,6 +133,43 @@ fn render_draws_the_workspace_and_a_slice_of_the_three_torus() {
     assert_eq!(ws.image.pixel(x, y), render::ARM, "link 3 of the goal pose");
     let err = render::draw(&arm, View::Slice(16), None, &options).unwrap_err();
     assert!(err.to_string().contains("joint 3 has 16 cells"), "{err}");
+}
+
+/// A scene file with three `[[joint]]` tables is an n-link arm: the
+/// paper's scene with links 4, 4, 3 is `paper-arm3`, state for state and
+/// move for move; malformed ones are refused by line.
+#[test]
+fn scene_files_describe_arms_of_any_number_of_links() {
+    let text = asad::world::arm::PAPER_ARM_SCENE
+        .replace("links = [6, 5]", "links = [4, 4, 3]")
+        .replace("[[joint]]\ncells = 64", "[[joint]]\ncells = 12");
+    let text = format!("{text}\n[[joint]]\ncells = 12\n");
+    let source = world::WorldSource {
+        spec: "arm3.toml".into(),
+        text: Some(text.clone()),
+    };
+    let w = world::from_source(&source).unwrap();
+    let Layout::Chain(from_file) = w.layout() else {
+        panic!("three joints make a chain")
+    };
+    let preset = chain("paper-arm3:12");
+    assert_eq!(from_file.state_count(), preset.state_count());
+    for s in 0..preset.state_count() as u32 {
+        assert_eq!(from_file.state_label(s), preset.state_label(s));
+        for a in 0..6 {
+            assert_eq!(from_file.step(s, a), preset.step(s, a));
+        }
+    }
+    let bad = text.replace("links = [4, 4, 3]", "links = [4, 4]");
+    let Err(err) = world::from_source(&world::WorldSource {
+        spec: "bad.toml".into(),
+        text: Some(bad),
+    }) else {
+        panic!("2 links for 3 joints is refused")
+    };
+    let err = err.to_string();
+    assert!(err.contains("2 links and 3 [[joint]] tables"), "{err}");
+    assert!(err.starts_with("bad.toml:"), "{err}");
 }
 
 #[test]

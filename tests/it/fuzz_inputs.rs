@@ -306,6 +306,10 @@ fn fuzz_scene_files() {
             if let Ok(w) = world::ArmWorld::from_toml(&text(b), "fuzz.toml") {
                 exercise(&w);
             }
+            // The same text as an arm of any number of links.
+            if let Ok(w) = world::arm::ChainArm::from_toml(&text(b), "fuzz.toml") {
+                exercise(&w);
+            }
         },
     );
 }

@@ -206,6 +206,16 @@ impl ChainArm {
         Self::new(scene, &name)
     }
 
+    /// Parses a scene file of any number of links (the 2-link format with
+    /// `links` a list and one `[[joint]]` table per link) and builds its
+    /// world.
+    ///
+    /// # Errors
+    /// As [`Scene::from_toml`] (naming the line) and [`new`](Self::new).
+    pub fn from_toml(text: &str, file: &str) -> Result<Self> {
+        Self::new(super::scene::chain_from_toml(text, file)?, file)
+    }
+
     /// The world of a `paper-arm3` or `paper-arm3:R` spec.
     ///
     /// # Errors

@@ -72,6 +72,71 @@ impl Scene {
     }
 }
 
+/// The number of `[[joint]]` tables of a scene file, if it is TOML with a
+/// `joint` array: 2 is the paper's arm ([`Scene::from_toml`]), any other
+/// number an n-link arm ([`chain_from_toml`]).
+pub(crate) fn joint_count(text: &str) -> Option<usize> {
+    let table: toml::Table = toml::from_str(text).ok()?;
+    table.get("joint")?.as_array().map(Vec::len)
+}
+
+/// Parses a scene file of an arm with any number of links: as
+/// [`Scene::from_toml`], with `links` a list of one length per
+/// `[[joint]]` table.
+///
+/// # Errors
+/// As [`Scene::from_toml`]; [`Error::Parse`] when the number of links and
+/// of joints differ or is not from 1 to [`MAX_LINKS`](super::chain::MAX_LINKS).
+pub(crate) fn chain_from_toml(text: &str, file: &str) -> Result<super::ChainScene> {
+    let def: ChainSceneDef = toml::from_str(text).map_err(|e| Error::Parse {
+        file: file.to_string(),
+        line: e.span().map_or(1, |s| line_of(text, s.start)),
+        message: e.message().trim_end().to_string(),
+    })?;
+    let source = Source { text, file };
+    let workspace = source.workspace(&def.workspace)?;
+    let arm = def.arm.get_ref();
+    let defs = def.joint.get_ref();
+    let n = arm.links.len();
+    if !(1..=super::chain::MAX_LINKS).contains(&n) || defs.len() != n {
+        return Err(source.at(
+            def.arm.span(),
+            format!(
+                "{n} links and {} [[joint]] tables: expected from 1 to {} links, one [[joint]] table each",
+                defs.len(),
+                super::chain::MAX_LINKS
+            ),
+        ));
+    }
+    if !all_finite(&arm.base.0) {
+        return Err(source.at(def.arm.span(), "arm base must be finite".into()));
+    }
+    if !arm.links.iter().all(|&l| l.is_finite() && l > 0.0) {
+        return Err(source.at(
+            def.arm.span(),
+            format!("link lengths {:?} must be positive", arm.links),
+        ));
+    }
+    let joints = defs
+        .iter()
+        .enumerate()
+        .map(|(k, j)| source.joint(k, j))
+        .collect::<Result<Vec<_>>>()?;
+    let obstacles = def
+        .obstacle
+        .iter()
+        .enumerate()
+        .map(|(k, o)| source.obstacle(k, o))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(super::ChainScene {
+        workspace,
+        base: Point::new(arm.base.0),
+        links: arm.links.clone(),
+        joints,
+        obstacles,
+    })
+}
+
 /// The cells per joint of a `paper-arm` or `paper-arm:R` spec.
 ///
 /// # Errors
@@ -314,6 +379,23 @@ struct SceneDef {
     joint: Spanned<Vec<Spanned<JointDef>>>,
     #[serde(default)]
     obstacle: Vec<Spanned<ObstacleDef>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ChainSceneDef {
+    workspace: Spanned<WorkspaceDef>,
+    arm: Spanned<ChainArmDef>,
+    joint: Spanned<Vec<Spanned<JointDef>>>,
+    #[serde(default)]
+    obstacle: Vec<Spanned<ObstacleDef>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ChainArmDef {
+    base: Pair,
+    links: Vec<f64>,
 }
 
 #[derive(Deserialize)]
