@@ -46,6 +46,11 @@ pub struct Args {
     /// or both for an animation of an arm.
     #[arg(long, value_enum)]
     view: Option<ViewArg>,
+    /// For a 3-link arm (`paper-arm3`): the cell of joint 3 at which the
+    /// configuration-space picture cuts the 3-torus (default: the start's,
+    /// or 0); the path is projected onto the cut.
+    #[arg(long, value_name = "CELL")]
+    slice: Option<usize>,
     /// Write a GIF animation of the agent walking the path (one frame per
     /// step, at most 400) instead of a still picture; needs --from and --to.
     #[arg(long, requires = "from")]
@@ -207,7 +212,7 @@ fn load_input(
 fn world_kind(w: &dyn Model) -> &'static str {
     match w.layout() {
         Layout::Grid(_) => "grid",
-        Layout::Arm(_) => "arm",
+        Layout::Arm(_) | Layout::Chain(_) => "arm",
         Layout::Graph(_) => "graph",
         _ => "other",
     }
@@ -252,7 +257,7 @@ fn animate(
 /// The pictures to draw: view, file and view name of each.
 fn views(args: &Args, world_kind: &str, name: &str) -> Result<Vec<(View, PathBuf, &'static str)>> {
     Ok(match args.view.unwrap_or(ViewArg::Cells) {
-        ViewArg::Cells => vec![(View::Cells, args.output.clone(), "cells")],
+        ViewArg::Cells => vec![(cells_view(args), args.output.clone(), "cells")],
         ViewArg::Workspace => vec![(View::Workspace, args.output.clone(), "workspace")],
         ViewArg::Both => {
             if world_kind != "arm" {
@@ -261,11 +266,16 @@ fn views(args: &Args, world_kind: &str, name: &str) -> Result<Vec<(View, PathBuf
                 );
             }
             vec![
-                (View::Cells, args.output.clone(), "cells"),
+                (cells_view(args), args.output.clone(), "cells"),
                 (View::Workspace, workspace_path(&args.output), "workspace"),
             ]
         }
     })
+}
+
+/// The configuration-space view: cut at `--slice` if given.
+fn cells_view(args: &Args) -> View {
+    args.slice.map_or(View::Cells, View::Slice)
 }
 
 /// Draws and writes each picture, in order.

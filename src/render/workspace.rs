@@ -6,8 +6,8 @@ use super::{
     ARM, BACKGROUND, GOAL, INK, Image, OBSTACLE, Options, Picture, PixelMap, REACH, Route, START, WORKSPACE,
     number, route_lines, step_line,
 };
-use crate::world::StateId;
-use crate::world::arm::{ArmWorld, Obstacle, Point, Scene};
+use crate::world::arm::{ArmWorld, ChainArm, Obstacle, Point, Rect};
+use crate::world::{Model, StateId};
 
 /// The most poses drawn between start and goal; longer paths show every
 /// k-th pose so that the arm stays readable.
@@ -19,36 +19,91 @@ const TRACE: [u8; 3] = [110, 110, 125];
 /// the arm where it is now.
 const GHOST: f64 = 0.4;
 
+/// What the workspace picture needs of an arm of any number of links.
+struct Arm<'a> {
+    world: &'a dyn Model,
+    workspace: Rect,
+    base: Point,
+    links: Vec<f64>,
+    obstacles: &'a [Obstacle],
+    /// The joint points of a state, base first.
+    points: &'a dyn Fn(StateId) -> Vec<Point>,
+}
+
 /// Draws the workspace; `at`, for a frame of an animation, is the index in
 /// the route's path of the arm's pose now: the start and goal poses are
 /// then faint, the tip's path drawn up to there and the arm solid there.
 pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, at: Option<usize>, options: &Options) -> Picture {
     let scene = a.scene();
-    let (min, max) = extent(scene);
+    let points = |s| {
+        let (i, j) = a.config_of(s);
+        a.forward(i, j).to_vec()
+    };
+    let arm = Arm {
+        world: a,
+        workspace: scene.workspace,
+        base: scene.base,
+        links: scene.links.to_vec(),
+        obstacles: &scene.obstacles,
+        points: &points,
+    };
+    draw_arm_scene(&arm, route, at, options)
+}
+
+/// [`draw`] for an arm of any number of links.
+pub(super) fn draw_chain(
+    a: &ChainArm,
+    route: Option<&Route>,
+    at: Option<usize>,
+    options: &Options,
+) -> Picture {
+    let scene = a.scene();
+    let points = |s| a.forward(s);
+    let arm = Arm {
+        world: a,
+        workspace: scene.workspace,
+        base: scene.base,
+        links: scene.links.clone(),
+        obstacles: &scene.obstacles,
+        points: &points,
+    };
+    draw_arm_scene(&arm, route, at, options)
+}
+
+/// `6 and 5`, `4, 4 and 3`.
+fn lengths(links: &[f64]) -> String {
+    let all: Vec<String> = links.iter().map(|&l| number(l)).collect();
+    match all.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+        _ => all.join(""),
+    }
+}
+
+fn draw_arm_scene(a: &Arm<'_>, route: Option<&Route>, at: Option<usize>, options: &Options) -> Picture {
+    let (min, max) = extent(a.workspace, a.obstacles);
     let (ww, wh) = (max.x - min.x, max.y - min.y);
     let scale = options.size as f64 / ww.max(wh);
     let (bw, bh) = ((ww * scale).round() as u32, (wh * scale).round() as u32);
-    let [l1, l2] = scene.links;
     let now = match (route.map(|r| &r.path), at) {
         (Some(Ok(p)), Some(k)) => Some((k.min(p.states.len() - 1), p)),
         _ => None,
     };
     let poses = match now {
         Some(_) => Vec::new(),
-        None => route.map(|r| poses(a, r)).unwrap_or_default(),
+        None => route.map(poses).unwrap_or_default(),
     };
-    let mut lines = route_lines(a, route);
+    let mut lines = route_lines(a.world, route);
     if let (Some(r), Some((k, _))) = (route, now) {
-        lines.extend(step_line(a, r, k));
+        lines.extend(step_line(a.world, r, k));
     }
     let frame = Frame {
         title: format!(
-            "{}: the arm (links {} and {}) in its workspace, {} obstacle{}",
+            "{}: the arm (link{} {}) in its workspace, {} obstacle{}",
             options.name,
-            number(l1),
-            number(l2),
-            scene.obstacles.len(),
-            if scene.obstacles.len() == 1 { "" } else { "s" }
+            if a.links.len() == 1 { "" } else { "s" },
+            lengths(&a.links),
+            a.obstacles.len(),
+            if a.obstacles.len() == 1 { "" } else { "s" }
         ),
         lines,
         body: (bw, bh),
@@ -69,7 +124,7 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, at: Option<usize>, optio
         scale,
     };
     img.fill_rect(origin.0 as i64, origin.1 as i64, bw as i64, bh as i64, BACKGROUND);
-    paint_scene(&mut img, scene, &plane);
+    paint_scene(&mut img, a, &plane);
     let link_w = (options.size as f64 / 90.0).max(3.0);
     let arm_at = |img: &mut Image, s, color, alpha| draw_arm(img, a, &plane, link_w, s, color, alpha);
     if let (Some(r), Some((k, path))) = (route, now) {
@@ -93,7 +148,7 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, at: Option<usize>, optio
         arm_at(&mut img, r.from, START, None);
         arm_at(&mut img, r.to, ARM, None);
     }
-    let (bx, by) = plane.to_px(scene.base);
+    let (bx, by) = plane.to_px(a.base);
     img.fill_circle(bx, by, link_w * 0.8, INK, 1.0);
     frame.decorate(&mut img);
     Picture {
@@ -105,6 +160,18 @@ pub(super) fn draw(a: &ArmWorld, route: Option<&Route>, at: Option<usize>, optio
             scale,
         },
     }
+}
+
+/// The legend of a frame of an animation.
+fn frame_legend() -> Vec<(Swatch, String)> {
+    vec![
+        (Swatch::Fill(OBSTACLE), "obstacle".to_string()),
+        (Swatch::Ring(REACH), "the arm's reach".to_string()),
+        (Swatch::Line(START), "start (faint)".into()),
+        (Swatch::Line(GOAL), "goal (faint)".into()),
+        (Swatch::Line(ARM), "the arm now".into()),
+        (Swatch::Line(TRACE), "tip's path so far".into()),
+    ]
 }
 
 /// An axis from `lo` to `hi` at `scale` pixels per unit, `flip`ped for y
@@ -124,8 +191,8 @@ fn axis(lo: f64, hi: f64, flip: bool, label: &str, scale: f64) -> Axis {
 }
 
 /// The drawing's extent: the workspace and every obstacle.
-fn extent(scene: &Scene) -> (Point, Point) {
-    let (mut min, mut max) = (scene.workspace.min, scene.workspace.max);
+fn extent(workspace: Rect, obstacles: &[Obstacle]) -> (Point, Point) {
+    let (mut min, mut max) = (workspace.min, workspace.max);
     let mut grow = |p: Point| {
         min = Point {
             x: min.x.min(p.x),
@@ -136,7 +203,7 @@ fn extent(scene: &Scene) -> (Point, Point) {
             y: max.y.max(p.y),
         };
     };
-    for o in &scene.obstacles {
+    for o in obstacles {
         match o {
             Obstacle::Circle { center, radius } => {
                 grow(Point {
@@ -178,18 +245,6 @@ fn legend(route: Option<&Route>) -> Vec<(Swatch, String)> {
     legend
 }
 
-/// The legend of a frame of an animation.
-fn frame_legend() -> Vec<(Swatch, String)> {
-    vec![
-        (Swatch::Fill(OBSTACLE), "obstacle".to_string()),
-        (Swatch::Ring(REACH), "the arm's reach".to_string()),
-        (Swatch::Line(START), "start (faint)".into()),
-        (Swatch::Line(GOAL), "goal (faint)".into()),
-        (Swatch::Line(ARM), "the arm now".into()),
-        (Swatch::Line(TRACE), "tip's path so far".into()),
-    ]
-}
-
 /// Where the plane lies in the picture: `min` (bottom left) to `max`, y
 /// up, `scale` pixels per unit from `origin`.
 struct Plane {
@@ -210,7 +265,7 @@ impl Plane {
 }
 
 /// Paints the workspace rectangle, the arm's reach and the obstacles.
-fn paint_scene(img: &mut Image, scene: &Scene, plane: &Plane) {
+fn paint_scene(img: &mut Image, scene: &Arm<'_>, plane: &Plane) {
     let to_px = |p: Point| plane.to_px(p);
     let ws = scene.workspace;
     let (wx0, wy0) = to_px(Point {
@@ -228,10 +283,11 @@ fn paint_scene(img: &mut Image, scene: &Scene, plane: &Plane) {
         (wy1 - wy0).round() as i64,
         WORKSPACE,
     );
-    let [l1, l2] = scene.links;
+    // Summed from the base out, as `l1 + l2` for the paper's arm.
+    let reach = scene.links[1..].iter().fold(scene.links[0], |r, &l| r + l);
     let (bx, by) = to_px(scene.base);
-    img.stroke_circle(bx, by, (l1 + l2) * plane.scale, 1.5, REACH, 1.0);
-    for o in &scene.obstacles {
+    img.stroke_circle(bx, by, reach * plane.scale, 1.5, REACH, 1.0);
+    for o in scene.obstacles {
         match o {
             Obstacle::Circle { center, radius } => {
                 let (x, y) = to_px(*center);
@@ -261,13 +317,10 @@ fn paint_scene(img: &mut Image, scene: &Scene, plane: &Plane) {
 }
 
 /// Draws the path of the arm's tip through `states`.
-fn draw_trace(img: &mut Image, a: &ArmWorld, plane: &Plane, states: &[StateId]) {
+fn draw_trace(img: &mut Image, a: &Arm<'_>, plane: &Plane, states: &[StateId]) {
     let tips: Vec<(f64, f64)> = states
         .iter()
-        .map(|&s| {
-            let (i, j) = a.config_of(s);
-            plane.to_px(a.forward(i, j)[2])
-        })
+        .map(|&s| plane.to_px(*(a.points)(s).last().expect("an arm has a base")))
         .collect();
     for t in tips.windows(2) {
         img.stroke_segment(t[0], t[1], 1.5, TRACE, 0.9);
@@ -279,28 +332,32 @@ fn draw_trace(img: &mut Image, a: &ArmWorld, plane: &Plane, states: &[StateId]) 
 /// (`None`) at the start and the goal.
 fn draw_arm(
     img: &mut Image,
-    a: &ArmWorld,
+    a: &Arm<'_>,
     plane: &Plane,
     link_w: f64,
     s: StateId,
     color: [u8; 3],
     alpha: Option<f64>,
 ) {
-    let (i, j) = a.config_of(s);
-    let [p0, p1, p2] = a.forward(i, j).map(|p| plane.to_px(p));
+    let p: Vec<(f64, f64)> = (a.points)(s).into_iter().map(|p| plane.to_px(p)).collect();
     let (alpha, outline) = alpha.map_or((1.0, true), |alpha| (alpha, false));
     if outline {
-        img.stroke_segment(p0, p1, link_w + 3.0, INK, alpha);
-        img.stroke_segment(p1, p2, link_w + 3.0, INK, alpha);
+        for w in p.windows(2) {
+            img.stroke_segment(w[0], w[1], link_w + 3.0, INK, alpha);
+        }
     }
-    img.stroke_segment(p0, p1, link_w, color, alpha);
-    img.stroke_segment(p1, p2, link_w, color, alpha);
-    img.fill_circle(p1.0, p1.1, link_w * 0.35, INK, alpha);
+    for w in p.windows(2) {
+        img.stroke_segment(w[0], w[1], link_w, color, alpha);
+    }
+    // The joints between links (the paper's elbow).
+    for q in &p[1..p.len() - 1] {
+        img.fill_circle(q.0, q.1, link_w * 0.35, INK, alpha);
+    }
 }
 
 /// The poses to draw: the start, at most [`MAX_POSES`] evenly spread
 /// in-between poses, and the goal.
-fn poses(_a: &ArmWorld, r: &Route) -> Vec<StateId> {
+fn poses(r: &Route) -> Vec<StateId> {
     match &r.path {
         Ok(p) => {
             let inner = &p.states[1..p.states.len() - 1];

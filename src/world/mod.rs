@@ -46,6 +46,10 @@ pub enum CostKind {
     },
     /// Costs are positive real numbers.
     Real,
+    /// Every cost is 1 or √2 (`std::f64::consts::SQRT_2`): an 8-connected
+    /// grid. Shortest times are `a + b·√2`, which
+    /// [`Octile`](crate::distance::Octile) holds exactly.
+    Octile,
 }
 
 /// A deterministic world as the learner experiences it.
@@ -99,6 +103,8 @@ pub enum Layout<'a> {
     Grid(&'a GridWorld),
     /// A 2-link arm in a scene.
     Arm(&'a ArmWorld),
+    /// An arm of any number of links ([`arm::chain`]).
+    Chain(&'a arm::ChainArm),
     /// Any other world.
     Other,
 }
@@ -162,17 +168,23 @@ pub struct LoadedWorld {
 }
 
 /// The built-in world specs, in the form error messages list them:
-/// `paper-graph`, `paper-arm[:R]` and `grid:WxH[:DENSITY[:SEED]][:wrap]`
-/// (see [`arm`] and [`grid`]).
-pub const BUILTIN_WORLDS: &[&str] = &["paper-graph", "paper-arm[:R]", "grid:WxH[:DENSITY[:SEED]][:wrap]"];
+/// `paper-graph`, `paper-arm[:R]`, `paper-arm3[:R]` and
+/// `grid:WxH[:DENSITY[:SEED]][:wrap]` (see [`arm`], [`arm::chain`] and [`grid`]).
+pub const BUILTIN_WORLDS: &[&str] = &[
+    "paper-graph",
+    "paper-arm[:R]",
+    "paper-arm3[:R]",
+    "grid:WxH[:DENSITY[:SEED]][:wrap]",
+];
 
 /// The paper's Figure 1 graph, as a graph-file text.
 pub const PAPER_GRAPH: &str = include_str!("../../examples/paper-graph.txt");
 
 /// Loads a world from a built-in spec or a file.
 ///
-/// - `paper-graph`, `paper-arm[:R]`, `grid:WxH[:DENSITY[:SEED]][:wrap]`:
-///   built-in worlds ([`graph`], [`arm`], [`grid`]).
+/// - `paper-graph`, `paper-arm[:R]`, `paper-arm3[:R]`,
+///   `grid:WxH[:DENSITY[:SEED]][:wrap]`: built-in worlds ([`graph`], [`arm`],
+///   [`arm::chain`], [`grid`]).
 /// - `PATH.map` (8-connected, octile costs), `PATH.map:8` (the same) or
 ///   `PATH.map:4` (4-connected, unit costs): a Moving AI map ([`movingai`]).
 /// - `PATH.toml`: an arm scene ([`arm`]).
@@ -252,7 +264,12 @@ pub fn from_source(source: &WorldSource) -> Result<Box<dyn Model + Send + Sync>>
     let (file, kind) = file_kind(&source.spec)?;
     Ok(match kind {
         FileKind::Map(moves) => Box::new(movingai::parse_map(text, file, moves)?),
-        FileKind::Scene => Box::new(ArmWorld::from_toml(text, file)?),
+        // Two [[joint]] tables (or a file that does not parse that far) are
+        // the paper's arm, with its own errors; any other number a chain.
+        FileKind::Scene => match arm::scene_joint_count(text) {
+            Some(n) if n != 2 && n > 0 => Box::new(arm::ChainArm::from_toml(text, file)?),
+            _ => Box::new(ArmWorld::from_toml(text, file)?),
+        },
         FileKind::Graph => Box::new(GraphWorld::parse(text, &source.spec)?),
     })
 }
@@ -309,6 +326,8 @@ fn builtin(spec: &str) -> Option<Result<Box<dyn Model + Send + Sync>>> {
         )))
     } else if spec == "paper-arm" || spec.starts_with("paper-arm:") {
         Some(ArmWorld::paper_spec(spec).map(|w| Box::new(w) as Box<dyn Model + Send + Sync>))
+    } else if spec == "paper-arm3" || spec.starts_with("paper-arm3:") {
+        Some(arm::ChainArm::paper3_spec(spec).map(|w| Box::new(w) as Box<dyn Model + Send + Sync>))
     } else if spec.starts_with("grid:") {
         Some(GridWorld::from_spec(spec).map(|w| Box::new(w) as Box<dyn Model + Send + Sync>))
     } else {

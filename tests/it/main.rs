@@ -9,6 +9,7 @@
 mod common;
 
 mod architecture;
+mod arms;
 mod boundaries;
 mod bounds;
 mod changing;
@@ -21,6 +22,7 @@ mod fuzz_cli;
 mod fuzz_inputs;
 mod limits;
 mod listing2_oracle;
+mod octile;
 mod oracle;
 mod outputs;
 mod paper_graph;
