@@ -6,6 +6,8 @@
 #   benches/wall.sh [WORLD ...]     # default: paper-arm:64 grid:128x128:0.2:1
 #   ASAD=path/to/asad benches/wall.sh grid:256x256:0.25:1   # ~49,000 states, ~7 GB, minutes
 #   RUNS=3 benches/wall.sh          # median of 3 pairs (default 1)
+#   STEPS=3000000 benches/wall.sh grid:256x256:0.25:1   # --steps for learn (the default,
+#                                   # 100,000, is too few for ~50,000 states to become exact)
 #
 # For each world:
 #   learn W --until-exact -o t.tbl   vs  solve W          (model-free vs the known model)
@@ -17,6 +19,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ASAD=${ASAD:-target/release/asad}
 RUNS=${RUNS:-1}
+steps=()
+[ -z "${STEPS:-}" ] || steps=(--steps "$STEPS")
 if [ "${ASAD}" = target/release/asad ]; then
     cargo build --release --locked -q
 fi
@@ -52,21 +56,22 @@ echo "asad $(${ASAD} --version 2>/dev/null | cut -d' ' -f2) on $(nproc) cores, $
 for w in "${worlds[@]}"; do
     echo "== ${w}"
     run solve "${ASAD}" solve "$w"
-    run exact "${ASAD}" learn "$w" --until-exact -o "$tmp/t.tbl" --force --json
+    run exact "${ASAD}" learn "$w" "${steps[@]}" --until-exact -o "$tmp/t.tbl" --force --json
     cp "$tmp/exact.out" "$tmp/exact.json"
-    run fixed "${ASAD}" learn "$w" -o "$tmp/f.tbl" --force --json
+    run fixed "${ASAD}" learn "$w" "${steps[@]}" -o "$tmp/f.tbl" --force --json
     run eval "${ASAD}" eval "$tmp/t.tbl"
-    run one "${ASAD}" learn "$w" --until-exact --threads 1 -o "$tmp/t1.tbl" --force --json
+    run one "${ASAD}" learn "$w" "${steps[@]}" --until-exact --threads 1 -o "$tmp/t1.tbl" --force --json
     cp "$tmp/one.out" "$tmp/one.json"
     show "solve W" solve
     show "learn W --until-exact -o t.tbl" exact
-    show "learn W -o t.tbl (default --steps)" fixed
+    show "learn W -o t.tbl (fixed --steps)" fixed
     show "eval t.tbl" eval
     show "learn W --until-exact --threads 1" one
     table=$(json_field "$tmp/exact.json" table_bytes)
     learning=$(json_field "$tmp/exact.json" seconds)
     learning1=$(json_field "$tmp/one.json" seconds)
     echo "  learning (seconds in --json): $(printf %.2f "$learning") s; with --threads 1: $(printf %.2f "$learning1") s"
+    echo "  stopped: $(json_field "$tmp/exact.json" stopped) at step $(json_field "$tmp/exact.json" steps), $(json_field "$tmp/exact.json" states_discovered) states"
     echo "  ratio learn --until-exact / solve:      $(ratio exact solve)"
     echo "  ratio learn (fixed steps) / solve:      $(ratio fixed solve)"
     echo "  ratio eval / solve:                     $(ratio eval solve)"
