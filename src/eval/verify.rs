@@ -256,18 +256,29 @@ pub fn exact_by_construction<W: Model + ?Sized, D: Distance>(
     let finite: u64 = (0..n)
         .map(|g| learned.goal_row(g).0.iter().filter(|d| d.is_finite()).count() as u64)
         .sum();
-    Some(super::Evaluation {
-        states: n,
-        states_visited: n,
-        pairs: finite,
-        exact: finite,
-        reached: finite,
+    Some(exact_evaluation(n, finite, 0.0))
+}
+
+/// The evaluation (no walks) of an exact table over `states` states
+/// reachable from its start, `pairs` of them with a finite distance, the
+/// learned − true excesses adding up to `excess_sum` (0 but for reals).
+fn exact_evaluation(states: usize, pairs: u64, excess_sum: f64) -> super::Evaluation {
+    super::Evaluation {
+        states,
+        states_visited: states,
+        pairs,
+        exact: pairs,
+        reached: pairs,
         below_truth: 0,
-        mean_excess: 0.0,
+        mean_excess: if pairs == 0 {
+            0.0
+        } else {
+            excess_sum / pairs as f64
+        },
         walks_optimal: 0,
         walks_reached: 0,
         walks_checked: 0,
-    })
+    }
 }
 
 /// Whether a table that is learning is exact yet, at a cost that adds up to
@@ -387,22 +398,7 @@ impl<D: Distance> ExactnessCheck<D> {
         };
         Ok(exact.then(|| {
             let u = self.universe.len();
-            super::Evaluation {
-                states: u,
-                states_visited: u,
-                pairs: self.finite,
-                exact: self.finite,
-                reached: self.finite,
-                below_truth: 0,
-                mean_excess: if self.finite == 0 {
-                    0.0
-                } else {
-                    self.excess_sum / self.finite as f64
-                },
-                walks_optimal: 0,
-                walks_reached: 0,
-                walks_checked: 0,
-            }
+            exact_evaluation(u, self.finite, self.excess_sum)
         }))
     }
 
