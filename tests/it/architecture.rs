@@ -100,7 +100,11 @@ fn walk(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
         let path = entry.unwrap().path();
         if path.is_dir() {
             walk(&path, out);
-        } else if path.extension().is_some_and(|e| e == "rs") {
+        } else if path.extension().is_some_and(|e| e == "rs")
+            && path.file_name().is_some_and(|n| n != "tests.rs")
+        {
+            // (A `tests.rs` is a `#[cfg(test)] mod tests;` of its folder:
+            // test code, which may use any module, as test modules may.)
             out.push(path);
         }
     }
