@@ -197,7 +197,7 @@ fn line_of(text: &str, offset: usize) -> usize {
 }
 
 impl Schedule {
-    /// Parses the TOML format of the [module docs](self). `file` names it in
+    /// Parses the TOML format of the [module docs](crate::world::changing). `file` names it in
     /// error messages.
     ///
     /// # Errors
