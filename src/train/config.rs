@@ -40,7 +40,7 @@ pub struct Config {
     /// Steps in all, counted from the start of the run (also of a resumed one).
     pub steps: u64,
     /// Stop at the first evaluation checkpoint (5% apart) where the table
-    /// is exact. Needs the ground truth.
+    /// is exact, checked against the world's model (no truth table).
     pub until_exact: bool,
     /// Stop once the table has not improved for this many steps (checked
     /// every [`learn::TICK`] steps; no ground truth needed).
