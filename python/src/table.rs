@@ -5,12 +5,12 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use asad::baseline::all_pairs_bfs;
+use asad::distance::Octile;
 use asad::eval::evaluate;
 use asad::learn::{ExplorerKind, Rule};
 use asad::persist::{self, Method, TableFile, TableMeta};
 use asad::table::{AnyTable, NO_ACTION};
 use asad::world::{StateId, WorldSource};
-use asad::distance::Octile;
 use asad::{Distance, with_table};
 use numpy::ndarray::{Array1, Array2, ArrayView1, ArrayView2, ShapeBuilder};
 use numpy::{Element, IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
