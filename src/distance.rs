@@ -22,6 +22,11 @@ pub trait Distance: Copy + PartialOrd + PartialEq + Debug + Send + Sync + 'stati
     const NAME: &'static str;
     /// Bytes per stored value.
     const BYTES: usize;
+    /// Sums are exact, so the same path summed in any order gives the same
+    /// value: true for the integer types and `Octile`, false for `f64`.
+    /// Work that splits or shares sums (threads, shared walks, a settled
+    /// table) is done only where this holds, so that results stay the same.
+    const EXACT_SUMS: bool = true;
 
     /// Saturating addition.
     fn add(self, other: Self) -> Self;
@@ -117,6 +122,7 @@ impl Distance for f64 {
     const ZERO: Self = 0.0;
     const NAME: &'static str = "f64";
     const BYTES: usize = 8;
+    const EXACT_SUMS: bool = false;
 
     #[inline(always)]
     fn add(self, other: Self) -> Self {

@@ -120,6 +120,16 @@ fn unreadable_kind(t: &std::fs::FileType) -> Option<&'static str> {
     })
 }
 
+/// 1-based line of byte `offset` in `text` (for errors that name the
+/// line of a parsed file, from a parser's byte span).
+pub(crate) fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

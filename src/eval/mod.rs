@@ -228,13 +228,6 @@ enum WalkBy {
     Walking,
 }
 
-/// Whether sums of `D` are exact in any order (integers, and the integer
-/// pairs of [`Octile`](crate::distance::Octile)), so that work may be
-/// shared or split without changing a result.
-pub(crate) fn exact_sums<D: Distance>() -> bool {
-    D::NAME != "f64"
-}
-
 /// The counts of an [`Evaluation`] over some goals.
 #[derive(Clone, Copy, Debug, Default)]
 struct Tally {
@@ -301,7 +294,7 @@ fn evaluate_with<W: Model + ?Sized, D: Distance>(
         universe_pairs.div_ceil(max_walks).max(1)
     };
     let verifiable = match truth {
-        Truth::Model(model) if exact_sums::<D>() && states_visited == universe.len() => {
+        Truth::Model(model) if D::EXACT_SUMS && states_visited == universe.len() => {
             let rows: Vec<Row> = learned_rows.iter().map(|r| r.expect("all known")).collect();
             Some(verify::LearnedSuccessors::new(model, &universe, rows))
         }
@@ -319,7 +312,7 @@ fn evaluate_with<W: Model + ?Sized, D: Distance>(
     // shared by every walk through the same state (one pass per goal), and
     // the goals split over the cores. Real costs are summed in walking
     // order, as `exploit::walk` does, and the excesses in goal order.
-    let exact = by == WalkBy::Fastest && exact_sums::<D>();
+    let exact = by == WalkBy::Fastest && D::EXACT_SUMS;
     // Threads step by a successor list (a world need not be `Sync`).
     let own_list;
     let list: Option<&[(StateId, D)]> = match truth {

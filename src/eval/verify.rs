@@ -244,7 +244,7 @@ pub fn exact_by_construction<W: Model + ?Sized, D: Distance>(
     learned: &Table<D>,
 ) -> Option<super::Evaluation> {
     let &start = learned.states().first()?;
-    if !super::exact_sums::<D>() {
+    if !D::EXACT_SUMS {
         return None;
     }
     let universe = super::reachable_from(world, start);
@@ -380,7 +380,7 @@ impl<D: Distance> ExactnessCheck<D> {
         if learned.len() < self.universe.len() {
             return Ok(None); // a reachable state not yet visited
         }
-        if self.learned.is_none() && super::exact_sums::<D>() {
+        if self.learned.is_none() && D::EXACT_SUMS {
             let rows: Option<Vec<Row>> = self.universe.iter().map(|&s| learned.row_of(s)).collect();
             let Some(rows) = rows else {
                 return Ok(None);

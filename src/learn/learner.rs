@@ -203,7 +203,7 @@ impl<D: Distance> Learner<D> {
             self.consolidate();
             // Real sums: a later walk may find the same path summed in
             // another order, an ulp shorter, and the rule would record it.
-            self.derived.closed = self.fixed_world && self.counts.terminal_count == 0 && D::NAME != "f64";
+            self.derived.closed = self.fixed_world && self.counts.terminal_count == 0 && D::EXACT_SUMS;
         }
     }
 

@@ -338,7 +338,6 @@ where
         &mut self,
         stop: Option<&AtomicUsize>,
     ) -> std::result::Result<Option<Evaluation>, usize> {
-        let check = self.exactness.as_mut().expect("until-exact runs have a check");
         // Consolidated once everything was tried: exact, nothing to verify.
         let known = if self.learner.exact_by_construction() {
             exact_by_construction(self.world, self.learner.table())
@@ -347,21 +346,24 @@ where
         };
         let ev = match known {
             Some(ev) => Some(ev),
-            None => check.check(self.world, self.learner.table(), stop)?,
+            None => {
+                let check = self.exactness.as_mut().expect("until-exact runs have a check");
+                check.check(self.world, self.learner.table(), stop)?
+            }
         };
-        if cfg!(debug_assertions)
-            && let Some(ev) = &ev
-        {
-            // The check trusts that entries only come down (a fixed world);
-            // the tests confirm it against the whole evaluation.
-            let full = evaluate_world(self.world, self.learner.table(), 0, None);
-            assert_eq!(
-                full.ok().flatten().as_ref(),
-                Some(ev),
-                "the incremental check disagrees"
-            );
-        }
+        self.confirm_in_tests(ev.as_ref(), "the incremental check disagrees");
         Ok(ev)
+    }
+
+    /// Debug builds (the tests): `ev`, an evaluation that trusted that
+    /// entries only come down in a fixed world, must be the whole one.
+    fn confirm_in_tests(&self, ev: Option<&Evaluation>, what: &str) {
+        if cfg!(debug_assertions)
+            && let Some(ev) = ev
+        {
+            let full = evaluate_world(self.world, self.learner.table(), 0, None);
+            assert_eq!(full.ok().flatten().as_ref(), Some(ev), "{what}");
+        }
     }
 
     /// Walks up to `steps` steps, checkpointing on the cadence; returns the
@@ -493,16 +495,7 @@ where
         if self.evaluation.is_none() && self.learner.exact_by_construction() {
             // The final evaluation, without a pass over the model.
             self.evaluation = exact_by_construction(self.world, self.learner.table());
-            if cfg!(debug_assertions)
-                && let Some(ev) = &self.evaluation
-            {
-                let full = evaluate_world(self.world, self.learner.table(), 0, None);
-                assert_eq!(
-                    full.ok().flatten().as_ref(),
-                    Some(ev),
-                    "not exact by construction"
-                );
-            }
+            self.confirm_in_tests(self.evaluation.as_ref(), "not exact by construction");
         }
         if let Some(path) = self.config.curve.clone() {
             self.phase(Phase::Curve);

@@ -9,6 +9,7 @@ use toml::Spanned;
 use super::MAX_CONFIGURATIONS;
 use super::geometry::{Joint, JointRange, Obstacle, Point, Rect, Scene, check_convex};
 use crate::error::{Error, Result};
+use crate::input::line_of;
 
 /// The paper's scene as a scene file; see the [module docs](crate::world::arm).
 pub const PAPER_ARM_SCENE: &str = include_str!("../../../examples/paper-arm.toml");
@@ -344,15 +345,6 @@ impl Source<'_> {
 /// Whether every number is finite.
 fn all_finite(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
-}
-
-/// 1-based line of byte `offset` in `text`.
-fn line_of(text: &str, offset: usize) -> usize {
-    text.as_bytes()[..offset.min(text.len())]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
-        + 1
 }
 
 /// Two numbers written `[a, b]`. (A plain `[f64; 2]` would silently drop

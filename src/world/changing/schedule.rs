@@ -6,6 +6,7 @@ use toml::Spanned;
 
 use super::pt;
 use crate::error::{Error, Result};
+use crate::input::line_of;
 use crate::world::arm::{Obstacle, Rect};
 use crate::world::grid::parse_pair;
 
@@ -185,15 +186,6 @@ struct EdgeDef {
     action: String,
     to: Option<String>,
     cost: Option<f64>,
-}
-
-/// 1-based line of byte `offset` in `text`.
-fn line_of(text: &str, offset: usize) -> usize {
-    text.as_bytes()[..offset.min(text.len())]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
-        + 1
 }
 
 impl Schedule {
