@@ -2,7 +2,7 @@
 //! search on unit-cost worlds, Dijkstra otherwise.
 
 use std::cmp::Ordering;
-use std::collections::{BinaryHeap, VecDeque};
+use std::collections::BinaryHeap;
 use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
 
 use super::{all_states, successors};
@@ -10,7 +10,7 @@ use crate::distance::Distance;
 use crate::error::Result;
 use crate::table::{Table, table_bytes};
 use crate::world::transitions::Predecessors;
-use crate::world::{CostKind, Model};
+use crate::world::{CostKind, Model, StateId};
 
 /// Exact shortest times and best actions between all pairs of states.
 ///
@@ -64,13 +64,13 @@ pub fn all_pairs_bfs_unless_stopped<D: Distance, W: Model + ?Sized>(
 /// searches (the successor list, its reverse, and per thread a distance
 /// row and a queue).
 pub fn all_pairs_bfs_bytes<D: Distance>(states: usize, actions: usize) -> u128 {
-    let n = states as u128;
-    let edge = std::mem::size_of::<(u32, D)>() as u128;
-    let per_thread = n * (D::BYTES as u128 + 8);
+    let (n, edges) = (states as u128, states.saturating_mul(actions));
+    let succ = edges as u128 * std::mem::size_of::<(u32, D)>() as u128;
     table_bytes::<D>(states)
-        + 2 * n * actions as u128 * edge
-        + 16 * (n + 1)
-        + per_thread * search_threads(states) as u128
+        + succ
+        + Predecessors::<D>::bytes(states, edges)
+        + 8 * (n + 1)
+        + GoalSearch::<D>::scratch_bytes(states) * search_threads(states) as u128
 }
 
 /// How many threads solve the goals of a table of `n` rows
@@ -191,8 +191,7 @@ pub(crate) struct GoalSearch<'a, D: Distance> {
     pred: &'a Predecessors<D>,
     a_count: usize,
     unit: bool,
-    to_goal: Vec<D>,
-    queue: VecDeque<usize>,
+    queue: Vec<StateId>,
     heap: BinaryHeap<Entry<D>>,
 }
 
@@ -206,18 +205,19 @@ impl<'a, D: Distance> GoalSearch<'a, D> {
         a_count: usize,
         unit: bool,
     ) -> Self {
+        debug_assert_eq!(succ.len(), n * a_count);
         GoalSearch {
             succ,
             pred,
             a_count,
             unit,
-            to_goal: vec![D::INFINITY; n],
-            queue: VecDeque::new(),
+            queue: Vec::new(),
             heap: BinaryHeap::new(),
         }
     }
 
-    /// Bytes one search holds besides the lists it reads, for `n` states.
+    /// Bytes one search holds besides the lists it reads and the row it
+    /// writes, for `n` states (its queue, and a heap for Dijkstra).
     pub(crate) fn scratch_bytes(n: usize) -> u128 {
         n as u128 * (D::BYTES as u128 + 8)
     }
@@ -225,50 +225,70 @@ impl<'a, D: Distance> GoalSearch<'a, D> {
     /// Writes goal `goal`'s row of the exact table: `dist[s]` the shortest
     /// time from `s` to `goal` (the shortest cycle for `s == goal`) and
     /// `best[s]` the lowest-numbered optimal action, for every state `s`.
+    ///
+    /// The search runs in the row itself and picks each state's best action
+    /// as it goes: every transition `s → t` is looked at once, when `t` is
+    /// settled, and it is optimal exactly when `cost + d(t)` equals `d(s)`.
+    /// This gives what a second pass over every state's actions would,
+    /// without that pass.
     pub(crate) fn goal_row(&mut self, goal: usize, dist: &mut [D], best: &mut [u8]) {
-        let a_count = self.a_count;
-        self.to_goal.fill(D::INFINITY);
+        dist.fill(D::INFINITY);
+        best.fill(crate::table::NO_ACTION);
+        // During the search the goal is at 0; the table's diagonal is the
+        // best cycle, set afterwards.
+        dist[goal] = D::ZERO;
         if self.unit {
-            backward_bfs(goal, self.pred, &mut self.to_goal, &mut self.queue);
+            backward_bfs(goal, self.pred, dist, best, &mut self.queue);
         } else {
-            backward_dijkstra(goal, self.pred, &mut self.to_goal, &mut self.heap);
+            backward_dijkstra(goal, self.pred, dist, best, &mut self.heap);
         }
-        // d(goal, goal) = 0 here; the table's diagonal is the best cycle.
-        for (s, (dist, best)) in dist.iter_mut().zip(best.iter_mut()).enumerate() {
-            let mut best_d = D::INFINITY;
-            let mut best_a = crate::table::NO_ACTION;
-            for (a, &(next, cost)) in self.succ[s * a_count..(s + 1) * a_count].iter().enumerate() {
-                if next == NO_EDGE {
-                    continue;
-                }
-                let d = cost.add(self.to_goal[next as usize]);
-                if d < best_d {
-                    best_d = d;
-                    best_a = a as u8;
-                }
+        let mut best_d = D::INFINITY;
+        let mut best_a = crate::table::NO_ACTION;
+        let a_count = self.a_count;
+        for (a, &(next, cost)) in self.succ[goal * a_count..(goal + 1) * a_count].iter().enumerate() {
+            if next == NO_EDGE {
+                continue;
             }
-            *dist = best_d;
-            *best = best_a;
+            let d = cost.add(dist[next as usize]);
+            if d < best_d {
+                best_d = d;
+                best_a = a as u8;
+            }
         }
+        dist[goal] = best_d;
+        best[goal] = best_a;
     }
 }
 
+/// Breadth-first search backward from `goal` (at distance 0 in `dist`),
+/// setting `best[s]` to the lowest-numbered action of `s` that leads one
+/// level closer.
 fn backward_bfs<D: Distance>(
     goal: usize,
     pred: &Predecessors<D>,
-    to_goal: &mut [D],
-    queue: &mut VecDeque<usize>,
+    dist: &mut [D],
+    best: &mut [u8],
+    queue: &mut Vec<StateId>,
 ) {
     let one = D::from_cost(1.0).expect("1 is a valid cost");
-    to_goal[goal] = D::ZERO;
+    // Each state enters once, so the queue is a list read from the front.
     queue.clear();
-    queue.push_back(goal);
-    while let Some(t) = queue.pop_front() {
-        let next_d = to_goal[t].add(one);
-        for &(s, _) in pred.of(t) {
-            if !to_goal[s as usize].is_finite() {
-                to_goal[s as usize] = next_d;
-                queue.push_back(s as usize);
+    queue.push(goal as StateId);
+    let mut head = 0;
+    while let Some(&t) = queue.get(head) {
+        head += 1;
+        let t = t as usize;
+        let next_d = dist[t].add(one);
+        let (sources, actions) = pred.sources_of(t);
+        for (&s, &a) in sources.iter().zip(actions) {
+            let s = s as usize;
+            let d = dist[s];
+            if !d.is_finite() {
+                dist[s] = next_d;
+                best[s] = a;
+                queue.push(s as StateId);
+            } else if d == next_d && a < best[s] {
+                best[s] = a;
             }
         }
     }
@@ -298,24 +318,32 @@ impl<D: PartialOrd> Ord for Entry<D> {
     }
 }
 
+/// Dijkstra backward from `goal` (at distance 0 in `dist`), setting
+/// `best[s]` to the lowest-numbered action of `s` on a shortest path.
+/// Costs are positive, so a state is final when it leaves the heap, and
+/// every transition into it is looked at then, with its final distance.
 fn backward_dijkstra<D: Distance>(
     goal: usize,
     pred: &Predecessors<D>,
-    to_goal: &mut [D],
+    dist: &mut [D],
+    best: &mut [u8],
     heap: &mut BinaryHeap<Entry<D>>,
 ) {
-    to_goal[goal] = D::ZERO;
     heap.clear();
-    heap.push(Entry(to_goal[goal], goal));
+    heap.push(Entry(dist[goal], goal));
     while let Some(Entry(d, t)) = heap.pop() {
-        if d > to_goal[t] {
+        if d > dist[t] {
             continue;
         }
-        for &(s, cost) in pred.of(t) {
+        for (s, cost, a) in pred.of(t) {
+            let s = s as usize;
             let cand = cost.add(d);
-            if cand < to_goal[s as usize] {
-                to_goal[s as usize] = cand;
-                heap.push(Entry(cand, s as usize));
+            if cand < dist[s] {
+                dist[s] = cand;
+                best[s] = a;
+                heap.push(Entry(cand, s));
+            } else if cand == dist[s] && a < best[s] {
+                best[s] = a;
             }
         }
     }

@@ -54,7 +54,7 @@ fn times_to(goal: StateId, pred: &Predecessors<f64>, n: usize, unit: bool) -> Ve
     if unit {
         let mut queue = VecDeque::from([goal as usize]);
         while let Some(t) = queue.pop_front() {
-            for &(s, _) in pred.of(t) {
+            for (s, _, _) in pred.of(t) {
                 if to_goal[s as usize].is_infinite() {
                     to_goal[s as usize] = to_goal[t] + 1.0;
                     queue.push_back(s as usize);
@@ -67,7 +67,7 @@ fn times_to(goal: StateId, pred: &Predecessors<f64>, n: usize, unit: bool) -> Ve
             if d > to_goal[t] {
                 continue;
             }
-            for &(s, cost) in pred.of(t) {
+            for (s, cost, _) in pred.of(t) {
                 let cand = cost + d;
                 if cand < to_goal[s as usize] {
                     to_goal[s as usize] = cand;

@@ -7,8 +7,9 @@ use std::time::Instant;
 
 use anyhow::Result;
 use asad::baseline::{all_pairs_bfs, floyd_warshall};
-use asad::persist::{self, Method, TableFile, TableMeta};
+use asad::persist::{self, Method, TableMeta};
 use asad::table::AnyTable;
+use asad::with_table;
 use asad::world::{self, analysis::distance_kind_for};
 use asad::{DistanceKind, Model, distance::Octile};
 
@@ -104,14 +105,8 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     let mut saved = None;
     if let Some(path) = &args.output {
         let meta = TableMeta::new(w, loaded.source.clone(), method, &solved.table);
-        persist::save(
-            path,
-            &TableFile {
-                meta,
-                table: solved.table.clone(),
-            },
-        )?;
-        saved = Some(std::fs::metadata(path).map(|m| m.len()).unwrap_or(0));
+        let bytes = with_table!(&solved.table, t => persist::save_table(path, &meta, t, None))?;
+        saved = Some(bytes);
     }
     if args.json {
         return to_json(&report);

@@ -50,9 +50,9 @@ impl<D: Distance> ModelRows<D> {
     /// Bytes [`ModelRows::new`] and one [`TruthSearch`] take, for a world of
     /// `states` states and `actions` actions.
     pub(super) fn bytes(states: usize, actions: usize) -> u128 {
-        let (n, edge) = (states as u128, std::mem::size_of::<(StateId, D)>() as u128);
-        2 * n * actions as u128 * edge
-            + 8 * (n + 1)
+        let (n, edges) = (states as u128, states.saturating_mul(actions));
+        edges as u128 * std::mem::size_of::<(StateId, D)>() as u128
+            + Predecessors::<D>::bytes(states, edges)
             + GoalSearch::<D>::scratch_bytes(states)
             + n * (D::BYTES as u128 + 1)
     }

@@ -2,8 +2,10 @@
 //! the bytes of a table file.
 
 use super::layout::distance_bytes;
-use super::{CHECKPOINT_VERSION, CRC_LEN, FORMAT_VERSION, MAGIC, PREFIX_LEN, SECTION_LEN_LEN, TableFile};
-use crate::distance::Distance;
+use super::{
+    CHECKPOINT_VERSION, CRC_LEN, FORMAT_VERSION, MAGIC, PREFIX_LEN, SECTION_LEN_LEN, TableFile, TableMeta,
+};
+use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
 use std::io::Write;
 
@@ -16,7 +18,7 @@ use crate::with_table;
 /// [`Error::MetadataMismatch`] when the metadata does not describe the table (number
 /// of states or actions, distance type).
 pub fn encode(file: &TableFile) -> Result<Vec<u8>> {
-    encoded_vec(&Encoder::new(file, None)?)
+    with_table!(&file.table, t => encoded_vec(&Encoder::new(&file.meta, t, None)?))
 }
 
 /// Serialises a checkpoint: the table file and, after it, the opaque
@@ -25,10 +27,10 @@ pub fn encode(file: &TableFile) -> Result<Vec<u8>> {
 /// # Errors
 /// As [`encode`].
 pub fn encode_with_state(file: &TableFile, state: &[u8]) -> Result<Vec<u8>> {
-    encoded_vec(&Encoder::new(file, Some(state))?)
+    with_table!(&file.table, t => encoded_vec(&Encoder::new(&file.meta, t, Some(state))?))
 }
 
-fn encoded_vec(e: &Encoder<'_>) -> Result<Vec<u8>> {
+fn encoded_vec<D: Distance>(e: &Encoder<'_, D>) -> Result<Vec<u8>> {
     let mut out = Vec::with_capacity(e.len());
     e.write_to(&mut out).expect("writing to memory does not fail");
     Ok(out)
@@ -36,28 +38,30 @@ fn encoded_vec(e: &Encoder<'_>) -> Result<Vec<u8>> {
 
 /// A table file checked and ready to be written, in pieces, to any writer:
 /// so that saving a table streams it to disk instead of first holding a
-/// second copy of it in memory.
-pub(super) struct Encoder<'a> {
-    file: &'a TableFile,
+/// second copy of it in memory. It borrows the table, so that a learner's
+/// table is saved as it is, without a copy.
+pub(super) struct Encoder<'a, D: Distance> {
+    meta: &'a TableMeta,
+    table: &'a Table<D>,
     state: Option<&'a [u8]>,
     version: u32,
     header: Vec<u8>,
 }
 
-impl<'a> Encoder<'a> {
+impl<'a, D: Distance> Encoder<'a, D> {
     /// Checks that the metadata describes the table, and serialises the header.
     ///
     /// # Errors
     /// As [`encode`].
-    pub(super) fn new(file: &'a TableFile, state: Option<&'a [u8]>) -> Result<Self> {
+    pub(super) fn new(meta: &'a TableMeta, table: &'a Table<D>, state: Option<&'a [u8]>) -> Result<Self> {
         let version = if state.is_some() {
             CHECKPOINT_VERSION
         } else {
             FORMAT_VERSION
         };
-        let meta = &file.meta;
-        let n = file.table.len();
-        let action_count = with_table!(&file.table, t => t.action_count());
+        let n = table.len();
+        let action_count = table.action_count();
+        let kind = DistanceKind::from_name(D::NAME).expect("every Distance type has a DistanceKind");
         if meta.states.len() != n {
             return Err(Error::MetadataMismatch(format!(
                 "lists {} states but the table has {n}",
@@ -70,11 +74,11 @@ impl<'a> Encoder<'a> {
                 meta.actions.len()
             )));
         }
-        if meta.distance != file.table.kind() {
+        if meta.distance != kind {
             return Err(Error::MetadataMismatch(format!(
                 "says distance type {} but the table is {}",
                 meta.distance.name(),
-                file.table.kind().name()
+                kind.name()
             )));
         }
         let mut header_meta = meta.clone();
@@ -88,7 +92,8 @@ impl<'a> Encoder<'a> {
             bytes: header.len(),
         })?;
         Ok(Encoder {
-            file,
+            meta,
+            table,
             state,
             version,
             header,
@@ -97,8 +102,8 @@ impl<'a> Encoder<'a> {
 
     /// The file's length in bytes.
     pub(super) fn len(&self) -> usize {
-        let n = self.file.table.len();
-        let bytes = distance_bytes(self.file.meta.distance);
+        let n = self.table.len();
+        let bytes = distance_bytes(self.meta.distance);
         let extra = self.state.map_or(0, |s| SECTION_LEN_LEN + s.len());
         PREFIX_LEN + self.header.len() + n * n * (bytes + 1) + 4 * n + extra + CRC_LEN
     }
@@ -113,7 +118,7 @@ impl<'a> Encoder<'a> {
         out.write_all(&self.version.to_le_bytes())?;
         out.write_all(&(self.header.len() as u32).to_le_bytes())?;
         out.write_all(&self.header)?;
-        with_table!(&self.file.table, t => write_payload(t, &mut out))?;
+        write_payload(self.table, &mut out)?;
         if let Some(state) = self.state {
             out.write_all(&(state.len() as u64).to_le_bytes())?;
             out.write_all(state)?;

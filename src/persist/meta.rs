@@ -2,9 +2,9 @@
 //! [`Method`], and [`TableFile`], a table with its metadata.
 
 use super::FORMAT_VERSION;
-use crate::distance::DistanceKind;
+use crate::distance::{Distance, DistanceKind};
 use crate::learn::{ExplorerKind, Rule};
-use crate::table::AnyTable;
+use crate::table::{AnyTable, Table};
 use crate::world::{World, WorldSource};
 
 /// How a table was made.
@@ -66,6 +66,16 @@ impl TableMeta {
     /// `source`). The learning fields (`rule`, `explorer`, `seed`, `steps`,
     /// `start`) are left empty for the caller to fill in.
     pub fn new<W: World + ?Sized>(world: &W, source: WorldSource, method: Method, table: &AnyTable) -> Self {
+        crate::with_table!(table, t => Self::of_table(world, source, method, t))
+    }
+
+    /// [`TableMeta::new`] for a table of a known distance type.
+    pub fn of_table<W: World + ?Sized, D: Distance>(
+        world: &W,
+        source: WorldSource,
+        method: Method,
+        table: &Table<D>,
+    ) -> Self {
         TableMeta {
             format_version: FORMAT_VERSION,
             world: source,
@@ -84,7 +94,7 @@ impl TableMeta {
             actions: (0..world.action_count())
                 .map(|a| world.action_label(a).into_owned())
                 .collect(),
-            distance: table.kind(),
+            distance: DistanceKind::from_name(D::NAME).expect("every Distance type has a DistanceKind"),
         }
     }
 }

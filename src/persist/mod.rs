@@ -56,9 +56,12 @@ mod world;
 use std::path::Path;
 
 use crate::atomic_file;
+use crate::distance::Distance;
 #[cfg(doc)]
 use crate::error::Error;
 use crate::error::Result;
+use crate::table::Table;
+use crate::with_table;
 use crate::world::Model;
 
 pub use decoding::{decode, decode_with_state};
@@ -96,8 +99,7 @@ const CRC_LEN: usize = 4;
 /// # Errors
 /// [`Error::Io`] naming the path; as [`encode`].
 pub fn save(path: &Path, file: &TableFile) -> Result<()> {
-    let encoder = encoding::Encoder::new(file, None)?;
-    atomic_file::write_with(path, |w| encoder.write_to(w)).map(|_| ())
+    with_table!(&file.table, t => save_table(path, &file.meta, t, None)).map(|_| ())
 }
 
 /// [`save`] for a checkpoint: [`encode_with_state`], written atomically.
@@ -106,7 +108,22 @@ pub fn save(path: &Path, file: &TableFile) -> Result<()> {
 /// # Errors
 /// As [`save`].
 pub fn save_with_state(path: &Path, file: &TableFile, state: &[u8]) -> Result<u64> {
-    let encoder = encoding::Encoder::new(file, Some(state))?;
+    with_table!(&file.table, t => save_table(path, &file.meta, t, Some(state)))
+}
+
+/// [`save`] (or, with a `state`, [`save_with_state`]) of a table the caller
+/// keeps: it is written as it is, not copied into a [`TableFile`] first.
+/// Returns the file's size in bytes.
+///
+/// # Errors
+/// As [`save`].
+pub fn save_table<D: Distance>(
+    path: &Path,
+    meta: &TableMeta,
+    table: &Table<D>,
+    state: Option<&[u8]>,
+) -> Result<u64> {
+    let encoder = encoding::Encoder::new(meta, table, state)?;
     atomic_file::write_with(path, |w| encoder.write_to(w))
 }
 

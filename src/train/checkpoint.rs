@@ -216,18 +216,6 @@ fn kind_of<D: Distance>() -> DistanceKind {
     DistanceKind::from_name(D::NAME).expect("every Distance type has a DistanceKind")
 }
 
-/// The learner's table as a usable table: refreshed first for
-/// [`Rule::Model`] (on a copy: the learner itself is left as it is).
-fn usable_table<D: Distance>(learner: &Learner<D>) -> Table<D> {
-    if learner.rule == Rule::Model {
-        let mut copy = learner.clone();
-        copy.refresh();
-        copy.table
-    } else {
-        learner.table.clone()
-    }
-}
-
 /// Writes a checkpoint of `run` to `path`, atomically (a crash leaves the
 /// previous file intact). `source` is how to load `world` again, `seed` the
 /// run's seed, and `plan` any JSON the caller wants back from [`load`].
@@ -253,15 +241,22 @@ where
             call: "checkpoint::save",
         });
     }
-    let table: AnyTable = usable_table(learner).into();
-    let mut meta = TableMeta::new(world, source, Method::Learn, &table);
+    // A model learner's table is refreshed first, on a copy (the learner
+    // itself is left as it is); any other learner's is saved as it is.
+    let refreshed = (learner.rule == Rule::Model).then(|| {
+        let mut copy = learner.clone();
+        copy.refresh();
+        copy.table
+    });
+    let table = refreshed.as_ref().unwrap_or(&learner.table);
+    let mut meta = TableMeta::of_table(world, source, Method::Learn, table);
     meta.rule = Some(learner.rule);
     meta.explorer = Some(run.explorer_kind);
     meta.seed = Some(seed);
     meta.steps = Some(learner.steps());
     meta.start = Some(world.state_label(learner.table.state(0)).into_owned());
     let state = encode_state(&run, plan)?;
-    persist::save_with_state(path, &TableFile { meta, table }, &state)
+    persist::save_table(path, &meta, table, Some(&state))
 }
 
 /// Reads a checkpoint, rebuilds its world from the source stored in it, and

@@ -41,11 +41,15 @@ pub(crate) fn successors<W: Model + ?Sized>(world: &W) -> Vec<(StateId, f64)> {
 }
 
 /// The reverse of a successor list, in compressed sparse row form: the
-/// transitions into each state, as (source state, cost).
+/// transitions into each state, as (source state, cost, action). Stored as
+/// one array per field, so that a breadth-first search, which needs no
+/// costs, reads 5 bytes a transition.
 pub(crate) struct Predecessors<C> {
-    /// The transitions into `t` are `pred[start[t]..start[t + 1]]`.
+    /// The transitions into `t` are at `start[t]..start[t + 1]`.
     start: Vec<usize>,
-    pred: Vec<(StateId, C)>,
+    from: Vec<StateId>,
+    action: Vec<u8>,
+    cost: Vec<C>,
 }
 
 impl<C: Copy> Predecessors<C> {
@@ -63,21 +67,48 @@ impl<C: Copy> Predecessors<C> {
             start[i + 1] += start[i];
         }
         let mut fill = start.clone();
+        let m = start[n];
+        let (mut from, mut action) = (vec![0 as StateId; m], vec![0u8; m]);
         // Every slot is written below; the first edge's cost only fills them.
-        let mut pred = match edges().next() {
-            Some((_, &(_, cost))) => vec![(0 as StateId, cost); start[n]],
+        let mut cost = match edges().next() {
+            Some((_, &(_, c))) => vec![c; m],
             None => Vec::new(),
         };
-        for (i, &(to, cost)) in edges() {
-            pred[fill[to as usize]] = ((i / a_count) as StateId, cost);
+        for (i, &(to, c)) in edges() {
+            let k = fill[to as usize];
+            from[k] = (i / a_count) as StateId;
+            // There are at most MAX_ACTIONS (255) actions, so each fits a byte.
+            action[k] = (i % a_count) as u8;
+            cost[k] = c;
             fill[to as usize] += 1;
         }
-        Predecessors { start, pred }
+        Predecessors {
+            start,
+            from,
+            action,
+            cost,
+        }
     }
 
-    /// The transitions into state `t`, as (source state, cost).
+    /// Bytes the index takes for `n` states and `edges` transitions.
+    pub(crate) fn bytes(n: usize, edges: usize) -> u128 {
+        let per_edge = (std::mem::size_of::<StateId>() + 1 + std::mem::size_of::<C>()) as u128;
+        8 * (n as u128 + 1) + edges as u128 * per_edge
+    }
+
+    /// The transitions into state `t`, as (source state, cost, action).
     #[inline]
-    pub(crate) fn of(&self, t: usize) -> &[(StateId, C)] {
-        &self.pred[self.start[t]..self.start[t + 1]]
+    pub(crate) fn of(&self, t: usize) -> impl Iterator<Item = (StateId, C, u8)> + '_ {
+        let r = self.start[t]..self.start[t + 1];
+        let (from, cost, action) = (&self.from[r.clone()], &self.cost[r.clone()], &self.action[r]);
+        from.iter().zip(cost).zip(action).map(|((&s, &c), &a)| (s, c, a))
+    }
+
+    /// The transitions into state `t` without their costs, as (source
+    /// states, actions).
+    #[inline]
+    pub(crate) fn sources_of(&self, t: usize) -> (&[StateId], &[u8]) {
+        let r = self.start[t]..self.start[t + 1];
+        (&self.from[r.clone()], &self.action[r])
     }
 }
