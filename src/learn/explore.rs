@@ -33,6 +33,11 @@ pub trait AgentView<D: Distance> {
     fn has_untried(&self, row: Row) -> bool {
         !self.is_terminal(row) && (0..self.action_count()).any(|a| self.tried(row, a) == 0)
     }
+    /// The rows with untried actions ([`has_untried`](Self::has_untried)),
+    /// in increasing order.
+    fn untried_rows(&self) -> Box<dyn Iterator<Item = Row> + '_> {
+        Box::new((0..self.rows()).filter(|&r| self.has_untried(r)))
+    }
     /// The table's distance from row `from` to row `to` (`D::INFINITY` if unknown).
     fn distance(&self, from: Row, to: Row) -> D;
     /// The table's best action from row `from` toward row `to`.
@@ -68,10 +73,15 @@ impl<D: Distance> AgentView<D> for Learner<D> {
         Learner::is_terminal(self, row)
     }
     fn has_untried(&self, row: Row) -> bool {
-        // One contiguous slice, not a call per action: the frontier asks
-        // this of every row when it picks a target.
-        let a = self.table().action_count();
-        !self.rows.terminal[row] && self.pairs.tried[row * a..(row + 1) * a].contains(&0)
+        let untried = self.derived.untried.contains(row);
+        debug_assert_eq!(untried, {
+            let a = self.table().action_count();
+            !self.rows.terminal[row] && self.pairs.tried[row * a..(row + 1) * a].contains(&0)
+        });
+        untried
+    }
+    fn untried_rows(&self) -> Box<dyn Iterator<Item = Row> + '_> {
+        Box::new(self.derived.untried.iter())
     }
     fn distance(&self, from: Row, to: Row) -> D {
         self.table().get(from, to)
@@ -332,12 +342,13 @@ impl Frontier {
     }
 
     /// The known state with untried actions that the table says is nearest.
-    /// (Ties: the first row. Untried actions are checked first: they are
-    /// contiguous per row, while each distance from `from` is in another
-    /// goal row, a cache miss; late in exploration few rows qualify.)
+    /// (Ties: the first row. Only rows with untried actions are looked at,
+    /// from the learner's set of them: each distance from `from` is in
+    /// another goal row, a cache miss, and late in exploration few rows
+    /// qualify.)
     fn nearest_untried<D: Distance>(learner: &dyn AgentView<D>, from: Row) -> Option<Row> {
-        (0..learner.rows())
-            .filter(|&g| Self::has_untried(learner, g))
+        learner
+            .untried_rows()
             .map(|g| (learner.distance(from, g), g))
             .filter(|(d, _)| d.is_finite())
             .min_by(|(a, _), (b, _)| a.partial_cmp(b).expect("finite distances"))

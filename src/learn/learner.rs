@@ -187,6 +187,7 @@ impl<D: Distance> Learner<D> {
         })?;
         if !self.rows.terminal[row] {
             self.rows.terminal[row] = true;
+            self.derived.untried.set(row, false);
             self.counts.terminal_count += 1;
             self.consolidate_if_all_tried();
         }
@@ -260,6 +261,17 @@ impl<D: Distance> Learner<D> {
     pub(crate) fn rebuild_derived(&mut self) {
         self.derived
             .rebuild(&self.table, &self.rows.since, self.rule.backward());
+        let a_count = self.table.action_count();
+        self.derived
+            .untried
+            .rebuild(&self.pairs.tried, &self.rows.terminal, a_count);
+    }
+
+    /// Records in [`Derived::untried`] whether `row` has actions left to try.
+    fn note_untried(&mut self, row: Row) {
+        let a = self.table.action_count();
+        let untried = !self.rows.terminal[row] && self.pairs.tried[row * a..(row + 1) * a].contains(&0);
+        self.derived.untried.set(row, untried);
     }
 
     /// After a wholesale rewrite every row may have changed.
@@ -319,6 +331,7 @@ impl<D: Distance> Learner<D> {
             }
             let a_count = self.table.action_count();
             self.pairs.push_row(a_count);
+            self.derived.untried.set(row, a_count > 0);
             if self.table.stride() != self.derived.stride {
                 self.rebuild_derived();
             } else if (row + 1).is_multiple_of(BLOCK) {
@@ -359,7 +372,8 @@ impl<D: Distance> Learner<D> {
         })?;
         self.counts.steps += 1;
         self.rows.last_action[from] = action as u8;
-        if self.rows.terminal[from] {
+        let was_terminal = self.rows.terminal[from];
+        if was_terminal {
             self.rows.terminal[from] = false;
             self.counts.terminal_count -= 1;
         }
@@ -370,6 +384,9 @@ impl<D: Distance> Learner<D> {
             self.counts.pairs_tried += 1;
         }
         self.pairs.tried[edge] = self.pairs.tried[edge].saturating_add(1);
+        if first_try || was_terminal {
+            self.note_untried(from);
+        }
         self.pairs.action_cost[edge] = cost;
         self.counts.all_unit_costs &= cost.to_f64() == 1.0;
         if self.rule == Rule::Model {

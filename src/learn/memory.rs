@@ -108,6 +108,62 @@ pub(crate) struct Derived<D> {
     /// the closure is over every transition there is. Not restored from a
     /// checkpoint (a check then verifies instead).
     pub(crate) closed: bool,
+    /// One bit per row: the row has actions not yet tried and is not marked
+    /// terminal. The frontier explorer looks for the nearest such row each
+    /// time its target is reached; reading 64 rows a word, instead of every
+    /// row's tried counts, keeps that search off the walk's critical path.
+    pub(crate) untried: UntriedRows,
+}
+
+/// The rows with actions left to try, as a bitset (see [`Derived::untried`]).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct UntriedRows {
+    words: Vec<u64>,
+}
+
+impl UntriedRows {
+    /// Recomputed from the tried counts and terminal flags of every row.
+    pub(crate) fn rebuild(&mut self, tried: &[u32], terminal: &[bool], actions: usize) {
+        self.words.clear();
+        self.words.resize(terminal.len().div_ceil(64), 0);
+        for (row, &t) in terminal.iter().enumerate() {
+            let untried = actions > 0 && tried[row * actions..(row + 1) * actions].contains(&0);
+            self.set(row, untried && !t);
+        }
+    }
+
+    /// Records whether `row` has actions left to try, growing the set as
+    /// rows are added.
+    pub(crate) fn set(&mut self, row: usize, untried: bool) {
+        let (w, bit) = (row / 64, 1u64 << (row % 64));
+        if w >= self.words.len() {
+            self.words.resize(w + 1, 0);
+        }
+        if untried {
+            self.words[w] |= bit;
+        } else {
+            self.words[w] &= !bit;
+        }
+    }
+
+    /// Whether `row` has actions left to try.
+    pub(crate) fn contains(&self, row: usize) -> bool {
+        self.words.get(row / 64).is_some_and(|w| w >> (row % 64) & 1 == 1)
+    }
+
+    /// The rows with actions left to try, in increasing order.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = usize> + '_ {
+        self.words.iter().enumerate().flat_map(|(w, &word)| {
+            let mut bits = word;
+            std::iter::from_fn(move || {
+                (bits != 0).then(|| {
+                    let b = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    w * 64 + b
+                })
+            })
+        })
+    }
 }
 
 // Empty, whatever `D` is (a derived `Default` would ask `D: Default`).
@@ -143,6 +199,7 @@ impl<D> Default for Derived<D> {
             mirror: Vec::new(),
             mirror_stride: 0,
             stride: 0,
+            untried: UntriedRows::default(),
         }
     }
 }
