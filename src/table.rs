@@ -308,20 +308,49 @@ pub(crate) fn split_rows<T>(data: &mut [T], m: usize, v: usize, n: usize) -> (&m
 /// where the system offers them. The learner reads one goal row at a random
 /// place each step and, for the backward rules, writes a column; with 4 KiB
 /// pages nearly every such access also misses the TLB.
-pub(crate) fn filled_large<T: Copy>(len: usize, value: T) -> Vec<T> {
+pub(crate) fn filled_large<T: Copy + Send>(len: usize, value: T) -> Vec<T> {
     let mut v = Vec::with_capacity(len);
     advise_huge_pages(v.spare_capacity_mut());
-    v.resize(len, value);
+    fill_split(&mut v, len, value);
     v
 }
 
 /// [`filled_large`], or `None` when the system refuses the memory (no abort).
-pub(crate) fn try_filled_large<T: Copy>(len: usize, value: T) -> Option<Vec<T>> {
+pub(crate) fn try_filled_large<T: Copy + Send>(len: usize, value: T) -> Option<Vec<T>> {
     let mut v = Vec::new();
     v.try_reserve_exact(len).ok()?;
     advise_huge_pages(v.spare_capacity_mut());
-    v.resize(len, value);
+    fill_split(&mut v, len, value);
     Some(v)
+}
+
+/// Arrays at least this large are filled by every core ([`crate::threads`]).
+const SPLIT_FILL_BYTES: usize = 64 << 20;
+
+/// Fills the empty `v`, which has room for `len`, with `len` copies of
+/// `value`. Large arrays are filled in parallel: the first write to each
+/// page is what makes the system zero it, and for a table of gigabytes that
+/// zeroing takes about as long as a search of the whole world.
+fn fill_split<T: Copy + Send>(v: &mut Vec<T>, len: usize, value: T) {
+    debug_assert!(v.is_empty() && v.capacity() >= len);
+    let threads = crate::threads::max_threads();
+    if threads < 2 || len * std::mem::size_of::<T>() < SPLIT_FILL_BYTES {
+        v.resize(len, value);
+        return;
+    }
+    let per = len.div_ceil(threads);
+    std::thread::scope(|scope| {
+        for part in v.spare_capacity_mut()[..len].chunks_mut(per) {
+            scope.spawn(move || {
+                for x in part {
+                    x.write(value);
+                }
+            });
+        }
+    });
+    // SAFETY: the scope above joined every thread, and together they wrote
+    // each of the first `len` elements, which lie within the capacity.
+    unsafe { v.set_len(len) };
 }
 
 /// The error for memory the system refused.
