@@ -158,3 +158,57 @@ def test_learning_mode_fills_the_table_then_drives(browser):
         d.save_screenshot(str(ARTEFACTS / "grid-learning.png"))
     finally:
         srv.close()
+
+
+def test_toggle_a_cell_and_the_agent_notices_and_recovers(browser):
+    # A world that changes: the learner is not told, it notices.
+    srv = Server("grid:8x8:0", "--steps-per-second", "2000")
+    try:
+        d = browser
+        d.get(srv.url)
+        wait_text(d, "status", "ready", timeout=30)
+        WebDriverWait(d, 90, poll_frequency=0.1).until(
+            lambda d: srv.api("/api/status")["done"]
+            and d.find_element(By.ID, "fraction").get_attribute("data-fraction") == "1"
+        )
+        assert d.find_element(By.ID, "detections").get_attribute("data-detections") == "0"
+        # A wall at x = 3, y = 0..6, put in with real clicks in edit mode.
+        here = text(d, "position")
+        wall = [f"3,{y}" for y in range(7) if f"3,{y}" != here]
+        d.find_element(By.ID, "edit").click()
+        for i, cell in enumerate(wall):
+            click_cell(d, cell)
+            WebDriverWait(d, 20, poll_frequency=0.1).until(lambda d: text(d, "changes") == str(i + 1))
+        d.find_element(By.ID, "edit").click()
+        free = srv.api("/api/world")["cells"]["free"]
+        assert all(free[int(c.split(",")[1]) * 8 + 3] == "0" for c in wall), free
+        # The page sees it notice (detections rise) and recover (every pair
+        # known and exact again).
+        detections, fractions = [], []
+        deadline = time.time() + 90
+        while time.time() < deadline:
+            detections.append(int(d.find_element(By.ID, "detections").get_attribute("data-detections")))
+            f = d.find_element(By.ID, "fraction").get_attribute("data-fraction")
+            fractions.append(float(f) if f else None)
+            st = srv.api("/api/status")
+            if st["done"] and st["live"]["changes"] == len(wall) and detections[-1] > 0 and fractions[-1] == 1.0:
+                break
+            time.sleep(0.1)
+        assert detections[-1] > 0, f"detections: {detections[-5:]}"
+        assert fractions[-1] == 1.0, f"fraction known: {fractions[-5:]}"
+        assert text(d, "exact") == "100.0%"
+        assert st["pairs_reachable"] < 64 * 64
+        # Driving across: around the wall, as many steps as the true distance now.
+        start = text(d, "position")
+        # The far side of the wall from where the agent stands.
+        goal = "7,0" if int(start.split(",")[0]) < 3 else "0,0"
+        route = srv.api(f"/api/route?from={start}&goal={goal}")
+        click_cell(d, goal)
+        wait_text(d, "status", "arrived")
+        assert text(d, "position") == goal
+        assert int(text(d, "steps")) == route["true_distance"] == route["steps"]
+        assert any(c.startswith("3,") for c in [goal, start]) or route["true_distance"] >= 4
+        ARTEFACTS.mkdir(parents=True, exist_ok=True)
+        d.save_screenshot(str(ARTEFACTS / "grid-changed.png"))
+    finally:
+        srv.close()

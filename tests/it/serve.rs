@@ -335,3 +335,111 @@ fn serve_refuses_what_it_cannot_serve() {
         "{o:?}"
     );
 }
+
+/// Polls `/api/status` until `until` holds (60 s at most).
+fn wait_status(srv: &Server, what: &str, until: impl Fn(&Value) -> bool) -> Value {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        let (st, v) = srv.get("/api/status");
+        assert_eq!(st, 200);
+        if until(&v) {
+            return v;
+        }
+        assert!(Instant::now() < deadline, "{what}: not in 60 s: {v}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn a_cell_toggled_while_learning_is_noticed_and_the_table_recovers() {
+    use asad::World as _;
+    use asad::world::changing::{ChangingWorld, Schedule, ScheduleSpec};
+    let spec = "grid:6x6:0";
+    let srv = Server::start(&[spec, "--steps-per-second", "0"]);
+    let (_, info) = srv.get("/api/world");
+    assert_eq!(info["changeable"], true);
+    let before = wait_status(&srv, "exact before the change", |v| v["done"] == true);
+    assert_eq!(before["live"]["changes"], 0);
+    assert_eq!(before["live"]["detections_total"], 0);
+    // A wall across the middle: x = 2, y = 1..3.
+    let (st, v) = srv.post("/api/change", br#"{"block": ["2,1", "2,2", "2,3"]}"#);
+    assert_eq!(st, 200, "{v}");
+    assert_eq!((v["change"].as_u64(), v["what"].as_str()), (Some(1), Some("block 2,1 2,2 2,3")));
+    assert!(v["transitions"].as_u64().unwrap() > 0, "{v}");
+    let (_, info) = srv.get("/api/world");
+    let free = info["cells"]["free"].as_str().unwrap().as_bytes();
+    for y in 1..=3 {
+        assert_eq!(free[y * 6 + 2], b'0', "cell 2,{y} is drawn blocked");
+    }
+    assert_eq!(free[2], b'1');
+    // Noticed model-free (outcomes differ from the last time), repaired,
+    // and exact again for the world as it is now: 33 cells, every pair.
+    let after = wait_status(&srv, "exact after the change", |v| {
+        v["done"] == true && v["live"]["changes"] == 1
+    });
+    assert!(after["live"]["detections"]["outcome"].as_u64().unwrap() > 0, "{after}");
+    assert!(after["live"]["detections"]["raised"].as_u64().unwrap() > 0, "{after}");
+    assert_eq!(after["pairs_reachable"], 33 * 33);
+    assert_eq!((after["fraction_known"].as_f64(), after["fraction_exact"].as_f64()), (Some(1.0), Some(1.0)));
+    assert!(after["steps"].as_u64() > before["steps"].as_u64(), "it explored again");
+    // Next actions drive around the wall, as many steps as the truth of
+    // the changed world.
+    let w = world::load(spec).unwrap().world;
+    let schedule = Schedule::parse("[[change]]\nat = 0\nblock = [\"2,1\", \"2,2\", \"2,3\"]\n", "c").unwrap();
+    let mut cw = ChangingWorld::new(&*w, spec, &ScheduleSpec::Given(schedule), 0, "c").unwrap();
+    cw.apply_due(0);
+    let truth = all_pairs_bfs::<u16, _>(&cw, u128::MAX).unwrap();
+    for (from, goal) in [("0,2", "4,2"), ("1,1", "3,3"), ("5,5", "0,0")] {
+        let (f, g) = (cw.state_by_label(from).unwrap(), cw.state_by_label(goal).unwrap());
+        let (mut at, mut steps) = (from.to_string(), 0u16);
+        while at != goal {
+            let (st, v) = srv.get(&format!("/api/next?from={at}&goal={goal}"));
+            assert_eq!(st, 200, "{v}");
+            at = v["to"].as_str().unwrap().to_string();
+            assert!(!["2,1", "2,2", "2,3"].contains(&at.as_str()), "walked into the wall: {v}");
+            steps += 1;
+            assert!(steps < 100, "no end from {from} to {goal}");
+        }
+        assert_eq!(Some(steps), truth.distance(f, g), "{from} -> {goal}");
+    }
+    // Freeing a cell again opens the wall; noticed too.
+    let (st, _) = srv.post("/api/change", br#"{"free": ["2,2"]}"#);
+    assert_eq!(st, 200);
+    let again = wait_status(&srv, "exact after the second change", |v| {
+        v["done"] == true && v["live"]["changes"] == 2
+    });
+    assert_eq!(again["pairs_reachable"], 34 * 34);
+    assert!(
+        again["live"]["detections_total"].as_u64() > after["live"]["detections_total"].as_u64(),
+        "{again}"
+    );
+    // Bad changes: 4xx with a JSON error, and the world is unchanged.
+    refused(srv.post("/api/change", br#"{"blok": ["1,1"]}"#), 400, "unknown field `blok`");
+    refused(srv.post("/api/change", br#"{"block": ["9,9"]}"#), 400, "cell 9,9 is off the 6x6 grid");
+    refused(srv.post("/api/change", br#"{"block": ["x"]}"#), 400, "expected \"x,y\"");
+    refused(
+        srv.post("/api/change", br#"{"move_obstacle": 1, "by": [1, 0]}"#),
+        400,
+        "does not apply to grid:6x6:0",
+    );
+    refused(srv.post("/api/change", br#"{}"#), 400, "exactly one of");
+    refused(srv.post("/api/change", b"[1, 2"), 400, "not JSON");
+    refused(srv.get("/api/change"), 405, "POST a change");
+    let (_, v) = srv.get("/api/status");
+    assert_eq!(v["live"]["changes"], 2);
+    srv.stop();
+}
+
+#[test]
+fn a_table_file_cannot_change() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("g.tbl");
+    ok(&["solve", "grid:4x4:0", "-o", s(&table)]);
+    let srv = Server::start(&[s(&table)]);
+    let (_, info) = srv.get("/api/world");
+    assert_eq!(info["changeable"], Value::Null);
+    let (_, st) = srv.get("/api/status");
+    assert_eq!(st["live"], Value::Null, "no change fields for a fixed table");
+    refused(srv.post("/api/change", br#"{"block": ["1,1"]}"#), 409, "serve a world to change it");
+    srv.stop();
+}

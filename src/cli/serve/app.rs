@@ -3,13 +3,15 @@
 //! HTTP side (mod.rs) only routes requests here and writes the answers.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, RwLock};
+use std::sync::{Arc, Mutex, RwLock, RwLockReadGuard};
 use std::time::{Duration, Instant};
 
 use asad::learn::{self, Learner};
 use asad::rng::SeededRng;
 use asad::table::Table;
+use asad::world::changing::ChangingWorld;
 use asad::world::{Layout, StateId};
+use super::world_json::world_json;
 use asad::{Distance, Model, exploit};
 use rand::SeedableRng;
 use serde_json::{Value, json};
@@ -65,27 +67,95 @@ pub struct Status {
     pub curve: Vec<[f64; 2]>,
     /// Increases on every change; the event stream sends a change once.
     pub version: u64,
+    /// Changes made to the world and what the learner noticed (a world
+    /// that can change only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub live: Option<super::live::LiveStatus>,
+}
+
+impl Status {
+    /// A point `[steps, fraction known]` on the curve, which keeps at most
+    /// [`CURVE_POINTS`].
+    pub fn push_curve(&mut self, steps: u64) {
+        self.curve.push([steps as f64, self.fraction_known.unwrap_or(0.0)]);
+        if self.curve.len() > CURVE_POINTS {
+            // Keep the first and every second point after it.
+            let mut k = 0;
+            self.curve.retain(|_| {
+                k += 1;
+                k % 2 == 1
+            });
+        }
+    }
 }
 
 pub struct App<D: Distance> {
-    pub world: Box<dyn Model + Send + Sync>,
+    pub world: Worlds,
     pub name: String,
     pub source: Source<D>,
     pub status: RwLock<Status>,
     pub stop: Arc<AtomicBool>,
-    world_json: Value,
+    /// What `/api/world` answers; rebuilt after every change of the world.
+    pub world_json: RwLock<Arc<Value>>,
+    /// A world the user may change (learning mode on a grid, map, arm
+    /// scene or graph).
+    pub live: Option<super::live::Live>,
+}
+
+/// The world served: fixed, or one that requests change.
+pub enum Worlds {
+    Fixed(Box<dyn Model + Send + Sync>),
+    Changing(RwLock<ChangingWorld>),
+}
+
+/// The world as it is now (a read lock while it can change).
+pub enum WorldRef<'a> {
+    Fixed(&'a (dyn Model + Send + Sync)),
+    Changing(RwLockReadGuard<'a, ChangingWorld>),
+}
+
+impl<'a> std::ops::Deref for WorldRef<'a> {
+    type Target = dyn Model + 'a;
+    fn deref(&self) -> &(dyn Model + 'a) {
+        match self {
+            WorldRef::Fixed(w) => *w,
+            WorldRef::Changing(g) => &**g,
+        }
+    }
+}
+
+impl WorldRef<'_> {
+    /// The world, if it is one that changes.
+    pub fn changing(&self) -> Option<&ChangingWorld> {
+        match self {
+            WorldRef::Fixed(_) => None,
+            WorldRef::Changing(g) => Some(g),
+        }
+    }
+}
+
+impl Worlds {
+    pub fn read(&self) -> WorldRef<'_> {
+        match self {
+            Worlds::Fixed(w) => WorldRef::Fixed(&**w),
+            Worlds::Changing(l) => WorldRef::Changing(l.read().unwrap_or_else(|e| e.into_inner())),
+        }
+    }
 }
 
 impl<D: Distance> App<D>
 where
     Table<D>: Sync,
 {
-    pub fn new(world: Box<dyn Model + Send + Sync>, name: String, source: Source<D>) -> Self {
+    pub fn new(world: Worlds, name: String, source: Source<D>, live: Option<super::live::Live>) -> Self {
         let mode = match source {
             Source::Fixed(_) => "table",
             Source::Learning(_) => "learning",
         };
-        let world_json = world_json(&*world, &name, mode);
+        let mut json = world_json(&*world.read(), &name, mode);
+        if live.is_some() {
+            json["changeable"] = json!(true);
+        }
         App {
             world,
             name,
@@ -93,30 +163,32 @@ where
             status: RwLock::new(Status {
                 mode,
                 phase: "truth".into(),
+                live: live.as_ref().map(|_| super::live::LiveStatus::default()),
                 ..Status::default()
             }),
             stop: Arc::new(AtomicBool::new(false)),
-            world_json,
+            world_json: RwLock::new(Arc::new(json)),
+            live,
         }
     }
 
     /// Runs `f` on the table as it is now.
-    fn with_table<T>(&self, f: impl FnOnce(&Table<D>) -> T) -> T {
+    pub fn with_table<T>(&self, f: impl FnOnce(&Table<D>) -> T) -> T {
         match &self.source {
             Source::Fixed(t) => f(t),
             Source::Learning(m) => f(m.lock().unwrap_or_else(|e| e.into_inner()).table()),
         }
     }
 
-    pub fn world(&self) -> Value {
-        self.world_json.clone()
+    pub fn world(&self) -> Arc<Value> {
+        Arc::clone(&self.world_json.read().unwrap_or_else(|e| e.into_inner()))
     }
 
     pub fn status(&self) -> Status {
         self.status.read().unwrap_or_else(|e| e.into_inner()).clone()
     }
 
-    fn update(&self, f: impl FnOnce(&mut Status)) {
+    pub fn update(&self, f: impl FnOnce(&mut Status)) {
         let mut s = self.status.write().unwrap_or_else(|e| e.into_inner());
         f(&mut s);
         s.version += 1;
@@ -125,10 +197,11 @@ where
     /// The state a request names: a label (a JSON string, or a query
     /// parameter) or an id (a JSON integer).
     pub fn state(&self, what: &str, v: Option<&Value>) -> std::result::Result<StateId, Refusal> {
-        let n = self.world.state_count();
+        let world = self.world.read();
+        let n = world.state_count();
         match v {
             None | Some(Value::Null) => Err(bad(format!("missing '{what}': a state label or id"))),
-            Some(Value::String(label)) => self.world.state_by_label(label).ok_or_else(|| {
+            Some(Value::String(label)) => world.state_by_label(label).ok_or_else(|| {
                 bad(format!(
                     "unknown state '{}' for '{what}' in world '{}'",
                     clip(label),
@@ -152,7 +225,8 @@ where
     /// One look-up: the best action from `from` toward `goal` and where it
     /// leads.
     pub fn next(&self, from: StateId, goal: StateId) -> Value {
-        let w = &*self.world;
+        let w = self.world.read();
+        let w = &*w;
         let (action, learned) = self.with_table(|t| {
             let action = exploit::next_action(t, from, goal).ok().flatten();
             let learned = t
@@ -197,7 +271,8 @@ where
     /// The learned walk from `from` to `goal`, the learned and the true
     /// distance.
     pub fn route(&self, from: StateId, goal: StateId) -> Value {
-        let w = &*self.world;
+        let w = self.world.read();
+        let w = &*w;
         let truth = asad::baseline::shortest_path(w, from, goal);
         let (learned, walk) = self.with_table(|t| {
             (
@@ -232,7 +307,8 @@ where
     /// Learned distances from `from` to every state, in state-id order
     /// (`null`: not known).
     pub fn distances(&self, from: StateId) -> Value {
-        let n = self.world.state_count();
+        let w = self.world.read();
+        let n = w.state_count();
         let d: Vec<Option<f64>> = self.with_table(|t| {
             (0..n)
                 .map(|g| {
@@ -243,36 +319,55 @@ where
                 .collect()
         });
         let max = d.iter().flatten().copied().fold(0.0, f64::max);
-        json!({"from": self.world.state_label(from), "max": max, "distances": d})
+        json!({"from": w.state_label(from), "max": max, "distances": d})
     }
 
     /// For an arm: the configuration whose tip is nearest workspace point
     /// `(x, y)` among those the table can reach from `from` (and `from`
     /// itself).
     pub fn pick(&self, x: f64, y: f64, from: StateId) -> Answer {
-        let Layout::Arm(a) = self.world.layout() else {
-            return Err(bad(format!(
-                "world '{}' is not an arm: pick a cell's state instead",
-                self.name
-            )));
+        let w = self.world.read();
+        let layout = w.layout();
+        let changing = w.changing();
+        // A changing world's ids are not the initial arm's: its states are
+        // placed by their labels (i,j), and only present ones count.
+        let (a, by_label) = match (&layout, self.live.as_ref().map(|l| &l.geometry)) {
+            (Layout::Arm(a), _) => (*a, false),
+            (_, Some(super::world_json::Geometry::Arm(a))) => (a, true),
+            _ => {
+                return Err(bad(format!(
+                    "world '{}' is not an arm: pick a cell's state instead",
+                    self.name
+                )));
+            }
         };
         if !(x.is_finite() && y.is_finite()) {
             return Err(bad("x and y must be finite numbers"));
         }
-        let n = self.world.state_count();
+        let n = w.state_count();
+        let config = |s: StateId| {
+            if by_label {
+                super::world_json::parse_pair(&w.state_label(s))
+            } else {
+                Some(a.config_of(s))
+            }
+        };
+        let present = |s: StateId| changing.is_none_or(|c| c.is_present(s));
         let best = self.with_table(|t| {
             (0..n as StateId)
-                .filter(|&s| s == from || t.distance(from, s).is_some_and(|d| d.to_f64().is_finite()))
-                .map(|s| {
-                    let (i, j) = a.config_of(s);
+                .filter(|&s| s == from || (present(s) && t.distance(from, s).is_some_and(|d| d.to_f64().is_finite())))
+                .filter_map(|s| {
+                    let (i, j) = config(s)?;
                     let tip = a.forward(i, j)[2];
-                    (((tip.x - x).powi(2) + (tip.y - y).powi(2)).sqrt(), s, tip)
+                    Some((((tip.x - x).powi(2) + (tip.y - y).powi(2)).sqrt(), s, tip))
                 })
                 .min_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)))
         });
-        let (d, s, tip) = best.expect("from itself is a candidate");
+        let Some((d, s, tip)) = best else {
+            return Err(bad("no configuration to pick from here"));
+        };
         Ok(json!({
-            "state": self.world.state_label(s),
+            "state": w.state_label(s),
             "state_id": s,
             "tip": [tip.x, tip.y],
             "distance_to_point": d,
@@ -284,7 +379,11 @@ where
     /// exact or the server stops. `steps_per_second` (0: no limit) keeps
     /// the learning slow enough to watch.
     pub fn background(&self, limit: u128, steps_per_second: u64, seed: u64) {
-        let w = &*self.world;
+        let fixed = match &self.world {
+            Worlds::Fixed(w) => w,
+            Worlds::Changing(w) => return self.background_live(w, limit, steps_per_second, seed),
+        };
+        let w: &dyn Model = &**fixed;
         let truth = match asad::baseline::all_pairs_bfs::<D, _>(w, limit) {
             Ok(t) => Some(t),
             Err(e) => {
@@ -325,15 +424,7 @@ where
                 s.pairs_exact = exact;
                 s.fraction_known = reachable.map(|r| if r == 0 { 1.0 } else { known as f64 / r as f64 });
                 s.fraction_exact = reachable.map(|r| if r == 0 { 1.0 } else { exact as f64 / r as f64 });
-                s.curve.push([steps as f64, s.fraction_known.unwrap_or(0.0)]);
-                if s.curve.len() > CURVE_POINTS {
-                    // Keep the first and every second point after it.
-                    let mut k = 0;
-                    s.curve.retain(|_| {
-                        k += 1;
-                        k % 2 == 1
-                    });
-                }
+                s.push_curve(steps);
             });
             reachable.is_some_and(|r| exact == r)
         };
@@ -441,96 +532,4 @@ fn clip(s: &str) -> String {
     } else {
         format!("{}…", s.chars().take(64).collect::<String>())
     }
-}
-
-/// What the page needs to draw the world.
-fn world_json(w: &dyn Model, name: &str, mode: &str) -> Value {
-    let n = w.state_count();
-    let labels: Vec<_> = (0..n as StateId).map(|s| w.state_label(s)).collect();
-    let actions: Vec<_> = (0..w.action_count()).map(|a| w.action_label(a as _)).collect();
-    let start = w.start_state(&mut SeededRng::seed_from_u64(0));
-    let mut v = json!({
-        "schema": "asad.serve.world.v1",
-        "name": name,
-        "mode": mode,
-        "states": n,
-        "actions": actions,
-        "labels": labels,
-        "start": w.state_label(start),
-    });
-    match w.layout() {
-        Layout::Grid(g) => {
-            let (cols, rows) = (g.width(), g.height());
-            let free: String = (0..rows)
-                .flat_map(|r| (0..cols).map(move |c| (r, c)))
-                .map(|(r, c)| if g.is_free(c, r) { '1' } else { '0' })
-                .collect();
-            let place: Vec<[usize; 2]> = (0..n as StateId)
-                .map(|s| {
-                    let (x, y) = g.cell_of(s);
-                    [y, x]
-                })
-                .collect();
-            v["kind"] = json!("grid");
-            v["cells"] = json!({"rows": rows, "cols": cols, "free": free, "place": place,
-                "row_label": "y (row)", "col_label": "x (column)"});
-        }
-        Layout::Arm(a) => {
-            let (n1, n2) = a.resolution();
-            let free: String = (0..n1)
-                .flat_map(|i| (0..n2).map(move |j| (i, j)))
-                .map(|(i, j)| if a.is_free(i, j) { '1' } else { '0' })
-                .collect();
-            let place: Vec<[usize; 2]> = (0..n as StateId)
-                .map(|s| {
-                    let (i, j) = a.config_of(s);
-                    [i, j]
-                })
-                .collect();
-            let poses: Vec<[f64; 4]> = (0..n as StateId)
-                .map(|s| {
-                    let (i, j) = a.config_of(s);
-                    let [_, e, t] = a.forward(i, j);
-                    [e.x, e.y, t.x, t.y]
-                })
-                .collect();
-            let sc = a.scene();
-            let obstacles: Vec<Value> = sc
-                .obstacles
-                .iter()
-                .filter_map(|o| match o {
-                    asad::world::arm::Obstacle::Circle { center, radius } => {
-                        Some(json!({"circle": [center.x, center.y, radius]}))
-                    }
-                    asad::world::arm::Obstacle::Rectangle(r) => Some(json!({"polygon": [
-                        [r.min.x, r.min.y], [r.max.x, r.min.y], [r.max.x, r.max.y], [r.min.x, r.max.y]
-                    ]})),
-                    asad::world::arm::Obstacle::Polygon(ps) => {
-                        Some(json!({"polygon": ps.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>()}))
-                    }
-                    _ => None,
-                })
-                .collect();
-            v["kind"] = json!("arm");
-            v["cells"] = json!({"rows": n1, "cols": n2, "free": free, "place": place,
-                "row_label": "θ1, joint 1 (cell)", "col_label": "θ2, joint 2 (cell)"});
-            v["arm"] = json!({
-                "base": [sc.base.x, sc.base.y],
-                "links": sc.links,
-                "workspace": [sc.workspace.min.x, sc.workspace.min.y, sc.workspace.max.x, sc.workspace.max.y],
-                "obstacles": obstacles,
-                "poses": poses,
-            });
-        }
-        _ => {
-            let edges: Vec<[StateId; 2]> = (0..n as StateId)
-                .flat_map(|s| (0..w.action_count()).map(move |a| (s, a)))
-                .map(|(s, a)| [s, w.step(s, a as _).to])
-                .filter(|[a, b]| a != b)
-                .collect();
-            v["kind"] = json!("graph");
-            v["edges"] = json!(edges);
-        }
-    }
-    v
 }

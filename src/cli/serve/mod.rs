@@ -3,6 +3,8 @@
 //! binary; nothing is read from disk after start-up.
 
 mod app;
+mod live;
+mod world_json;
 
 use std::io::{Read as _, Write as _};
 use std::net::SocketAddr;
@@ -15,12 +17,13 @@ use anyhow::{Context, Result, bail};
 use asad::table::Table;
 use asad::train::Config;
 use asad::world::analysis::distance_kind_for;
+use asad::world::changing::{ChangingWorld, Schedule, ScheduleSpec};
 use asad::world::{self as lib_world};
 use asad::{Distance, Model, persist, with_table};
 use serde_json::{Value, json};
 use tiny_http::{Header, Method, Request, Response, Server};
 
-use app::{Answer, App, Refusal, Source, bad};
+use app::{Answer, App, Refusal, Source, Worlds, bad};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -81,7 +84,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         let (file, world) = persist::load_with_world(Path::new(&args.input))?;
         check_size(&*world, &args.input)?;
         let name = file.meta.world.spec.clone();
-        with_table!(file.table, t => serve(&args, limit, world, name, Source::Fixed(t)))
+        with_table!(file.table, t => serve(&args, limit, Worlds::Fixed(world), name, Source::Fixed(t), None))
     } else {
         let loaded = lib_world::load(&args.input)?;
         check_size(&*loaded.world, &args.input)?;
@@ -95,9 +98,26 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
             let mut learner = asad::learn::Learner::<D>::new(config.rule, loaded.world.action_count())
                 .with_consolidation(config.consolidate);
             learner.reserve(n);
-            serve(&args, limit, loaded.world, name, Source::Learning(Box::new(std::sync::Mutex::new(learner))))
+            let (world, live) = changeable(loaded.world, &name)?;
+            serve(&args, limit, world, name, Source::Learning(Box::new(std::sync::Mutex::new(learner))), live)
         })
     }
+}
+
+/// A world learned in the background that the user may change (a grid,
+/// map, arm scene or graph file) becomes a [`ChangingWorld`] with no
+/// scheduled change: the same states, ids and transitions until a request
+/// changes it. Other worlds stay fixed.
+fn changeable(world: Box<dyn Model + Send + Sync>, name: &str) -> Result<(Worlds, Option<live::Live>)> {
+    let Some(geometry) = world_json::Geometry::of(&*world) else {
+        return Ok((Worlds::Fixed(world), None));
+    };
+    let none = ScheduleSpec::Given(Schedule { changes: Vec::new() });
+    let cw = ChangingWorld::new(&*world, name, &none, 0, "no schedule")?;
+    Ok((
+        Worlds::Changing(std::sync::RwLock::new(cw)),
+        Some(live::Live::new(geometry)),
+    ))
 }
 
 fn check_size(w: &dyn Model, input: &str) -> Result<()> {
@@ -113,9 +133,10 @@ fn check_size(w: &dyn Model, input: &str) -> Result<()> {
 fn serve<D: Distance>(
     args: &Args,
     limit: u128,
-    world: Box<dyn Model + Send + Sync>,
+    world: Worlds,
     name: String,
     source: Source<D>,
+    live: Option<live::Live>,
 ) -> Result<String>
 where
     Table<D>: Sync + Send,
@@ -129,7 +150,7 @@ where
         .server_addr()
         .to_ip()
         .context("the server is not on an IP address")?;
-    let app = Arc::new(App::new(world, name, source));
+    let app = Arc::new(App::new(world, name, source, live));
     let stop = Arc::clone(&app.stop);
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, Arc::new(AtomicBool::new(false)))
@@ -228,7 +249,10 @@ where
         (Method::Post, "/api/next") => body(&mut req)
             .and_then(|b| post_next(app, &b))
             .map(|v| json_response(200, &v)),
-        (_, "/" | "/index.html" | "/app.js" | "/style.css" | "/api/next") | (_, "/api/events") => {
+        (Method::Post, "/api/change") => body(&mut req)
+            .and_then(|b| app.change(&b))
+            .map(|v| json_response(200, &v)),
+        (_, "/" | "/index.html" | "/app.js" | "/style.css" | "/api/next" | "/api/change") | (_, "/api/events") => {
             Err(Refusal {
                 status: 405,
                 message: format!("{method} is not allowed on {path}"),
@@ -330,7 +354,11 @@ where
     };
     let state = |name: &str| app.state(name, param(name).as_ref());
     match endpoint {
-        "world" => Ok(app.world()),
+        "world" => Ok((*app.world()).clone()),
+        "change" => Err(Refusal {
+            status: 405,
+            message: "GET is not allowed on /api/change: POST a change".into(),
+        }),
         "status" => Ok(serde_json::to_value(app.status()).expect("status serialises")),
         "next" => Ok(app.next(state("from")?, state("goal")?)),
         "route" => Ok(app.route(state("from")?, state("goal")?)),

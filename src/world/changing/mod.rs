@@ -54,7 +54,7 @@
 use std::borrow::Cow;
 use std::collections::HashMap;
 
-use rand::{RngExt, SeedableRng};
+use rand::RngExt;
 
 use super::arm::{Obstacle, Point, Scene};
 use super::grid::GridWorld;
@@ -62,6 +62,7 @@ use super::{ActionId, ArmWorld, CostKind, Layout, Model, StateId, Step, World};
 use crate::error::{Error, Result};
 use crate::rng::SeededRng;
 
+mod random;
 mod schedule;
 
 pub use schedule::{Change, ChangeKind, MAX_CHANGES, Schedule, ScheduleSpec};
@@ -94,6 +95,8 @@ pub struct ChangingWorld {
     cost_kind: CostKind,
     /// The initial world, kept to answer [`Model::layout`] before the first change.
     initial: InitialLayout,
+    /// The version after the last change compiled.
+    end: Current,
 }
 
 #[derive(Clone, Debug)]
@@ -103,7 +106,9 @@ enum InitialLayout {
     Other,
 }
 
-/// The state the builder is in while compiling a schedule.
+/// The state the builder is in while compiling a schedule; kept after it
+/// (the version after the last change) for [`ChangingWorld::change_now`].
+#[derive(Clone, Debug)]
 enum Current {
     Grid { world: GridWorld, blocked: Vec<bool> },
     Arm { scene: Scene },
@@ -141,6 +146,7 @@ impl ChangingWorld {
             applied: 0,
             cost_kind: world.cost_kind(),
             initial: InitialLayout::Other,
+            end: Current::Graph,
         };
         for s in 0..n0 as StateId {
             let l = world.state_label(s).into_owned();
@@ -178,131 +184,16 @@ impl ChangingWorld {
         };
         let schedule = match spec {
             ScheduleSpec::Given(s) => s.clone(),
-            ScheduleSpec::Random { count, seed } => random_schedule(&current, &cw, *count, *seed, steps),
+            ScheduleSpec::Random { count, seed } => random::random_schedule(&current, &cw, *count, *seed, steps),
         };
         // The successor list of the version being compiled.
         let mut succ = cw.succ.clone();
         let mut present = cw.present.clone();
         for change in &schedule.changes {
-            let bad = |message: String| Error::Parse {
-                file: schedule_file.to_string(),
-                line: change.line,
-                message,
-            };
-            let mut edits = Vec::new();
-            match (&mut current, &change.what) {
-                (Current::Grid { world: g, blocked }, ChangeKind::Cells { block, free }) => {
-                    let (w, h) = (g.width(), g.height());
-                    for &(x, y) in block.iter().chain(free) {
-                        if x >= w || y >= h {
-                            return Err(bad(format!("cell {x},{y} is off the {w}x{h} grid")));
-                        }
-                    }
-                    for &(x, y) in block {
-                        blocked[y * w + x] = true;
-                    }
-                    for &(x, y) in free {
-                        blocked[y * w + x] = false;
-                    }
-                    *g = GridWorld::new(name, w, h, blocked, g.moves(), g.wraps())?;
-                    let version = g.clone();
-                    cw.compile_version(&version, &mut succ, &mut present, &mut edits);
-                }
-                (
-                    Current::Arm { scene },
-                    kind @ (ChangeKind::AddObstacle(_)
-                    | ChangeKind::MoveObstacle { .. }
-                    | ChangeKind::RemoveObstacle { .. }),
-                ) => {
-                    let count = scene.obstacles.len();
-                    match kind {
-                        ChangeKind::AddObstacle(o) => scene.obstacles.push(o.clone()),
-                        ChangeKind::MoveObstacle { obstacle, by } => {
-                            let o = scene.obstacles.get_mut(*obstacle).ok_or_else(|| {
-                                bad(format!(
-                                    "obstacle {}: the scene has {count} obstacles now",
-                                    obstacle + 1
-                                ))
-                            })?;
-                            translate(o, *by);
-                        }
-                        ChangeKind::RemoveObstacle { obstacle } => {
-                            if *obstacle >= count {
-                                return Err(bad(format!(
-                                    "obstacle {}: the scene has {count} obstacles now",
-                                    obstacle + 1
-                                )));
-                            }
-                            scene.obstacles.remove(*obstacle);
-                        }
-                        _ => unreachable!("matched above"),
-                    }
-                    let version = ArmWorld::new(scene.clone(), name)?;
-                    cw.compile_version(&version, &mut succ, &mut present, &mut edits);
-                }
-                (
-                    Current::Graph,
-                    ChangeKind::Edge {
-                        from,
-                        action,
-                        to,
-                        cost,
-                    },
-                ) => {
-                    let s = *cw
-                        .by_label
-                        .get(from)
-                        .ok_or_else(|| bad(format!("unknown state '{from}'")))?;
-                    let a = cw
-                        .actions
-                        .iter()
-                        .position(|l| l == action)
-                        .ok_or_else(|| bad(format!("unknown action '{action}'")))?;
-                    let i = s as usize * a_count + a;
-                    let mut step = succ[i];
-                    if let Some(to) = to {
-                        step.to = *cw
-                            .by_label
-                            .get(to)
-                            .ok_or_else(|| bad(format!("unknown state '{to}'")))?;
-                    }
-                    if let Some(c) = cost {
-                        step.cost = *c;
-                    }
-                    if succ[i] != step {
-                        succ[i] = step;
-                        edits.push((s, a, step));
-                    }
-                }
-                (current, what) => {
-                    let kind = match current {
-                        Current::Grid { .. } => "a grid: it takes block and free",
-                        Current::Arm { .. } => {
-                            "an arm scene: it takes add_circle, add_rectangle, move_obstacle and remove_obstacle"
-                        }
-                        Current::Graph => "a graph: it takes edge",
-                    };
-                    return Err(bad(format!(
-                        "'{}' does not apply to {name}, {kind}",
-                        what.describe()
-                    )));
-                }
-            }
-            let presence = present
-                .iter()
-                .enumerate()
-                .filter(|&(s, &p)| cw.present.get(s).is_none_or(|&q| q != p))
-                .map(|(s, &p)| (s as StateId, p))
-                .collect::<Vec<_>>();
-            // `cw.present` tracks the previous version while compiling.
-            cw.present.clone_from(&present);
-            cw.changes.push(Compiled {
-                at: change.at,
-                description: change.what.describe(),
-                edits,
-                presence,
-            });
+            let compiled = cw.compile_change(&mut current, change, &mut succ, &mut present, schedule_file)?;
+            cw.changes.push(compiled);
         }
+        cw.end = current;
         cw.cost_kind = cost_kind_of(
             cw.succ
                 .iter()
@@ -323,6 +214,138 @@ impl ChangingWorld {
             }
         }
         Ok(cw)
+    }
+
+    /// Compiles one change against the version that `current`, `succ` and
+    /// `present` describe (updating them to the next version): the
+    /// transitions it rewrites and the states that appear or vanish.
+    fn compile_change(
+        &mut self,
+        current: &mut Current,
+        change: &Change,
+        succ: &mut Vec<Step>,
+        present: &mut Vec<bool>,
+        schedule_file: &str,
+    ) -> Result<Compiled> {
+        let a_count = self.actions.len();
+        let name = self.name.clone();
+        let bad = |message: String| Error::Parse {
+            file: schedule_file.to_string(),
+            line: change.line,
+            message,
+        };
+        let before = present.clone();
+        let mut edits = Vec::new();
+        match (&mut *current, &change.what) {
+            (Current::Grid { world: g, blocked }, ChangeKind::Cells { block, free }) => {
+                let (w, h) = (g.width(), g.height());
+                for &(x, y) in block.iter().chain(free) {
+                    if x >= w || y >= h {
+                        return Err(bad(format!("cell {x},{y} is off the {w}x{h} grid")));
+                    }
+                }
+                for &(x, y) in block {
+                    blocked[y * w + x] = true;
+                }
+                for &(x, y) in free {
+                    blocked[y * w + x] = false;
+                }
+                *g = GridWorld::new(&self.name, w, h, blocked, g.moves(), g.wraps())?;
+                let version = g.clone();
+                self.compile_version(&version, succ, present, &mut edits);
+            }
+            (
+                Current::Arm { scene },
+                kind @ (ChangeKind::AddObstacle(_)
+                | ChangeKind::MoveObstacle { .. }
+                | ChangeKind::RemoveObstacle { .. }),
+            ) => {
+                let count = scene.obstacles.len();
+                match kind {
+                    ChangeKind::AddObstacle(o) => scene.obstacles.push(o.clone()),
+                    ChangeKind::MoveObstacle { obstacle, by } => {
+                        let o = scene.obstacles.get_mut(*obstacle).ok_or_else(|| {
+                            bad(format!(
+                                "obstacle {}: the scene has {count} obstacles now",
+                                obstacle + 1
+                            ))
+                        })?;
+                        translate(o, *by);
+                    }
+                    ChangeKind::RemoveObstacle { obstacle } => {
+                        if *obstacle >= count {
+                            return Err(bad(format!(
+                                "obstacle {}: the scene has {count} obstacles now",
+                                obstacle + 1
+                            )));
+                        }
+                        scene.obstacles.remove(*obstacle);
+                    }
+                    _ => unreachable!("matched above"),
+                }
+                let version = ArmWorld::new(scene.clone(), &self.name)?;
+                self.compile_version(&version, succ, present, &mut edits);
+            }
+            (
+                Current::Graph,
+                ChangeKind::Edge {
+                    from,
+                    action,
+                    to,
+                    cost,
+                },
+            ) => {
+                let s = *self
+                    .by_label
+                    .get(from)
+                    .ok_or_else(|| bad(format!("unknown state '{from}'")))?;
+                let a = self
+                    .actions
+                    .iter()
+                    .position(|l| l == action)
+                    .ok_or_else(|| bad(format!("unknown action '{action}'")))?;
+                let i = s as usize * a_count + a;
+                let mut step = succ[i];
+                if let Some(to) = to {
+                    step.to = *self
+                        .by_label
+                        .get(to)
+                        .ok_or_else(|| bad(format!("unknown state '{to}'")))?;
+                }
+                if let Some(c) = cost {
+                    step.cost = *c;
+                }
+                if succ[i] != step {
+                    succ[i] = step;
+                    edits.push((s, a, step));
+                }
+            }
+            (current, what) => {
+                let kind = match current {
+                    Current::Grid { .. } => "a grid: it takes block and free",
+                    Current::Arm { .. } => {
+                        "an arm scene: it takes add_circle, add_rectangle, move_obstacle and remove_obstacle"
+                    }
+                    Current::Graph => "a graph: it takes edge",
+                };
+                return Err(bad(format!(
+                    "'{}' does not apply to {name}, {kind}",
+                    what.describe()
+                )));
+            }
+        }
+        let presence = present
+            .iter()
+            .enumerate()
+            .filter(|&(s, &p)| before.get(s).is_none_or(|&q| q != p))
+            .map(|(s, &p)| (s as StateId, p))
+            .collect::<Vec<_>>();
+        Ok(Compiled {
+            at: change.at,
+            description: change.what.describe(),
+            edits,
+            presence,
+        })
     }
 
     /// Diffs `version` against `succ` (the previous version), appending new
@@ -442,6 +465,64 @@ impl ChangingWorld {
     pub fn name(&self) -> &str {
         &self.name
     }
+
+    /// Makes a change now, after every change of the schedule (all of them
+    /// must have been made): for a driver that changes the world as it
+    /// goes, as `asad serve` does when a user toggles a cell or drags an
+    /// obstacle. The change is recorded as made after step `at`; states it
+    /// adds get ids after every existing one, and existing ids stay.
+    /// Returns the change's index (for [`change`](Self::change)).
+    ///
+    /// # Errors
+    /// As [`new`](Self::new) for a change that does not fit the world
+    /// (`source` names where it came from, line 1); [`Error::InvalidWorld`]
+    /// while scheduled changes are still to be made, for more than
+    /// [`MAX_CHANGES`] changes in all, or for a transition cost the world's
+    /// kind of costs (and so the learner's distances) cannot hold. The
+    /// world is unchanged after an error.
+    pub fn change_now(&mut self, at: u64, what: ChangeKind, source: &str) -> Result<usize> {
+        let refuse = |message: String| Error::InvalidWorld {
+            file: source.to_string(),
+            message,
+        };
+        if self.applied < self.changes.len() {
+            return Err(refuse(format!(
+                "{} scheduled changes are still to be made",
+                self.changes.len() - self.applied
+            )));
+        }
+        if self.changes.len() >= MAX_CHANGES {
+            return Err(refuse(format!("the world has changed {MAX_CHANGES} times, the most it may")));
+        }
+        if let ChangeKind::Edge { cost: Some(c), .. } = &what
+            && !cost_fits(self.cost_kind, *c)
+        {
+            return Err(refuse(format!(
+                "cost {c} does not fit this world's costs ({:?}), which the table's distances are chosen for",
+                self.cost_kind
+            )));
+        }
+        let change = Change { at, line: 1, what };
+        let mut current = self.end.clone();
+        let mut succ = std::mem::take(&mut self.succ);
+        let mut present = std::mem::take(&mut self.present);
+        let compiled = self.compile_change(&mut current, &change, &mut succ, &mut present, source);
+        self.succ = succ;
+        self.present = present;
+        self.changes.push(compiled?);
+        self.end = current;
+        self.applied += 1;
+        Ok(self.applied - 1)
+    }
+
+    /// For an arm scene: the scene after the last change compiled (of the
+    /// schedule, or made by [`change_now`](Self::change_now)).
+    pub fn scene(&self) -> Option<&Scene> {
+        match &self.end {
+            Current::Arm { scene } => Some(scene),
+            _ => None,
+        }
+    }
 }
 
 /// Moves an obstacle by `by`.
@@ -458,6 +539,16 @@ fn translate(o: &mut Obstacle, by: [f64; 2]) {
             shift(&mut r.max);
         }
         Obstacle::Polygon(points) => points.iter_mut().for_each(shift),
+    }
+}
+
+/// Whether a transition of cost `c` fits a world of costs `kind`.
+fn cost_fits(kind: CostKind, c: f64) -> bool {
+    match kind {
+        CostKind::Unit => c == 1.0,
+        CostKind::Integer { max } => c.fract() == 0.0 && c >= 1.0 && c <= max as f64,
+        CostKind::Octile => c == 1.0 || c == std::f64::consts::SQRT_2,
+        _ => c.is_finite() && c > 0.0,
     }
 }
 
@@ -481,110 +572,6 @@ fn cost_kind_of<'a>(steps: impl Iterator<Item = &'a Step>) -> CostKind {
     } else {
         CostKind::Real
     }
-}
-
-/// `count` random changes spread evenly over `steps` steps: on grids
-/// alternately a free cell blocked and a blocked cell next to a free one
-/// freed (so that it opens a way), on arms an obstacle moved by up to a
-/// tenth of the workspace, on graphs a transition sent to a random state.
-fn random_schedule(current: &Current, cw: &ChangingWorld, count: usize, seed: u64, steps: u64) -> Schedule {
-    let mut rng = SeededRng::seed_from_u64(seed);
-    let at = |i: usize| steps.saturating_mul(i as u64 + 1) / (count as u64 + 1);
-    let mut changes = Vec::with_capacity(count);
-    match current {
-        Current::Grid { world, blocked } => {
-            let (w, h) = (world.width(), world.height());
-            let mut blocked = blocked.clone();
-            for i in 0..count {
-                let free_cells: Vec<usize> = (0..w * h).filter(|&c| !blocked[c]).collect();
-                let openings: Vec<usize> = (0..w * h)
-                    .filter(|&c| {
-                        blocked[c] && {
-                            let (x, y) = (c % w, c / w);
-                            [(0i64, 1i64), (1, 0), (0, -1), (-1, 0)].iter().any(|&(dx, dy)| {
-                                let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                                nx >= 0
-                                    && ny >= 0
-                                    && (nx as usize) < w
-                                    && (ny as usize) < h
-                                    && !blocked[ny as usize * w + nx as usize]
-                            })
-                        }
-                    })
-                    .collect();
-                let open = (i % 2 == 1 && !openings.is_empty()) || free_cells.len() < 2;
-                let what = if open && !openings.is_empty() {
-                    let c = openings[rng.random_range(0..openings.len())];
-                    blocked[c] = false;
-                    ChangeKind::Cells {
-                        block: vec![],
-                        free: vec![(c % w, c / w)],
-                    }
-                } else if free_cells.len() >= 2 {
-                    let c = free_cells[rng.random_range(0..free_cells.len())];
-                    blocked[c] = true;
-                    ChangeKind::Cells {
-                        block: vec![(c % w, c / w)],
-                        free: vec![],
-                    }
-                } else {
-                    continue;
-                };
-                changes.push(Change {
-                    at: at(i),
-                    line: 0,
-                    what,
-                });
-            }
-        }
-        Current::Arm { scene } => {
-            let n = scene.obstacles.len();
-            let ws = scene.workspace;
-            let (sx, sy) = ((ws.max.x - ws.min.x) / 10.0, (ws.max.y - ws.min.y) / 10.0);
-            for i in 0..count {
-                let what = if n == 0 {
-                    let c = [
-                        rng.random_range(ws.min.x..=ws.max.x),
-                        rng.random_range(ws.min.y..=ws.max.y),
-                    ];
-                    ChangeKind::AddObstacle(Obstacle::Circle {
-                        center: pt(c),
-                        radius: sx.min(sy).max(f64::MIN_POSITIVE),
-                    })
-                } else {
-                    ChangeKind::MoveObstacle {
-                        obstacle: rng.random_range(0..n),
-                        by: [rng.random_range(-sx..=sx), rng.random_range(-sy..=sy)],
-                    }
-                };
-                changes.push(Change {
-                    at: at(i),
-                    line: 0,
-                    what,
-                });
-            }
-        }
-        Current::Graph => {
-            let n = cw.labels.len();
-            let a_count = cw.actions.len();
-            for i in 0..count {
-                let s = rng.random_range(0..n);
-                let a = rng.random_range(0..a_count);
-                let t = rng.random_range(0..n);
-                changes.push(Change {
-                    at: at(i),
-                    line: 0,
-                    what: ChangeKind::Edge {
-                        from: cw.labels[s].clone(),
-                        action: cw.actions[a].clone(),
-                        to: Some(cw.labels[t].clone()),
-                        cost: None,
-                    },
-                });
-            }
-        }
-    }
-    Schedule { changes }
 }
 
 impl World for ChangingWorld {
@@ -705,6 +692,65 @@ mod tests {
             .filter(|&s| cw.is_present(s))
             .count();
         assert_eq!(present, moved.state_count());
+    }
+
+    #[test]
+    fn a_change_made_now_equals_the_same_change_scheduled() {
+        let w = world::load("grid:5x4:0").unwrap().world;
+        let none = ScheduleSpec::Given(Schedule { changes: vec![] });
+        let mut now = ChangingWorld::new(&*w, "g", &none, 0, "none").unwrap();
+        let block = ChangeKind::Cells {
+            block: vec![(2, 1), (2, 2)],
+            free: vec![],
+        };
+        assert_eq!(now.change_now(7, block, "body").unwrap(), 0);
+        let free = ChangeKind::Cells {
+            block: vec![],
+            free: vec![(2, 1)],
+        };
+        assert_eq!(now.change_now(9, free, "body").unwrap(), 1);
+        let spec = given("[[change]]\nat = 7\nblock = [\"2,1\", \"2,2\"]\n[[change]]\nat = 9\nfree = [\"2,1\"]\n");
+        let mut scheduled = ChangingWorld::new(&*w, "g", &spec, 10, "c.toml").unwrap();
+        scheduled.apply_due(9);
+        assert_eq!(now.succ, scheduled.succ);
+        assert_eq!(now.present, scheduled.present);
+        assert_eq!(now.labels, scheduled.labels);
+        assert_eq!((now.applied(), now.change(1)), (2, (9, "free 2,1")));
+        // A change that does not fit leaves the world as it was.
+        let before = now.succ.clone();
+        let off = ChangeKind::Cells {
+            block: vec![(9, 9)],
+            free: vec![],
+        };
+        let e = now.change_now(10, off, "body").unwrap_err();
+        assert!(e.to_string().contains("cell 9,9 is off the 5x4 grid"), "{e}");
+        let moved = ChangeKind::MoveObstacle {
+            obstacle: 0,
+            by: [1.0, 0.0],
+        };
+        assert!(now.change_now(10, moved, "body").is_err());
+        assert_eq!((now.succ == before, now.applied()), (true, 2));
+        // Scheduled changes come first.
+        let mut pending = ChangingWorld::new(&*w, "g", &spec, 10, "c.toml").unwrap();
+        let e = pending
+            .change_now(1, ChangeKind::RemoveObstacle { obstacle: 0 }, "body")
+            .unwrap_err();
+        assert!(e.to_string().contains("2 scheduled changes are still to be made"), "{e}");
+    }
+
+    #[test]
+    fn an_arm_obstacle_moved_now_moves_in_its_scene() {
+        let w = world::load("paper-arm:16").unwrap().world;
+        let none = ScheduleSpec::Given(Schedule { changes: vec![] });
+        let mut cw = ChangingWorld::new(&*w, "a", &none, 0, "none").unwrap();
+        let Layout::Arm(arm) = w.layout() else { panic!() };
+        let before = arm.scene().obstacles[0].clone();
+        let by = [0.25, -0.5];
+        cw.change_now(3, ChangeKind::MoveObstacle { obstacle: 0, by }, "body").unwrap();
+        let mut want = before;
+        translate(&mut want, by);
+        assert_eq!(cw.scene().unwrap().obstacles[0], want);
+        assert!(cw.change_edits(0) > 0);
     }
 
     #[test]

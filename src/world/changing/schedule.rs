@@ -71,6 +71,32 @@ pub enum ChangeKind {
 }
 
 impl ChangeKind {
+    /// One change as a JSON object with the keys of a schedule's change
+    /// but `at` (for example `{"block": ["3,4"]}` or `{"move_obstacle": 1,
+    /// "by": [0.2, 0]}`), as `asad serve` takes it; `source` names it in
+    /// errors.
+    ///
+    /// # Errors
+    /// [`Error::Parse`] (line 1 of `source`) for unknown keys, wrong types
+    /// and every check of [`Schedule::parse`].
+    ///
+    /// # Examples
+    /// ```
+    /// use asad::world::changing::ChangeKind;
+    /// let v = serde_json::json!({"block": ["3,4"]});
+    /// assert_eq!(ChangeKind::from_json(&v, "body").unwrap().describe(), "block 3,4");
+    /// assert!(ChangeKind::from_json(&serde_json::json!({"at": 3}), "body").is_err());
+    /// ```
+    pub fn from_json(value: &serde_json::Value, source: &str) -> Result<Self> {
+        let bad = |message: String| Error::Parse {
+            file: source.to_string(),
+            line: 1,
+            message,
+        };
+        let def = WhatDef::deserialize(value).map_err(|e| bad(e.to_string()))?;
+        kind_of(&def, &bad)
+    }
+
     /// A short description for reports.
     pub fn describe(&self) -> String {
         let cells = |v: &[(usize, usize)]| {
@@ -165,21 +191,50 @@ struct ChangeDef {
     edge: Option<EdgeDef>,
 }
 
+/// A change without its step: what [`ChangeKind::from_json`] reads.
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WhatDef {
+    block: Option<Vec<String>>,
+    free: Option<Vec<String>>,
+    add_circle: Option<CircleDef>,
+    add_rectangle: Option<RectDef>,
+    move_obstacle: Option<u64>,
+    by: Option<[f64; 2]>,
+    remove_obstacle: Option<u64>,
+    edge: Option<EdgeDef>,
+}
+
+impl ChangeDef {
+    fn what(&self) -> WhatDef {
+        WhatDef {
+            block: self.block.clone(),
+            free: self.free.clone(),
+            add_circle: self.add_circle.clone(),
+            add_rectangle: self.add_rectangle.clone(),
+            move_obstacle: self.move_obstacle,
+            by: self.by,
+            remove_obstacle: self.remove_obstacle,
+            edge: self.edge.clone(),
+        }
+    }
+}
+
+#[derive(Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CircleDef {
     center: [f64; 2],
     radius: f64,
 }
 
-#[derive(Deserialize)]
+#[derive(Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RectDef {
     x: [f64; 2],
     y: [f64; 2],
 }
 
-#[derive(Deserialize)]
+#[derive(Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct EdgeDef {
     from: String,
@@ -236,101 +291,107 @@ impl Schedule {
                 )));
             }
             last_at = c.at;
-            let kinds = [
-                c.block.is_some() || c.free.is_some(),
-                c.add_circle.is_some(),
-                c.add_rectangle.is_some(),
-                c.move_obstacle.is_some(),
-                c.remove_obstacle.is_some(),
-                c.edge.is_some(),
-            ]
-            .iter()
-            .filter(|&&k| k)
-            .count();
-            if kinds != 1 {
-                return Err(bad(format!(
-                    "a change makes exactly one of: block/free, add_circle, add_rectangle, move_obstacle (with by), remove_obstacle, edge; this one makes {kinds}"
-                )));
-            }
-            if c.by.is_some() && c.move_obstacle.is_none() {
-                return Err(bad("'by' belongs to move_obstacle".into()));
-            }
-            let obstacle_number = |k: u64| {
-                usize::try_from(k)
-                    .ok()
-                    .filter(|&k| k >= 1)
-                    .map(|k| k - 1)
-                    .ok_or_else(|| bad(format!("obstacle {k}: obstacles are numbered from 1")))
-            };
-            let what = if c.block.is_some() || c.free.is_some() {
-                let cells = |v: &Option<Vec<String>>| -> Result<Vec<(usize, usize)>> {
-                    v.iter()
-                        .flatten()
-                        .map(|s| parse_pair(s).ok_or_else(|| bad(format!("cell '{s}': expected \"x,y\""))))
-                        .collect()
-                };
-                ChangeKind::Cells {
-                    block: cells(&c.block)?,
-                    free: cells(&c.free)?,
-                }
-            } else if let Some(circle) = &c.add_circle {
-                if !(circle.center.iter().all(|v| v.is_finite())
-                    && circle.radius.is_finite()
-                    && circle.radius > 0.0)
-                {
-                    return Err(bad(format!(
-                        "circle at {:?} of radius {}: expected a finite centre and a positive radius",
-                        circle.center, circle.radius
-                    )));
-                }
-                ChangeKind::AddObstacle(Obstacle::Circle {
-                    center: pt(circle.center),
-                    radius: circle.radius,
-                })
-            } else if let Some(r) = &c.add_rectangle {
-                let (x, y) = (r.x, r.y);
-                if !x.iter().chain(&y).all(|v| v.is_finite()) || x[0] > x[1] || y[0] > y[1] {
-                    return Err(bad(format!(
-                        "rectangle x = {x:?}, y = {y:?}: expected [min, max] with min <= max"
-                    )));
-                }
-                ChangeKind::AddObstacle(Obstacle::Rectangle(Rect {
-                    min: pt([x[0], y[0]]),
-                    max: pt([x[1], y[1]]),
-                }))
-            } else if let Some(k) = c.move_obstacle {
-                let by =
-                    c.by.ok_or_else(|| bad("move_obstacle needs by = [dx, dy]".into()))?;
-                if !by.iter().all(|v| v.is_finite()) {
-                    return Err(bad(format!("by = {by:?}: expected finite numbers")));
-                }
-                ChangeKind::MoveObstacle {
-                    obstacle: obstacle_number(k)?,
-                    by,
-                }
-            } else if let Some(k) = c.remove_obstacle {
-                ChangeKind::RemoveObstacle {
-                    obstacle: obstacle_number(k)?,
-                }
-            } else {
-                let e = c.edge.as_ref().expect("one kind");
-                if e.to.is_none() && e.cost.is_none() {
-                    return Err(bad("edge changes nothing: give 'to', 'cost' or both".into()));
-                }
-                if let Some(cost) = e.cost
-                    && !(cost.is_finite() && cost > 0.0)
-                {
-                    return Err(bad(format!("cost {cost}: expected a positive number")));
-                }
-                ChangeKind::Edge {
-                    from: e.from.clone(),
-                    action: e.action.clone(),
-                    to: e.to.clone(),
-                    cost: e.cost,
-                }
-            };
+            let what = kind_of(&c.what(), &bad)?;
             changes.push(Change { at: c.at, line, what });
         }
         Ok(Schedule { changes })
     }
+}
+
+/// The kind of change `c` describes; `bad` makes the error for a message.
+fn kind_of(c: &WhatDef, bad: &dyn Fn(String) -> Error) -> Result<ChangeKind> {
+        let kinds = [
+            c.block.is_some() || c.free.is_some(),
+            c.add_circle.is_some(),
+            c.add_rectangle.is_some(),
+            c.move_obstacle.is_some(),
+            c.remove_obstacle.is_some(),
+            c.edge.is_some(),
+        ]
+        .iter()
+        .filter(|&&k| k)
+        .count();
+        if kinds != 1 {
+            return Err(bad(format!(
+                "a change makes exactly one of: block/free, add_circle, add_rectangle, move_obstacle (with by), remove_obstacle, edge; this one makes {kinds}"
+            )));
+        }
+        if c.by.is_some() && c.move_obstacle.is_none() {
+            return Err(bad("'by' belongs to move_obstacle".into()));
+        }
+        let obstacle_number = |k: u64| {
+            usize::try_from(k)
+                .ok()
+                .filter(|&k| k >= 1)
+                .map(|k| k - 1)
+                .ok_or_else(|| bad(format!("obstacle {k}: obstacles are numbered from 1")))
+        };
+        let what = if c.block.is_some() || c.free.is_some() {
+            let cells = |v: &Option<Vec<String>>| -> Result<Vec<(usize, usize)>> {
+                v.iter()
+                    .flatten()
+                    .map(|s| parse_pair(s).ok_or_else(|| bad(format!("cell '{s}': expected \"x,y\""))))
+                    .collect()
+            };
+            ChangeKind::Cells {
+                block: cells(&c.block)?,
+                free: cells(&c.free)?,
+            }
+        } else if let Some(circle) = &c.add_circle {
+            if !(circle.center.iter().all(|v| v.is_finite())
+                && circle.radius.is_finite()
+                && circle.radius > 0.0)
+            {
+                return Err(bad(format!(
+                    "circle at {:?} of radius {}: expected a finite centre and a positive radius",
+                    circle.center, circle.radius
+                )));
+            }
+            ChangeKind::AddObstacle(Obstacle::Circle {
+                center: pt(circle.center),
+                radius: circle.radius,
+            })
+        } else if let Some(r) = &c.add_rectangle {
+            let (x, y) = (r.x, r.y);
+            if !x.iter().chain(&y).all(|v| v.is_finite()) || x[0] > x[1] || y[0] > y[1] {
+                return Err(bad(format!(
+                    "rectangle x = {x:?}, y = {y:?}: expected [min, max] with min <= max"
+                )));
+            }
+            ChangeKind::AddObstacle(Obstacle::Rectangle(Rect {
+                min: pt([x[0], y[0]]),
+                max: pt([x[1], y[1]]),
+            }))
+        } else if let Some(k) = c.move_obstacle {
+            let by =
+                c.by.ok_or_else(|| bad("move_obstacle needs by = [dx, dy]".into()))?;
+            if !by.iter().all(|v| v.is_finite()) {
+                return Err(bad(format!("by = {by:?}: expected finite numbers")));
+            }
+            ChangeKind::MoveObstacle {
+                obstacle: obstacle_number(k)?,
+                by,
+            }
+        } else if let Some(k) = c.remove_obstacle {
+            ChangeKind::RemoveObstacle {
+                obstacle: obstacle_number(k)?,
+            }
+        } else {
+            let e = c.edge.as_ref().expect("one kind");
+            if e.to.is_none() && e.cost.is_none() {
+                return Err(bad("edge changes nothing: give 'to', 'cost' or both".into()));
+            }
+            if let Some(cost) = e.cost
+                && !(cost.is_finite() && cost > 0.0)
+            {
+                return Err(bad(format!("cost {cost}: expected a positive number")));
+            }
+            ChangeKind::Edge {
+                from: e.from.clone(),
+                action: e.action.clone(),
+                to: e.to.clone(),
+                cost: e.cost,
+            }
+        };
+        Ok(what)
 }

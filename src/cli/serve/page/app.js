@@ -13,6 +13,7 @@ const STEP_MS = 60;
 const state = {
   world: null, byCell: new Map(), cellPx: 1, agent: 0, goal: null, trail: [],
   steps: 0, driving: null, distances: null, status: null, fetchingHeat: false,
+  changes: 0, drag: null, dragged: false,
 };
 
 const $ = (id) => document.getElementById(id);
@@ -42,6 +43,7 @@ function setupCells() {
   state.cellPx = Math.max(1, Math.floor(480 / Math.max(rows, cols)));
   c.width = cols * state.cellPx;
   c.height = rows * state.cellPx;
+  state.byCell.clear();
   w.cells.place.forEach(([r, col], s) => state.byCell.set(r * cols + col, s));
   $("cells-caption").textContent = w.kind === "arm"
     ? `Configuration space: ${w.cells.row_label} down, ${w.cells.col_label} across`
@@ -151,9 +153,95 @@ function cellsClick(ev) {
     return;
   }
   const col = Math.floor(x / state.cellPx), r = Math.floor(y / state.cellPx);
+  if (w.changeable && w.kind === "grid" && (ev.shiftKey || $("edit").checked)) { toggleCell(col, r); return; }
   const s = state.byCell.get(r * w.cells.cols + col);
-  if (s === undefined) { $("status").textContent = "that cell is prohibited: click a free one"; return; }
+  if (s === undefined || w.cells.free[r * w.cells.cols + col] !== "1") {
+    $("status").textContent = "that cell is prohibited: click a free one"; return;
+  }
   drive(s);
+}
+
+// ---- changing the world -------------------------------------------------
+
+async function change(body) {
+  try {
+    const r = await api("/api/change", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
+    $("status").textContent = `changed: ${r.what}`;
+    await reloadWorld();
+  } catch (e) { $("status").textContent = `cannot change that: ${e.message}`; }
+}
+
+// A grid cell: blocked if free, freed if blocked (labels are x,y).
+function toggleCell(x, y) {
+  const c = state.world.cells;
+  if (x < 0 || y < 0 || x >= c.cols || y >= c.rows) return;
+  const label = `${x},${y}`;
+  return change(c.free[y * c.cols + x] === "1" ? { block: [label] } : { free: [label] });
+}
+
+// The world after a change: ids stay, new states come after the old ones.
+async function reloadWorld() {
+  const w = await api("/api/world");
+  state.world = w;
+  if (w.kind !== "graph") {
+    setupCells();
+    const here = (s) => { const [r, col] = w.cells.place[s]; return w.cells.free[r * w.cells.cols + col] === "1"; };
+    if (!here(state.agent)) state.agent = w.labels.indexOf(w.start);
+  }
+  state.distances = null;
+  redraw();
+  refreshHeat();
+}
+
+function wsPoint(ev) {
+  const c = $("workspace"), rect = c.getBoundingClientRect();
+  const px = ((ev.clientX - rect.left) * c.width) / rect.width;
+  const py = ((ev.clientY - rect.top) * c.height) / rect.height;
+  return wsTransform().from(px, py);
+}
+
+function insidePolygon([x, y], ps) {
+  let inside = false;
+  for (let i = 0, j = ps.length - 1; i < ps.length; j = i++) {
+    const [xi, yi] = ps[i], [xj, yj] = ps[j];
+    if ((yi > y) !== (yj > y) && x < ((xj - xi) * (y - yi)) / (yj - yi) + xi) inside = !inside;
+  }
+  return inside;
+}
+
+// The obstacle under workspace point p, by index (or -1).
+function obstacleAt(p) {
+  const obs = state.world.arm.obstacles;
+  for (let k = obs.length - 1; k >= 0; k--) {
+    const o = obs[k];
+    if (o.circle ? Math.hypot(p[0] - o.circle[0], p[1] - o.circle[1]) <= o.circle[2] : insidePolygon(p, o.polygon)) return k;
+  }
+  return -1;
+}
+
+function dragStart(ev) {
+  if (!state.world.changeable) return;
+  const p = wsPoint(ev), k = obstacleAt(p);
+  if (k < 0) return;
+  state.drag = { k, from: p, by: [0, 0] };
+  ev.preventDefault();
+}
+
+function dragMove(ev) {
+  if (!state.drag) return;
+  const p = wsPoint(ev);
+  state.drag.by = [p[0] - state.drag.from[0], p[1] - state.drag.from[1]];
+  drawWorkspace();
+}
+
+function dragEnd(ev) {
+  const d = state.drag;
+  if (!d) return;
+  state.drag = null;
+  const t = wsTransform();
+  if (Math.hypot(...d.by) * t.scale < 3) { drawWorkspace(); return; }
+  state.dragged = true;
+  change({ move_obstacle: d.k + 1, by: d.by });
 }
 
 // ---- the arm's workspace ------------------------------------------------
@@ -188,12 +276,16 @@ function drawWorkspace() {
   g.strokeStyle = COLORS.reach; g.lineWidth = 1.5;
   g.beginPath(); g.arc(bx, by, (a.links[0] + a.links[1]) * t.scale, 0, 2 * Math.PI); g.stroke();
   g.fillStyle = COLORS.obstacle;
-  for (const o of a.obstacles) {
+  a.obstacles.forEach((o, k) => {
+    const by = state.drag && state.drag.k === k ? state.drag.by : [0, 0];
+    const to = ([x, y]) => t.to([x + by[0], y + by[1]]);
+    g.globalAlpha = by[0] || by[1] ? 0.6 : 1;
     g.beginPath();
-    if (o.circle) { const [x, y] = t.to(o.circle); g.arc(x, y, o.circle[2] * t.scale, 0, 2 * Math.PI); }
-    else o.polygon.forEach((p, i) => (i ? g.lineTo(...t.to(p)) : g.moveTo(...t.to(p))));
+    if (o.circle) { const [x, y] = to(o.circle); g.arc(x, y, o.circle[2] * t.scale, 0, 2 * Math.PI); }
+    else o.polygon.forEach((p, i) => (i ? g.lineTo(...to(p)) : g.moveTo(...to(p))));
     g.fill();
-  }
+    g.globalAlpha = 1;
+  });
   const lw = Math.max(3, c.width / 90);
   if (state.goal !== null) drawArmAt(g, t, state.goal, COLORS.goal, 0.45, lw);
   if (state.trail.length > 1) {
@@ -206,6 +298,7 @@ function drawWorkspace() {
 }
 
 async function workspaceClick(ev) {
+  if (state.dragged) { state.dragged = false; return; }
   const c = $("workspace"), rect = c.getBoundingClientRect();
   const px = ((ev.clientX - rect.left) * c.width) / rect.width;
   const py = ((ev.clientY - rect.top) * c.height) / rect.height;
@@ -248,10 +341,22 @@ async function drive(goal) {
     const route = await api(`/api/route?from=${encodeURIComponent(labels[state.agent])}&goal=${encodeURIComponent(labels[goal])}`);
     $("learned").textContent = fmt(route.learned_distance);
     $("true").textContent = fmt(route.true_distance);
+    // In a world that changes, a missing path or a bump is waited out: the
+    // learner notices the change and repairs the table, and the next
+    // look-up re-plans (at most 60 s of waiting).
+    let waited = 0;
     while (state.driving === token && state.agent !== goal) {
-      const next = await api(`/api/next?from=${encodeURIComponent(labels[state.agent])}&goal=${encodeURIComponent(labels[goal])}`);
+      const names = state.world.labels;
+      const next = await api(`/api/next?from=${encodeURIComponent(names[state.agent])}&goal=${encodeURIComponent(names[goal])}`);
       if (state.driving !== token) return;
-      if (next.action === null) { $("status").textContent = `stuck: ${next.reason || "no action"}`; return; }
+      const bumped = next.action !== null && next.to_id === state.agent;
+      if (state.world.changeable && (next.action === null || bumped) && waited < 60000) {
+        $("status").textContent = next.action === null ? "re-planning: the table knows no path yet" : "bumped: the world changed here; re-planning";
+        waited += 250;
+        await new Promise((r) => setTimeout(r, 250));
+        if (next.action === null) continue;
+      } else if (next.action === null) { $("status").textContent = `stuck: ${next.reason || "no action"}`; return; }
+      else $("status").textContent = "driving";
       state.agent = next.to_id;
       state.steps += 1;
       state.trail.push(state.agent);
@@ -301,6 +406,15 @@ function showStatus(s) {
   $("exact").textContent = s.fraction_exact === null ? "–" : `${(100 * s.fraction_exact).toFixed(1)}%`;
   $("bar").style.width = `${Math.round(300 * (f || 0))}px`;
   drawCurve(s.curve);
+  if (s.live) {
+    $("live-row").hidden = false;
+    $("changes").textContent = String(s.live.changes);
+    $("detections").textContent = String(s.live.detections_total);
+    $("detections").dataset.detections = String(s.live.detections_total);
+    $("raised").textContent = s.live.detections.raised.toLocaleString("en");
+    // Another client changed the world: draw it as it is.
+    if (s.live.changes !== state.changes) { state.changes = s.live.changes; reloadWorld(); }
+  }
   refreshHeat();
 }
 
@@ -313,6 +427,16 @@ async function main() {
   if (w.kind === "arm") {
     $("workspace-fig").hidden = false;
     $("workspace").addEventListener("click", workspaceClick);
+    $("workspace").addEventListener("mousedown", dragStart);
+    window.addEventListener("mousemove", dragMove);
+    window.addEventListener("mouseup", dragEnd);
+  }
+  if (w.changeable && w.kind !== "graph") {
+    $("edit-row").hidden = false;
+    $("edit-help").textContent = w.kind === "grid"
+      ? "change the world: a click blocks or frees a cell (or shift-click)"
+      : "change the world: drag an obstacle in the workspace";
+    if (w.kind === "arm") $("edit").hidden = true;
   }
   if (w.mode === "table") $("learning-title").textContent = "The table";
   setupCells();
@@ -325,5 +449,5 @@ async function main() {
   $("status").textContent = "ready";
 }
 
-window.asad = { cellCenter, state, drive };
+window.asad = { cellCenter, state, drive, toggleCell };
 main().catch((e) => { $("status").textContent = `error: ${e.message}`; });
