@@ -364,7 +364,10 @@ fn a_cell_toggled_while_learning_is_noticed_and_the_table_recovers() {
     // A wall across the middle: x = 2, y = 1..3.
     let (st, v) = srv.post("/api/change", br#"{"block": ["2,1", "2,2", "2,3"]}"#);
     assert_eq!(st, 200, "{v}");
-    assert_eq!((v["change"].as_u64(), v["what"].as_str()), (Some(1), Some("block 2,1 2,2 2,3")));
+    assert_eq!(
+        (v["change"].as_u64(), v["what"].as_str()),
+        (Some(1), Some("block 2,1 2,2 2,3"))
+    );
     assert!(v["transitions"].as_u64().unwrap() > 0, "{v}");
     let (_, info) = srv.get("/api/world");
     let free = info["cells"]["free"].as_str().unwrap().as_bytes();
@@ -377,11 +380,23 @@ fn a_cell_toggled_while_learning_is_noticed_and_the_table_recovers() {
     let after = wait_status(&srv, "exact after the change", |v| {
         v["done"] == true && v["live"]["changes"] == 1
     });
-    assert!(after["live"]["detections"]["outcome"].as_u64().unwrap() > 0, "{after}");
-    assert!(after["live"]["detections"]["raised"].as_u64().unwrap() > 0, "{after}");
+    assert!(
+        after["live"]["detections"]["outcome"].as_u64().unwrap() > 0,
+        "{after}"
+    );
+    assert!(
+        after["live"]["detections"]["raised"].as_u64().unwrap() > 0,
+        "{after}"
+    );
     assert_eq!(after["pairs_reachable"], 33 * 33);
-    assert_eq!((after["fraction_known"].as_f64(), after["fraction_exact"].as_f64()), (Some(1.0), Some(1.0)));
-    assert!(after["steps"].as_u64() > before["steps"].as_u64(), "it explored again");
+    assert_eq!(
+        (after["fraction_known"].as_f64(), after["fraction_exact"].as_f64()),
+        (Some(1.0), Some(1.0))
+    );
+    assert!(
+        after["steps"].as_u64() > before["steps"].as_u64(),
+        "it explored again"
+    );
     // Next actions drive around the wall, as many steps as the truth of
     // the changed world.
     let w = world::load(spec).unwrap().world;
@@ -396,7 +411,10 @@ fn a_cell_toggled_while_learning_is_noticed_and_the_table_recovers() {
             let (st, v) = srv.get(&format!("/api/next?from={at}&goal={goal}"));
             assert_eq!(st, 200, "{v}");
             at = v["to"].as_str().unwrap().to_string();
-            assert!(!["2,1", "2,2", "2,3"].contains(&at.as_str()), "walked into the wall: {v}");
+            assert!(
+                !["2,1", "2,2", "2,3"].contains(&at.as_str()),
+                "walked into the wall: {v}"
+            );
             steps += 1;
             assert!(steps < 100, "no end from {from} to {goal}");
         }
@@ -414,9 +432,21 @@ fn a_cell_toggled_while_learning_is_noticed_and_the_table_recovers() {
         "{again}"
     );
     // Bad changes: 4xx with a JSON error, and the world is unchanged.
-    refused(srv.post("/api/change", br#"{"blok": ["1,1"]}"#), 400, "unknown field `blok`");
-    refused(srv.post("/api/change", br#"{"block": ["9,9"]}"#), 400, "cell 9,9 is off the 6x6 grid");
-    refused(srv.post("/api/change", br#"{"block": ["x"]}"#), 400, "expected \"x,y\"");
+    refused(
+        srv.post("/api/change", br#"{"blok": ["1,1"]}"#),
+        400,
+        "unknown field `blok`",
+    );
+    refused(
+        srv.post("/api/change", br#"{"block": ["9,9"]}"#),
+        400,
+        "cell 9,9 is off the 6x6 grid",
+    );
+    refused(
+        srv.post("/api/change", br#"{"block": ["x"]}"#),
+        400,
+        "expected \"x,y\"",
+    );
     refused(
         srv.post("/api/change", br#"{"move_obstacle": 1, "by": [1, 0]}"#),
         400,
@@ -440,6 +470,86 @@ fn a_table_file_cannot_change() {
     assert_eq!(info["changeable"], Value::Null);
     let (_, st) = srv.get("/api/status");
     assert_eq!(st["live"], Value::Null, "no change fields for a fixed table");
-    refused(srv.post("/api/change", br#"{"block": ["1,1"]}"#), 409, "serve a world to change it");
+    refused(
+        srv.post("/api/change", br#"{"block": ["1,1"]}"#),
+        409,
+        "serve a world to change it",
+    );
+    srv.stop();
+}
+
+#[test]
+fn many_connections_opened_at_once_are_all_answered_at_once() {
+    // tiny_http's pool could leave a connection accepted in a burst queued
+    // until another closed (seconds); a thread per connection has no queue.
+    let srv = Server::start(&["grid:6x6:0:1", "--steps-per-second", "0"]);
+    let mut conns: Vec<TcpStream> = (0..48).map(|_| TcpStream::connect(srv.addr).unwrap()).collect();
+    let t = Instant::now();
+    for c in &mut conns {
+        c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        c.write_all(b"GET /api/next?from=0,0&goal=5,5 HTTP/1.1\r\nHost: x\r\n\r\n")
+            .unwrap();
+    }
+    for c in &mut conns {
+        let mut got = Vec::new();
+        let mut buf = [0u8; 4096];
+        while !got.ends_with(b"}") {
+            let n = c.read(&mut buf).unwrap();
+            assert!(n > 0, "closed: {}", String::from_utf8_lossy(&got));
+            got.extend_from_slice(&buf[..n]);
+        }
+        assert!(
+            got.starts_with(b"HTTP/1.1 200 OK\r\n"),
+            "{}",
+            String::from_utf8_lossy(&got)
+        );
+    }
+    assert!(
+        t.elapsed() < Duration::from_secs(3),
+        "{:?} for 48 answers",
+        t.elapsed()
+    );
+    // Keep-alive: a second request on each connection is answered too.
+    for c in &mut conns {
+        c.write_all(b"GET /api/status HTTP/1.1\r\nHost: x\r\n\r\n")
+            .unwrap();
+        let mut buf = [0u8; 64];
+        let n = c.read(&mut buf).unwrap();
+        assert!(
+            buf[..n].starts_with(b"HTTP/1.1 200"),
+            "{}",
+            String::from_utf8_lossy(&buf[..n])
+        );
+    }
+    // What it does not take: chunked bodies (411), and a body announced
+    // with Expect: 100-continue is asked for.
+    let (st, _) = srv.raw(
+        b"POST /api/next HTTP/1.1\r\nHost: x\r\nConnection: close\r\nTransfer-Encoding: chunked\r\n\r\n0\r\n\r\n",
+    );
+    assert_eq!(st, 411);
+    let mut c = TcpStream::connect(srv.addr).unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let body = br#"{"from": "0,0", "goal": "1,0"}"#;
+    write!(
+        c,
+        "POST /api/next HTTP/1.1\r\nHost: x\r\nConnection: close\r\nExpect: 100-continue\r\nContent-Length: {}\r\n\r\n",
+        body.len()
+    )
+    .unwrap();
+    let mut buf = [0u8; 64];
+    let n = c.read(&mut buf).unwrap();
+    assert!(
+        buf[..n].starts_with(b"HTTP/1.1 100 Continue\r\n\r\n"),
+        "{:?}",
+        String::from_utf8_lossy(&buf[..n])
+    );
+    c.write_all(body).unwrap();
+    let mut rest = Vec::new();
+    let _ = c.read_to_end(&mut rest);
+    let text = String::from_utf8_lossy(&buf[..n]).to_string() + &String::from_utf8_lossy(&rest);
+    assert!(
+        text.contains("200 OK") && text.contains("\"to\":\"1,0\""),
+        "{text}"
+    );
     srv.stop();
 }

@@ -6,12 +6,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, RwLock, RwLockReadGuard};
 use std::time::{Duration, Instant};
 
+use super::world_json::world_json;
 use asad::learn::{self, Learner};
 use asad::rng::SeededRng;
 use asad::table::Table;
 use asad::world::changing::ChangingWorld;
 use asad::world::{Layout, StateId};
-use super::world_json::world_json;
 use asad::{Distance, Model, exploit};
 use rand::SeedableRng;
 use serde_json::{Value, json};
@@ -77,7 +77,8 @@ impl Status {
     /// A point `[steps, fraction known]` on the curve, which keeps at most
     /// [`CURVE_POINTS`].
     pub fn push_curve(&mut self, steps: u64) {
-        self.curve.push([steps as f64, self.fraction_known.unwrap_or(0.0)]);
+        self.curve
+            .push([steps as f64, self.fraction_known.unwrap_or(0.0)]);
         if self.curve.len() > CURVE_POINTS {
             // Keep the first and every second point after it.
             let mut k = 0;
@@ -105,7 +106,7 @@ pub struct App<D: Distance> {
 /// The world served: fixed, or one that requests change.
 pub enum Worlds {
     Fixed(Box<dyn Model + Send + Sync>),
-    Changing(RwLock<ChangingWorld>),
+    Changing(Box<RwLock<ChangingWorld>>),
 }
 
 /// The world as it is now (a read lock while it can change).
@@ -355,7 +356,9 @@ where
         let present = |s: StateId| changing.is_none_or(|c| c.is_present(s));
         let best = self.with_table(|t| {
             (0..n as StateId)
-                .filter(|&s| s == from || (present(s) && t.distance(from, s).is_some_and(|d| d.to_f64().is_finite())))
+                .filter(|&s| {
+                    s == from || (present(s) && t.distance(from, s).is_some_and(|d| d.to_f64().is_finite()))
+                })
                 .filter_map(|s| {
                     let (i, j) = config(s)?;
                     let tip = a.forward(i, j)[2];

@@ -71,8 +71,14 @@ where
             return Err(Refusal {
                 status: 409,
                 message: match self.source {
-                    Source::Fixed(_) => "this server follows a table file, which cannot change: serve a world to change it".into(),
-                    Source::Learning(_) => format!("world '{}' cannot change: only grids, Moving AI maps, arm scenes and graph files can", self.name),
+                    Source::Fixed(_) => {
+                        "this server follows a table file, which cannot change: serve a world to change it"
+                            .into()
+                    }
+                    Source::Learning(_) => format!(
+                        "world '{}' cannot change: only grids, Moving AI maps, arm scenes and graph files can",
+                        self.name
+                    ),
                 },
             });
         };
@@ -127,7 +133,13 @@ where
     /// after every change the truth again (for the fractions), the agent
     /// moved if its state is gone, and exploration by `recent` until the
     /// table is exact. Waits while it is exact.
-    pub fn background_live(&self, world: &std::sync::RwLock<ChangingWorld>, limit: u128, steps_per_second: u64, seed: u64) {
+    pub fn background_live(
+        &self,
+        world: &std::sync::RwLock<ChangingWorld>,
+        limit: u128,
+        steps_per_second: u64,
+        seed: u64,
+    ) {
         let Source::Learning(learner) = &self.source else {
             return;
         };
@@ -212,7 +224,14 @@ where
                     // Measured before the refill, so that the page sees
                     // the raised entries as unknown.
                     let pending = watcher.pending() || live.generation.load(Ordering::SeqCst) != seen;
-                    let all = self.measure_live(&l, truth.as_ref(), &sources, steps, watcher.detections(), !pending);
+                    let all = self.measure_live(
+                        &l,
+                        truth.as_ref(),
+                        &sources,
+                        steps,
+                        watcher.detections(),
+                        !pending,
+                    );
                     exact = all && !pending;
                     watcher.settle(&mut l);
                 }

@@ -3,6 +3,7 @@
 //! binary; nothing is read from disk after start-up.
 
 mod app;
+mod http;
 mod live;
 mod world_json;
 
@@ -21,9 +22,9 @@ use asad::world::changing::{ChangingWorld, Schedule, ScheduleSpec};
 use asad::world::{self as lib_world};
 use asad::{Distance, Model, persist, with_table};
 use serde_json::{Value, json};
-use tiny_http::{Header, Method, Request, Response, Server};
 
 use app::{Answer, App, Refusal, Source, Worlds, bad};
+use http::{Handled, Request, Response};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -47,8 +48,10 @@ pub struct Args {
     /// machine only; anything else lets the network ask.
     #[arg(long, default_value = "127.0.0.1")]
     bind: std::net::IpAddr,
-    /// Threads answering requests.
-    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u16).range(1..=64))]
+    /// Accepted so that scripts that pass it still run, and otherwise
+    /// ignored: every connection has a thread of its own (at most 256
+    /// connections at once).
+    #[arg(long, default_value_t = 4, hide = true, value_parser = clap::value_parser!(u16).range(1..=64))]
     threads: u16,
     /// Learning a world: the most steps per second, so that the table
     /// fills in slowly enough to watch (0: as fast as it goes).
@@ -76,6 +79,7 @@ const APP_JS: &str = include_str!("page/app.js");
 const STYLE_CSS: &str = include_str!("page/style.css");
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
+    let _ignored = args.threads;
     let mut magic = [0u8; 8];
     let is_table = std::fs::File::open(&args.input)
         .and_then(|mut f| f.read_exact(&mut magic))
@@ -115,7 +119,7 @@ fn changeable(world: Box<dyn Model + Send + Sync>, name: &str) -> Result<(Worlds
     let none = ScheduleSpec::Given(Schedule { changes: Vec::new() });
     let cw = ChangingWorld::new(&*world, name, &none, 0, "no schedule")?;
     Ok((
-        Worlds::Changing(std::sync::RwLock::new(cw)),
+        Worlds::Changing(Box::new(std::sync::RwLock::new(cw))),
         Some(live::Live::new(geometry)),
     ))
 }
@@ -144,12 +148,7 @@ where
     let addr = SocketAddr::new(args.bind, args.port);
     let listener = std::net::TcpListener::bind(addr)
         .with_context(|| format!("cannot listen on {addr} (is another server on that port? try --port)"))?;
-    no_delay(&listener);
-    let server = Server::from_listener(listener, None).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let bound = server
-        .server_addr()
-        .to_ip()
-        .context("the server is not on an IP address")?;
+    let bound = listener.local_addr().context("the server has no address")?;
     let app = Arc::new(App::new(world, name, source, live));
     let stop = Arc::clone(&app.stop);
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
@@ -160,8 +159,9 @@ where
     // Standard output is the report at the end; the address goes to
     // standard error now, so that a script can wait for it.
     eprintln!("asad serve: {} on http://{bound}/ (Ctrl-C stops)", app.name);
-    let server = Arc::new(server);
-    let streams = Arc::new(AtomicUsize::new(0));
+    let streams = AtomicUsize::new(0);
+    let open = AtomicUsize::new(0);
+    let handler = |req: Request, conn: &mut std::net::TcpStream| handle(&app, req, conn, &streams);
     std::thread::scope(|scope| {
         let bg = Arc::clone(&app);
         let (steps_per_second, seed) = (args.steps_per_second, args.seed);
@@ -169,134 +169,85 @@ where
         // TRUTH_LIMIT, so that serving a big world does not take the
         // machine's memory for a figure on the page.
         scope.spawn(move || bg.background(limit.min(TRUTH_LIMIT), steps_per_second, seed));
-        for _ in 0..args.threads {
-            let (server, app, streams) = (Arc::clone(&server), Arc::clone(&app), Arc::clone(&streams));
-            scope.spawn(move || {
-                while !app.stop.load(Ordering::SeqCst) {
-                    match server.recv_timeout(Duration::from_millis(200)) {
-                        Ok(Some(req)) => handle(&app, req, &streams),
-                        Ok(None) => {}
-                        // A failed accept (a client that went away, no
-                        // file descriptors left): the server goes on.
-                        Err(_) => std::thread::sleep(Duration::from_millis(10)),
-                    }
-                }
-            });
-        }
+        http::serve(scope, &listener, &stop, &open, MAX_BODY, &handler);
     });
     Ok(format!("asad serve: stopped ({})\n", app.name))
 }
 
-/// TCP_NODELAY on the listening socket, which the connections it accepts
-/// inherit (Linux): tiny_http writes a response in 1 KiB pieces, and
-/// without it the last piece of a larger answer waits for the client's
-/// delayed acknowledgement (40 ms). A failure only costs that latency.
-fn no_delay(listener: &std::net::TcpListener) {
-    use std::os::fd::AsRawFd as _;
-    let one: libc::c_int = 1;
-    // SAFETY: setsockopt reads `one` for the given length; the descriptor
-    // is the listener's own and open.
-    unsafe {
-        libc::setsockopt(
-            listener.as_raw_fd(),
-            libc::IPPROTO_TCP,
-            libc::TCP_NODELAY,
-            (&one as *const libc::c_int).cast(),
-            std::mem::size_of::<libc::c_int>() as libc::socklen_t,
-        );
+/// A JSON response with `status` (always a Content-Length, never chunked:
+/// simpler for small clients).
+fn json_response(status: u16, v: &Value) -> Response {
+    Response {
+        status,
+        content_type: "application/json",
+        cache: "no-store",
+        body: serde_json::to_vec(v).expect("JSON values serialise"),
     }
 }
 
-/// A JSON response with `status`.
-fn json_response(status: u16, v: &Value) -> Response<std::io::Cursor<Vec<u8>>> {
-    // Always a Content-Length, never chunked: simpler for small clients.
-    Response::from_data(serde_json::to_vec(v).expect("JSON values serialise"))
-        .with_chunked_threshold(usize::MAX)
-        .with_status_code(status)
-        .with_header(header("Content-Type", "application/json"))
-        .with_header(header("Cache-Control", "no-store"))
-}
-
-fn header(name: &str, value: &str) -> Header {
-    Header::from_bytes(name.as_bytes(), value.as_bytes()).expect("static header")
-}
-
-fn refuse(r: &Refusal) -> Response<std::io::Cursor<Vec<u8>>> {
+fn refuse(r: &Refusal) -> Response {
     json_response(r.status, &json!({"error": r.message, "status": r.status}))
 }
 
 /// Answers one request. Nothing here panics on a request: every way a
 /// request can be wrong is a 4xx with a JSON error.
-fn handle<D: Distance>(app: &Arc<App<D>>, mut req: Request, streams: &Arc<AtomicUsize>)
+fn handle<D: Distance>(
+    app: &App<D>,
+    req: Request,
+    conn: &mut std::net::TcpStream,
+    streams: &AtomicUsize,
+) -> Handled
 where
     Table<D>: Sync + Send,
 {
-    let url = req.url().to_string();
-    let (path, query) = url.split_once('?').unwrap_or((&url, ""));
-    let method = req.method().clone();
-    let response = match (&method, path) {
-        (Method::Get, "/" | "/index.html") => Ok(page(INDEX_HTML, "text/html; charset=utf-8")),
-        (Method::Get, "/app.js") => Ok(page(APP_JS, "text/javascript; charset=utf-8")),
-        (Method::Get, "/style.css") => Ok(page(STYLE_CSS, "text/css; charset=utf-8")),
-        (Method::Get, "/api/events") => {
-            let (app, streams) = (Arc::clone(app), Arc::clone(streams));
-            std::thread::spawn(move || events(&app, req, &streams));
-            return;
+    let url = req.target.as_str();
+    let (path, query) = url.split_once('?').unwrap_or((url, ""));
+    let method = req.method.as_str();
+    let response = match (method, path) {
+        ("GET", "/" | "/index.html") => Ok(page(INDEX_HTML, "text/html; charset=utf-8")),
+        ("GET", "/app.js") => Ok(page(APP_JS, "text/javascript; charset=utf-8")),
+        ("GET", "/style.css") => Ok(page(STYLE_CSS, "text/css; charset=utf-8")),
+        ("GET", "/api/events") => {
+            events(app, conn, streams);
+            return Handled::Streamed;
         }
-        (Method::Get, p) if p.starts_with("/api/") => {
-            get(app, &p[5..], query).map(|v| json_response(200, &v))
-        }
-        (Method::Post, "/api/next") => body(&mut req)
+        ("GET", p) if p.starts_with("/api/") => get(app, &p[5..], query).map(|v| json_response(200, &v)),
+        ("POST", "/api/next") => body(&req.body)
             .and_then(|b| post_next(app, &b))
             .map(|v| json_response(200, &v)),
-        (Method::Post, "/api/change") => body(&mut req)
+        ("POST", "/api/change") => body(&req.body)
             .and_then(|b| app.change(&b))
             .map(|v| json_response(200, &v)),
-        (_, "/" | "/index.html" | "/app.js" | "/style.css" | "/api/next" | "/api/change") | (_, "/api/events") => {
-            Err(Refusal {
-                status: 405,
-                message: format!("{method} is not allowed on {path}"),
-            })
-        }
+        (_, "/" | "/index.html" | "/app.js" | "/style.css" | "/api/next" | "/api/change")
+        | (_, "/api/events") => Err(Refusal {
+            status: 405,
+            message: format!("{} is not allowed on {path}", clip_path(method)),
+        }),
         _ => Err(Refusal {
             status: 404,
             message: format!("no such page or endpoint: {}", clip_path(path)),
         }),
     };
-    let response = response.unwrap_or_else(|r| refuse(&r));
-    // A client that went away: nothing to do.
-    let _ = req.respond(response);
+    Handled::Respond(response.unwrap_or_else(|r| refuse(&r)))
 }
 
 fn clip_path(p: &str) -> String {
     p.chars().take(100).collect()
 }
 
-fn page(text: &'static str, kind: &str) -> Response<std::io::Cursor<Vec<u8>>> {
-    Response::from_data(text.as_bytes().to_vec())
-        .with_chunked_threshold(usize::MAX)
-        .with_header(header("Content-Type", kind))
-        .with_header(header("Cache-Control", "no-cache"))
+fn page(text: &'static str, kind: &'static str) -> Response {
+    Response {
+        status: 200,
+        content_type: kind,
+        cache: "no-cache",
+        body: text.as_bytes().to_vec(),
+    }
 }
 
-/// The request body, at most [`MAX_BODY`] bytes, as JSON.
-fn body(req: &mut Request) -> std::result::Result<Value, Refusal> {
-    let too_big = || Refusal {
-        status: 413,
-        message: format!("request body over {MAX_BODY} bytes"),
-    };
-    if req.body_length().is_some_and(|n| n > MAX_BODY) {
-        return Err(too_big());
-    }
-    let mut buf = Vec::new();
-    req.as_reader()
-        .take(MAX_BODY as u64 + 1)
-        .read_to_end(&mut buf)
-        .map_err(|e| bad(format!("cannot read the request body: {e}")))?;
-    if buf.len() > MAX_BODY {
-        return Err(too_big());
-    }
-    serde_json::from_slice(&buf).map_err(|e| bad(format!("the body is not JSON: {e}")))
+/// The request body (at most [`MAX_BODY`] bytes: the server refuses more
+/// with a 413 before reading it), as JSON.
+fn body(bytes: &[u8]) -> std::result::Result<Value, Refusal> {
+    serde_json::from_slice(bytes).map_err(|e| bad(format!("the body is not JSON: {e}")))
 }
 
 /// Decoded query parameters (`a=1&b=x%2Cy`); the last of a repeated name.
@@ -424,9 +375,9 @@ where
 }
 
 /// GET /api/events: server-sent events, one `progress` event per change of
-/// the status, a comment every few seconds to keep the connection. Runs on
-/// a thread of its own so that answering threads stay free.
-fn events<D: Distance>(app: &App<D>, req: Request, streams: &AtomicUsize)
+/// the status, a comment every few seconds to keep the connection. The
+/// connection's own thread writes them until the client goes away.
+fn events<D: Distance>(app: &App<D>, out: &mut std::net::TcpStream, streams: &AtomicUsize)
 where
     Table<D>: Sync,
 {
@@ -436,24 +387,15 @@ where
             status: 503,
             message: format!("{MAX_STREAMS} event streams are open already"),
         };
-        let _ = req.respond(refuse(&r));
+        let _ = http::write_response(out, &refuse(&r), false);
         return;
     }
-    // The stream is written by hand after the headers: tiny_http would
-    // buffer a chunked body, and events must go out as they happen.
-    let head = Response::empty(200)
-        .with_header(header("Content-Type", "text/event-stream"))
-        .with_header(header("Cache-Control", "no-store"));
-    let mut out = req.upgrade("sse", head);
-    let status = || app.status();
-    let stop = &app.stop;
+    let head = b"HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n";
+    let mut ok = out.write_all(head).is_ok();
     let mut seen = u64::MAX;
     let mut quiet = 0u32;
-    loop {
-        if stop.load(Ordering::SeqCst) {
-            break;
-        }
-        let s = status();
+    while ok && !app.stop.load(Ordering::SeqCst) {
+        let s = app.status();
         let msg = if s.version != seen {
             seen = s.version;
             quiet = 0;
@@ -463,10 +405,8 @@ where
             quiet += 1;
             quiet.is_multiple_of(25).then(|| ": keep-alive\n\n".to_string())
         };
-        if let Some(m) = msg
-            && (out.write_all(m.as_bytes()).is_err() || out.flush().is_err())
-        {
-            break;
+        if let Some(m) = msg {
+            ok = out.write_all(m.as_bytes()).is_ok() && out.flush().is_ok();
         }
         std::thread::sleep(Duration::from_millis(200));
     }

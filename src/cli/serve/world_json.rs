@@ -158,7 +158,9 @@ fn arm_cells(v: &mut Value, a: &ArmWorld, sc: &Scene, free: String, place: Vec<[
             Obstacle::Rectangle(r) => Some(json!({"polygon": [
                 [r.min.x, r.min.y], [r.max.x, r.min.y], [r.max.x, r.max.y], [r.min.x, r.max.y]
             ]})),
-            Obstacle::Polygon(ps) => Some(json!({"polygon": ps.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>()})),
+            Obstacle::Polygon(ps) => {
+                Some(json!({"polygon": ps.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>()}))
+            }
             #[allow(unreachable_patterns)]
             _ => None,
         })

@@ -3,8 +3,8 @@
 
 use rand::{RngExt, SeedableRng};
 
-use super::{ChangingWorld, Current, pt};
 use super::schedule::{Change, ChangeKind, Schedule};
+use super::{ChangingWorld, Current, pt};
 use crate::rng::SeededRng;
 use crate::world::arm::Obstacle;
 
@@ -12,7 +12,13 @@ use crate::world::arm::Obstacle;
 /// alternately a free cell blocked and a blocked cell next to a free one
 /// freed (so that it opens a way), on arms an obstacle moved by up to a
 /// tenth of the workspace, on graphs a transition sent to a random state.
-pub(super) fn random_schedule(current: &Current, cw: &ChangingWorld, count: usize, seed: u64, steps: u64) -> Schedule {
+pub(super) fn random_schedule(
+    current: &Current,
+    cw: &ChangingWorld,
+    count: usize,
+    seed: u64,
+    steps: u64,
+) -> Schedule {
     let mut rng = SeededRng::seed_from_u64(seed);
     let at = |i: usize| steps.saturating_mul(i as u64 + 1) / (count as u64 + 1);
     let mut changes = Vec::with_capacity(count);
@@ -111,4 +117,3 @@ pub(super) fn random_schedule(current: &Current, cw: &ChangingWorld, count: usiz
     }
     Schedule { changes }
 }
-

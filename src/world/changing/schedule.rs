@@ -300,98 +300,96 @@ impl Schedule {
 
 /// The kind of change `c` describes; `bad` makes the error for a message.
 fn kind_of(c: &WhatDef, bad: &dyn Fn(String) -> Error) -> Result<ChangeKind> {
-        let kinds = [
-            c.block.is_some() || c.free.is_some(),
-            c.add_circle.is_some(),
-            c.add_rectangle.is_some(),
-            c.move_obstacle.is_some(),
-            c.remove_obstacle.is_some(),
-            c.edge.is_some(),
-        ]
-        .iter()
-        .filter(|&&k| k)
-        .count();
-        if kinds != 1 {
+    let kinds = [
+        c.block.is_some() || c.free.is_some(),
+        c.add_circle.is_some(),
+        c.add_rectangle.is_some(),
+        c.move_obstacle.is_some(),
+        c.remove_obstacle.is_some(),
+        c.edge.is_some(),
+    ]
+    .iter()
+    .filter(|&&k| k)
+    .count();
+    if kinds != 1 {
+        return Err(bad(format!(
+            "a change makes exactly one of: block/free, add_circle, add_rectangle, move_obstacle (with by), remove_obstacle, edge; this one makes {kinds}"
+        )));
+    }
+    if c.by.is_some() && c.move_obstacle.is_none() {
+        return Err(bad("'by' belongs to move_obstacle".into()));
+    }
+    let obstacle_number = |k: u64| {
+        usize::try_from(k)
+            .ok()
+            .filter(|&k| k >= 1)
+            .map(|k| k - 1)
+            .ok_or_else(|| bad(format!("obstacle {k}: obstacles are numbered from 1")))
+    };
+    let what = if c.block.is_some() || c.free.is_some() {
+        let cells = |v: &Option<Vec<String>>| -> Result<Vec<(usize, usize)>> {
+            v.iter()
+                .flatten()
+                .map(|s| parse_pair(s).ok_or_else(|| bad(format!("cell '{s}': expected \"x,y\""))))
+                .collect()
+        };
+        ChangeKind::Cells {
+            block: cells(&c.block)?,
+            free: cells(&c.free)?,
+        }
+    } else if let Some(circle) = &c.add_circle {
+        if !(circle.center.iter().all(|v| v.is_finite()) && circle.radius.is_finite() && circle.radius > 0.0)
+        {
             return Err(bad(format!(
-                "a change makes exactly one of: block/free, add_circle, add_rectangle, move_obstacle (with by), remove_obstacle, edge; this one makes {kinds}"
+                "circle at {:?} of radius {}: expected a finite centre and a positive radius",
+                circle.center, circle.radius
             )));
         }
-        if c.by.is_some() && c.move_obstacle.is_none() {
-            return Err(bad("'by' belongs to move_obstacle".into()));
+        ChangeKind::AddObstacle(Obstacle::Circle {
+            center: pt(circle.center),
+            radius: circle.radius,
+        })
+    } else if let Some(r) = &c.add_rectangle {
+        let (x, y) = (r.x, r.y);
+        if !x.iter().chain(&y).all(|v| v.is_finite()) || x[0] > x[1] || y[0] > y[1] {
+            return Err(bad(format!(
+                "rectangle x = {x:?}, y = {y:?}: expected [min, max] with min <= max"
+            )));
         }
-        let obstacle_number = |k: u64| {
-            usize::try_from(k)
-                .ok()
-                .filter(|&k| k >= 1)
-                .map(|k| k - 1)
-                .ok_or_else(|| bad(format!("obstacle {k}: obstacles are numbered from 1")))
-        };
-        let what = if c.block.is_some() || c.free.is_some() {
-            let cells = |v: &Option<Vec<String>>| -> Result<Vec<(usize, usize)>> {
-                v.iter()
-                    .flatten()
-                    .map(|s| parse_pair(s).ok_or_else(|| bad(format!("cell '{s}': expected \"x,y\""))))
-                    .collect()
-            };
-            ChangeKind::Cells {
-                block: cells(&c.block)?,
-                free: cells(&c.free)?,
-            }
-        } else if let Some(circle) = &c.add_circle {
-            if !(circle.center.iter().all(|v| v.is_finite())
-                && circle.radius.is_finite()
-                && circle.radius > 0.0)
-            {
-                return Err(bad(format!(
-                    "circle at {:?} of radius {}: expected a finite centre and a positive radius",
-                    circle.center, circle.radius
-                )));
-            }
-            ChangeKind::AddObstacle(Obstacle::Circle {
-                center: pt(circle.center),
-                radius: circle.radius,
-            })
-        } else if let Some(r) = &c.add_rectangle {
-            let (x, y) = (r.x, r.y);
-            if !x.iter().chain(&y).all(|v| v.is_finite()) || x[0] > x[1] || y[0] > y[1] {
-                return Err(bad(format!(
-                    "rectangle x = {x:?}, y = {y:?}: expected [min, max] with min <= max"
-                )));
-            }
-            ChangeKind::AddObstacle(Obstacle::Rectangle(Rect {
-                min: pt([x[0], y[0]]),
-                max: pt([x[1], y[1]]),
-            }))
-        } else if let Some(k) = c.move_obstacle {
-            let by =
-                c.by.ok_or_else(|| bad("move_obstacle needs by = [dx, dy]".into()))?;
-            if !by.iter().all(|v| v.is_finite()) {
-                return Err(bad(format!("by = {by:?}: expected finite numbers")));
-            }
-            ChangeKind::MoveObstacle {
-                obstacle: obstacle_number(k)?,
-                by,
-            }
-        } else if let Some(k) = c.remove_obstacle {
-            ChangeKind::RemoveObstacle {
-                obstacle: obstacle_number(k)?,
-            }
-        } else {
-            let e = c.edge.as_ref().expect("one kind");
-            if e.to.is_none() && e.cost.is_none() {
-                return Err(bad("edge changes nothing: give 'to', 'cost' or both".into()));
-            }
-            if let Some(cost) = e.cost
-                && !(cost.is_finite() && cost > 0.0)
-            {
-                return Err(bad(format!("cost {cost}: expected a positive number")));
-            }
-            ChangeKind::Edge {
-                from: e.from.clone(),
-                action: e.action.clone(),
-                to: e.to.clone(),
-                cost: e.cost,
-            }
-        };
-        Ok(what)
+        ChangeKind::AddObstacle(Obstacle::Rectangle(Rect {
+            min: pt([x[0], y[0]]),
+            max: pt([x[1], y[1]]),
+        }))
+    } else if let Some(k) = c.move_obstacle {
+        let by =
+            c.by.ok_or_else(|| bad("move_obstacle needs by = [dx, dy]".into()))?;
+        if !by.iter().all(|v| v.is_finite()) {
+            return Err(bad(format!("by = {by:?}: expected finite numbers")));
+        }
+        ChangeKind::MoveObstacle {
+            obstacle: obstacle_number(k)?,
+            by,
+        }
+    } else if let Some(k) = c.remove_obstacle {
+        ChangeKind::RemoveObstacle {
+            obstacle: obstacle_number(k)?,
+        }
+    } else {
+        let e = c.edge.as_ref().expect("one kind");
+        if e.to.is_none() && e.cost.is_none() {
+            return Err(bad("edge changes nothing: give 'to', 'cost' or both".into()));
+        }
+        if let Some(cost) = e.cost
+            && !(cost.is_finite() && cost > 0.0)
+        {
+            return Err(bad(format!("cost {cost}: expected a positive number")));
+        }
+        ChangeKind::Edge {
+            from: e.from.clone(),
+            action: e.action.clone(),
+            to: e.to.clone(),
+            cost: e.cost,
+        }
+    };
+    Ok(what)
 }

@@ -1,0 +1,284 @@
+//! A small HTTP/1.1 server on the standard library, for `asad serve`: one
+//! thread per connection (at most [`MAX_CONNECTIONS`] at once; more get a
+//! 503), keep-alive, `Content-Length` bodies only, each answer written in
+//! one piece.
+//!
+//! Why not tiny_http (which served the page before): it hands each request
+//! from the connection's thread to an answering thread over a channel, a
+//! second wake-up per request, and its pool could leave a connection
+//! accepted in a burst queued for seconds (docs/benchmarks.md). A thread of
+//! its own per connection has neither, and needs no crate.
+
+use std::io::{Read as _, Write as _};
+use std::net::{TcpListener, TcpStream};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Duration;
+
+/// Connections served at once; the next one gets a 503 and is closed.
+pub const MAX_CONNECTIONS: usize = 256;
+/// The most a request's line and headers may take (431 beyond).
+const MAX_HEAD: usize = 1 << 20;
+/// How often a waiting thread looks at the stop flag.
+const POLL: Duration = Duration::from_millis(250);
+/// An idle keep-alive connection is closed after this many [`POLL`]s (60 s).
+const IDLE_POLLS: u32 = 240;
+
+/// One request: its method, target (path and query, as sent) and body.
+pub struct Request {
+    pub method: String,
+    pub target: String,
+    pub body: Vec<u8>,
+}
+
+/// An answer: status, content type, cache policy and body.
+pub struct Response {
+    pub status: u16,
+    pub content_type: &'static str,
+    pub cache: &'static str,
+    pub body: Vec<u8>,
+}
+
+/// What a handler did with a request.
+pub enum Handled {
+    /// Answer this; the connection stays open for the next request.
+    Respond(Response),
+    /// The handler wrote to the connection itself (an event stream); it is
+    /// closed afterwards.
+    Streamed,
+}
+
+/// A refusal made before the handler saw the request.
+fn error(status: u16, message: &str) -> Response {
+    let body = serde_json::json!({"error": message, "status": status});
+    Response {
+        status,
+        content_type: "application/json",
+        cache: "no-store",
+        body: serde_json::to_vec(&body).expect("JSON values serialise"),
+    }
+}
+
+fn reason(status: u16) -> &'static str {
+    match status {
+        100 => "Continue",
+        200 => "OK",
+        400 => "Bad Request",
+        404 => "Not Found",
+        405 => "Method Not Allowed",
+        409 => "Conflict",
+        411 => "Length Required",
+        413 => "Payload Too Large",
+        431 => "Request Header Fields Too Large",
+        503 => "Service Unavailable",
+        _ => "Error",
+    }
+}
+
+/// Writes `r` in one piece (with `Connection: close` unless `keep`).
+pub fn write_response(out: &mut TcpStream, r: &Response, keep: bool) -> std::io::Result<()> {
+    let mut head = String::with_capacity(160);
+    head.push_str("HTTP/1.1 ");
+    head.push_str(&r.status.to_string());
+    head.push(' ');
+    head.push_str(reason(r.status));
+    head.push_str("\r\nContent-Type: ");
+    head.push_str(r.content_type);
+    head.push_str("\r\nCache-Control: ");
+    head.push_str(r.cache);
+    head.push_str("\r\nContent-Length: ");
+    head.push_str(&r.body.len().to_string());
+    head.push_str(if keep {
+        "\r\n\r\n"
+    } else {
+        "\r\nConnection: close\r\n\r\n"
+    });
+    let mut all = Vec::with_capacity(head.len() + r.body.len());
+    all.extend_from_slice(head.as_bytes());
+    all.extend_from_slice(&r.body);
+    out.write_all(&all)
+}
+
+/// Accepts connections until `stop`, each on a thread of its own in
+/// `scope`, answered by `handle`.
+pub fn serve<'scope, 'env, H>(
+    scope: &'scope std::thread::Scope<'scope, 'env>,
+    listener: &TcpListener,
+    stop: &'env AtomicBool,
+    open: &'env AtomicUsize,
+    max_body: usize,
+    handle: &'env H,
+) where
+    H: Fn(Request, &mut TcpStream) -> Handled + Sync,
+{
+    use std::os::fd::AsRawFd as _;
+    while !stop.load(Ordering::SeqCst) {
+        let mut fds = libc::pollfd {
+            fd: listener.as_raw_fd(),
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        // SAFETY: one pollfd, for the listener's own open descriptor.
+        let ready = unsafe { libc::poll(&mut fds, 1, POLL.as_millis() as libc::c_int) };
+        if ready <= 0 {
+            continue;
+        }
+        let Ok((mut conn, _)) = listener.accept() else {
+            // A client that went away, no descriptors left: go on.
+            std::thread::sleep(Duration::from_millis(10));
+            continue;
+        };
+        if open.fetch_add(1, Ordering::SeqCst) >= MAX_CONNECTIONS {
+            open.fetch_sub(1, Ordering::SeqCst);
+            let msg = format!("{MAX_CONNECTIONS} connections are open already");
+            let _ = write_response(&mut conn, &error(503, &msg), false);
+            continue;
+        }
+        scope.spawn(move || {
+            connection(conn, stop, max_body, handle);
+            open.fetch_sub(1, Ordering::SeqCst);
+        });
+    }
+}
+
+/// The head of a request, parsed.
+struct Head {
+    method: String,
+    target: String,
+    length: usize,
+    keep: bool,
+    expect_continue: bool,
+    chunked: bool,
+}
+
+fn parse_head(head: &[u8]) -> Option<Head> {
+    let text = std::str::from_utf8(head).ok()?;
+    let mut lines = text.split("\r\n");
+    let mut first = lines.next()?.split(' ');
+    let (method, target, version) = (first.next()?, first.next()?, first.next()?);
+    if first.next().is_some() || method.is_empty() || !target.starts_with('/') {
+        return None;
+    }
+    let http11 = match version {
+        "HTTP/1.1" => true,
+        "HTTP/1.0" => false,
+        _ => return None,
+    };
+    let mut h = Head {
+        method: method.to_string(),
+        target: target.to_string(),
+        length: 0,
+        keep: http11,
+        expect_continue: false,
+        chunked: false,
+    };
+    for line in lines.filter(|l| !l.is_empty()) {
+        let (name, value) = line.split_once(':')?;
+        let value = value.trim();
+        if name.eq_ignore_ascii_case("content-length") {
+            h.length = value.parse().ok()?;
+        } else if name.eq_ignore_ascii_case("connection") {
+            if value.eq_ignore_ascii_case("close") {
+                h.keep = false;
+            } else if value.eq_ignore_ascii_case("keep-alive") {
+                h.keep = true;
+            }
+        } else if name.eq_ignore_ascii_case("expect") {
+            h.expect_continue = value.eq_ignore_ascii_case("100-continue");
+        } else if name.eq_ignore_ascii_case("transfer-encoding") {
+            h.chunked = true;
+        }
+    }
+    Some(h)
+}
+
+/// Reads more bytes into `buf`; `None`: closed, failed, or stopped.
+fn fill(conn: &mut TcpStream, buf: &mut Vec<u8>, stop: &AtomicBool, idle_ok: bool) -> Option<()> {
+    let mut tmp = [0u8; 8192];
+    let mut idle = 0;
+    loop {
+        match conn.read(&mut tmp) {
+            Ok(0) => return None,
+            Ok(n) => {
+                buf.extend_from_slice(&tmp[..n]);
+                return Some(());
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ) =>
+            {
+                idle += 1;
+                if stop.load(Ordering::SeqCst) || idle > IDLE_POLLS || (!idle_ok && idle > 40) {
+                    return None;
+                }
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(_) => return None,
+        }
+    }
+}
+
+/// Requests of one connection, one after another, until it closes.
+fn connection<H>(mut conn: TcpStream, stop: &AtomicBool, max_body: usize, handle: &H)
+where
+    H: Fn(Request, &mut TcpStream) -> Handled,
+{
+    let _ = conn.set_nodelay(true);
+    let _ = conn.set_read_timeout(Some(POLL));
+    let _ = conn.set_write_timeout(Some(Duration::from_secs(10)));
+    let mut buf: Vec<u8> = Vec::with_capacity(8192);
+    loop {
+        let end = loop {
+            if let Some(i) = buf.windows(4).position(|w| w == b"\r\n\r\n") {
+                break i + 4;
+            }
+            if buf.len() > MAX_HEAD {
+                let msg = format!("request line and headers over {MAX_HEAD} bytes");
+                let _ = write_response(&mut conn, &error(431, &msg), false);
+                return;
+            }
+            let idle_ok = buf.is_empty();
+            if fill(&mut conn, &mut buf, stop, idle_ok).is_none() {
+                return;
+            }
+        };
+        let Some(head) = parse_head(&buf[..end - 4]) else {
+            let _ = write_response(&mut conn, &error(400, "not an HTTP/1.1 request"), false);
+            return;
+        };
+        if head.chunked {
+            let msg = "chunked request bodies are not taken: send a Content-Length";
+            let _ = write_response(&mut conn, &error(411, msg), false);
+            return;
+        }
+        if head.length > max_body {
+            let msg = format!("request body over {max_body} bytes");
+            let _ = write_response(&mut conn, &error(413, &msg), false);
+            return;
+        }
+        if head.expect_continue && head.length > 0 && buf.len() < end + head.length {
+            let _ = conn.write_all(b"HTTP/1.1 100 Continue\r\n\r\n");
+        }
+        while buf.len() < end + head.length {
+            if fill(&mut conn, &mut buf, stop, false).is_none() {
+                return;
+            }
+        }
+        let body = buf[end..end + head.length].to_vec();
+        buf.drain(..end + head.length);
+        let req = Request {
+            method: head.method,
+            target: head.target,
+            body,
+        };
+        match handle(req, &mut conn) {
+            Handled::Respond(r) => {
+                if write_response(&mut conn, &r, head.keep).is_err() || !head.keep {
+                    return;
+                }
+            }
+            Handled::Streamed => return,
+        }
+    }
+}
