@@ -212,3 +212,44 @@ def test_toggle_a_cell_and_the_agent_notices_and_recovers(browser):
         d.save_screenshot(str(ARTEFACTS / "grid-changed.png"))
     finally:
         srv.close()
+
+
+def test_drag_an_obstacle_and_the_arm_world_changes(browser):
+    srv = Server("paper-arm:20", "--steps-per-second", "0")
+    try:
+        d = browser
+        d.get(srv.url)
+        wait_text(d, "status", "ready", timeout=30)
+        WebDriverWait(d, 90, poll_frequency=0.1).until(lambda d: srv.api("/api/status")["done"])
+        before = srv.api("/api/world")
+        arm = before["arm"]
+        o = arm["obstacles"][0]
+        centre = o["circle"][:2] if "circle" in o else [
+            sum(p[0] for p in o["polygon"]) / len(o["polygon"]),
+            sum(p[1] for p in o["polygon"]) / len(o["polygon"]),
+        ]
+        # Workspace point -> CSS pixels from the canvas's top-left corner.
+        px = d.execute_script(
+            "const [x, y] = arguments[0], c = document.getElementById('workspace');"
+            "const [x0, y0, x1, y1] = window.asad.state.world.arm.workspace;"
+            "const s = Math.min(c.width / (x1 - x0), c.height / (y1 - y0)), k = c.clientWidth / c.width;"
+            "return [(x - x0) * s * k, (y1 - y) * s * k];",
+            centre,
+        )
+        canvas = d.find_element(By.ID, "workspace")
+        size = canvas.size
+        ActionChains(d).move_to_element_with_offset(
+            canvas, int(px[0] - size["width"] / 2), int(px[1] - size["height"] / 2)
+        ).click_and_hold().move_by_offset(30, 0).move_by_offset(30, 0).release().perform()
+        WebDriverWait(d, 20, poll_frequency=0.1).until(lambda d: text(d, "changes") == "1")
+        after = srv.api("/api/world")
+        assert after["arm"]["obstacles"][0] != o, "the obstacle moved"
+        assert after["cells"]["free"] != before["cells"]["free"], "and the C-space with it"
+        st = WebDriverWait(d, 90, poll_frequency=0.2).until(
+            lambda d: (lambda s: s if s["done"] and s["live"]["changes"] == 1 else None)(srv.api("/api/status"))
+        )
+        assert st["fraction_exact"] == 1.0
+        ARTEFACTS.mkdir(parents=True, exist_ok=True)
+        d.save_screenshot(str(ARTEFACTS / "arm-dragged.png"))
+    finally:
+        srv.close()
