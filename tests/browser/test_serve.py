@@ -191,7 +191,13 @@ def test_toggle_a_cell_and_the_agent_notices_and_recovers(browser):
             f = d.find_element(By.ID, "fraction").get_attribute("data-fraction")
             fractions.append(float(f) if f else None)
             st = srv.api("/api/status")
-            if st["done"] and st["live"]["changes"] == len(wall) and detections[-1] > 0 and fractions[-1] == 1.0:
+            if (
+                st["done"]
+                and st["live"]["changes"] == len(wall)
+                and detections[-1] > 0
+                and fractions[-1] == 1.0
+                and text(d, "exact") == "100.0%"
+            ):
                 break
             time.sleep(0.1)
         assert detections[-1] > 0, f"detections: {detections[-5:]}"
