@@ -300,6 +300,15 @@ fn bad_requests_get_4xx_json_errors_and_the_server_goes_on() {
     let mut c = TcpStream::connect(srv.addr).unwrap();
     let _ = c.write_all(b"\x00\x01\x02 garbage\r\n\r\n");
     drop(c);
+    let (st, body) = srv.raw(b"\x00\x01\x02 garbage\r\n\r\n");
+    assert_eq!(st, 400);
+    assert!(serde_json::from_slice::<Value>(&body).unwrap()["error"].is_string());
+    let (st, body) = srv.raw(b"GET /api/status HTTP/1.1\r\nContent-Length: ten\r\n\r\n");
+    assert_eq!(st, 400);
+    assert!(String::from_utf8_lossy(&body).contains("Content-Length"));
+    let headers: String = (0..100).map(|i| format!("X-H{i}: {i}\r\n")).collect();
+    let (st, _) = srv.raw(format!("GET /api/status HTTP/1.1\r\n{headers}\r\n").as_bytes());
+    assert_eq!(st, 431);
     // Still answering, the page too.
     let (st, body) = srv.raw(b"GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
     assert_eq!(st, 200);

@@ -150,45 +150,67 @@ struct Head {
     chunked: bool,
 }
 
-fn parse_head(head: &[u8]) -> Option<Head> {
-    let text = std::str::from_utf8(head).ok()?;
-    let mut lines = text.split("\r\n");
-    let mut first = lines.next()?.split(' ');
-    let (method, target, version) = (first.next()?, first.next()?, first.next()?);
-    if first.next().is_some() || method.is_empty() || !target.starts_with('/') {
-        return None;
-    }
-    let http11 = match version {
-        "HTTP/1.1" => true,
-        "HTTP/1.0" => false,
-        _ => return None,
+/// Headers a request may have; more is a 431.
+const MAX_HEADERS: usize = 64;
+
+/// What parsing the bytes received so far found.
+enum Parsed {
+    /// The head, and its length in bytes (the body follows).
+    Head(Head, usize),
+    /// The head has not all arrived yet.
+    Partial,
+    /// Not an HTTP/1.x request, or too many headers: the status to answer
+    /// and a message saying why.
+    Bad(u16, String),
+}
+
+/// Parses the request line and headers at the front of `buf` (httparse).
+fn parse_head(buf: &[u8]) -> Parsed {
+    let mut headers = [httparse::EMPTY_HEADER; MAX_HEADERS];
+    let mut req = httparse::Request::new(&mut headers);
+    let len = match req.parse(buf) {
+        Ok(httparse::Status::Complete(len)) => len,
+        Ok(httparse::Status::Partial) => return Parsed::Partial,
+        Err(httparse::Error::TooManyHeaders) => {
+            return Parsed::Bad(431, format!("more than {MAX_HEADERS} headers"));
+        }
+        Err(e) => return Parsed::Bad(400, format!("not an HTTP/1.1 request: {e}")),
     };
+    let (Some(method), Some(target), Some(version)) = (req.method, req.path, req.version) else {
+        return Parsed::Bad(400, "not an HTTP/1.1 request".to_string());
+    };
+    if !target.starts_with('/') {
+        return Parsed::Bad(400, format!("request target {target:?} is not a path"));
+    }
     let mut h = Head {
         method: method.to_string(),
         target: target.to_string(),
         length: 0,
-        keep: http11,
+        keep: version == 1,
         expect_continue: false,
         chunked: false,
     };
-    for line in lines.filter(|l| !l.is_empty()) {
-        let (name, value) = line.split_once(':')?;
+    for header in req.headers.iter() {
+        let value = String::from_utf8_lossy(header.value);
         let value = value.trim();
-        if name.eq_ignore_ascii_case("content-length") {
-            h.length = value.parse().ok()?;
-        } else if name.eq_ignore_ascii_case("connection") {
+        if header.name.eq_ignore_ascii_case("content-length") {
+            match value.parse() {
+                Ok(n) => h.length = n,
+                Err(_) => return Parsed::Bad(400, format!("Content-Length {value:?} is not a number")),
+            }
+        } else if header.name.eq_ignore_ascii_case("connection") {
             if value.eq_ignore_ascii_case("close") {
                 h.keep = false;
             } else if value.eq_ignore_ascii_case("keep-alive") {
                 h.keep = true;
             }
-        } else if name.eq_ignore_ascii_case("expect") {
+        } else if header.name.eq_ignore_ascii_case("expect") {
             h.expect_continue = value.eq_ignore_ascii_case("100-continue");
-        } else if name.eq_ignore_ascii_case("transfer-encoding") {
+        } else if header.name.eq_ignore_ascii_case("transfer-encoding") {
             h.chunked = true;
         }
     }
-    Some(h)
+    Parsed::Head(h, len)
 }
 
 /// Reads more bytes into `buf`; `None`: closed, failed, or stopped.
@@ -229,9 +251,14 @@ where
     let _ = conn.set_write_timeout(Some(Duration::from_secs(10)));
     let mut buf: Vec<u8> = Vec::with_capacity(8192);
     loop {
-        let end = loop {
-            if let Some(i) = buf.windows(4).position(|w| w == b"\r\n\r\n") {
-                break i + 4;
+        let (head, end) = loop {
+            match parse_head(&buf) {
+                Parsed::Head(head, len) => break (head, len),
+                Parsed::Bad(status, msg) => {
+                    let _ = write_response(&mut conn, &error(status, &msg), false);
+                    return;
+                }
+                Parsed::Partial => {}
             }
             if buf.len() > MAX_HEAD {
                 let msg = format!("request line and headers over {MAX_HEAD} bytes");
@@ -242,10 +269,6 @@ where
             if fill(&mut conn, &mut buf, stop, idle_ok).is_none() {
                 return;
             }
-        };
-        let Some(head) = parse_head(&buf[..end - 4]) else {
-            let _ = write_response(&mut conn, &error(400, "not an HTTP/1.1 request"), false);
-            return;
         };
         if head.chunked {
             let msg = "chunked request bodies are not taken: send a Content-Length";
