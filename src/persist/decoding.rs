@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use super::layout::{corrupt_in, parse_layout};
+use super::layout::{Layout, corrupt_in, parse_layout};
 use super::{BadEntry, TableFile, decode_goal_major};
 use crate::distance::Distance;
 use crate::error::{Error, Result};
@@ -36,14 +36,27 @@ pub fn decode_with_state<'a>(
     path: &Path,
     limit: u128,
 ) -> Result<(TableFile, Option<&'a [u8]>)> {
-    let corrupt = corrupt_in(path);
     let layout = parse_layout(bytes, path, true)?;
+    decode_layout(bytes, layout, path, limit, &|_| {})
+}
+
+/// [`decode_with_state`] of a file whose framing `layout` has been checked
+/// (and its checksum, if the caller wants that); `release` is given each
+/// stretch of the payload once it has been decoded.
+pub(super) fn decode_layout<'a>(
+    bytes: &'a [u8],
+    layout: Layout,
+    path: &Path,
+    limit: u128,
+    release: &dyn Fn(&[u8]),
+) -> Result<(TableFile, Option<&'a [u8]>)> {
+    let corrupt = corrupt_in(path);
     let meta = layout.meta;
     let payload = &bytes[layout.payload.clone()];
     let n = meta.states.len();
     let action_count = meta.actions.len();
     let table: AnyTable = crate::with_distance!(meta.distance, D => {
-        read_table::<D>(payload, n, action_count, limit, &corrupt)?.into()
+        read_table::<D>(payload, n, action_count, limit, &corrupt, release)?.into()
     });
     let state = layout.state.map(|r| &bytes[r]);
     Ok((TableFile { meta, table }, state))
@@ -57,6 +70,7 @@ fn read_table<D: Distance>(
     action_count: usize,
     limit: u128,
     corrupt: &dyn Fn(String) -> Error,
+    release: &dyn Fn(&[u8]),
 ) -> Result<Table<D>> {
     let nn = n * n;
     let (dist, rest) = payload.split_at(nn * D::BYTES);
@@ -83,7 +97,7 @@ fn read_table<D: Distance>(
             return Err(corrupt(format!("rows {first} and {row} are both state id {s}")));
         }
     }
-    decode_goal_major(&states, action_count, dist, best, |entry| {
+    let bad = |entry| {
         corrupt(match entry {
             BadEntry::Distance {
                 distance,
@@ -94,5 +108,6 @@ fn read_table<D: Distance>(
                 "best action {action} from row {source} to row {goal}: the world has {action_count} actions"
             ),
         })
-    })
+    };
+    decode_goal_major(&states, action_count, dist, best, bad, release)
 }

@@ -48,6 +48,7 @@ pub(crate) fn decode_goal_major<D: Distance>(
     distances: &[u8],
     actions: &[u8],
     bad: impl Fn(BadEntry<D>) -> Error,
+    release: &dyn Fn(&[u8]),
 ) -> Result<Table<D>> {
     let n = states.len();
     assert_eq!(
@@ -57,7 +58,14 @@ pub(crate) fn decode_goal_major<D: Distance>(
     );
     assert_eq!(actions.len(), n * n, "goal-major actions of {n} rows");
     let mut table = Table::<D>::with_states(action_count, states, u128::MAX)?;
+    // Every so many goal rows, the bytes decoded so far may be let go.
+    let rows_per_release = ((1 << 20) / (n * (D::BYTES + 1)).max(1)).max(1);
     for goal in 0..n {
+        if goal > 0 && goal % rows_per_release == 0 {
+            let done = (goal - rows_per_release) * n..goal * n;
+            release(&distances[done.start * D::BYTES..done.end * D::BYTES]);
+            release(&actions[done]);
+        }
         for source in 0..n {
             let i = goal * n + source;
             let d = D::read_le(&distances[i * D::BYTES..(i + 1) * D::BYTES]);
@@ -109,14 +117,14 @@ mod tests {
     fn decodes_goal_major_and_reports_the_first_bad_entry() {
         // Two rows: entry goal·2 + source.
         let (d, b) = block(&[1, 2, u16::MAX, 1], &[0, 1, NO_ACTION, 0]);
-        let t = decode_goal_major::<u16>(&[7, 3], 2, &d, &b, message).unwrap();
+        let t = decode_goal_major::<u16>(&[7, 3], 2, &d, &b, message, &|_| {}).unwrap();
         assert_eq!(t.states(), &[7, 3]);
         assert_eq!((t.get(1, 0), t.best(1, 0)), (2, Some(1)));
         assert_eq!((t.get(0, 1), t.best(0, 1)), (u16::MAX, None));
 
         // A zero distance (source 1, goal 0) comes before a bad action later on.
         let (d, b) = block(&[1, 0, 1, 1], &[0, 0, 9, 0]);
-        let e = decode_goal_major::<u16>(&[7, 3], 2, &d, &b, message).unwrap_err();
+        let e = decode_goal_major::<u16>(&[7, 3], 2, &d, &b, message, &|_| {}).unwrap_err();
         assert_eq!(
             e.to_string(),
             message(BadEntry::Distance {
@@ -127,7 +135,7 @@ mod tests {
             .to_string()
         );
         let (d, b) = block(&[1, 1, 1, 1], &[0, 0, 9, 0]);
-        let e = decode_goal_major::<u16>(&[7, 3], 2, &d, &b, message).unwrap_err();
+        let e = decode_goal_major::<u16>(&[7, 3], 2, &d, &b, message, &|_| {}).unwrap_err();
         assert_eq!(
             e.to_string(),
             message(BadEntry::Action {

@@ -46,6 +46,7 @@ pub mod mapped;
 
 mod decoding;
 mod encoding;
+mod file_bytes;
 mod goal_major;
 mod layout;
 mod meta;
@@ -136,8 +137,7 @@ pub fn save_table<D: Distance>(
 /// [`Error::Io`] when the file cannot be read; as [`read_table_file`];
 /// otherwise as [`decode`].
 pub fn load(path: &Path) -> Result<TableFile> {
-    let bytes = read_table_file(path, DEFAULT_LOAD_LIMIT)?;
-    decode(&bytes, path, DEFAULT_LOAD_LIMIT)
+    load_with_state(path, DEFAULT_LOAD_LIMIT).map(|(file, _)| file)
 }
 
 /// The bytes of the table file at `path`, for a table of at most `limit`
@@ -148,11 +148,24 @@ pub fn load(path: &Path) -> Result<TableFile> {
 /// # Errors
 /// As [`crate::input::read_bounded`].
 pub fn read_table_file(path: &Path, limit: u128) -> Result<Vec<u8>> {
-    let bound = limit
+    crate::input::read_bounded(path, "table file", file_bound(limit))
+}
+
+/// The most bytes a table file for a table of `limit` bytes may have (see
+/// [`read_table_file`]).
+fn file_bound(limit: u128) -> u64 {
+    limit
         .saturating_mul(3)
         .saturating_add(u128::from(crate::input::MAX_HEADER_BYTES))
-        .min(u128::from(u64::MAX)) as u64;
-    crate::input::read_bounded(path, "table file", bound)
+        .min(u128::from(u64::MAX)) as u64
+}
+
+/// The table file at `path`, mapped (or read, when it is not a regular
+/// file), with the bound of [`read_table_file`]. The loaders decode from
+/// this and let each stretch of the map go once it is decoded, so that a
+/// table and its file are not both in memory at once.
+fn open_table_file(path: &Path, limit: u128) -> Result<file_bytes::FileBytes> {
+    file_bytes::FileBytes::open(path, "table file", file_bound(limit))
 }
 
 /// [`load`], also returning a checkpoint's learner-state section (`None`
@@ -161,8 +174,10 @@ pub fn read_table_file(path: &Path, limit: u128) -> Result<Vec<u8>> {
 /// # Errors
 /// As [`load`].
 pub fn load_with_state(path: &Path, limit: u128) -> Result<(TableFile, Option<Vec<u8>>)> {
-    let bytes = read_table_file(path, limit)?;
-    let (file, state) = decode_with_state(&bytes, path, limit)?;
+    let bytes = open_table_file(path, limit)?;
+    let layout = layout::parse_layout(&bytes, path, true)?;
+    bytes.release(&bytes);
+    let (file, state) = decoding::decode_layout(&bytes, layout, path, limit, &|part| bytes.release(part))?;
     Ok((file, state.map(<[u8]>::to_vec)))
 }
 
@@ -177,8 +192,9 @@ pub fn load_all(
     path: &Path,
     limit: u128,
 ) -> Result<(TableFile, Option<Vec<u8>>, Box<dyn Model + Send + Sync>)> {
-    let bytes = read_table_file(path, limit)?;
-    let (file, state, world) = decode_with_world(&bytes, path, limit)?;
+    let bytes = open_table_file(path, limit)?;
+    let (file, state, world) =
+        world::decode_with_world_releasing(&bytes, path, limit, &|part| bytes.release(part))?;
     Ok((file, state.map(<[u8]>::to_vec), world))
 }
 
@@ -192,7 +208,6 @@ pub fn load_all(
 /// learned on an external environment, which cannot be rebuilt
 /// ([`WorldSource::external`](crate::world::WorldSource::external)).
 pub fn load_with_world(path: &Path) -> Result<(TableFile, Box<dyn Model + Send + Sync>)> {
-    let bytes = read_table_file(path, DEFAULT_LOAD_LIMIT)?;
-    let (file, _, world) = decode_with_world(&bytes, path, DEFAULT_LOAD_LIMIT)?;
+    let (file, _, world) = load_all(path, DEFAULT_LOAD_LIMIT)?;
     Ok((file, world))
 }

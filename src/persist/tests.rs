@@ -220,3 +220,40 @@ fn inconsistent_metadata_is_not_written() {
     file.meta.distance = DistanceKind::F64;
     assert!(encode(&file).is_err());
 }
+
+/// Files of a megabyte and more are loaded from a map whose pages are let
+/// go as they are decoded: the table comes back whole, and damage anywhere
+/// is still refused, by every loader.
+#[test]
+fn mapped_loads_give_the_table_and_refuse_damage() {
+    let w = world::load("grid:26x26:0:1").unwrap();
+    let table = all_pairs_bfs::<u16, _>(&*w.world, u128::MAX).unwrap();
+    assert!(table.len() * table.len() * 3 > 1 << 20, "big enough to be mapped");
+    let meta = TableMeta::new(&*w.world, w.source, Method::Bfs, &table.clone().into());
+    let file = TableFile {
+        meta,
+        table: table.into(),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("big.tbl");
+    save(&path, &file).unwrap();
+    assert_eq!(load(&path).unwrap(), file);
+    let (back, _, world) = load_all(&path, DEFAULT_LOAD_LIMIT).unwrap();
+    assert_eq!(back, file);
+    assert_eq!(world.state_count(), 26 * 26);
+
+    let good = std::fs::read(&path).unwrap();
+    let damaged = dir.path().join("damaged.tbl");
+    for at in [20, good.len() / 3, good.len() / 2, good.len() - 9] {
+        let mut bytes = good.clone();
+        bytes[at] ^= 0x10;
+        std::fs::write(&damaged, &bytes).unwrap();
+        for err in [load(&damaged).err(), load_with_world(&damaged).err()] {
+            let err = err.expect("damage accepted");
+            assert!(matches!(err, Error::CorruptTable { .. }), "byte {at}: {err}");
+        }
+    }
+    std::fs::write(&damaged, &good[..good.len() - 1000]).unwrap();
+    let err = load(&damaged).unwrap_err();
+    assert!(err.to_string().contains("truncated"), "{err}");
+}

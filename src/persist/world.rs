@@ -4,11 +4,11 @@
 use std::path::Path;
 
 use super::layout::{corrupt_in, parse_layout};
-use super::{TableFile, TableMeta, decode_with_state};
+use super::{TableFile, TableMeta};
 use crate::error::{Error, Result};
 use crate::world::{self, Model, StateId};
 
-/// [`decode_with_state`], but rebuilds the stored world and checks the row
+/// [`decode_with_state`](super::decode_with_state), but rebuilds the stored world and checks the row
 /// ids against it *before* the table is allocated: the table's row index
 /// takes memory in proportion to the largest state id, so an id must be
 /// known to be one of the world's before anything is sized by it.
@@ -21,14 +21,28 @@ pub fn decode_with_world<'a>(
     path: &Path,
     limit: u128,
 ) -> Result<(TableFile, Option<&'a [u8]>, Box<dyn Model + Send + Sync>)> {
+    decode_with_world_releasing(bytes, path, limit, &|_| {})
+}
+
+/// [`decode_with_world`], giving `release` each stretch of the file's bytes
+/// it is done with (see [`super::decoding::decode_layout`]). The checksum is
+/// checked once, before anything else.
+#[allow(clippy::type_complexity)]
+pub(super) fn decode_with_world_releasing<'a>(
+    bytes: &'a [u8],
+    path: &Path,
+    limit: u128,
+    release: &dyn Fn(&[u8]),
+) -> Result<(TableFile, Option<&'a [u8]>, Box<dyn Model + Send + Sync>)> {
     let layout = parse_layout(bytes, path, true)?;
+    release(bytes);
     let n = layout.meta.states.len();
     let ids: Vec<StateId> = bytes[layout.payload.end - 4 * n..layout.payload.end]
         .chunks_exact(4)
         .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
         .collect();
     let world = check_world_of(&layout.meta, &ids, path)?;
-    let (file, state) = decode_with_state(bytes, path, limit)?;
+    let (file, state) = super::decoding::decode_layout(bytes, layout, path, limit, release)?;
     Ok((file, state, world))
 }
 

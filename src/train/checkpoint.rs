@@ -509,20 +509,27 @@ fn read_model<D: Distance>(
     }
     let distances = take(rest, n * n, b);
     let actions = take(rest, n * n, 1);
-    let t = persist::decode_goal_major(table.states(), a, distances, actions, |e| {
-        let message = match e {
-            BadEntry::Distance {
-                distance,
-                source,
-                goal,
-            } => {
-                format!("unrefreshed distance {distance:?} from row {source} to row {goal}")
-            }
-            BadEntry::Action { action, source, goal } => {
-                format!("unrefreshed best action {action} from row {source} to row {goal}")
-            }
-        };
-        corrupt(message)
-    })?;
+    let t = persist::decode_goal_major(
+        table.states(),
+        a,
+        distances,
+        actions,
+        |e| {
+            let message = match e {
+                BadEntry::Distance {
+                    distance,
+                    source,
+                    goal,
+                } => {
+                    format!("unrefreshed distance {distance:?} from row {source} to row {goal}")
+                }
+                BadEntry::Action { action, source, goal } => {
+                    format!("unrefreshed best action {action} from row {source} to row {goal}")
+                }
+            };
+            corrupt(message)
+        },
+        &|_| {},
+    )?;
     Ok((observed, t))
 }
