@@ -60,13 +60,24 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
 /// # Errors
 /// As [`write()`]; an error of `fill` as [`Error::Io`] naming `path`.
 pub fn write_with(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<u64> {
+    write_to_file(path, |file| {
+        let mut w = BufWriter::with_capacity(1 << 20, file);
+        fill(&mut w)?;
+        w.flush()
+    })
+}
+
+/// [`write()`], with the contents written by `fill` into the temporary file
+/// itself, for writers that put parts of a file in place from several
+/// threads (positional writes); returns the file's length.
+///
+/// # Errors
+/// As [`write_with`].
+pub fn write_to_file(path: &Path, fill: impl FnOnce(&File) -> std::io::Result<()>) -> Result<u64> {
     let target = resolve(path)?;
     let io = |e| Error::io(path, e);
     let mut tmp = Temp::create(&target.path).map_err(io)?;
-    let mut w = BufWriter::with_capacity(1 << 20, &tmp.file);
-    fill(&mut w).map_err(io)?;
-    w.flush().map_err(io)?;
-    drop(w);
+    fill(&tmp.file).map_err(io)?;
     if let Some(old) = &target.existing {
         keep_metadata(&tmp.file, old);
     }

@@ -7,7 +7,8 @@ use super::{
 };
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
-use std::io::Write;
+use std::fs::File;
+use std::io::{BufWriter, Write};
 
 use crate::table::Table;
 use crate::with_table;
@@ -108,6 +109,110 @@ impl<'a, D: Distance> Encoder<'a, D> {
         PREFIX_LEN + self.header.len() + n * n * (bytes + 1) + 4 * n + extra + CRC_LEN
     }
 
+    /// Writes the file into `file`, which is empty, from its start. A large
+    /// table is written by every core ([`crate::threads`]), each encoding
+    /// and writing its own goal rows in place, with the checksums of the
+    /// parts combined; the bytes are those of [`write_to`](Self::write_to).
+    pub(super) fn write_into(&self, file: &File) -> std::io::Result<()> {
+        #[cfg(unix)]
+        {
+            let threads = crate::threads::max_threads().min(self.table.len());
+            if threads > 1 && self.payload_len() >= SPLIT_WRITE_BYTES {
+                return self.write_split(file, threads);
+            }
+        }
+        let mut w = BufWriter::with_capacity(1 << 20, file);
+        self.write_to(&mut w)?;
+        w.flush()
+    }
+
+    /// Bytes of the distances and best actions.
+    fn payload_len(&self) -> usize {
+        let n = self.table.len();
+        n * n * (D::BYTES + 1)
+    }
+
+    /// The magic, the version and the header.
+    fn head(&self) -> Vec<u8> {
+        let mut head = Vec::with_capacity(PREFIX_LEN + self.header.len());
+        head.extend_from_slice(MAGIC);
+        head.extend_from_slice(&self.version.to_le_bytes());
+        head.extend_from_slice(&(self.header.len() as u32).to_le_bytes());
+        head.extend_from_slice(&self.header);
+        head
+    }
+
+    /// The row states and a checkpoint's learner-state section.
+    fn tail(&self) -> Vec<u8> {
+        let mut tail = Vec::new();
+        for &s in self.table.states() {
+            tail.extend_from_slice(&s.to_le_bytes());
+        }
+        if let Some(state) = self.state {
+            tail.extend_from_slice(&(state.len() as u64).to_le_bytes());
+            tail.extend_from_slice(state);
+        }
+        tail
+    }
+
+    /// [`write_into`](Self::write_into) over `threads` threads.
+    #[cfg(unix)]
+    pub(super) fn write_split(&self, file: &File, threads: usize) -> std::io::Result<()> {
+        use std::os::unix::fs::FileExt;
+        let n = self.table.len();
+        let head = self.head();
+        let mut crc = crc32fast::Hasher::new();
+        crc.update(&head);
+        file.write_all_at(&head, 0)?;
+        let dist_at = head.len() as u64;
+        let best_at = dist_at + (n * n * D::BYTES) as u64;
+        let tail_at = best_at + (n * n) as u64;
+        let per = n.div_ceil(threads);
+        let table = self.table;
+        let parts: Vec<std::io::Result<(crc32fast::Hasher, crc32fast::Hasher)>> =
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = (0..n.div_ceil(per))
+                    .map(|k| {
+                        let goals = k * per..((k + 1) * per).min(n);
+                        scope.spawn(move || {
+                            let mut out =
+                                PlacedWriter::new(file, dist_at + (goals.start * n * D::BYTES) as u64);
+                            for goal in goals.clone() {
+                                for &d in table.goal_row(goal).0 {
+                                    d.write_le(&mut out.buf);
+                                }
+                                out.spill_if_full()?;
+                            }
+                            let dist_crc = out.finish()?;
+                            let mut out = PlacedWriter::new(file, best_at + (goals.start * n) as u64);
+                            for goal in goals {
+                                out.buf.extend_from_slice(table.goal_row(goal).1);
+                                out.spill_if_full()?;
+                            }
+                            Ok((dist_crc, out.finish()?))
+                        })
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                    .collect()
+            });
+        let mut best_crcs = Vec::with_capacity(parts.len());
+        for part in parts {
+            let (dist_crc, best_crc) = part?;
+            crc.combine(&dist_crc);
+            best_crcs.push(best_crc);
+        }
+        for best_crc in &best_crcs {
+            crc.combine(best_crc);
+        }
+        let mut tail = self.tail();
+        crc.update(&tail);
+        tail.extend_from_slice(&crc.finalize().to_le_bytes());
+        file.write_all_at(&tail, tail_at)
+    }
+
     /// Writes the file (the layout in the [module docs](crate::persist)).
     pub(super) fn write_to(&self, w: &mut dyn Write) -> std::io::Result<()> {
         let mut out = Checksummed {
@@ -125,6 +230,55 @@ impl<'a, D: Distance> Encoder<'a, D> {
         }
         let crc = out.crc.finalize();
         out.inner.write_all(&crc.to_le_bytes())
+    }
+}
+
+/// Payloads at least this large are written by every core.
+const SPLIT_WRITE_BYTES: usize = 64 << 20;
+
+/// Bytes encoded into a buffer and written, with their CRC-32, at the next
+/// place in a file, a megabyte at a time.
+#[cfg(unix)]
+struct PlacedWriter<'f> {
+    file: &'f File,
+    at: u64,
+    buf: Vec<u8>,
+    crc: crc32fast::Hasher,
+}
+
+#[cfg(unix)]
+impl<'f> PlacedWriter<'f> {
+    const SPILL: usize = 1 << 20;
+
+    fn new(file: &'f File, at: u64) -> Self {
+        PlacedWriter {
+            file,
+            at,
+            buf: Vec::with_capacity(2 * Self::SPILL),
+            crc: crc32fast::Hasher::new(),
+        }
+    }
+
+    fn spill_if_full(&mut self) -> std::io::Result<()> {
+        if self.buf.len() >= Self::SPILL {
+            self.spill()?;
+        }
+        Ok(())
+    }
+
+    fn spill(&mut self) -> std::io::Result<()> {
+        use std::os::unix::fs::FileExt;
+        self.crc.update(&self.buf);
+        self.file.write_all_at(&self.buf, self.at)?;
+        self.at += self.buf.len() as u64;
+        self.buf.clear();
+        Ok(())
+    }
+
+    /// Writes what is left; returns the CRC-32 of everything written.
+    fn finish(mut self) -> std::io::Result<crc32fast::Hasher> {
+        self.spill()?;
+        Ok(self.crc)
     }
 }
 

@@ -125,7 +125,7 @@ pub fn save_table<D: Distance>(
     state: Option<&[u8]>,
 ) -> Result<u64> {
     let encoder = encoding::Encoder::new(meta, table, state)?;
-    atomic_file::write_with(path, |w| encoder.write_to(w))
+    atomic_file::write_to_file(path, |file| encoder.write_into(file))
 }
 
 /// Reads and checks a table file; see [`decode`]. Tables that would need more

@@ -257,3 +257,26 @@ fn mapped_loads_give_the_table_and_refuse_damage() {
     let err = load(&damaged).unwrap_err();
     assert!(err.to_string().contains("truncated"), "{err}");
 }
+
+/// A table written by several threads in place is byte for byte the file
+/// written in one stream, checksum included, however the rows are split.
+#[cfg(unix)]
+#[test]
+fn split_writes_are_the_streamed_bytes() {
+    let w = world::load("grid:9x7:0.2:3").unwrap();
+    let table = all_pairs_bfs::<u16, _>(&*w.world, u128::MAX).unwrap();
+    let meta = TableMeta::new(&*w.world, w.source, Method::Bfs, &table.clone().into());
+    let state = [7u8, 1, 2, 3];
+    for state in [None, Some(&state[..])] {
+        let encoder = encoding::Encoder::new(&meta, &table, state).unwrap();
+        let mut streamed = Vec::new();
+        encoder.write_to(&mut streamed).unwrap();
+        for threads in [1, 2, 3, 7, table.len()] {
+            let file = tempfile::tempfile().unwrap();
+            encoder.write_split(&file, threads).unwrap();
+            let mut split = Vec::new();
+            std::io::Read::read_to_end(&mut &file, &mut split).unwrap();
+            assert_eq!(split, streamed, "{threads} threads");
+        }
+    }
+}
