@@ -208,6 +208,14 @@ pub enum Error {
         /// The table's rows.
         rows: usize,
     },
+    /// A table too large for a compressed first-move table's 24-bit ranks.
+    #[error("a table of {rows} rows cannot be compressed: a compressed first-move table holds at most {max} rows")]
+    TooManyRowsToCompress {
+        /// The table's rows.
+        rows: usize,
+        /// The most a compressed table holds.
+        max: usize,
+    },
     /// A table's metadata that does not describe it (a caller's mistake).
     #[error("table metadata {0}")]
     MetadataMismatch(String),

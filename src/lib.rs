@@ -48,6 +48,7 @@ pub mod simd;
 
 pub mod atomic_file;
 pub mod baseline;
+pub mod compress;
 pub mod distance;
 pub mod error;
 pub mod eval;

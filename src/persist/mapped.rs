@@ -193,6 +193,24 @@ impl MappedTable {
         }
     }
 
+    /// The best actions of every row toward row `goal`, as stored (one byte
+    /// each, 255 for none; not range-checked): the goal's contiguous slice
+    /// of the file.
+    ///
+    /// # Errors
+    /// [`Error::RowOutOfRange`] if `goal` is out of range.
+    pub fn goal_actions(&self, goal: Row) -> Result<&[u8]> {
+        if goal >= self.n {
+            return Err(Error::RowOutOfRange {
+                from: 0,
+                to: goal,
+                rows: self.n,
+            });
+        }
+        let at = self.best_at + goal * self.n;
+        Ok(&self.bytes[at..at + self.n])
+    }
+
     fn index(&self, from: Row, to: Row) -> Result<usize> {
         if from >= self.n || to >= self.n {
             return Err(Error::RowOutOfRange {

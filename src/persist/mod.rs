@@ -65,7 +65,7 @@ pub use decoding::{decode, decode_with_state};
 pub use encoding::{encode, encode_with_state};
 pub(crate) use goal_major::{BadEntry, decode_goal_major};
 pub use meta::{Method, TableFile, TableMeta};
-pub use world::{check_world, decode_with_world};
+pub use world::{check_world, check_world_meta, decode_with_world};
 
 /// The first 8 bytes of every table file.
 pub const MAGIC: &[u8; 8] = b"ASADTBL\n";

@@ -42,6 +42,16 @@ pub fn check_world(file: &TableFile, path: &Path) -> Result<Box<dyn Model + Send
     check_world_of(&file.meta, file.table.states(), path)
 }
 
+/// [`check_world`] from a table's metadata and the state id of each row
+/// (for files that hold a table's metadata without the table: compressed
+/// first-move tables, [`crate::compress`]).
+///
+/// # Errors
+/// As [`check_world`].
+pub fn check_world_meta(meta: &TableMeta, ids: &[StateId], path: &Path) -> Result<Box<dyn Model + Send + Sync>> {
+    check_world_of(meta, ids, path)
+}
+
 /// [`check_world`] from the metadata and the state id of each row.
 pub(crate) fn check_world_of(
     meta: &TableMeta,

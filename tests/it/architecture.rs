@@ -15,7 +15,7 @@ const FLOORS: &[&[&str]] = &[
     &["baseline", "exploit"],
     &["learn", "eval"],
     &["persist", "render"],
-    &["export", "train"],
+    &["export", "train", "compress"],
 ];
 
 /// Not rooms of the library: the binary's command line and the crate root.
