@@ -3,6 +3,7 @@
 //! and returns the text for standard output; `main` prints it.
 
 mod compare;
+mod compress;
 mod eval;
 mod export;
 mod learn;
@@ -58,6 +59,9 @@ enum Command {
     Render(render::Args),
     /// Write a table file as NumPy arrays (.npy) and JSON labels.
     Export(export::Args),
+    /// Compress a table into a first-move table (.cpd) for serving:
+    /// run-length-encoded best actions, distances recovered by walking.
+    Compress(compress::Args),
     /// A local web page: click a goal and watch the agent go there; an HTTP
     /// API for next actions (docs/serve.md).
     Serve(serve::Args),
@@ -79,6 +83,7 @@ pub fn run(cli: Cli) -> Result<String> {
         Command::Compare(a) => compare::run(a, limit),
         Command::Render(a) => render::run(a),
         Command::Export(a) => export::run(a, limit),
+        Command::Compress(a) => compress::run(a),
         Command::Serve(a) => serve::run(a, limit),
         Command::Live(a) => live::run(a, limit),
     }

@@ -5,6 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use asad::Model;
+use asad::DistanceKind;
+use asad::compress::CompressedTable;
+use asad::exploit::Path as Walk;
 use asad::persist::mapped::MappedTable;
 use asad::world::StateId;
 
@@ -12,7 +15,9 @@ use super::{distance_json, distance_text, number_text, state_by_label, to_json};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// A table file written by `asad learn -o` or `asad solve -o`.
+    /// A table file written by `asad learn -o` or `asad solve -o`, or a
+    /// compressed first-move table (`asad compress`, `learn --compress`),
+    /// whose distance is the cost of the walk.
     file: PathBuf,
     /// Label of the state to start from.
     from: String,
@@ -45,6 +50,9 @@ struct Answer {
 }
 
 pub fn run(args: Args) -> Result<String> {
+    if asad::compress::is_cpd(&args.file) {
+        return run_compressed(args);
+    }
     // Mapped, not read: a query needs one goal row of an N×N table.
     let table = MappedTable::open(&args.file, !args.no_checksum)?;
     let world = table.world()?;
@@ -77,11 +85,47 @@ pub fn run(args: Args) -> Result<String> {
     let path = table
         .walk(&*world, from, to)
         .with_context(|| format!("following the table from '{}' to '{}'", args.from, args.to))?;
-    let kind = meta.distance;
+    answer(&args, &*world, spec, meta.distance, distance, path)
+}
+
+/// [`run`] on a compressed first-move table: the path is the walk along its
+/// first moves, and the distance is the walk's cost.
+fn run_compressed(args: Args) -> Result<String> {
+    let table = CompressedTable::open(&args.file, !args.no_checksum)?;
+    let world = table.world()?;
+    let meta = &table.meta().table;
+    let spec = &meta.world.spec;
+    let from = label_state(&*world, spec, &args.from)?;
+    let to = label_state(&*world, spec, &args.to)?;
+    for (label, state) in [(&args.from, from), (&args.to, to)] {
+        if table.row_of(state).is_none() {
+            bail!(
+                "state '{label}' is in world '{spec}' but was never visited while this table was made ({} of {} states known); learn longer or start elsewhere",
+                table.len(),
+                world.state_count()
+            );
+        }
+    }
+    if table.next_action(from, to)?.is_none() {
+        bail!(
+            "no path from '{}' to '{}' has been learned in {}",
+            args.from,
+            args.to,
+            args.file.display()
+        );
+    }
+    let path = table
+        .walk(&*world, from, to)
+        .with_context(|| format!("following the table from '{}' to '{}'", args.from, args.to))?;
+    answer(&args, &*world, spec, meta.distance, path.cost, path)
+}
+
+/// The answer to print, as text or JSON.
+fn answer(args: &Args, world: &dyn Model, spec: &str, kind: DistanceKind, distance: f64, path: Walk) -> Result<String> {
     let answer = Answer {
         schema: "asad.query.v1",
         table: args.file.display().to_string(),
-        world: spec.clone(),
+        world: spec.to_string(),
         from: args.from.clone(),
         to: args.to.clone(),
         distance: distance_json(distance, kind),
