@@ -216,6 +216,14 @@ pub enum Error {
         /// The most a compressed table holds.
         max: usize,
     },
+    /// Any-optimal first moves in a world with more actions than a set holds.
+    #[error("any-optimal first moves need a world of at most {max} actions; this one has {actions} (compress with the table's own first moves instead)")]
+    TooManyActionsForTies {
+        /// The world's actions.
+        actions: usize,
+        /// The most allowed.
+        max: usize,
+    },
     /// A table's metadata that does not describe it (a caller's mistake).
     #[error("table metadata {0}")]
     MetadataMismatch(String),

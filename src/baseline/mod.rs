@@ -11,7 +11,6 @@ pub mod diameter;
 pub mod floyd_warshall;
 pub mod path;
 
-pub(crate) use bfs::GoalSearch;
 pub use bfs::{all_pairs_bfs, all_pairs_bfs_bytes, all_pairs_bfs_unless_stopped};
 pub use diameter::{Diameter, diameter};
 pub use floyd_warshall::{close, floyd_warshall};

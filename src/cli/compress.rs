@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use asad::Model;
-use asad::compress::{self, Compressed};
+use asad::compress::{self, Compressed, FirstMoves};
 use asad::persist::mapped::MappedTable;
 use asad::world::{self, analysis::distance_kind_for};
 
@@ -28,6 +28,13 @@ pub struct Args {
     /// The compressed table to write (atomically).
     #[arg(short, long, value_name = "FILE.cpd")]
     output: PathBuf,
+    /// Store any optimal first move where several are (by the table's
+    /// distances), chosen to make runs long, instead of the table's own:
+    /// a much smaller file whose walks cost what the table's cost but may
+    /// take other, equally short, paths. The world may have at most 63
+    /// actions.
+    #[arg(long)]
+    any_optimal: bool,
     /// Use at most T threads to solve the goals of --world. [default: the number of cores]
     #[arg(long, value_name = "T", requires = "world")]
     threads: Option<usize>,
@@ -43,6 +50,8 @@ struct Report {
     world: String,
     states: usize,
     order: &'static str,
+    /// `table` (the table's own first moves) or `any-optimal`.
+    first_moves: &'static str,
     runs: u64,
     runs_per_goal: f64,
     bytes: u64,
@@ -57,11 +66,16 @@ struct Report {
 pub fn run(args: Args) -> Result<String> {
     check_output(&args.output)?;
     let began = Instant::now();
+    let moves = if args.any_optimal {
+        FirstMoves::AnyOptimal
+    } else {
+        FirstMoves::Table
+    };
     let (compressed, input, table_bytes) = match (&args.table, &args.world) {
         (Some(path), _) => {
             let table = MappedTable::open(path, true)?;
             let world = table.world()?;
-            let c = compress::compress_mapped(&table, &*world, path)?;
+            let c = compress::compress_mapped(&table, &*world, path, moves)?;
             let bytes = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
             (c, path.display().to_string(), bytes)
         }
@@ -74,7 +88,7 @@ pub fn run(args: Args) -> Result<String> {
             let loaded = world::load(spec)?;
             let w: &dyn Model = &*loaded.world;
             let kind = distance_kind_for(w);
-            let c = compress::compress_world(w, loaded.source.clone(), kind)
+            let c = compress::compress_world(w, loaded.source.clone(), kind, moves)
                 .with_context(|| format!("solving and compressing world '{spec}'"))?;
             let bytes = table_file_bytes(&c);
             (c, format!("world {}", loaded.source.spec), bytes)
@@ -117,7 +131,12 @@ fn report(c: &Compressed, input: String, bytes: u64, table_bytes: u64, seconds: 
         states: n,
         order: match c.meta.order {
             compress::Order::Dfs => "dfs",
+            compress::Order::Hilbert => "hilbert",
             _ => "rows",
+        },
+        first_moves: match c.meta.first_moves {
+            FirstMoves::AnyOptimal => "any-optimal",
+            _ => "table",
         },
         runs: c.meta.runs,
         runs_per_goal: c.meta.runs as f64 / n.max(1) as f64,
@@ -134,8 +153,8 @@ fn text(r: &Report) -> String {
     let _ = writeln!(s, "compressed {} ({} states, world {})", r.input, r.states, r.world);
     let _ = writeln!(
         s,
-        "  runs            {} ({:.1} per goal, order {})",
-        r.runs, r.runs_per_goal, r.order
+        "  runs            {} ({:.1} per goal, order {}, first moves: {})",
+        r.runs, r.runs_per_goal, r.order, r.first_moves
     );
     let _ = writeln!(
         s,

@@ -1,5 +1,6 @@
 //! Building a compressed first-move table: the state order, and the runs of
-//! each goal's slice in that order, one goal at a time.
+//! each source's row (its first move toward every target, the targets in
+//! that order), one row at a time.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -7,34 +8,87 @@ use std::path::Path;
 use super::{MAX_ROWS, Order};
 use crate::error::{Error, Result};
 use crate::table::{NO_ACTION, Row};
-use crate::world::{StateId, World};
+use crate::world::{Layout, Model, StateId, World};
 
-/// Goals sampled (evenly spaced) to choose between the orders.
-const SAMPLED_GOALS: usize = 64;
+/// Sources sampled (evenly spaced) to choose between the orders.
+const SAMPLED_ROWS: usize = 64;
 
-/// The runs of every goal slice: `runs[offsets[g]..offsets[g + 1]]` are
-/// goal `g`'s, each `(first rank << 8) | action`, in rank order.
+/// The runs of every source row: `runs[offsets[s]..offsets[s + 1]]` are
+/// row `s`'s, each `(first rank << 8) | action`, targets in rank order.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Runs {
-    /// Where each goal's runs begin in `runs`, and (last) their total.
+    /// Where each row's runs begin in `runs`, and (last) their total.
     pub offsets: Vec<u64>,
-    /// Every run of every goal.
+    /// Every run of every row.
     pub runs: Vec<u32>,
 }
 
-/// The rank of each row in `order`: `rank[row]` is the row's position in
-/// the goal slices.
-pub fn ranks<W: World + ?Sized>(order: Order, world: &W, ids: &[StateId]) -> Vec<u32> {
+/// The rank of each row in `order`: `rank[row]` is the row's position, as
+/// a target, in every source's row.
+pub fn ranks<W: Model + ?Sized>(order: Order, world: &W, ids: &[StateId]) -> Vec<u32> {
     match order {
         Order::Rows => (0..ids.len() as u32).collect(),
         Order::Dfs => dfs_ranks(world, ids),
+        Order::Hilbert => hilbert_ranks(world, ids),
     }
+}
+
+/// The orders worth trying on `world`: the Hilbert curve only on grids.
+pub fn candidates<W: Model + ?Sized>(world: &W) -> &'static [Order] {
+    match world.layout() {
+        Layout::Grid(_) => &[Order::Dfs, Order::Hilbert, Order::Rows],
+        _ => &[Order::Dfs, Order::Rows],
+    }
+}
+
+/// Ranks along a Hilbert curve over a grid's cells (row order elsewhere):
+/// cells close in both directions get close ranks.
+fn hilbert_ranks<W: Model + ?Sized>(world: &W, ids: &[StateId]) -> Vec<u32> {
+    let Layout::Grid(grid) = world.layout() else {
+        return (0..ids.len() as u32).collect();
+    };
+    let side = grid.width().max(grid.height()).next_power_of_two() as u64;
+    let mut keys: Vec<(u64, Row)> = ids
+        .iter()
+        .enumerate()
+        .map(|(row, &s)| {
+            let (x, y) = grid.cell_of(s);
+            (hilbert_index(side, x as u64, y as u64), row)
+        })
+        .collect();
+    keys.sort_unstable();
+    let mut rank = vec![0u32; ids.len()];
+    for (r, &(_, row)) in keys.iter().enumerate() {
+        rank[row] = r as u32;
+    }
+    rank
+}
+
+/// The position of cell (x, y) along the Hilbert curve over a `side`×`side`
+/// square (`side` a power of two).
+fn hilbert_index(side: u64, mut x: u64, mut y: u64) -> u64 {
+    let mut d = 0;
+    let mut s = side / 2;
+    while s > 0 {
+        let rx = u64::from(x & s > 0);
+        let ry = u64::from(y & s > 0);
+        d += s * s * ((3 * rx) ^ ry);
+        if ry == 0 {
+            if rx == 1 {
+                x = side - 1 - x;
+                y = side - 1 - y;
+            }
+            std::mem::swap(&mut x, &mut y);
+        }
+        s /= 2;
+    }
+    d
 }
 
 /// Depth-first preorder over the world's transitions between the table's
 /// states, trying actions in order, from row 0 and then from each row not
-/// yet reached (in row order): neighbours get nearby ranks, so a goal's
-/// slice has long runs.
+/// yet reached (in row order): neighbours get nearby ranks, so a source's
+/// row has long runs.
 fn dfs_ranks<W: World + ?Sized>(world: &W, ids: &[StateId]) -> Vec<u32> {
     let n = ids.len();
     let rows: HashMap<StateId, Row> = ids.iter().enumerate().map(|(r, &s)| (s, r)).collect();
@@ -69,9 +123,9 @@ fn dfs_ranks<W: World + ?Sized>(world: &W, ids: &[StateId]) -> Vec<u32> {
     rank
 }
 
-/// Appends the runs of one goal's slice (`best[row]`, the best action of
-/// each row toward the goal) in the order `rank`, using `scratch` (of the
-/// slice's length) for the reordered slice.
+/// Appends the runs of one source's row (`best[t]`, its best action toward
+/// each row `t`) in the order `rank`, using `scratch` (of the row's length)
+/// for the reordered row.
 pub fn push_runs(best: &[u8], rank: &[u32], scratch: &mut [u8], runs: &mut Vec<u32>) {
     for (&a, &r) in best.iter().zip(rank) {
         scratch[r as usize] = a;
@@ -85,7 +139,7 @@ pub fn push_runs(best: &[u8], rank: &[u32], scratch: &mut [u8], runs: &mut Vec<u
     }
 }
 
-/// The runs of one slice in the order `rank`, counted without storing them.
+/// The runs of one row in the order `rank`, counted without storing them.
 fn count_runs(best: &[u8], rank: &[u32], scratch: &mut [u8]) -> usize {
     for (&a, &r) in best.iter().zip(rank) {
         scratch[r as usize] = a;
@@ -120,30 +174,50 @@ pub fn check_rows(n: usize) -> Result<()> {
     Ok(())
 }
 
-/// The order (of `candidates`) whose slices have the fewest runs on up to
-/// [`SAMPLED_GOALS`] evenly spaced goals; the first candidate on a tie.
-/// `slice(goal, out)` writes a goal's slice.
-pub fn choose_order<W: World + ?Sized>(
+/// What gives the rows to compress: the best action from a source row
+/// toward every row, for an order of the targets.
+pub trait Rows {
+    /// Sources worth preparing together (a table file is read once per
+    /// block of them).
+    fn block(&self) -> usize {
+        usize::MAX
+    }
+    /// Makes the rows of `sources` cheap to read next.
+    ///
+    /// # Errors
+    /// When the table cannot be read.
+    fn prepare(&mut self, _sources: &[Row]) -> Result<()> {
+        Ok(())
+    }
+    /// Writes the best action from `s` toward every row into `out`, for
+    /// the order `rank` of the targets.
+    ///
+    /// # Errors
+    /// When the table cannot be read or holds an invalid action.
+    fn row(&mut self, s: Row, rank: &[u32], out: &mut [u8]) -> Result<()>;
+}
+
+/// The order (of `candidates`) whose rows have the fewest runs on up to
+/// [`SAMPLED_ROWS`] evenly spaced sources; the first candidate on a tie.
+pub fn choose_order<W: Model + ?Sized>(
     world: &W,
     ids: &[StateId],
     candidates: &[Order],
-    slice: &mut dyn FnMut(Row, &mut [u8]) -> Result<()>,
+    rows: &mut dyn Rows,
 ) -> Result<(Order, Vec<u32>)> {
     let n = ids.len();
-    let goals: Vec<Row> = (0..SAMPLED_GOALS.min(n)).map(|k| k * n / SAMPLED_GOALS.min(n)).collect();
-    let mut slices = vec![0u8; n * goals.len()];
-    for (&g, out) in goals.iter().zip(slices.chunks_mut(n.max(1))) {
-        slice(g, out)?;
-    }
+    let sampled: Vec<Row> = (0..SAMPLED_ROWS.min(n)).map(|k| k * n / SAMPLED_ROWS.min(n)).collect();
+    rows.prepare(&sampled)?;
+    let mut out = vec![0u8; n];
     let mut scratch = vec![0u8; n];
     let mut best: Option<(usize, Order, Vec<u32>)> = None;
     for &order in candidates {
         let rank = ranks(order, world, ids);
-        let runs: usize = slices
-            .chunks(n.max(1))
-            .take(goals.len())
-            .map(|s| count_runs(s, &rank, &mut scratch))
-            .sum();
+        let mut runs = 0;
+        for &s in &sampled {
+            rows.row(s, &rank, &mut out)?;
+            runs += count_runs(&out, &rank, &mut scratch);
+        }
         if best.as_ref().is_none_or(|b| runs < b.0) {
             best = Some((runs, order, rank));
         }
@@ -152,24 +226,27 @@ pub fn choose_order<W: World + ?Sized>(
     Ok((order, rank))
 }
 
-/// The runs of goals `goals` (every goal slice through `slice`), in the
-/// order `rank`: memory for one slice besides the runs.
-pub fn compress_goals(
-    goals: std::ops::Range<Row>,
-    rank: &[u32],
-    slice: &mut dyn FnMut(Row, &mut [u8]) -> Result<()>,
-) -> Result<Runs> {
+/// The runs of the rows `sources`, the targets in the order `rank`, block
+/// by block: memory for one row besides the runs and the block.
+pub fn compress_rows(sources: std::ops::Range<Row>, rank: &[u32], rows: &mut dyn Rows) -> Result<Runs> {
     let n = rank.len();
     let mut best = vec![0u8; n];
     let mut scratch = vec![0u8; n];
     let mut out = Runs {
-        offsets: Vec::with_capacity(goals.len() + 1),
+        offsets: Vec::with_capacity(sources.len() + 1),
         runs: Vec::new(),
     };
-    for g in goals {
-        out.offsets.push(out.runs.len() as u64);
-        slice(g, &mut best)?;
-        push_runs(&best, rank, &mut scratch, &mut out.runs);
+    let block = rows.block().max(1);
+    let mut first = sources.start;
+    while first < sources.end {
+        let end = first.saturating_add(block).min(sources.end);
+        rows.prepare(&(first..end).collect::<Vec<_>>())?;
+        for s in first..end {
+            out.offsets.push(out.runs.len() as u64);
+            rows.row(s, rank, &mut best)?;
+            push_runs(&best, rank, &mut scratch, &mut out.runs);
+        }
+        first = end;
     }
     out.offsets.push(out.runs.len() as u64);
     Ok(out)

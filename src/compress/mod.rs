@@ -7,8 +7,8 @@
 //! The table is goal-major, so each goal `g` has a slice: the best action
 //! of every row toward `g`. The rows are put in an order in which
 //! neighbours get nearby ranks ([`Order::Dfs`], depth-first over the
-//! world's transitions, or the table's own row order, whichever gives fewer
-//! runs on 64 sampled goals), and each goal's slice, in that order, is
+//! world's transitions, [`Order::Hilbert`] on grids, or the table's own row
+//! order, whichever gives fewer runs on 64 sampled goals), and each goal's slice, in that order, is
 //! stored as its runs: `(first rank << 8) | action`, one `u32` each. A
 //! query looks up the source's rank and binary-searches the goal's runs.
 //! The actions are exactly the table's (ties are not re-broken), so a walk
@@ -43,22 +43,26 @@
 mod build;
 mod format;
 mod reader;
+mod sources;
 #[cfg(test)]
 mod tests;
+mod ties;
 
 use std::path::Path;
 
 pub use build::Runs;
 pub use reader::CompressedTable;
+pub use ties::MAX_TIE_ACTIONS;
 
-use crate::baseline::{GoalSearch, successors};
+use ties::Ties;
+
+use crate::baseline::successors;
 use crate::distance::{Distance, DistanceKind};
 use crate::error::Result;
 use crate::persist::mapped::MappedTable;
 use crate::persist::{Method, TableMeta};
-use crate::table::{AnyTable, Row};
-use crate::world::transitions::Predecessors;
-use crate::world::{CostKind, Model, StateId, World, WorldSource};
+use crate::table::{AnyTable, Table};
+use crate::world::{CostKind, Model, StateId, WorldSource};
 
 /// The first 8 bytes of every `.cpd` file.
 pub const CPD_MAGIC: &[u8; 8] = b"ASADCPD\n";
@@ -78,6 +82,22 @@ pub enum Order {
     Dfs,
     /// The table's own row order.
     Rows,
+    /// Along a Hilbert curve over a grid's cells (grids only).
+    Hilbert,
+}
+
+/// Which first move a compressed table stores where several are optimal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum FirstMoves {
+    /// The table's own best action: every walk is the table's walk.
+    Table,
+    /// Any action the table's distances say is optimal (its cost plus the
+    /// distance from where it leads equals the distance, compared exactly),
+    /// chosen to make runs long: walks cost what the table says, but may
+    /// take other (equally short) paths than the table's.
+    AnyOptimal,
 }
 
 /// The header of a `.cpd` file.
@@ -89,6 +109,8 @@ pub struct CpdMeta {
     pub table: TableMeta,
     /// The order of the rows within each goal's slice.
     pub order: Order,
+    /// Which first moves it stores: the table's, or any optimal one.
+    pub first_moves: FirstMoves,
     /// Runs in all goal slices.
     pub runs: u64,
 }
@@ -107,12 +129,13 @@ pub struct Compressed {
 }
 
 impl Compressed {
-    fn new(table: TableMeta, ids: Vec<StateId>, order: Order, rank: Vec<u32>, runs: Runs) -> Self {
+    fn new(table: TableMeta, ids: Vec<StateId>, order: Order, moves: FirstMoves, rank: Vec<u32>, runs: Runs) -> Self {
         Compressed {
             meta: CpdMeta {
                 format_version: CPD_VERSION,
                 table,
                 order,
+                first_moves: moves,
                 runs: runs.runs.len() as u64,
             },
             ids,
@@ -161,95 +184,143 @@ impl Compressed {
     }
 }
 
-/// The orders tried, best first on a tie.
-const CANDIDATES: &[Order] = &[Order::Dfs, Order::Rows];
-
 /// Compresses a table in memory (`meta` its metadata, `world` its world).
 ///
 /// # Errors
 /// [`Error::TooManyRowsToCompress`](crate::Error::TooManyRowsToCompress)
-/// beyond [`MAX_ROWS`].
-pub fn compress_table<W: World + ?Sized>(table: &AnyTable, meta: TableMeta, world: &W) -> Result<Compressed> {
-    build::check_rows(table.len())?;
-    let ids = table.states().to_vec();
-    let mut slice = |g: Row, out: &mut [u8]| -> Result<()> {
-        crate::with_table!(table, t => out.copy_from_slice(t.goal_row(g).1));
-        Ok(())
-    };
-    let (order, rank) = build::choose_order(world, &ids, CANDIDATES, &mut slice)?;
-    let runs = build::compress_goals(0..ids.len(), &rank, &mut slice)?;
-    Ok(Compressed::new(meta, ids, order, rank, runs))
+/// beyond [`MAX_ROWS`];
+/// [`Error::TooManyActionsForTies`](crate::Error::TooManyActionsForTies)
+/// for [`FirstMoves::AnyOptimal`] in a world of more than 63 actions.
+pub fn compress_table<W: Model + ?Sized>(
+    table: &AnyTable,
+    meta: TableMeta,
+    world: &W,
+    moves: FirstMoves,
+) -> Result<Compressed> {
+    crate::with_table!(table, t => compress_typed(t, meta, world, moves))
 }
 
-/// Compresses a table file read in place, one goal slice at a time (its
-/// pages are read once, in file order). Every action is checked.
+fn compress_typed<D: Distance, W: Model + ?Sized>(
+    table: &Table<D>,
+    meta: TableMeta,
+    world: &W,
+    moves: FirstMoves,
+) -> Result<Compressed> {
+    let ids = table.states().to_vec();
+    build::check_rows(ids.len())?;
+    let succ = successors_for::<D, W>(moves, world, &ids)?;
+    let mut rows = sources::TableRows {
+        table,
+        ties: (moves == FirstMoves::AnyOptimal).then(|| Ties::new(&succ, world.action_count(), ids.len())),
+        succ: &succ,
+        actions: world.action_count(),
+        columns: Vec::new(),
+    };
+    finish(meta, ids, moves, world, &mut rows)
+}
+
+/// The order and the runs of every row, and the file's contents.
+fn finish<W: Model + ?Sized>(
+    meta: TableMeta,
+    ids: Vec<StateId>,
+    moves: FirstMoves,
+    world: &W,
+    rows: &mut dyn build::Rows,
+) -> Result<Compressed> {
+    let (order, rank) = build::choose_order(world, &ids, build::candidates(world), rows)?;
+    let runs = build::compress_rows(0..ids.len(), &rank, rows)?;
+    Ok(Compressed::new(meta, ids, order, moves, rank, runs))
+}
+
+/// The row transitions [`FirstMoves::AnyOptimal`] needs (none otherwise).
+fn successors_for<D: Distance, W: Model + ?Sized>(
+    moves: FirstMoves,
+    world: &W,
+    ids: &[StateId],
+) -> Result<Vec<(u32, D)>> {
+    Ok(match moves {
+        FirstMoves::Table => Vec::new(),
+        FirstMoves::AnyOptimal => {
+            ties::check_actions(world.action_count())?;
+            ties::row_successors::<D, W>(world, ids)
+        }
+    })
+}
+
+/// Compresses a table file read in place: blocks of sources, each gathered
+/// in one pass over the file's goal slices, so memory stays at a block
+/// (256 MiB at most) besides the runs. Every action is checked.
 ///
 /// # Errors
 /// [`Error::CorruptTable`](crate::Error::CorruptTable) for an action beyond
 /// the world's; as [`compress_table`].
-pub fn compress_mapped<W: World + ?Sized>(table: &MappedTable, world: &W, path: &Path) -> Result<Compressed> {
-    build::check_rows(table.len())?;
+pub fn compress_mapped<W: Model + ?Sized>(
+    table: &MappedTable,
+    world: &W,
+    path: &Path,
+    moves: FirstMoves,
+) -> Result<Compressed> {
+    crate::with_distance!(table.meta().distance, D => compress_mapped_as::<D, W>(table, world, path, moves))
+}
+
+fn compress_mapped_as<D: Distance, W: Model + ?Sized>(
+    table: &MappedTable,
+    world: &W,
+    path: &Path,
+    moves: FirstMoves,
+) -> Result<Compressed> {
     let ids = table.states().to_vec();
-    let actions = table.meta().actions.len();
-    let mut slice = |g: Row, out: &mut [u8]| -> Result<()> {
-        let best = table.goal_actions(g)?;
-        build::check_slice(best, actions, g, path)?;
-        out.copy_from_slice(best);
-        Ok(())
-    };
-    let (order, rank) = build::choose_order(world, &ids, CANDIDATES, &mut slice)?;
-    let runs = build::compress_goals(0..ids.len(), &rank, &mut slice)?;
-    Ok(Compressed::new(table.meta().clone(), ids, order, rank, runs))
+    build::check_rows(ids.len())?;
+    let succ = successors_for::<D, W>(moves, world, &ids)?;
+    let ties = (moves == FirstMoves::AnyOptimal).then(|| Ties::new(&succ, world.action_count(), ids.len()));
+    let mut rows = sources::MappedRows::new(table, path, ties, &succ, world.action_count());
+    finish(table.meta().clone(), ids, moves, world, &mut rows)
 }
 
 /// Compresses the exact table of `world` (what [`crate::baseline::all_pairs_bfs`]
 /// computes, with distances of type `kind`) without ever holding it: each
-/// goal's slice is solved by a backward search, compressed and dropped,
-/// the goals split over the threads ([`crate::threads`]). Memory: the
-/// world's transitions, a slice and a search per thread, and the runs.
+/// source's row comes from forward searches from where its actions lead
+/// (cached, as neighbouring sources share them), the sources split over
+/// the threads ([`crate::threads`]). Memory: the world's transitions, and
+/// per thread a row and the cached searches (256 MiB at most), and the runs.
 ///
 /// # Errors
 /// [`Error::TransitionCostNotStorable`](crate::Error::TransitionCostNotStorable)
 /// when a cost does not fit `kind`; as [`compress_table`].
-pub fn compress_world(world: &dyn Model, source: WorldSource, kind: DistanceKind) -> Result<Compressed> {
-    crate::with_distance!(kind, D => compress_world_as::<D>(world, source, kind))
+pub fn compress_world(
+    world: &dyn Model,
+    source: WorldSource,
+    kind: DistanceKind,
+    moves: FirstMoves,
+) -> Result<Compressed> {
+    crate::with_distance!(kind, D => compress_world_as::<D>(world, source, kind, moves))
 }
 
-fn compress_world_as<D: Distance>(world: &dyn Model, source: WorldSource, kind: DistanceKind) -> Result<Compressed> {
+fn compress_world_as<D: Distance>(
+    world: &dyn Model,
+    source: WorldSource,
+    kind: DistanceKind,
+    moves: FirstMoves,
+) -> Result<Compressed> {
     let n = world.state_count();
     build::check_rows(n)?;
+    if moves == FirstMoves::AnyOptimal {
+        ties::check_actions(world.action_count())?;
+    }
     let a_count = world.action_count();
     let succ = successors::<D, _>(world)?;
-    let pred = Predecessors::new(&succ, n, a_count);
     let unit = world.cost_kind() == CostKind::Unit;
     let ids: Vec<StateId> = (0..n as StateId).collect();
-    let solve = |search: &mut GoalSearch<'_, D>, dist: &mut Vec<D>, g: Row, out: &mut [u8]| {
-        search.goal_row(g, dist, out);
-    };
-    let (order, rank) = {
-        let mut search = GoalSearch::new(&succ, &pred, n, a_count, unit);
-        let mut dist = vec![D::INFINITY; n];
-        let mut slice = |g: Row, out: &mut [u8]| -> Result<()> {
-            solve(&mut search, &mut dist, g, out);
-            Ok(())
-        };
-        build::choose_order(world, &ids, CANDIDATES, &mut slice)?
-    };
     let threads = crate::threads::for_goals(n).max(1);
+    let budget = CACHE_BYTES / threads;
+    let rows = || sources::WorldRows::new(&succ, a_count, unit, moves, budget);
+    let (order, rank) = build::choose_order(world, &ids, build::candidates(world), &mut rows())?;
     let per = n.div_ceil(threads).max(1);
     let parts: Vec<Result<Runs>> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..n.div_ceil(per))
             .map(|k| {
-                let (succ, pred, rank, solve) = (&succ, &pred, &rank, &solve);
-                scope.spawn(move || {
-                    let mut search = GoalSearch::new(succ, pred, n, a_count, unit);
-                    let mut dist = vec![D::INFINITY; n];
-                    let mut slice = |g: Row, out: &mut [u8]| -> Result<()> {
-                        solve(&mut search, &mut dist, g, out);
-                        Ok(())
-                    };
-                    build::compress_goals(k * per..((k + 1) * per).min(n), rank, &mut slice)
-                })
+                let (rank, rows) = (&rank, &rows);
+                scope.spawn(move || build::compress_rows(k * per..((k + 1) * per).min(n), rank, &mut rows()))
             })
             .collect();
         handles
@@ -257,10 +328,7 @@ fn compress_world_as<D: Distance>(world: &dyn Model, source: WorldSource, kind: 
             .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
             .collect()
     });
-    let mut runs = Runs {
-        offsets: vec![],
-        runs: vec![],
-    };
+    let mut runs = Runs::default();
     for part in parts {
         let part = part?;
         let base = runs.runs.len() as u64;
@@ -282,8 +350,12 @@ fn compress_world_as<D: Distance>(world: &dyn Model, source: WorldSource, kind: 
         actions: (0..a_count).map(|a| world.action_label(a).into_owned()).collect(),
         distance: kind,
     };
-    Ok(Compressed::new(meta, ids, order, rank, runs))
+    Ok(Compressed::new(meta, ids, order, moves, rank, runs))
 }
+
+/// Memory the cached forward searches of [`compress_world`] take, over all
+/// threads.
+const CACHE_BYTES: usize = 256 << 20;
 
 /// Whether the file at `path` starts with the `.cpd` magic (a regular file
 /// only; anything unreadable is not one).

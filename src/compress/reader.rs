@@ -152,8 +152,8 @@ impl CompressedTable {
         crate::persist::check_world_meta(&self.meta.table, &self.ids, &self.path)
     }
 
-    /// The best action from row `from` toward row `goal`: the table's, by
-    /// binary search over the goal's runs.
+    /// The best action from row `from` toward row `goal`: by binary search
+    /// over the runs of `from`'s row for the goal's rank.
     ///
     /// # Errors
     /// [`Error::RowOutOfRange`] for a row beyond the table;
@@ -164,9 +164,9 @@ impl CompressedTable {
         if from >= n || goal >= n {
             return Err(Error::RowOutOfRange { from, to: goal, rows: n });
         }
-        let (lo, hi) = (self.offsets[goal] as usize, self.offsets[goal + 1] as usize);
+        let (lo, hi) = (self.offsets[from] as usize, self.offsets[from + 1] as usize);
         let runs = &self.bytes[self.runs_at + 4 * lo..self.runs_at + 4 * hi];
-        let key = (self.rank[from] << 8) | 0xff;
+        let key = (self.rank[goal] << 8) | 0xff;
         // The last run that starts at or before the rank.
         let (mut a, mut b) = (0usize, hi - lo);
         while a < b {
@@ -249,7 +249,7 @@ impl CompressedTable {
         }
     }
 
-    /// Checks every goal's runs: the first starts at rank 0, starts rise
+    /// Checks every row's runs: the first starts at rank 0, starts rise
     /// and stay below N, and each action is one of the world's (or none).
     fn check_runs(&self) -> Result<()> {
         let (n, actions) = (self.ids.len() as u32, self.meta.table.actions.len());
@@ -267,7 +267,7 @@ impl CompressedTable {
                 if !fine {
                     return Err(corrupt(
                         &self.path,
-                        format!("run {} of goal row {g} (start {start}, action {action}) is invalid", i - lo),
+                        format!("run {} of row {g} (start {start}, action {action}) is invalid", i - lo),
                     ));
                 }
                 previous = Some(start);
@@ -308,21 +308,21 @@ fn check_permutation(rank: &[u32], path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Checks the goals' run offsets: from 0 to the header's run count, each
-/// goal with 1 to N runs.
+/// Checks the rows' run offsets: from 0 to the header's run count, each
+/// row with 1 to N runs.
 fn check_offsets(offsets: &[u64], runs: u64, path: &Path) -> Result<()> {
     let n = offsets.len() as u64 - 1;
     if offsets[0] != 0 || offsets[n as usize] != runs {
         return Err(corrupt(
             path,
-            format!("the goals' runs span {}..{}, but the header says {runs} runs", offsets[0], offsets[n as usize]),
+            format!("the rows' runs span {}..{}, but the header says {runs} runs", offsets[0], offsets[n as usize]),
         ));
     }
     match offsets.windows(2).position(|w| w[1] <= w[0] || w[1] - w[0] > n) {
         None => Ok(()),
         Some(g) => Err(corrupt(
             path,
-            format!("goal row {g} has {} runs; a goal has 1 to {n}", offsets[g + 1].wrapping_sub(offsets[g]) as i64),
+            format!("row {g} has {} runs; a row has 1 to {n}", offsets[g + 1].wrapping_sub(offsets[g]) as i64),
         )),
     }
 }

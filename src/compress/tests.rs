@@ -65,10 +65,10 @@ fn exact_tables_give_the_same_first_moves_and_walks() {
         (ARENA, false),
     ] {
         let (w, table, meta) = solved(spec);
-        let c = compress_table(&table, meta.clone(), &*w.world).unwrap();
+        let c = compress_table(&table, meta.clone(), &*w.world, FirstMoves::Table).unwrap();
         // Solving goal by goal compresses to the very same file.
         let kind = distance_kind_for(&*w.world);
-        assert_eq!(compress_world(&*w.world, w.source.clone(), kind).unwrap(), c, "{spec}");
+        assert_eq!(compress_world(&*w.world, w.source.clone(), kind, FirstMoves::Table).unwrap(), c, "{spec}");
         let path = saved(&c, &dir, "t.cpd");
         assert!(is_cpd(&path));
         for verify in [true, false] {
@@ -82,7 +82,39 @@ fn exact_tables_give_the_same_first_moves_and_walks() {
         save(&tbl, &TableFile { meta, table }).unwrap();
         assert!(!is_cpd(&tbl));
         let mapped = MappedTable::open(&tbl, true).unwrap();
-        assert_eq!(compress_mapped(&mapped, &*w.world, &tbl).unwrap(), c, "{spec}");
+        assert_eq!(compress_mapped(&mapped, &*w.world, &tbl, FirstMoves::Table).unwrap(), c, "{spec}");
+    }
+}
+
+#[test]
+fn any_optimal_first_moves_walk_as_far_as_the_table_says_in_fewer_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    for spec in ["paper-graph", "paper-arm:16", "grid:12x10:0.25:3", ARENA] {
+        let (w, table, meta) = solved(spec);
+        let exact = compress_table(&table, meta.clone(), &*w.world, FirstMoves::Table).unwrap();
+        let c = compress_table(&table, meta.clone(), &*w.world, FirstMoves::AnyOptimal).unwrap();
+        assert_eq!(c.meta.first_moves, FirstMoves::AnyOptimal);
+        assert!(c.meta.runs <= exact.meta.runs, "{spec}: {} > {}", c.meta.runs, exact.meta.runs);
+        let kind = distance_kind_for(&*w.world);
+        assert_eq!(compress_world(&*w.world, w.source.clone(), kind, FirstMoves::AnyOptimal).unwrap(), c, "{spec}");
+        let tbl = dir.path().join("t.tbl");
+        save(&tbl, &TableFile { meta, table: table.clone() }).unwrap();
+        let mapped = MappedTable::open(&tbl, true).unwrap();
+        assert_eq!(compress_mapped(&mapped, &*w.world, &tbl, FirstMoves::AnyOptimal).unwrap(), c, "{spec}");
+        let cpd = CompressedTable::from_vec(c.to_bytes().unwrap(), Path::new("t.cpd"), true).unwrap();
+        let n = table.len();
+        let step = if n > 1000 { 37 } else { 1 };
+        for f in (0..n).step_by(step) {
+            for g in 0..n {
+                let (a, b) = (table.states()[f], table.states()[g]);
+                let d = table.get_f64(f, g);
+                match cpd.walk(&*w.world, a, b) {
+                    Ok(p) => assert!((p.cost - d).abs() < 1e-9, "{spec} {f} -> {g}: {} vs {d}", p.cost),
+                    Err(Error::NoPath { .. }) => assert!(d.is_infinite()),
+                    Err(e) => panic!("{spec} {f} -> {g}: {e}"),
+                }
+            }
+        }
     }
 }
 
@@ -97,7 +129,7 @@ fn a_learned_table_in_discovery_order_compresses_exactly() {
         learn::run(&*w.world, &mut learner, &mut *ExplorerKind::Random.build(), &mut rng, steps, |_| {}).unwrap();
         let table: AnyTable = learner.table().clone().into();
         let meta = TableMeta::new(&*w.world, w.source.clone(), Method::Learn, &table);
-        let c = compress_table(&table, meta, &*w.world).unwrap();
+        let c = compress_table(&table, meta, &*w.world, FirstMoves::Table).unwrap();
         let cpd = CompressedTable::from_vec(c.to_bytes().unwrap(), Path::new("l.cpd"), true).unwrap();
         let n = table.len();
         for g in 0..n {
@@ -146,7 +178,7 @@ fn dfs_order_shortens_the_runs_of_a_learned_table() {
 #[test]
 fn truncated_or_flipped_files_are_refused() {
     let (w, table, meta) = solved("paper-graph");
-    let bytes = compress_table(&table, meta, &*w.world).unwrap().to_bytes().unwrap();
+    let bytes = compress_table(&table, meta, &*w.world, FirstMoves::Table).unwrap().to_bytes().unwrap();
     let path = Path::new("x.cpd");
     assert!(CompressedTable::from_vec(bytes.clone(), path, true).is_ok());
     for len in 0..bytes.len() {
@@ -182,7 +214,7 @@ fn truncated_or_flipped_files_are_refused() {
 #[test]
 fn without_the_checksum_a_bad_action_is_an_error_not_a_crash() {
     let (w, table, meta) = solved("paper-arm:12");
-    let c = compress_table(&table, meta, &*w.world).unwrap();
+    let c = compress_table(&table, meta, &*w.world, FirstMoves::Table).unwrap();
     let mut bytes = c.to_bytes().unwrap();
     let runs_at = bytes.len() - 4 - 4 * c.runs.runs.len();
     bytes[runs_at] = 200; // the action of goal 0's first run
@@ -200,4 +232,31 @@ fn a_table_beyond_the_rank_bits_is_refused() {
     let err = build::check_rows(MAX_ROWS + 1).unwrap_err();
     assert!(err.to_string().contains("at most 16777216 rows"), "{err}");
     assert!(build::check_rows(MAX_ROWS).is_ok());
+}
+
+#[test]
+#[ignore]
+fn measure_source_major() {
+    for spec in ["grid:64x64:0.2:1", "grid:64x64:0.05:1", ARENA, "paper-arm:64"] {
+        let (w, table, _) = solved(spec);
+        let n = table.len();
+        let ids = table.states().to_vec();
+        for order in build::candidates(&*w.world) {
+            let rank = build::ranks(*order, &*w.world, &ids);
+            let mut scratch = vec![0u8; n];
+            let (mut goal_major, mut source_major) = (Vec::new(), Vec::new());
+            let mut slice = vec![0u8; n];
+            for g in 0..n {
+                for s in 0..n {
+                    slice[s] = table.best(s, g).map_or(255, |a| a as u8);
+                }
+                build::push_runs(&slice, &rank, &mut scratch, &mut goal_major);
+                for t in 0..n {
+                    slice[t] = table.best(g, t).map_or(255, |a| a as u8);
+                }
+                build::push_runs(&slice, &rank, &mut scratch, &mut source_major);
+            }
+            eprintln!("{spec} {order:?}: goal-major {} source-major {} per row", goal_major.len() / n, source_major.len() / n);
+        }
+    }
 }

@@ -211,6 +211,24 @@ impl MappedTable {
         Ok(&self.bytes[at..at + self.n])
     }
 
+    /// The distances of every row to row `goal`, as stored (the width of
+    /// the header's distance type each, not checked): the goal's contiguous
+    /// slice of the file.
+    ///
+    /// # Errors
+    /// [`Error::RowOutOfRange`] if `goal` is out of range.
+    pub fn goal_distances(&self, goal: Row) -> Result<&[u8]> {
+        if goal >= self.n {
+            return Err(Error::RowOutOfRange {
+                from: 0,
+                to: goal,
+                rows: self.n,
+            });
+        }
+        let at = self.dist_at + goal * self.n * self.width;
+        Ok(&self.bytes[at..at + self.n * self.width])
+    }
+
     fn index(&self, from: Row, to: Row) -> Result<usize> {
         if from >= self.n || to >= self.n {
             return Err(Error::RowOutOfRange {

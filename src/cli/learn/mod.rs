@@ -44,7 +44,7 @@ pub struct Args {
     /// file, docs/changing-worlds.md) or random:K:SEED. The run notices the
     /// changes from what it observes, repairs the table and reports its
     /// detections (no table file, checkpoints or stopping rules yet).
-    #[arg(long, value_name = "FILE|random:K:SEED", conflicts_with_all = ["resume", "checkpoint", "output", "until_exact", "until_stable", "curve", "start"])]
+    #[arg(long, value_name = "FILE|random:K:SEED", conflicts_with_all = ["resume", "checkpoint", "output", "compress", "until_exact", "until_stable", "curve", "start"])]
     changes: Option<String>,
     /// With --changes: a (state, action) that keeps leading to different
     /// places is an error instead of a warning.
@@ -81,6 +81,11 @@ pub struct Args {
     /// Save the learned table to FILE (atomically: the old file survives a crash).
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
+    /// Also write the learned table as a compressed first-move table
+    /// (FILE.cpd, as `asad compress` writes it, atomically), straight from
+    /// memory: `query` reads it.
+    #[arg(long, value_name = "FILE.cpd")]
+    compress: Option<PathBuf>,
     /// Print the summary as one JSON object (schema asad.learn.v1).
     #[arg(long)]
     json: bool,
@@ -164,6 +169,8 @@ struct Plan {
     resume: Option<(AnyCheckpoint, PathBuf)>,
     /// Threads of the parts that split over the cores.
     threads: usize,
+    /// Where to write the compressed first-move table.
+    compress: Option<PathBuf>,
 }
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
@@ -235,6 +242,9 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
     if let Some(out) = &args.output {
         check_output(out)?;
     }
+    if let Some(out) = &args.compress {
+        super::compress::check_output(out).context("--compress")?;
+    }
     let kind = distance_kind_for(w);
     let mut config = Config::new(args.rule, limit);
     let truth = args.curve.is_some();
@@ -268,6 +278,7 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
         json: args.json,
         resume: None,
         threads,
+        compress: args.compress,
     })
 }
 
@@ -286,6 +297,10 @@ fn threads_of(args: &Args) -> Result<usize> {
 fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
     check_checkpoint_args(&args)?;
     let threads = threads_of(&args)?;
+    if let Some(out) = &args.compress {
+        super::compress::check_output(out).context("--compress")?;
+    }
+    let compress = args.compress.clone();
     let (ckpt, world) = checkpoint::load(&path, limit).map_err(memory_hint)?;
     let overrides = ResumeOverrides {
         steps: args.steps,
@@ -312,6 +327,7 @@ fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
         json: args.json,
         resume: Some((ckpt, path)),
         threads,
+        compress,
     })
 }
 

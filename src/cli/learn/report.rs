@@ -53,6 +53,9 @@ struct Report {
     resumed_at: Option<u64>,
     /// Where the final checkpoint was written.
     checkpoint: Option<String>,
+    /// Where the compressed first-move table was written (`--compress`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    compressed_to: Option<String>,
 }
 
 /// What a finished walk reports besides its table.
@@ -120,16 +123,16 @@ where
     let start = owned.states().first().map(|&s| w.state_label(s).into_owned());
     let report = report(plan, &owned, &walked, evaluation.as_ref(), skipped, start.clone());
     let mut saved = None;
+    let any: AnyTable = owned.into();
+    let mut meta = TableMeta::new(w, plan.loaded.source.clone(), Method::Learn, &any);
+    meta.rule = Some(plan.config.rule);
+    meta.explorer = Some(plan.config.explorer);
+    meta.seed = Some(plan.config.seed);
+    meta.steps = Some(walked.steps);
+    meta.start = start;
+    let file = TableFile { meta, table: any };
     if let Some(path) = &plan.config.output {
         (ending.status)("saving the table");
-        let any: AnyTable = owned.into();
-        let mut meta = TableMeta::new(w, plan.loaded.source.clone(), Method::Learn, &any);
-        meta.rule = Some(plan.config.rule);
-        meta.explorer = Some(plan.config.explorer);
-        meta.seed = Some(plan.config.seed);
-        meta.steps = Some(walked.steps);
-        meta.start = start;
-        let file = TableFile { meta, table: any };
         match persist::save(path, &file) {
             Ok(()) => saved = Some(std::fs::metadata(path).map(|m| m.len()).unwrap_or(0)),
             Err(error) => walked.unsaved.push(Unsaved {
@@ -140,10 +143,33 @@ where
             }),
         }
     }
+    // After the table: a compression that fails loses no table.
+    let mut compressed = None;
+    if let Some(path) = &plan.compress {
+        (ending.status)("compressing the table");
+        let c = asad::compress::compress_table(&file.table, file.meta.clone(), w, asad::compress::FirstMoves::Table);
+        match c.and_then(|c| Ok((c.save(path)?, c.meta.runs))) {
+            Ok(done) => compressed = Some(done),
+            Err(error) => walked.unsaved.push(Unsaved {
+                what: "compressed table",
+                path: path.clone(),
+                error,
+                rescued: None,
+            }),
+        }
+    }
     let out = if plan.json {
         crate::cli::to_json(&report)?
     } else {
-        text(&report, evaluation.as_ref(), plan, saved)
+        let mut s = text(&report, evaluation.as_ref(), plan, saved);
+        if let (Some(path), Some((bytes, runs))) = (&plan.compress, compressed) {
+            let _ = writeln!(
+                s,
+                "compressed first-move table saved to {} ({bytes} bytes, {runs} runs)",
+                path.display()
+            );
+        }
+        s
     };
     if walked.unsaved.is_empty() && stopped_by == 0 {
         return Ok(out);
@@ -266,6 +292,7 @@ fn report<D: Distance>(
         resumed_from: walked.resumed_from.clone(),
         resumed_at: walked.resumed_at,
         checkpoint: walked.checkpoint.clone(),
+        compressed_to: plan.compress.as_ref().map(|p| p.display().to_string()),
     }
 }
 
