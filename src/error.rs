@@ -209,7 +209,9 @@ pub enum Error {
         rows: usize,
     },
     /// A table too large for a compressed first-move table's 24-bit ranks.
-    #[error("a table of {rows} rows cannot be compressed: a compressed first-move table holds at most {max} rows")]
+    #[error(
+        "a table of {rows} rows cannot be compressed: a compressed first-move table holds at most {max} rows"
+    )]
     TooManyRowsToCompress {
         /// The table's rows.
         rows: usize,
@@ -217,7 +219,9 @@ pub enum Error {
         max: usize,
     },
     /// Any-optimal first moves in a world with more actions than a set holds.
-    #[error("any-optimal first moves need a world of at most {max} actions; this one has {actions} (compress with the table's own first moves instead)")]
+    #[error(
+        "any-optimal first moves need a world of at most {max} actions; this one has {actions} (compress with the table's own first moves instead)"
+    )]
     TooManyActionsForTies {
         /// The world's actions.
         actions: usize,

@@ -16,13 +16,13 @@ use super::learn::check_file;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// A table file written by `asad learn -o` or `asad solve -o` (or a
-    /// checkpoint), read through its memory map one goal slice at a time.
+    /// checkpoint), read through its memory map in blocks of sources.
     #[arg(required_unless_present = "world")]
     table: Option<PathBuf>,
-    /// Instead of a table file: solve WORLD goal by goal (BFS, or Dijkstra
-    /// where costs differ) and compress each goal as it is solved, never
-    /// holding the table: the same file as `solve -o` then `compress`, for
-    /// worlds whose table would not fit in memory.
+    /// Instead of a table file: the exact table of WORLD, source by source
+    /// (forward BFS, or Dijkstra where costs differ, from where each
+    /// source's actions lead), never holding the table: the same file as
+    /// `solve -o` then `compress`, for worlds whose table would not fit.
     #[arg(long, conflicts_with = "table", value_name = "WORLD")]
     world: Option<String>,
     /// The compressed table to write (atomically).
@@ -35,7 +35,7 @@ pub struct Args {
     /// actions.
     #[arg(long)]
     any_optimal: bool,
-    /// Use at most T threads to solve the goals of --world. [default: the number of cores]
+    /// Use at most T threads to search the sources of --world. [default: the number of cores]
     #[arg(long, value_name = "T", requires = "world")]
     threads: Option<usize>,
     /// Print the summary as one JSON object (schema asad.compress.v1).
@@ -53,7 +53,7 @@ struct Report {
     /// `table` (the table's own first moves) or `any-optimal`.
     first_moves: &'static str,
     runs: u64,
-    runs_per_goal: f64,
+    runs_per_row: f64,
     bytes: u64,
     bytes_per_pair: f64,
     /// Bytes of the uncompressed table file (the table it came from, or the
@@ -96,7 +96,14 @@ pub fn run(args: Args) -> Result<String> {
         (None, None) => bail!("a table file (or --world WORLD) is needed"),
     };
     let bytes = compressed.save(&args.output)?;
-    let report = report(&compressed, input, bytes, table_bytes, began.elapsed().as_secs_f64(), &args);
+    let report = report(
+        &compressed,
+        input,
+        bytes,
+        table_bytes,
+        began.elapsed().as_secs_f64(),
+        &args,
+    );
     if args.json {
         return super::to_json(&report);
     }
@@ -139,7 +146,7 @@ fn report(c: &Compressed, input: String, bytes: u64, table_bytes: u64, seconds: 
             _ => "table",
         },
         runs: c.meta.runs,
-        runs_per_goal: c.meta.runs as f64 / n.max(1) as f64,
+        runs_per_row: c.meta.runs as f64 / n.max(1) as f64,
         bytes,
         bytes_per_pair: bytes as f64 / pairs.max(1.0),
         table_bytes,
@@ -150,11 +157,15 @@ fn report(c: &Compressed, input: String, bytes: u64, table_bytes: u64, seconds: 
 
 fn text(r: &Report) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "compressed {} ({} states, world {})", r.input, r.states, r.world);
     let _ = writeln!(
         s,
-        "  runs            {} ({:.1} per goal, order {}, first moves: {})",
-        r.runs, r.runs_per_goal, r.order, r.first_moves
+        "compressed {} ({} states, world {})",
+        r.input, r.states, r.world
+    );
+    let _ = writeln!(
+        s,
+        "  runs            {} ({:.1} per row, order {}, first moves: {})",
+        r.runs, r.runs_per_row, r.order, r.first_moves
     );
     let _ = writeln!(
         s,

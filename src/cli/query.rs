@@ -4,8 +4,8 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use asad::Model;
 use asad::DistanceKind;
+use asad::Model;
 use asad::compress::CompressedTable;
 use asad::exploit::Path as Walk;
 use asad::persist::mapped::MappedTable;
@@ -121,7 +121,14 @@ fn run_compressed(args: Args) -> Result<String> {
 }
 
 /// The answer to print, as text or JSON.
-fn answer(args: &Args, world: &dyn Model, spec: &str, kind: DistanceKind, distance: f64, path: Walk) -> Result<String> {
+fn answer(
+    args: &Args,
+    world: &dyn Model,
+    spec: &str,
+    kind: DistanceKind,
+    distance: f64,
+    path: Walk,
+) -> Result<String> {
     let answer = Answer {
         schema: "asad.query.v1",
         table: args.file.display().to_string(),

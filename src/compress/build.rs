@@ -206,7 +206,9 @@ pub fn choose_order<W: Model + ?Sized>(
     rows: &mut dyn Rows,
 ) -> Result<(Order, Vec<u32>)> {
     let n = ids.len();
-    let sampled: Vec<Row> = (0..SAMPLED_ROWS.min(n)).map(|k| k * n / SAMPLED_ROWS.min(n)).collect();
+    let sampled: Vec<Row> = (0..SAMPLED_ROWS.min(n))
+        .map(|k| k * n / SAMPLED_ROWS.min(n))
+        .collect();
     rows.prepare(&sampled)?;
     let mut out = vec![0u8; n];
     let mut scratch = vec![0u8; n];

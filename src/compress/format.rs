@@ -113,7 +113,8 @@ pub(crate) fn corrupt(path: &Path, message: String) -> Error {
 pub(crate) fn parse(bytes: &[u8], path: &Path, verify_crc: bool) -> Result<Layout> {
     let bad = |m: String| corrupt(path, m);
     let len = bytes.len();
-    let not_cpd = || bad("not a compressed first-move table (it does not start with the ASADCPD magic)".into());
+    let not_cpd =
+        || bad("not a compressed first-move table (it does not start with the ASADCPD magic)".into());
     if len < PREFIX_LEN + CRC_LEN {
         if len > 0 && bytes.starts_with(&CPD_MAGIC[..len.min(8)]) {
             return Err(bad(format!(
@@ -128,7 +129,11 @@ pub(crate) fn parse(bytes: &[u8], path: &Path, verify_crc: bool) -> Result<Layou
     }
     let version = u32_at(bytes, 8);
     if version != CPD_VERSION {
-        let newer = if version > CPD_VERSION { ", written by a newer asad" } else { "" };
+        let newer = if version > CPD_VERSION {
+            ", written by a newer asad"
+        } else {
+            ""
+        };
         return Err(bad(format!(
             "compressed-table format version {version}{newer}; this asad reads version {CPD_VERSION}"
         )));
@@ -156,7 +161,9 @@ pub(crate) fn parse(bytes: &[u8], path: &Path, verify_crc: bool) -> Result<Layou
     let n = meta.table.states.len();
     let actions = meta.table.actions.len();
     if n > MAX_ROWS {
-        return Err(bad(format!("the header lists {n} states; a compressed table holds at most {MAX_ROWS}")));
+        return Err(bad(format!(
+            "the header lists {n} states; a compressed table holds at most {MAX_ROWS}"
+        )));
     }
     if actions == 0 || actions > MAX_ACTIONS {
         return Err(bad(format!(

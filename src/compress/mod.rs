@@ -4,21 +4,27 @@
 //! `g`?", answered from run-length-encoded first moves, with the distances
 //! recovered by walking the world.
 //!
-//! The table is goal-major, so each goal `g` has a slice: the best action
-//! of every row toward `g`. The rows are put in an order in which
-//! neighbours get nearby ranks ([`Order::Dfs`], depth-first over the
-//! world's transitions, [`Order::Hilbert`] on grids, or the table's own row
-//! order, whichever gives fewer runs on 64 sampled goals), and each goal's slice, in that order, is
-//! stored as its runs: `(first rank << 8) | action`, one `u32` each. A
-//! query looks up the source's rank and binary-searches the goal's runs.
-//! The actions are exactly the table's (ties are not re-broken), so a walk
-//! on the compressed table is the walk on the table.
+//! Each source row `s` holds the first move from `s` toward every target
+//! (as Strasser et al. do: seen from a fixed source, the targets one move
+//! serves form a few large sectors; seen from a fixed goal, the sources
+//! are cut up by every obstacle next to them). The targets are put in an
+//! order in which neighbours get nearby ranks ([`Order::Dfs`], depth-first
+//! over the world's transitions; [`Order::Hilbert`] on grids; or the
+//! table's own row order, whichever gives the fewest runs on 64 sampled
+//! sources), and each row, in that order, is stored as its runs:
+//! `(first rank << 8) | action`, one `u32` each. A query looks up the
+//! goal's rank and binary-searches the source's runs. By default
+//! ([`FirstMoves::Table`]) the actions are exactly the table's, so a walk on
+//! the compressed table is the walk on the table;
+//! [`FirstMoves::AnyOptimal`] stores any optimal action instead, chosen to
+//! make runs long.
 //!
-//! It is built goal slice by goal slice, from a table in memory
-//! ([`compress_table`]), a table file read through its memory map
-//! ([`compress_mapped`]), or a world solved one goal at a time with no
-//! table at all ([`compress_world`]): besides the runs, it takes memory for
-//! one slice (per thread, for a world).
+//! It is built source row by source row, from a table in memory
+//! ([`compress_table`]), a table file read through its memory map in blocks
+//! of sources ([`compress_mapped`]: one pass over the file's goal slices
+//! per block, a block at most 256 MiB), or a world searched forward from
+//! each source's neighbours with no table at all ([`compress_world`]):
+//! besides the runs, memory for a row and a block.
 //!
 //! # Layout (format version 1)
 //!
@@ -29,15 +35,15 @@
 //! | 8 | magic `ASADCPD\n` |
 //! | 4 | format version, `u32` (1) |
 //! | 4 | header length `H`, `u32` |
-//! | `H` | header: [`CpdMeta`] as JSON (the table's [`TableMeta`], the order, the run count `R`) |
+//! | `H` | header: [`CpdMeta`] as JSON (the table's [`TableMeta`], the order, which first moves, the run count `R`) |
 //! | `4·N` | world state id of each row, `u32` |
 //! | `4·N` | rank of each row in the order, `u32` |
-//! | `8·(N+1)` | where each goal's runs begin, `u64`, then `R` |
-//! | `4·R` | the runs, goal by goal: `(first rank << 8) \| action` (255 = none) |
+//! | `8·(N+1)` | where each row's runs begin, `u64`, then `R` |
+//! | `4·R` | the runs, row by row: `(first rank << 8) \| action` (255 = none) |
 //! | 4 | CRC-32 of every preceding byte |
 //!
 //! Opening checks the framing, the header, every row id, the ranks (a
-//! permutation) and the offsets (each goal 1 to N runs), and by default the
+//! permutation) and the offsets (each row 1 to N runs), and by default the
 //! CRC and every run ([`CompressedTable::open`]).
 
 mod build;
@@ -73,7 +79,7 @@ pub const CPD_VERSION: u32 = 1;
 /// The most rows a compressed table holds: a run keeps its rank in 24 bits.
 pub const MAX_ROWS: usize = 1 << 24;
 
-/// The order of the rows within each goal's slice.
+/// The order of the targets within each source's row.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 #[non_exhaustive]
@@ -107,11 +113,11 @@ pub struct CpdMeta {
     pub format_version: u32,
     /// The metadata of the table it compresses (its world, rows, actions).
     pub table: TableMeta,
-    /// The order of the rows within each goal's slice.
+    /// The order of the targets within each source's row.
     pub order: Order,
     /// Which first moves it stores: the table's, or any optimal one.
     pub first_moves: FirstMoves,
-    /// Runs in all goal slices.
+    /// Runs in all rows.
     pub runs: u64,
 }
 
@@ -124,12 +130,19 @@ pub struct Compressed {
     pub ids: Vec<StateId>,
     /// Rank of each row in the order.
     pub rank: Vec<u32>,
-    /// The runs of every goal.
+    /// The runs of every row.
     pub runs: Runs,
 }
 
 impl Compressed {
-    fn new(table: TableMeta, ids: Vec<StateId>, order: Order, moves: FirstMoves, rank: Vec<u32>, runs: Runs) -> Self {
+    fn new(
+        table: TableMeta,
+        ids: Vec<StateId>,
+        order: Order,
+        moves: FirstMoves,
+        rank: Vec<u32>,
+        runs: Runs,
+    ) -> Self {
         Compressed {
             meta: CpdMeta {
                 format_version: CPD_VERSION,
@@ -332,7 +345,8 @@ fn compress_world_as<D: Distance>(
     for part in parts {
         let part = part?;
         let base = runs.runs.len() as u64;
-        runs.offsets.extend(part.offsets[..part.offsets.len() - 1].iter().map(|o| o + base));
+        runs.offsets
+            .extend(part.offsets[..part.offsets.len() - 1].iter().map(|o| o + base));
         runs.runs.extend_from_slice(&part.runs);
     }
     runs.offsets.push(runs.runs.len() as u64);

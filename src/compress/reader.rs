@@ -1,5 +1,5 @@
 //! Reading a `.cpd` file in place: [`CompressedTable`], first moves by
-//! binary search over one goal's runs, and walks.
+//! binary search over one source's runs, and walks.
 
 use std::collections::HashMap;
 use std::fs::File;
@@ -29,7 +29,7 @@ impl std::ops::Deref for Bytes {
 }
 
 /// A compressed first-move table opened in place: O(N) memory (row ids,
-/// ranks, the offset of each goal's runs); the runs stay in the file.
+/// ranks, the offset of each row's runs); the runs stay in the file.
 pub struct CompressedTable {
     path: PathBuf,
     bytes: Bytes,
@@ -43,7 +43,7 @@ pub struct CompressedTable {
 
 impl CompressedTable {
     /// Opens the `.cpd` file at `path` (memory-mapped) and checks its
-    /// framing, header, row ids, ranks and goal offsets, and, with
+    /// framing, header, row ids, ranks and row offsets, and, with
     /// `verify_crc`, its checksum and every run. Without `verify_crc`
     /// opening costs O(header + N) and each action is still range-checked
     /// when read: a corrupted file can give a wrong answer, never a crash.
@@ -54,7 +54,10 @@ impl CompressedTable {
     pub fn open(path: &Path, verify_crc: bool) -> Result<Self> {
         let stat = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
         let bytes = if !stat.is_file() || stat.len() < 4096 {
-            Bytes::Read(crate::persist::read_table_file(path, crate::persist::DEFAULT_LOAD_LIMIT)?)
+            Bytes::Read(crate::persist::read_table_file(
+                path,
+                crate::persist::DEFAULT_LOAD_LIMIT,
+            )?)
         } else {
             let file = File::open(path).map_err(|e| Error::io(path, e))?;
             // SAFETY: read-only, and asad replaces files by renaming new ones
@@ -129,7 +132,7 @@ impl CompressedTable {
         self.rows.get(&state).copied()
     }
 
-    /// Runs in all goal slices.
+    /// Runs in all rows.
     pub fn runs(&self) -> u64 {
         self.meta.runs
     }
@@ -162,7 +165,11 @@ impl CompressedTable {
     pub fn first_move(&self, from: Row, goal: Row) -> Result<Option<ActionId>> {
         let n = self.ids.len();
         if from >= n || goal >= n {
-            return Err(Error::RowOutOfRange { from, to: goal, rows: n });
+            return Err(Error::RowOutOfRange {
+                from,
+                to: goal,
+                rows: n,
+            });
         }
         let (lo, hi) = (self.offsets[from] as usize, self.offsets[from + 1] as usize);
         let runs = &self.bytes[self.runs_at + 4 * lo..self.runs_at + 4 * hi];
@@ -267,7 +274,10 @@ impl CompressedTable {
                 if !fine {
                     return Err(corrupt(
                         &self.path,
-                        format!("run {} of row {g} (start {start}, action {action}) is invalid", i - lo),
+                        format!(
+                            "run {} of row {g} (start {start}, action {action}) is invalid",
+                            i - lo
+                        ),
                     ));
                 }
                 previous = Some(start);
@@ -285,7 +295,10 @@ fn row_index(ids: &[StateId], path: &Path) -> Result<HashMap<StateId, Row>> {
             return Err(corrupt(path, format!("state id {id} is reserved")));
         }
         if let Some(first) = rows.insert(id, row) {
-            return Err(corrupt(path, format!("rows {first} and {row} are both state id {id}")));
+            return Err(corrupt(
+                path,
+                format!("rows {first} and {row} are both state id {id}"),
+            ));
         }
     }
     Ok(rows)
@@ -315,14 +328,20 @@ fn check_offsets(offsets: &[u64], runs: u64, path: &Path) -> Result<()> {
     if offsets[0] != 0 || offsets[n as usize] != runs {
         return Err(corrupt(
             path,
-            format!("the rows' runs span {}..{}, but the header says {runs} runs", offsets[0], offsets[n as usize]),
+            format!(
+                "the rows' runs span {}..{}, but the header says {runs} runs",
+                offsets[0], offsets[n as usize]
+            ),
         ));
     }
     match offsets.windows(2).position(|w| w[1] <= w[0] || w[1] - w[0] > n) {
         None => Ok(()),
         Some(g) => Err(corrupt(
             path,
-            format!("row {g} has {} runs; a row has 1 to {n}", offsets[g + 1].wrapping_sub(offsets[g]) as i64),
+            format!(
+                "row {g} has {} runs; a row has 1 to {n}",
+                offsets[g + 1].wrapping_sub(offsets[g]) as i64
+            ),
         )),
     }
 }

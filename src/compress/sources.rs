@@ -111,7 +111,9 @@ impl<D: Distance> Rows for MappedRows<'_, D> {
         self.dist_slots.clear();
         if self.ties.is_some() {
             for &s in sources {
-                let next = self.succ[s * self.actions..(s + 1) * self.actions].iter().map(|e| e.0);
+                let next = self.succ[s * self.actions..(s + 1) * self.actions]
+                    .iter()
+                    .map(|e| e.0);
                 for u in std::iter::once(s as u32).chain(next).filter(|&u| u != NO_EDGE) {
                     let slots = self.dist_slots.len();
                     self.dist_slots.entry(u as usize).or_insert(slots);

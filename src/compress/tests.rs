@@ -37,7 +37,11 @@ fn same_as_table(cpd: &CompressedTable, table: &AnyTable, w: &dyn Model, all_wal
     assert_eq!(cpd.states(), table.states());
     for g in 0..n {
         for f in 0..n {
-            assert_eq!(cpd.first_move(f, g).unwrap(), table.best(f, g), "row {f} toward {g}");
+            assert_eq!(
+                cpd.first_move(f, g).unwrap(),
+                table.best(f, g),
+                "row {f} toward {g}"
+            );
         }
     }
     let step = if all_walks { 1 } else { (n / 40).max(1) };
@@ -68,7 +72,11 @@ fn exact_tables_give_the_same_first_moves_and_walks() {
         let c = compress_table(&table, meta.clone(), &*w.world, FirstMoves::Table).unwrap();
         // Solving goal by goal compresses to the very same file.
         let kind = distance_kind_for(&*w.world);
-        assert_eq!(compress_world(&*w.world, w.source.clone(), kind, FirstMoves::Table).unwrap(), c, "{spec}");
+        assert_eq!(
+            compress_world(&*w.world, w.source.clone(), kind, FirstMoves::Table).unwrap(),
+            c,
+            "{spec}"
+        );
         let path = saved(&c, &dir, "t.cpd");
         assert!(is_cpd(&path));
         for verify in [true, false] {
@@ -82,7 +90,11 @@ fn exact_tables_give_the_same_first_moves_and_walks() {
         save(&tbl, &TableFile { meta, table }).unwrap();
         assert!(!is_cpd(&tbl));
         let mapped = MappedTable::open(&tbl, true).unwrap();
-        assert_eq!(compress_mapped(&mapped, &*w.world, &tbl, FirstMoves::Table).unwrap(), c, "{spec}");
+        assert_eq!(
+            compress_mapped(&mapped, &*w.world, &tbl, FirstMoves::Table).unwrap(),
+            c,
+            "{spec}"
+        );
     }
 }
 
@@ -94,13 +106,33 @@ fn any_optimal_first_moves_walk_as_far_as_the_table_says_in_fewer_runs() {
         let exact = compress_table(&table, meta.clone(), &*w.world, FirstMoves::Table).unwrap();
         let c = compress_table(&table, meta.clone(), &*w.world, FirstMoves::AnyOptimal).unwrap();
         assert_eq!(c.meta.first_moves, FirstMoves::AnyOptimal);
-        assert!(c.meta.runs <= exact.meta.runs, "{spec}: {} > {}", c.meta.runs, exact.meta.runs);
+        assert!(
+            c.meta.runs <= exact.meta.runs,
+            "{spec}: {} > {}",
+            c.meta.runs,
+            exact.meta.runs
+        );
         let kind = distance_kind_for(&*w.world);
-        assert_eq!(compress_world(&*w.world, w.source.clone(), kind, FirstMoves::AnyOptimal).unwrap(), c, "{spec}");
+        assert_eq!(
+            compress_world(&*w.world, w.source.clone(), kind, FirstMoves::AnyOptimal).unwrap(),
+            c,
+            "{spec}"
+        );
         let tbl = dir.path().join("t.tbl");
-        save(&tbl, &TableFile { meta, table: table.clone() }).unwrap();
+        save(
+            &tbl,
+            &TableFile {
+                meta,
+                table: table.clone(),
+            },
+        )
+        .unwrap();
         let mapped = MappedTable::open(&tbl, true).unwrap();
-        assert_eq!(compress_mapped(&mapped, &*w.world, &tbl, FirstMoves::AnyOptimal).unwrap(), c, "{spec}");
+        assert_eq!(
+            compress_mapped(&mapped, &*w.world, &tbl, FirstMoves::AnyOptimal).unwrap(),
+            c,
+            "{spec}"
+        );
         let cpd = CompressedTable::from_vec(c.to_bytes().unwrap(), Path::new("t.cpd"), true).unwrap();
         let n = table.len();
         let step = if n > 1000 { 37 } else { 1 };
@@ -126,7 +158,15 @@ fn a_learned_table_in_discovery_order_compresses_exactly() {
     for steps in [300, 5_000, 60_000] {
         let mut learner = Learner::<u16>::new(Rule::Forward, w.world.action_count());
         let mut rng = crate::SeededRng::seed_from_u64(7);
-        learn::run(&*w.world, &mut learner, &mut *ExplorerKind::Random.build(), &mut rng, steps, |_| {}).unwrap();
+        learn::run(
+            &*w.world,
+            &mut learner,
+            &mut *ExplorerKind::Random.build(),
+            &mut rng,
+            steps,
+            |_| {},
+        )
+        .unwrap();
         let table: AnyTable = learner.table().clone().into();
         let meta = TableMeta::new(&*w.world, w.source.clone(), Method::Learn, &table);
         let c = compress_table(&table, meta, &*w.world, FirstMoves::Table).unwrap();
@@ -165,7 +205,9 @@ fn dfs_order_shortens_the_runs_of_a_learned_table() {
         for g in 0..n {
             let goal = exact.row_of(ids[g]).unwrap();
             for (r, &s) in ids.iter().enumerate() {
-                slice[r] = exact.best(exact.row_of(s).unwrap(), goal).map_or(255, |a| a as u8);
+                slice[r] = exact
+                    .best(exact.row_of(s).unwrap(), goal)
+                    .map_or(255, |a| a as u8);
             }
             build::push_runs(&slice, rank, &mut scratch, &mut runs);
         }
@@ -178,11 +220,16 @@ fn dfs_order_shortens_the_runs_of_a_learned_table() {
 #[test]
 fn truncated_or_flipped_files_are_refused() {
     let (w, table, meta) = solved("paper-graph");
-    let bytes = compress_table(&table, meta, &*w.world, FirstMoves::Table).unwrap().to_bytes().unwrap();
+    let bytes = compress_table(&table, meta, &*w.world, FirstMoves::Table)
+        .unwrap()
+        .to_bytes()
+        .unwrap();
     let path = Path::new("x.cpd");
     assert!(CompressedTable::from_vec(bytes.clone(), path, true).is_ok());
     for len in 0..bytes.len() {
-        let err = CompressedTable::from_vec(bytes[..len].to_vec(), path, true).err().unwrap();
+        let err = CompressedTable::from_vec(bytes[..len].to_vec(), path, true)
+            .err()
+            .unwrap();
         assert!(matches!(err, Error::CorruptTable { .. }), "{len}: {err}");
         assert!(err.to_string().contains("x.cpd"), "{err}");
     }
@@ -194,7 +241,9 @@ fn truncated_or_flipped_files_are_refused() {
             assert!(matches!(err, Error::CorruptTable { .. }), "byte {i}: {err}");
         }
     }
-    let short = CompressedTable::from_vec(bytes[..10].to_vec(), path, true).err().unwrap();
+    let short = CompressedTable::from_vec(bytes[..10].to_vec(), path, true)
+        .err()
+        .unwrap();
     assert!(short.to_string().contains("truncated"), "{short}");
     let flipped = {
         let mut b = bytes.clone();
@@ -206,8 +255,13 @@ fn truncated_or_flipped_files_are_refused() {
     let mut newer = bytes.clone();
     newer[8] = 2;
     let err = CompressedTable::from_vec(newer, path, false).err().unwrap();
-    assert!(err.to_string().contains("version 2, written by a newer asad"), "{err}");
-    let err = CompressedTable::from_vec(b"ASADTBL\n\x01\0\0\0\0\0\0\0\0\0\0\0".to_vec(), path, true).err().unwrap();
+    assert!(
+        err.to_string().contains("version 2, written by a newer asad"),
+        "{err}"
+    );
+    let err = CompressedTable::from_vec(b"ASADTBL\n\x01\0\0\0\0\0\0\0\0\0\0\0".to_vec(), path, true)
+        .err()
+        .unwrap();
     assert!(err.to_string().contains("ASADCPD magic"), "{err}");
 }
 
@@ -218,13 +272,18 @@ fn without_the_checksum_a_bad_action_is_an_error_not_a_crash() {
     let mut bytes = c.to_bytes().unwrap();
     let runs_at = bytes.len() - 4 - 4 * c.runs.runs.len();
     bytes[runs_at] = 200; // the action of goal 0's first run
-    let err = CompressedTable::from_vec(bytes.clone(), Path::new("a.cpd"), true).err().unwrap();
+    let err = CompressedTable::from_vec(bytes.clone(), Path::new("a.cpd"), true)
+        .err()
+        .unwrap();
     assert!(err.to_string().contains("checksum mismatch"), "{err}");
     let cpd = CompressedTable::from_vec(bytes, Path::new("a.cpd"), false).unwrap();
     let rank0 = c.rank.iter().position(|&r| r == 0).unwrap();
     let err = cpd.first_move(rank0, 0).unwrap_err();
     assert!(err.to_string().contains("best action 200"), "{err}");
-    assert!(matches!(cpd.first_move(0, cpd.len()), Err(Error::RowOutOfRange { .. })));
+    assert!(matches!(
+        cpd.first_move(0, cpd.len()),
+        Err(Error::RowOutOfRange { .. })
+    ));
 }
 
 #[test]
@@ -256,7 +315,11 @@ fn measure_source_major() {
                 }
                 build::push_runs(&slice, &rank, &mut scratch, &mut source_major);
             }
-            eprintln!("{spec} {order:?}: goal-major {} source-major {} per row", goal_major.len() / n, source_major.len() / n);
+            eprintln!(
+                "{spec} {order:?}: goal-major {} source-major {} per row",
+                goal_major.len() / n,
+                source_major.len() / n
+            );
         }
     }
 }

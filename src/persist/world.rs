@@ -48,7 +48,11 @@ pub fn check_world(file: &TableFile, path: &Path) -> Result<Box<dyn Model + Send
 ///
 /// # Errors
 /// As [`check_world`].
-pub fn check_world_meta(meta: &TableMeta, ids: &[StateId], path: &Path) -> Result<Box<dyn Model + Send + Sync>> {
+pub fn check_world_meta(
+    meta: &TableMeta,
+    ids: &[StateId],
+    path: &Path,
+) -> Result<Box<dyn Model + Send + Sync>> {
     check_world_of(meta, ids, path)
 }
 

@@ -1,6 +1,7 @@
 //! Byte-mutation fuzzing of every parser, seeded from the committed corpus
 //! in `fuzz/corpus/<target>/`: graph files, Moving AI `.map` and `.scen`,
-//! arm scene TOML, table files and checkpoints. (CLI arguments: see
+//! arm scene TOML, table files and checkpoints, compressed first-move
+//! tables. (CLI arguments: see
 //! tests/it/fuzz_cli.rs.) Each case must return `Ok` or a clean error: no
 //! panic, no case slower than a time limit, and no single allocation larger
 //! than a bound proportional to the input (so no size field can make a
@@ -474,6 +475,51 @@ fn fuzz_table_files_and_checkpoints() {
     eprintln!(
         "table: {done} cases ({accepted} checkpoints accepted, {refused} refused) in {:?}",
         began.elapsed()
+    );
+}
+
+/// Compressed first-move tables: raw mutations (stopped by the CRC) and the
+/// same with the CRC recomputed, opened with and without the full check;
+/// what opens answers first moves and walks on its rebuilt world.
+#[test]
+fn fuzz_compressed_tables() {
+    use asad::compress::CompressedTable;
+    fuzz(
+        "cpd",
+        &[
+            "\u{0}\u{0}\u{0}\u{0}",
+            "\u{ff}\u{ff}\u{ff}\u{ff}",
+            "\"any-optimal\"",
+            "\"hilbert\"",
+        ],
+        |len| (1 << 20) + 256 * len + (1 << 24),
+        |b| {
+            for bytes in [b.to_vec(), reseal(b.to_vec())] {
+                for verify in [true, false] {
+                    let Ok(t) = CompressedTable::from_vec(bytes.clone(), Path::new("fuzz.cpd"), verify)
+                    else {
+                        continue;
+                    };
+                    let n = t.len();
+                    for f in 0..n.min(8) {
+                        for g in 0..n.min(8) {
+                            if let Ok(Some(a)) = t.first_move(f, g) {
+                                assert!(a < t.meta().table.actions.len());
+                            }
+                        }
+                    }
+                    if let Ok(w) = t.world() {
+                        for &a in t.states().iter().take(4) {
+                            for &g in t.states().iter().take(4) {
+                                if let Ok(p) = t.walk(&*w, a, g) {
+                                    assert!(p.actions.len() <= n && p.states.last() == Some(&g));
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        },
     );
 }
 

@@ -15,6 +15,7 @@ mod bounds;
 mod changing;
 mod checkpoint;
 mod cli;
+mod compress;
 mod different_explorer;
 mod episodes;
 mod external;

@@ -147,7 +147,12 @@ where
     let mut compressed = None;
     if let Some(path) = &plan.compress {
         (ending.status)("compressing the table");
-        let c = asad::compress::compress_table(&file.table, file.meta.clone(), w, asad::compress::FirstMoves::Table);
+        let c = asad::compress::compress_table(
+            &file.table,
+            file.meta.clone(),
+            w,
+            asad::compress::FirstMoves::Table,
+        );
         match c.and_then(|c| Ok((c.save(path)?, c.meta.runs))) {
             Ok(done) => compressed = Some(done),
             Err(error) => walked.unsaved.push(Unsaved {
