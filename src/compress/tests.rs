@@ -293,6 +293,8 @@ fn a_table_beyond_the_rank_bits_is_refused() {
     assert!(build::check_rows(MAX_ROWS).is_ok());
 }
 
+/// The measurement docs/scale.md quotes (goal slices against source rows):
+/// `cargo test --lib measure_source_major -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn measure_source_major() {
@@ -306,12 +308,12 @@ fn measure_source_major() {
             let (mut goal_major, mut source_major) = (Vec::new(), Vec::new());
             let mut slice = vec![0u8; n];
             for g in 0..n {
-                for s in 0..n {
-                    slice[s] = table.best(s, g).map_or(255, |a| a as u8);
+                for (s, x) in slice.iter_mut().enumerate() {
+                    *x = table.best(s, g).map_or(255, |a| a as u8);
                 }
                 build::push_runs(&slice, &rank, &mut scratch, &mut goal_major);
-                for t in 0..n {
-                    slice[t] = table.best(g, t).map_or(255, |a| a as u8);
+                for (t, x) in slice.iter_mut().enumerate() {
+                    *x = table.best(g, t).map_or(255, |a| a as u8);
                 }
                 build::push_runs(&slice, &rank, &mut scratch, &mut source_major);
             }
