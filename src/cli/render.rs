@@ -6,6 +6,7 @@ use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use asad::compress::CompressedTable;
 use asad::render::{self, Options, Route, View};
 use asad::world::{self as lib_world, Layout, StateId};
 use asad::{Model, exploit, persist, with_table};
@@ -17,12 +18,13 @@ use super::{count_text, number_text, provenance, state_by_label, to_json};
 pub struct Args {
     #[arg(
         help = concat!(
-            "A table file (from `learn -o` or `solve -o`; its own path is drawn) or a world (",
+            "A table file (from `learn -o` or `solve -o`; its own path is drawn), a compressed table (`.cpd`, `asad compress`; its walk is drawn) or a world (",
             super::world_forms_brief!(),
             "; an exact shortest path is drawn)"
         ),
         long_help = concat!(
             "A table file (from `learn -o` or `solve -o`: the path is the table's own, followed by exploit), ",
+            "a compressed first-move table (`.cpd`, from `asad compress`: the path is its walk), ",
             "or a world (the path is an exact shortest path, BFS or Dijkstra), one of:\n",
             super::world_forms!()
         )
@@ -139,15 +141,23 @@ pub fn run(args: Args) -> Result<String> {
         )?;
     }
     let table = is_table_file(&args.input);
-    let (world, name, file) = load_input(&args.input, table)?;
+    let compressed = !table && asad::compress::is_cpd(Path::new(&args.input));
+    let (world, name, file, cpd) = if compressed {
+        let c = CompressedTable::open(Path::new(&args.input), true)?;
+        (c.world()?, c.meta().table.world.spec.clone(), None, Some(c))
+    } else {
+        let (world, name, file) = load_input(&args.input, table)?;
+        (world, name, file, None)
+    };
     let w: &dyn Model = &*world;
     let world_kind = world_kind(w);
     let route = match (&args.from, &args.to) {
         (Some(from), Some(to)) => {
             let (f, t) = (label_state(w, &name, from)?, label_state(w, &name, to)?);
-            Some(match &file {
-                Some(file) => learned_route(w, file, &args.input, f, t, from, to)?,
-                None => Route::exact(w, f, t),
+            Some(match (&file, &cpd) {
+                (Some(file), _) => learned_route(w, file, &args.input, f, t, from, to)?,
+                (None, Some(c)) => compressed_route(w, c, &args.input, (f, t), (from, to))?,
+                (None, None) => Route::exact(w, f, t),
             })
         }
         _ => None,
@@ -173,7 +183,13 @@ pub fn run(args: Args) -> Result<String> {
     let report = Report {
         schema: "asad.render.v1",
         input: args.input.clone(),
-        input_kind: if table { "table" } else { "world" },
+        input_kind: if table {
+            "table"
+        } else if compressed {
+            "compressed table"
+        } else {
+            "world"
+        },
         world: name,
         world_kind,
         files,
@@ -391,6 +407,36 @@ fn learned_route(
         Err("the table has learned no path".to_string())
     } else {
         Ok(with_table!(t, tab => exploit::walk(w, tab, from, to))
+            .with_context(|| format!("following the table from '{from_label}' to '{to_label}'"))?)
+    };
+    Ok(Route {
+        from,
+        to,
+        path,
+        source,
+    })
+}
+
+/// The route a compressed first-move table gives: its walk, or why there
+/// is none.
+fn compressed_route(
+    w: &dyn Model,
+    table: &CompressedTable,
+    input: &str,
+    (from, to): (StateId, StateId),
+    (from_label, to_label): (&str, &str),
+) -> Result<Route> {
+    let source = format!("compressed table {input}, {}", provenance(&table.meta().table));
+    let unvisited = [(from, from_label), (to, to_label)]
+        .into_iter()
+        .find(|&(s, _)| table.row_of(s).is_none());
+    let path = if let Some((_, label)) = unvisited {
+        Err(format!("'{label}' was never visited while the table was made"))
+    } else if table.next_action(from, to)?.is_none() {
+        Err("the table has learned no path".to_string())
+    } else {
+        Ok(table
+            .walk(w, from, to)
             .with_context(|| format!("following the table from '{from_label}' to '{to_label}'"))?)
     };
     Ok(Route {

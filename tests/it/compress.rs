@@ -34,6 +34,29 @@ fn query_on_a_compressed_table_answers_as_the_table() {
         assert_eq!(ok(&["query", s(&cpd), from, to]), want, "{from} -> {to}");
         assert_eq!(ok(&["query", s(&cpd), from, to, "--no-checksum"]), want);
     }
+    // render draws the same walk from either.
+    let png = dir.path().join("r.png");
+    let render = |input: &std::path::Path| -> serde_json::Value {
+        let args = [
+            "render",
+            s(input),
+            "--from",
+            "3,0",
+            "--to",
+            "12,9",
+            "-o",
+            s(&png),
+            "--json",
+        ];
+        serde_json::from_str(&ok(&args)).unwrap()
+    };
+    let (a, b) = (render(&tbl), render(&cpd));
+    assert_eq!(b["input_kind"], "compressed table");
+    assert_eq!(
+        (&a["path_steps"], &a["path_cost"]),
+        (&b["path_steps"], &b["path_cost"])
+    );
+    assert_eq!(a["path_found"], true);
     // A world compressed source by source equals its solved table compressed.
     let solved = dir.path().join("s.tbl");
     ok(&["solve", ARENA_MAP, "-o", s(&solved)]);
