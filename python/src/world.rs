@@ -95,6 +95,7 @@ impl World {
         let source = WorldSource {
             spec: name,
             text: Some(text),
+            changes: None,
         };
         let inner = world::from_source(&source).map_err(to_py)?;
         Ok(World {

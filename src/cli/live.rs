@@ -2,29 +2,34 @@
 //! `asad learn --changes`, which explores only).
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use asad::Distance;
 use asad::learn::{ExplorerKind, Rule};
-use asad::train::changing::{LiveConfig, LiveProgress, LiveReport, curve_csv, live_with_progress};
+use asad::table::{AnyTable, Table};
+use asad::train::changing::{
+    LifeOutcome, LiveConfig, LiveFiles, LiveProgress, LiveReport, curve_csv, live_saved, load_life,
+};
+use asad::train::checkpoint::Checkpoint;
 use asad::world::analysis::distance_kind_for;
 use asad::world::changing::{ChangingWorld, Schedule, ScheduleSpec};
-use asad::world::{self};
+use asad::world::{self, ChangesSource, WorldSource};
 
 use super::to_json;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    #[arg(help = super::WORLD_HELP, long_help = super::WORLD_LONG_HELP)]
-    world: String,
+    #[arg(required_unless_present = "resume", help = super::WORLD_HELP, long_help = super::WORLD_LONG_HELP)]
+    world: Option<String>,
     /// The change schedule: a TOML file (docs/changing-worlds.md) or
     /// random:K:SEED (K random changes spread over the run).
-    #[arg(long, value_name = "FILE|random:K:SEED")]
-    changes: String,
-    /// Steps in all (driving and exploring).
-    #[arg(long, default_value_t = 200_000)]
-    steps: u64,
+    #[arg(long, value_name = "FILE|random:K:SEED", required_unless_present = "resume")]
+    changes: Option<String>,
+    /// Steps in all (driving and exploring). With --resume: the new total,
+    /// counted from the start of the life. [default: 200000]
+    #[arg(long)]
+    steps: Option<u64>,
     /// Steps of exploration before the first goal.
     #[arg(long, default_value_t = 50_000)]
     warmup: u64,
@@ -57,10 +62,47 @@ pub struct Args {
     /// Print the report as one JSON object (schema asad.live.v1).
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    files: FileArgs,
+    /// Continue the life saved in checkpoint FILE exactly where it stopped
+    /// (world, changes, rule, explorer, seed and phases from the file):
+    /// the report, curve and table are those of a life never stopped.
+    #[arg(
+        long,
+        value_name = "FILE",
+        conflicts_with_all = ["world", "changes", "warmup", "explore_steps", "check_every", "rule", "explore", "no_consolidate", "seed", "strict"]
+    )]
+    resume: Option<PathBuf>,
+}
+
+/// The files of a life in a changing world (`live`, `learn --changes`).
+#[derive(Debug, Default, clap::Args)]
+pub struct FileArgs {
+    /// Save the table of the world as it is at the end to FILE (atomically).
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Write checkpoints to FILE (atomically), every --checkpoint-secs
+    /// seconds and, with --checkpoint-every, every K steps (between
+    /// exploring steps), and once more at the end. Without it an
+    /// interrupted life still saves one, to OUTPUT.ckpt (with -o) or
+    /// asad-live.ckpt.
+    #[arg(long, value_name = "FILE")]
+    pub checkpoint: Option<PathBuf>,
+    /// Also checkpoint every K steps.
+    #[arg(long, value_name = "K")]
+    pub checkpoint_every: Option<u64>,
+    /// Checkpoint every this many seconds. [default: 60]
+    #[arg(long, value_name = "SECONDS")]
+    pub checkpoint_secs: Option<f64>,
+    /// Let checkpoints replace a file that holds another run's checkpoint
+    /// or a table.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// What `learn --changes` passes on.
 pub struct LearnChanges<'a> {
+    pub files: FileArgs,
     pub world: &'a str,
     pub changes: &'a str,
     pub rule: Rule,
@@ -73,6 +115,12 @@ pub struct LearnChanges<'a> {
 }
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
+    if let Some(path) = &args.resume {
+        return resume(path, args.steps, args.files, args.json, limit);
+    }
+    let (Some(world), Some(changes)) = (&args.world, &args.changes) else {
+        bail!("a world and --changes are needed (or --resume FILE)");
+    };
     let rule = Rule::from_name(&args.rule).with_context(|| format!("unknown rule '{}'", args.rule))?;
     let explorer = ExplorerKind::from_name(&args.explore)
         .with_context(|| format!("unknown explorer '{}'", args.explore))?;
@@ -81,7 +129,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         explorer,
         consolidate: !args.no_consolidate && rule != Rule::Paper,
         seed: args.seed,
-        steps: args.steps,
+        steps: args.steps.unwrap_or(200_000),
         drive: true,
         warmup: args.warmup,
         explore_steps: args.explore_steps,
@@ -89,14 +137,32 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         strict: args.strict,
         limit,
     };
-    let report = life(&args.world, &args.changes, &config)?;
+    for (path, usage, doing) in [
+        (
+            &args.curve,
+            "--curve takes the path of the CSV file to write",
+            "save the curve",
+        ),
+        (
+            &args.plot,
+            "--plot takes the path of the PNG file to write",
+            "save the plot",
+        ),
+    ] {
+        if let Some(p) = path {
+            super::learn::check_file(p, usage, doing)?;
+        }
+    }
+    let Some(report) = life(world, changes, &config, &args.files)? else {
+        unreachable!("life() returns a report or an error")
+    };
     if let Some(path) = &args.curve {
         asad::atomic_file::write(path, curve_csv(&report.curve).as_bytes())?;
     }
     if let Some(path) = &args.plot {
-        plot(path, &args.world, &report)?;
+        plot(path, world, &report)?;
     }
-    output(&args.world, &report, args.json, "asad.live.v1")
+    output(world, &report, args.json, "asad.live.v1")
 }
 
 /// `asad learn WORLD --changes S`: explores only, and reports detections
@@ -115,26 +181,104 @@ pub fn learn_changes(a: LearnChanges<'_>, limit: u128) -> Result<String> {
         strict: a.strict,
         limit,
     };
-    let report = life(a.world, a.changes, &config)?;
+    let report = life(a.world, a.changes, &config, &a.files)?.expect("a report or an error");
     output(a.world, &report, a.json, "asad.learn-changes.v1")
 }
 
-fn life(world_spec: &str, changes: &str, config: &LiveConfig) -> Result<LiveReport> {
+/// A life from its start; `None` never (the interrupt is an error).
+fn life(
+    world_spec: &str,
+    changes: &str,
+    config: &LiveConfig,
+    files: &FileArgs,
+) -> Result<Option<LiveReport>> {
     let loaded = world::load(world_spec)?;
-    let spec = match ScheduleSpec::parse_random(changes) {
-        Some(r) => r?,
+    let (spec, text) = match ScheduleSpec::parse_random(changes) {
+        Some(r) => (r?, None),
         None => {
             let text =
                 asad::input::read_text(changes.as_ref(), "change schedule", asad::input::MAX_TEXT_BYTES)?;
-            ScheduleSpec::Given(Schedule::parse(&text, changes)?)
+            (ScheduleSpec::Given(Schedule::parse(&text, changes)?), Some(text))
         }
     };
     let mut w = ChangingWorld::new(&*loaded.world, world_spec, &spec, config.steps, changes)?;
-    let report = asad::with_distance!(distance_kind_for(&w), D => life_as::<D>(&mut w, config)?);
-    Ok(report)
+    let source = ChangesSource {
+        spec: changes.to_string(),
+        text,
+        over: config.steps,
+        at: 0,
+    };
+    let files = live_files(files, None)?;
+    let report = asad::with_distance!(distance_kind_for(&w), D => life_as::<D>(&mut w, config, &loaded.source, &source, &files, None)?);
+    Ok(Some(report))
 }
 
-fn life_as<D: Distance>(w: &mut ChangingWorld, config: &LiveConfig) -> Result<LiveReport> {
+/// The files of a life, checked before it begins (`resumed`: the saved
+/// life's own, which the arguments override).
+fn live_files(a: &FileArgs, resumed: Option<LiveFiles>) -> Result<LiveFiles> {
+    if let Some(secs) = a.checkpoint_secs
+        && !(secs.is_finite() && secs >= 0.0)
+    {
+        bail!("--checkpoint-secs {secs}: expected a number of seconds, 0 or more");
+    }
+    if a.checkpoint_every == Some(0) {
+        bail!("--checkpoint-every 0: expected a number of steps, 1 or more");
+    }
+    let mut f = resumed.unwrap_or_default();
+    f.output = a.output.clone().or(f.output);
+    f.checkpoint = a.checkpoint.clone().or(f.checkpoint);
+    f.checkpoint_every = a.checkpoint_every.or(f.checkpoint_every);
+    f.checkpoint_secs = a.checkpoint_secs.unwrap_or(f.checkpoint_secs);
+    f.overwrite = a.force;
+    if let Some(out) = &f.output {
+        super::learn::check_output(out)?;
+    }
+    if let Some(c) = &f.checkpoint {
+        super::learn::check_file(
+            c,
+            "--checkpoint takes the path of the checkpoint file to write",
+            "save checkpoints",
+        )
+        .context("--checkpoint")?;
+    }
+    Ok(f)
+}
+
+/// `live --resume FILE` and `learn --resume FILE` of a life's checkpoint.
+pub fn resume(path: &Path, steps: Option<u64>, files: FileArgs, json: bool, limit: u128) -> Result<String> {
+    let mut saved = load_life(path, limit)?;
+    if let Some(s) = steps {
+        saved.config.steps = s;
+    }
+    let files = live_files(&files, Some(saved.files.clone()))?;
+    let name = saved.base.spec.clone();
+    let kind = saved.distance();
+    let ckpt = (saved.checkpoint, path);
+    let (w, config) = (&mut saved.world, &saved.config);
+    let report = asad::with_distance!(kind, D => {
+        let (c, p) = ckpt;
+        let c = c.into_typed::<D>().context("distance type changed while loading")?;
+        life_as::<D>(w, config, &saved.base, &saved.changes, &files, Some((c, p)))?
+    });
+    let schema = if saved.config.drive {
+        "asad.live.v1"
+    } else {
+        "asad.learn-changes.v1"
+    };
+    output(&name, &report, json, schema)
+}
+
+fn life_as<D: Distance>(
+    w: &mut ChangingWorld,
+    config: &LiveConfig,
+    base: &WorldSource,
+    changes: &ChangesSource,
+    files: &LiveFiles,
+    resume: Option<(Checkpoint<D>, &Path)>,
+) -> Result<LiveReport>
+where
+    Table<D>: Into<AnyTable>,
+{
     use std::io::{IsTerminal, Write};
     // A progress line on a terminal only: pipes and files get the report alone.
     let show = std::io::stderr().is_terminal();
@@ -158,11 +302,30 @@ fn life_as<D: Distance>(w: &mut ChangingWorld, config: &LiveConfig) -> Result<Li
             shown = true;
         }
     };
-    let report = live_with_progress::<D>(w, config, progress)?.0;
+    let stop = super::learn::stop_on_signals();
+    let outcome = live_saved::<D>(w, config, base, changes, files, Some(stop), resume, progress)?;
     if shown {
         eprintln!();
     }
-    Ok(report)
+    match outcome {
+        LifeOutcome::Finished { report, .. } => Ok(report),
+        LifeOutcome::Interrupted {
+            reason,
+            steps,
+            checkpoint: (path, bytes),
+        } => Err(super::learn::Interrupted {
+            code: 128 + reason as u8,
+            message: format!(
+                "interrupted by {} at step {steps} of {}: checkpoint saved to {} ({bytes} bytes)\nresume with: asad {} --resume {}",
+                super::learn::signal_name(reason),
+                config.steps,
+                path.display(),
+                if config.drive { "live" } else { "learn" },
+                path.display()
+            ),
+        }
+        .into()),
+    }
 }
 
 fn output(world: &str, r: &LiveReport, json: bool, schema: &str) -> Result<String> {

@@ -30,7 +30,7 @@ pub use learner::Learner;
 pub(crate) use memory::{Counts, Derived, PairMemory, RowMemory};
 pub use rule::Rule;
 pub use run::{Progress, TICK, Tick, run, run_ticked, run_while};
-pub use watch::{Detections, Noticed, Watcher};
+pub use watch::{Detections, Noticed, Watcher, WatcherState};
 
 /// Bytes a learner's tables need for `states` states under `rule`: the
 /// table ([`crate::table::table_bytes`]), plus the source-major copy of the

@@ -2,7 +2,10 @@
 //! the bytes of a table file.
 
 use super::layout::distance_bytes;
-use super::{CHECKPOINT_VERSION, CRC_LEN, FORMAT_VERSION, MAGIC, PREFIX_LEN, SECTION_LEN_LEN, TableFile};
+use super::{
+    CHANGED_CHECKPOINT_VERSION, CHANGED_FORMAT_VERSION, CHECKPOINT_VERSION, CRC_LEN, FORMAT_VERSION, MAGIC,
+    PREFIX_LEN, SECTION_LEN_LEN, TableFile,
+};
 use crate::distance::Distance;
 use crate::error::{Error, Result};
 use std::io::Write;
@@ -50,10 +53,11 @@ impl<'a> Encoder<'a> {
     /// # Errors
     /// As [`encode`].
     pub(super) fn new(file: &'a TableFile, state: Option<&'a [u8]>) -> Result<Self> {
-        let version = if state.is_some() {
-            CHECKPOINT_VERSION
-        } else {
-            FORMAT_VERSION
+        let version = match (state.is_some(), file.meta.world.changes.is_some()) {
+            (true, false) => CHECKPOINT_VERSION,
+            (false, false) => FORMAT_VERSION,
+            (true, true) => CHANGED_CHECKPOINT_VERSION,
+            (false, true) => CHANGED_FORMAT_VERSION,
         };
         let meta = &file.meta;
         let n = file.table.len();

@@ -3,7 +3,10 @@
 
 use std::path::Path;
 
-use super::{CHECKPOINT_VERSION, CRC_LEN, FORMAT_VERSION, MAGIC, PREFIX_LEN, SECTION_LEN_LEN, TableMeta};
+use super::{
+    CHANGED_CHECKPOINT_VERSION, CHANGED_FORMAT_VERSION, CHECKPOINT_VERSION, CRC_LEN, FORMAT_VERSION, MAGIC,
+    PREFIX_LEN, SECTION_LEN_LEN, TableMeta, has_state,
+};
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
 use crate::world::MAX_ACTIONS;
@@ -77,14 +80,14 @@ fn check_prefix(bytes: &[u8], corrupt: &impl Fn(String) -> Error) -> Result<u32>
         ));
     }
     let version = read_u32(bytes, 8);
-    if version != FORMAT_VERSION && version != CHECKPOINT_VERSION {
-        return Err(corrupt(if version > CHECKPOINT_VERSION {
+    if !(FORMAT_VERSION..=CHANGED_CHECKPOINT_VERSION).contains(&version) {
+        return Err(corrupt(if version > CHANGED_CHECKPOINT_VERSION {
             format!(
-                "format version {version}, written by a newer asad; this asad reads versions {FORMAT_VERSION} (tables) and {CHECKPOINT_VERSION} (checkpoints)"
+                "format version {version}, written by a newer asad; this asad reads versions {FORMAT_VERSION} (tables), {CHECKPOINT_VERSION} (checkpoints), {CHANGED_FORMAT_VERSION} and {CHANGED_CHECKPOINT_VERSION} (the same, of worlds that changed)"
             )
         } else {
             format!(
-                "format version {version}; this asad reads versions {FORMAT_VERSION} (tables) and {CHECKPOINT_VERSION} (checkpoints)"
+                "format version {version}; this asad reads versions {FORMAT_VERSION} (tables), {CHECKPOINT_VERSION} (checkpoints), {CHANGED_FORMAT_VERSION} and {CHANGED_CHECKPOINT_VERSION} (the same, of worlds that changed)"
             )
         }));
     }
@@ -122,6 +125,14 @@ fn parse_header(
             meta.format_version
         )));
     }
+    let changed = version >= CHANGED_FORMAT_VERSION;
+    if meta.world.changes.is_some() != changed {
+        return Err(corrupt(format!(
+            "format version {version} is of {} world, but its header {} a change schedule",
+            if changed { "a changed" } else { "an unchanged" },
+            if changed { "holds no" } else { "holds" }
+        )));
+    }
     Ok((meta, header_end))
 }
 
@@ -146,7 +157,7 @@ fn payload_extent(
     let after_header = body_end - header_end;
     // A checkpoint's payload is followed by the state section and its length.
     let (payload_len, state) = match expected {
-        Some(e) if version == CHECKPOINT_VERSION && e <= after_header.saturating_sub(SECTION_LEN_LEN) => {
+        Some(e) if has_state(version) && e <= after_header.saturating_sub(SECTION_LEN_LEN) => {
             let at = header_end + e;
             let mut b = [0u8; 8];
             b.copy_from_slice(&bytes[at..at + SECTION_LEN_LEN]);
@@ -159,10 +170,10 @@ fn payload_extent(
             }
             (e, Some(at + SECTION_LEN_LEN..body_end))
         }
-        _ if version == CHECKPOINT_VERSION => (after_header.saturating_sub(SECTION_LEN_LEN), None),
+        _ if has_state(version) => (after_header.saturating_sub(SECTION_LEN_LEN), None),
         _ => (after_header, None),
     };
-    if expected != Some(payload_len) || (version == CHECKPOINT_VERSION && state.is_none()) {
+    if expected != Some(payload_len) || (has_state(version) && state.is_none()) {
         return Err(corrupt(format!(
             "the payload is {} bytes, but {n} states with {} distances need {}{}",
             payload_len,
@@ -171,7 +182,7 @@ fn payload_extent(
                 || "more than this machine can address".to_string(),
                 |e| e.to_string()
             ),
-            if version == CHECKPOINT_VERSION {
+            if has_state(version) {
                 " and a checkpoint needs a learner-state section after them"
             } else {
                 ""

@@ -75,8 +75,25 @@ pub const MAGIC: &[u8; 8] = b"ASADTBL\n";
 pub const FORMAT_VERSION: u32 = 1;
 
 /// The format version of checkpoints: a table plus a learner-state section
-/// (see the [module docs](self)). The newest version this crate reads.
+/// (see the [module docs](self)).
 pub const CHECKPOINT_VERSION: u32 = 2;
+
+/// The format version of a table of a world that changed while it was
+/// learnt (its [`WorldSource`](crate::world::WorldSource) holds the change
+/// schedule): laid out as version 1, numbered apart so that an asad which
+/// cannot rebuild the changed world refuses the file instead of reading it
+/// as a table of the unchanged one.
+pub const CHANGED_FORMAT_VERSION: u32 = 3;
+
+/// The format version of a checkpoint of a run in a changing world: laid
+/// out as version 2, numbered apart as [`CHANGED_FORMAT_VERSION`] is. The
+/// newest version this crate reads.
+pub const CHANGED_CHECKPOINT_VERSION: u32 = 4;
+
+/// Whether files of format `version` hold a learner-state section.
+pub(crate) fn has_state(version: u32) -> bool {
+    version == CHECKPOINT_VERSION || version == CHANGED_CHECKPOINT_VERSION
+}
 
 /// Bytes of the state-section length field in version-2 files.
 const SECTION_LEN_LEN: usize = 8;

@@ -136,10 +136,17 @@ fn reseal(mut bytes: Vec<u8>) -> Vec<u8> {
 #[test]
 fn other_versions_and_files_are_refused() {
     let mut bytes = small_file();
-    bytes[8..12].copy_from_slice(&3u32.to_le_bytes());
+    bytes[8..12].copy_from_slice(&5u32.to_le_bytes());
     assert_eq!(
-        expect_corrupt(&reseal(bytes), "version 3"),
-        "format version 3, written by a newer asad; this asad reads versions 1 (tables) and 2 (checkpoints)"
+        expect_corrupt(&reseal(bytes), "version 5"),
+        "format version 5, written by a newer asad; this asad reads versions 1 (tables), 2 (checkpoints), 3 and 4 (the same, of worlds that changed)"
+    );
+    // A table of an unchanged world numbered as one of a changed world.
+    let mut bytes = small_file();
+    bytes[8..12].copy_from_slice(&3u32.to_le_bytes());
+    assert!(
+        expect_corrupt(&reseal(bytes), "version 3")
+            .contains("the header says format version 1 but the file says 3")
     );
     assert!(expect_corrupt(b"A 1 A\nA 2 E\nB 1 A\n", "graph text").starts_with("not an asad table file"));
     assert!(expect_corrupt(b"", "empty").starts_with("not an asad table file"));

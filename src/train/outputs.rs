@@ -9,7 +9,7 @@ use super::config::Config;
 use crate::atomic_file;
 use crate::distance::DistanceKind;
 use crate::error::{Error, Holding, Result};
-use crate::persist::{CHECKPOINT_VERSION, MAGIC, TableMeta};
+use crate::persist::{MAGIC, TableMeta};
 use crate::world::WorldSource;
 
 /// What makes two checkpoints the same run: a run resumed from one writes
@@ -53,7 +53,7 @@ fn holding(path: &Path, config: &Config, id: &RunIdentity<'_>) -> Option<Holding
     let Some((meta, version)) = read_meta(path) else {
         return Some(Holding::Other);
     };
-    if version != CHECKPOINT_VERSION {
+    if !crate::persist::has_state(version) {
         return Some(Holding::Table {
             world: meta.world.spec,
         });
@@ -74,7 +74,7 @@ fn holding(path: &Path, config: &Config, id: &RunIdentity<'_>) -> Option<Holding
 
 /// A table file's header and format version, read without the rest of the
 /// file (`None`: not a table file, or damaged).
-fn read_meta(path: &Path) -> Option<(TableMeta, u32)> {
+pub(super) fn read_meta(path: &Path) -> Option<(TableMeta, u32)> {
     let mut file = std::fs::File::open(path).ok()?;
     let len = file.metadata().ok()?.len();
     let mut prefix = [0u8; 16];

@@ -117,6 +117,27 @@ pub struct WorldSource {
     pub spec: String,
     /// The file's text, for worlds read from a file; `None` for built-ins.
     pub text: Option<String>,
+    /// The changes made to it, for a world that changed while it was learnt
+    /// ([`changing`]): the world is the one above as its change schedule
+    /// left it after [`ChangesSource::at`] steps. Absent from the files of
+    /// worlds that never changed (which keep their bytes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub changes: Option<ChangesSource>,
+}
+
+/// The change schedule of a [`WorldSource`] and how far it has gone.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChangesSource {
+    /// `random:K:SEED`, or the name of the schedule file.
+    pub spec: String,
+    /// The schedule file's text (`None` for `random:K:SEED`).
+    pub text: Option<String>,
+    /// The steps a random schedule spreads its changes over (the run's
+    /// total when it began).
+    pub over: u64,
+    /// Steps taken: every change due by then has been made.
+    pub at: u64,
 }
 
 /// Prefix of the [`WorldSource::spec`] of an external environment.
@@ -146,6 +167,7 @@ impl WorldSource {
         WorldSource {
             spec: format!("{EXTERNAL_PREFIX}{name}"),
             text: None,
+            changes: None,
         }
     }
 
@@ -220,6 +242,7 @@ pub fn load(spec: &str) -> Result<LoadedWorld> {
             source: WorldSource {
                 spec: spec.to_string(),
                 text: None,
+                changes: None,
             },
         });
     }
@@ -235,6 +258,7 @@ pub fn load(spec: &str) -> Result<LoadedWorld> {
     let source = WorldSource {
         spec: spec.to_string(),
         text: Some(text),
+        changes: None,
     };
     let world = from_source(&source)?;
     Ok(LoadedWorld { world, source })
@@ -243,11 +267,15 @@ pub fn load(spec: &str) -> Result<LoadedWorld> {
 /// Rebuilds a world from a stored [`WorldSource`] (for example from a table
 /// file), without touching the file system: built-in specs are rebuilt from
 /// the spec, files from their stored text, the spec's file name deciding the
-/// format as in [`load`].
+/// format as in [`load`]; a world that changed is rebuilt as its schedule
+/// left it ([`changing::ChangingWorld::from_source`]).
 ///
 /// # Errors
-/// As [`load`].
+/// As [`load`], and as [`changing::ChangingWorld::from_source`].
 pub fn from_source(source: &WorldSource) -> Result<Box<dyn Model + Send + Sync>> {
+    if source.changes.is_some() {
+        return Ok(Box::new(changing::ChangingWorld::from_source(source)?));
+    }
     if let Some(name) = source.external_name() {
         return Err(Error::ExternalWorld {
             name: name.to_string(),

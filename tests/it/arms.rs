@@ -147,6 +147,7 @@ fn scene_files_describe_arms_of_any_number_of_links() {
     let source = world::WorldSource {
         spec: "arm3.toml".into(),
         text: Some(text.clone()),
+        changes: None,
     };
     let w = world::from_source(&source).unwrap();
     let Layout::Chain(from_file) = w.layout() else {
@@ -164,6 +165,7 @@ fn scene_files_describe_arms_of_any_number_of_links() {
     let Err(err) = world::from_source(&world::WorldSource {
         spec: "bad.toml".into(),
         text: Some(bad),
+        changes: None,
     }) else {
         panic!("2 links for 3 joints is refused")
     };

@@ -23,6 +23,7 @@ fn real_graph() -> LoadedWorld {
     let source = WorldSource {
         spec: "real.txt".into(),
         text: Some(REAL_GRAPH.into()),
+        changes: None,
     };
     LoadedWorld {
         world: world::from_source(&source).unwrap(),
@@ -169,6 +170,7 @@ fn every_distance_type_resumes_bit_identically() {
     let source = WorldSource {
         spec: "small.map".into(),
         text: Some(crate::worlds::SMALL_OCTILE.into()),
+        changes: None,
     };
     let octile = LoadedWorld {
         world: world::from_source(&source).unwrap(),

@@ -59,6 +59,7 @@ fn an_external_table_round_trips_but_its_world_is_not_rebuilt() {
     let source = WorldSource {
         spec: "external:x".into(),
         text: Some("a go a\n".into()),
+        changes: None,
     };
     assert_eq!(source.external_name(), None);
     assert_eq!(world::from_source(&source).unwrap().state_count(), 1);

@@ -486,6 +486,7 @@ fn fuzz_world_sources() {
             let source = WorldSource {
                 spec: spec.into(),
                 text: Some(text(b)),
+                changes: None,
             };
             if let Ok(w) = world::from_source(&source) {
                 exercise(&*w);

@@ -13,6 +13,7 @@ mod arms;
 mod boundaries;
 mod bounds;
 mod changing;
+mod changing_resume;
 mod checkpoint;
 mod cli;
 mod different_explorer;

@@ -127,6 +127,7 @@ where
     let source = WorldSource {
         spec: "test.map".into(),
         text: None,
+        changes: None,
     };
     let Outcome::Finished(f) = Session::<D>::new(g, source, config).unwrap().run(|_| {}).unwrap() else {
         panic!("not stopped")

@@ -79,6 +79,7 @@ fn arena_map_loads_and_rebuilds_without_the_file() {
     let stored = WorldSource {
         spec: "somewhere/else/arena.map".into(),
         text: loaded.source.text.clone(),
+        changes: None,
     };
     let rebuilt = world::from_source(&stored).unwrap();
     assert_eq!(transitions(w), transitions(&*rebuilt));
@@ -90,6 +91,7 @@ fn arena_map_loads_and_rebuilds_without_the_file() {
     let rebuilt = world::from_source(&WorldSource {
         spec: "gone.map:4".into(),
         text: four.source.text.clone(),
+        changes: None,
     })
     .unwrap();
     assert_eq!(transitions(&*four.world), transitions(&*rebuilt));
@@ -105,6 +107,7 @@ fn malformed_map_file_names_the_line() {
     let err = world::from_source(&WorldSource {
         spec: "arena.map".into(),
         text: Some(broken),
+        changes: None,
     })
     .err()
     .unwrap();
@@ -247,6 +250,7 @@ fn specs_rebuild_from_their_source() {
     let w = world::from_source(&WorldSource {
         spec: "elsewhere/scene.TOML".into(),
         text: Some(text),
+        changes: None,
     })
     .unwrap();
     assert_eq!(w.state_count(), 3333);

@@ -43,8 +43,10 @@ pub struct Args {
     /// A world that changes while it is explored: a change schedule (a TOML
     /// file, docs/changing-worlds.md) or random:K:SEED. The run notices the
     /// changes from what it observes, repairs the table and reports its
-    /// detections (no table file, checkpoints or stopping rules yet).
-    #[arg(long, value_name = "FILE|random:K:SEED", conflicts_with_all = ["resume", "checkpoint", "output", "until_exact", "until_stable", "curve", "start"])]
+    /// detections; -o saves the table of the world as it is at the end,
+    /// and checkpoints and --resume continue it bit for bit (no stopping
+    /// rules, curve or --start).
+    #[arg(long, value_name = "FILE|random:K:SEED", conflicts_with_all = ["resume", "until_exact", "until_stable", "curve", "start", "threads"])]
     changes: Option<String>,
     /// With --changes: a (state, action) that keeps leading to different
     /// places is an error instead of a warning.
@@ -180,9 +182,28 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
                 steps: args.steps.unwrap_or(asad::train::DEFAULT_STEPS),
                 strict: args.strict,
                 json: args.json,
+                files: super::live::FileArgs {
+                    output: args.output,
+                    checkpoint: args.checkpoint,
+                    checkpoint_every: args.checkpoint_every,
+                    checkpoint_secs: args.checkpoint_secs,
+                    force: args.force,
+                },
             },
             limit,
         );
+    }
+    if let Some(path) = &args.resume
+        && asad::train::changing::is_life_checkpoint(path)
+    {
+        let files = super::live::FileArgs {
+            output: args.output,
+            checkpoint: args.checkpoint,
+            checkpoint_every: args.checkpoint_every,
+            checkpoint_secs: args.checkpoint_secs,
+            force: args.force,
+        };
+        return super::live::resume(path, args.steps, files, args.json, limit);
     }
     let plan = match &args.resume {
         Some(path) => resume_plan(path.clone(), args, limit)?,
@@ -352,7 +373,7 @@ pub(super) fn check_file(out: &Path, usage: &str, doing: &str) -> Result<()> {
 /// The signal that asked the run to stop (0: none yet). SIGINT and SIGTERM
 /// set it; a second one ends the process at once with 128 + its number
 /// (every checkpoint is written atomically, so the last one survives).
-fn stop_on_signals() -> Arc<AtomicUsize> {
+pub(super) fn stop_on_signals() -> Arc<AtomicUsize> {
     use signal_hook::consts::{SIGINT, SIGTERM};
     let which = Arc::new(AtomicUsize::new(0));
     let armed = Arc::new(AtomicBool::new(false));
@@ -371,7 +392,7 @@ fn stop_on_signals() -> Arc<AtomicUsize> {
     which
 }
 
-fn signal_name(sig: usize) -> &'static str {
+pub(super) fn signal_name(sig: usize) -> &'static str {
     match sig as i32 {
         signal_hook::consts::SIGINT => "SIGINT",
         signal_hook::consts::SIGTERM => "SIGTERM",

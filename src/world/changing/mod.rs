@@ -63,8 +63,10 @@ use crate::error::{Error, Result};
 use crate::rng::SeededRng;
 
 mod schedule;
+mod source;
 
 pub use schedule::{Change, ChangeKind, MAX_CHANGES, Schedule, ScheduleSpec};
+pub use source::schedule_of;
 
 /// One change as the world makes it: transitions rewritten, states that
 /// appear or vanish.

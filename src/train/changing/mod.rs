@@ -21,16 +21,21 @@ use crate::error::{Error, Result};
 use crate::eval::same_distance;
 use crate::learn::{Detections, Explorer, ExplorerKind, Learner, Noticed, Rule, Watcher};
 use crate::rng::SeededRng;
-use crate::table::Table;
+use crate::table::{AnyTable, Table};
 use crate::world::changing::ChangingWorld;
 use crate::world::{Model, StateId, World};
+
+mod saved;
+
+pub use saved::{LifeOutcome, LiveFiles, SavedLife, is_life_checkpoint, live_saved, load_life};
 
 /// Fewest steps between consolidations after repairs (on worlds of more
 /// states: as many steps as states).
 pub const SETTLE_EVERY: u64 = 256;
 
 /// How a life is lived.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LiveConfig {
     /// The update rule.
     pub rule: Rule,
@@ -53,12 +58,18 @@ pub struct LiveConfig {
     pub check_every: u64,
     /// A non-deterministic (state, action) is an error instead of a warning.
     pub strict: bool,
-    /// Memory limit for the table and the truth, bytes.
+    /// Memory limit for the table and the truth, bytes (not kept in
+    /// checkpoints: the resuming command says it again).
+    #[serde(skip, default = "no_limit")]
     pub limit: u128,
 }
 
+fn no_limit() -> u128 {
+    u128::MAX
+}
+
 /// One goal of a life.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GoalReport {
     /// The step at which the drive began.
     pub at: u64,
@@ -75,7 +86,7 @@ pub struct GoalReport {
     /// What the drive cost less the true distance (reached goals only).
     pub excess: Option<f64>,
     /// Why it failed: "no path known", "too long".
-    pub failure: Option<&'static str>,
+    pub failure: Option<String>,
     /// Changes made before the drive began.
     pub changes_before: usize,
     /// Whether the table was exact when the drive began.
@@ -83,7 +94,7 @@ pub struct GoalReport {
 }
 
 /// One change of a life.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ChangeReport {
     /// The step after which it was made.
     pub at: u64,
@@ -106,7 +117,7 @@ pub struct ChangeReport {
 }
 
 /// One point of the curve.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CurvePoint {
     /// Steps taken.
     pub steps: u64,
@@ -121,7 +132,7 @@ pub struct CurvePoint {
 }
 
 /// What a life did.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LiveReport {
     /// Steps taken.
     pub steps: u64,
@@ -171,7 +182,10 @@ impl Standing {
 /// # Errors
 /// As [`Learner::observe`]; [`Error::TooLarge`] if the truth does not fit;
 /// [`Error::NonDeterministic`] under [`LiveConfig::strict`].
-pub fn live<D: Distance>(world: &mut ChangingWorld, config: &LiveConfig) -> Result<(LiveReport, Learner<D>)> {
+pub fn live<D: Distance>(world: &mut ChangingWorld, config: &LiveConfig) -> Result<(LiveReport, Learner<D>)>
+where
+    Table<D>: Into<AnyTable>,
+{
     live_with_progress(world, config, |_| {})
 }
 
@@ -198,10 +212,23 @@ pub fn live_with_progress<D: Distance>(
     world: &mut ChangingWorld,
     config: &LiveConfig,
     mut on_progress: impl FnMut(&LiveProgress),
-) -> Result<(LiveReport, Learner<D>)> {
+) -> Result<(LiveReport, Learner<D>)>
+where
+    Table<D>: Into<AnyTable>,
+{
     let mut life = Life::<D>::new(world, config, &mut on_progress)?;
     life.run()?;
     Ok(life.finish())
+}
+
+/// What follows the exploring phase a life is in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum Next {
+    /// A drive to a goal.
+    Drive,
+    /// Another phase of exploring (after a drive that found no goal).
+    Explore,
 }
 
 struct Life<'a, D: Distance> {
@@ -221,9 +248,21 @@ struct Life<'a, D: Distance> {
     checking: f64,
     next_check: u64,
     curve_goals: (u64, u64),
+    /// Steps left in the exploring phase, and what follows it.
+    explore_left: u64,
+    next: Next,
+    /// Whether the first phase has begun.
+    started: bool,
+    /// Learning and checking time of the sessions before a resume.
+    earlier: (f64, f64),
+    /// Checkpoints, a stop request and the table file, if asked for.
+    files: Option<saved::Saving<'a>>,
 }
 
-impl<'a, D: Distance> Life<'a, D> {
+impl<'a, D: Distance> Life<'a, D>
+where
+    Table<D>: Into<AnyTable>,
+{
     fn new(
         world: &'a mut ChangingWorld,
         config: &'a LiveConfig,
@@ -280,6 +319,11 @@ impl<'a, D: Distance> Life<'a, D> {
             checking,
             next_check: 0,
             curve_goals: (0, 0),
+            explore_left: 0,
+            next: Next::Drive,
+            started: false,
+            earlier: (0.0, 0.0),
+            files: None,
         })
     }
 
@@ -452,27 +496,61 @@ impl<'a, D: Distance> Life<'a, D> {
         s
     }
 
-    fn run(&mut self) -> Result<()> {
+    /// Lives to the end (`Ok(0)`), or until a stop request (its value):
+    /// the warm-up, then drives and exploring phases in turn. A resumed
+    /// life goes on from the phase it was saved in.
+    fn run(&mut self) -> Result<usize> {
         let total = self.config.steps;
-        if !self.config.drive {
-            return self.explore(total);
+        if !self.started {
+            self.started = true;
+            self.explore_left = if self.config.drive {
+                self.config.warmup.min(total)
+            } else {
+                total
+            };
         }
-        self.explore(self.config.warmup.min(total))?;
-        while self.steps() < total {
-            self.drive(total)?;
-            let left = total - self.steps();
-            self.explore(self.config.explore_steps.min(left))?;
+        loop {
+            let stop = self.explore_phase()?;
+            if stop != 0 {
+                return Ok(stop);
+            }
+            if !self.config.drive || self.steps() >= total {
+                return Ok(0);
+            }
+            match self.next {
+                Next::Drive => self.drive(total)?,
+                Next::Explore => self.next = Next::Drive,
+            }
+            if self.explore_left == 0 {
+                self.explore_left = self.config.explore_steps.min(total.saturating_sub(self.steps()));
+            }
         }
-        Ok(())
     }
 
-    fn explore(&mut self, steps: u64) -> Result<()> {
-        for _ in 0..steps {
+    /// Explores for what is left of the phase; between steps, writes the
+    /// checkpoints that are due and answers a stop request (returned; 0:
+    /// none).
+    fn explore_phase(&mut self) -> Result<usize> {
+        while self.explore_left > 0 {
             let action = self.explorer.choose(&self.learner, &mut self.rng);
             self.step(action)?;
             self.report.explore_steps += 1;
+            self.explore_left -= 1;
+            if self.files.is_some() {
+                let stop = self.between_steps()?;
+                if stop != 0 {
+                    return Ok(stop);
+                }
+            }
         }
-        Ok(())
+        Ok(0)
+    }
+
+    /// Explores `steps` steps before what comes next (a drive that found
+    /// no goal).
+    fn explore(&mut self, steps: u64) {
+        self.explore_left = steps;
+        self.next = Next::Explore;
     }
 
     /// Drives to one goal drawn from the seed among the present states the
@@ -489,7 +567,8 @@ impl<'a, D: Distance> Life<'a, D> {
             .collect();
         if candidates.is_empty() {
             let left = total - self.steps();
-            return self.explore(self.config.explore_steps.clamp(1, left.max(1)).min(left));
+            self.explore(self.config.explore_steps.clamp(1, left.max(1)).min(left));
+            return Ok(());
         }
         let goal = candidates[self.goal_rng.random_range(0..candidates.len())];
         let true_distance = self.truth.distance(here, goal).expect("a state").to_f64();
@@ -507,18 +586,18 @@ impl<'a, D: Distance> Life<'a, D> {
                 return Ok(());
             }
             if steps >= cap {
-                failure = Some("too long");
+                failure = Some("too long".to_string());
                 break;
             }
             let (Some(x), Some(g)) = (
                 self.learner.table().row_of(cur),
                 self.learner.table().row_of(goal),
             ) else {
-                failure = Some("no path known");
+                failure = Some("no path known".to_string());
                 break;
             };
             let Some(action) = self.learner.table().best(x, g) else {
-                failure = Some("no path known");
+                failure = Some("no path known".to_string());
                 break;
             };
             let before = self.learner.table().get(x, g);
@@ -583,8 +662,8 @@ impl<'a, D: Distance> Life<'a, D> {
         self.report.exact_at_end = standing.is_exact();
         self.report.steps = self.steps();
         self.report.detections = self.watcher.detections();
-        self.report.checking_seconds = self.checking;
-        self.report.seconds = (self.began.elapsed().as_secs_f64() - self.checking).max(0.0);
+        self.report.checking_seconds = self.earlier.1 + self.checking;
+        self.report.seconds = self.earlier.0 + (self.began.elapsed().as_secs_f64() - self.checking).max(0.0);
         (self.report, self.learner)
     }
 }

@@ -24,6 +24,10 @@
 //! distance did not fall by the step's cost) raises the same way for its one
 //! goal.
 
+mod saved;
+
+pub use saved::WatcherState;
+
 use super::kernels::BLOCK;
 use super::{Learner, Rule};
 use crate::distance::Distance;
@@ -39,7 +43,8 @@ const NONE: u32 = u32::MAX;
 const NONDETERMINISTIC_CHANGES: u8 = 3;
 
 /// What a [`Watcher`] has noticed so far.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Detections {
     /// Steps whose outcome led somewhere other than the last time.
     pub outcome: u64,
@@ -563,6 +568,43 @@ mod tests {
         assert_eq!(t.distance(b, a), Some(1), "the new outcome is learned");
         assert_eq!(watch.detections().outcome, 1);
         assert!(watch.detections().raised >= 3);
+    }
+
+    #[test]
+    fn a_saved_watcher_is_the_watcher() {
+        let w = world::GraphWorld::parse("a go b\nb go c\nc go a\n", "ring").unwrap();
+        let mut l = Learner::<u16>::new(Rule::Forward, 1);
+        let mut watch = Watcher::new(1);
+        l.begin_episode(0);
+        for _ in 0..4 {
+            let s = l.current_state().unwrap();
+            watch.observe(&mut l, 0, w.step(s, 0)).unwrap();
+        }
+        // A change noticed and not yet settled: pending.
+        l.begin_episode(1);
+        watch.observe(&mut l, 0, Step { to: 0, cost: 2.0 }).unwrap();
+        assert!(watch.pending());
+        let rows = l.table().len();
+        let back = Watcher::from_state(watch.state(), rows, 1).unwrap();
+        assert_eq!(back.state(), watch.state());
+        assert_eq!(
+            format!("{:?}", (&back.last_to, back.pending, back.detections)),
+            format!("{:?}", (&watch.last_to, watch.pending, watch.detections))
+        );
+        // What would index out of bounds is refused.
+        let mut bad = watch.state();
+        bad.last_to[0] = 99;
+        assert!(
+            Watcher::from_state(bad, rows, 1)
+                .unwrap_err()
+                .contains("beyond the table's")
+        );
+        assert!(
+            Watcher::from_state(watch.state(), rows, 2)
+                .unwrap_err()
+                .contains("for 1 actions")
+        );
+        assert!(Watcher::from_state(watch.state(), 1, 1).is_err());
     }
 
     #[test]
