@@ -283,3 +283,139 @@ fn a_life_is_reproducible_from_its_seed() {
     assert!(a == b, "the same seed, the same life");
     assert!(run(8).0 != a.0, "another seed, other goals");
 }
+
+/// A walk in a changing grid, step by step, exploring only (the loop of
+/// `asad::train::changing`, written out so that every step can be checked).
+/// Once every transition a change rewrote, and that the agent had tried
+/// before, has been tried again ("repaired"), and at every step from then
+/// until the next change: learned >= true on every pair of present states
+/// the agent can reach, and the best action of every known entry, taken in
+/// the world as it is, leads to a strictly smaller learned distance (an
+/// exploit walk can neither loop nor stall). Returns the steps checked.
+fn invariants_hold_at_every_step_after_repair(
+    spec: &str,
+    k: usize,
+    change_seed: u64,
+    seed: u64,
+    rule: Rule,
+    explorer: ExplorerKind,
+) -> Result<u64, TestCaseError> {
+    use asad::SeededRng;
+    use asad::learn::{Learner, Watcher};
+    use asad::world::World;
+    use rand::SeedableRng;
+    let base = world::load(spec).unwrap().world;
+    let steps = 8_000 * (k as u64 + 1);
+    let changes = ScheduleSpec::Random {
+        count: k,
+        seed: change_seed,
+    };
+    let Ok(mut cw) = ChangingWorld::new(&*base, spec, &changes, steps, "random") else {
+        return Ok(0); // a change that blocked the last free cell
+    };
+    cw.apply_due(0);
+    let (n, a_count) = (cw.state_count(), cw.action_count());
+    let mut rng = SeededRng::seed_from_u64(seed);
+    let mut learner = Learner::<u16>::new(rule, a_count).with_consolidation(true);
+    learner.reserve(n);
+    learner.begin_episode(cw.start_state(&mut rng));
+    let mut watcher = Watcher::new(a_count);
+    let mut explore = explorer.build::<u16>();
+    let mut truth = asad::baseline::all_pairs_bfs::<u16, _>(&cw, u128::MAX).unwrap();
+    // Pairs a change rewrote that the agent had tried, not yet tried again.
+    let mut unrepaired: std::collections::HashSet<(u32, usize)> = Default::default();
+    let mut checked = 0;
+    for t in 1..=steps {
+        let s = learner.current_state().unwrap();
+        let action = explore.choose(&learner, &mut rng);
+        let step = cw.step(s, action);
+        watcher.observe(&mut learner, action, step).unwrap();
+        unrepaired.remove(&(s, action));
+        if t.is_multiple_of(256.max(n as u64)) {
+            watcher.settle(&mut learner);
+        }
+        let before: Vec<_> = (0..n as u32)
+            .flat_map(|x| (0..a_count).map(move |b| (x, b)))
+            .map(|(x, b)| cw.step(x, b))
+            .collect();
+        if !cw.apply_due(t).is_empty() {
+            truth = asad::baseline::all_pairs_bfs::<u16, _>(&cw, u128::MAX).unwrap();
+            for x in 0..n as u32 {
+                for b in 0..a_count {
+                    let row = learner.table().row_of(x);
+                    let tried = row.is_some_and(|r| learner.tried(r, b) > 0);
+                    if cw.is_present(x) && tried && before[x as usize * a_count + b] != cw.step(x, b) {
+                        unrepaired.insert((x, b));
+                    }
+                }
+            }
+            let here = learner.current_state().unwrap();
+            if !cw.is_present(here) {
+                learner.begin_episode(cw.start_state(&mut rng));
+            }
+        }
+        if !unrepaired.is_empty() || learner.fraction_tried() < 1.0 {
+            continue;
+        }
+        checked += 1;
+        let here = learner.current_state().unwrap();
+        let reach = |x: u32| x == here || truth.distance(here, x).is_some_and(|d| d != u16::MAX);
+        let table = learner.table();
+        for g in (0..n as u32).filter(|&g| cw.is_present(g) && reach(g)) {
+            for x in (0..n as u32).filter(|&x| x != g && cw.is_present(x) && reach(x)) {
+                let learned = table.distance(x, g).unwrap_or(u16::MAX);
+                let true_d = truth.distance(x, g).unwrap();
+                prop_assert!(
+                    learned >= true_d,
+                    "step {t}: {x} -> {g} learned {learned} < true {true_d}"
+                );
+                if learned == u16::MAX {
+                    continue;
+                }
+                let b = table.best_action(x, g).expect("a known entry has a best action");
+                let y = cw.step(x, b).to;
+                let after = if y == g {
+                    0
+                } else {
+                    table.distance(y, g).unwrap_or(u16::MAX)
+                };
+                prop_assert!(
+                    after < learned,
+                    "step {t}: from {x} toward {g} (learned {learned}) the best action leads to {y} at {after}"
+                );
+            }
+        }
+    }
+    Ok(checked)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 10, ..ProptestConfig::default() })]
+
+    #[test]
+    fn the_invariants_hold_at_every_step_once_repaired(
+        w in 3usize..6, h in 3usize..6, density in 0u32..3, world_seed in 0u64..1000,
+        k in 1usize..4, change_seed in 0u64..1000, seed in 0u64..1000,
+        rule in prop::sample::select(vec![Rule::Forward, Rule::Bellman, Rule::Both]),
+        explorer in prop::sample::select(vec![ExplorerKind::Recent, ExplorerKind::Frontier]),
+    ) {
+        let spec = format!("grid:{w}x{h}:0.{density}:{world_seed}");
+        invariants_hold_at_every_step_after_repair(&spec, k, change_seed, seed, rule, explorer)?;
+    }
+}
+
+#[test]
+fn the_every_step_check_checks_steps() {
+    // The check above is not vacuous: on a world it can learn, most steps
+    // after each change are checked.
+    let checked = invariants_hold_at_every_step_after_repair(
+        "grid:5x5:0.1:3",
+        2,
+        4,
+        1,
+        Rule::Forward,
+        ExplorerKind::Recent,
+    )
+    .unwrap();
+    assert!(checked > 10_000, "{checked} of 24000 steps checked");
+}
