@@ -308,7 +308,7 @@ where
         eprintln!();
     }
     match outcome {
-        LifeOutcome::Finished { report, .. } => Ok(report),
+        LifeOutcome::Finished { report, .. } => Ok(*report),
         LifeOutcome::Interrupted {
             reason,
             steps,

@@ -101,7 +101,7 @@ fn resume(ckpt: &Path, out: &Path) -> LiveReport {
     )
     .unwrap()
     {
-        LifeOutcome::Finished { report, .. } => report,
+        LifeOutcome::Finished { report, .. } => *report,
         LifeOutcome::Interrupted { .. } => panic!("nothing stops a resumed life"),
     }
 }
@@ -123,7 +123,9 @@ fn checkpoint_content(path: &Path) -> (Vec<u8>, String) {
 fn stopped_and_resumed_equals_straight(spec: &str, config: &LiveConfig, stop_at: u64) {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let LifeOutcome::Finished { report: straight, .. } = life(
+    let LifeOutcome::Finished {
+        report: straight, ..
+    } = life(
         spec,
         config,
         &d.join("straight.tbl"),
@@ -150,7 +152,7 @@ fn stopped_and_resumed_equals_straight(spec: &str, config: &LiveConfig, stop_at:
     let applied_before = straight.changes.iter().filter(|c| c.at <= steps).count();
     let resumed = resume(&d.join("run.ckpt"), &d.join("resumed.tbl"));
     assert!(
-        timeless(resumed.clone()) == timeless(straight.clone()),
+        timeless(resumed.clone()) == timeless(*straight.clone()),
         "{spec}, stopped at {steps} after {applied_before} changes: the reports differ"
     );
     let (a, b) = (

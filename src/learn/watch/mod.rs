@@ -25,6 +25,7 @@
 //! goal.
 
 mod saved;
+mod suspects;
 
 pub use saved::WatcherState;
 
@@ -101,6 +102,9 @@ pub struct Watcher {
     pred: Vec<(u32, u8)>,
     /// Scratch: the rows raised for one goal.
     subtree: Vec<Row>,
+    /// Pairs to re-try soon ([`suspects`]): per pair, and how many.
+    suspect: Vec<bool>,
+    suspects: usize,
 }
 
 /// A distance as a heap key (never NaN).
@@ -143,6 +147,8 @@ impl Watcher {
             pred_start: Vec::new(),
             pred: Vec::new(),
             subtree: Vec::new(),
+            suspect: Vec::new(),
+            suspects: 0,
         }
     }
 
@@ -167,6 +173,7 @@ impl Watcher {
             self.last_to.resize(pairs, NONE);
             self.last_cost.resize(pairs, f64::NAN);
             self.changes.resize(pairs, 0);
+            self.suspect.resize(pairs, false);
         }
     }
 
@@ -208,6 +215,10 @@ impl Watcher {
                 // refilled: the new outcome may shorten many entries.
                 self.pending = true;
                 self.changes[edge] = self.changes[edge].saturating_add(1);
+                // The other ways into where it led may have changed too.
+                if moved && self.changes[edge] < NONDETERMINISTIC_CHANGES {
+                    self.suspect_around(from, last as Row, learner.table().len());
+                }
                 // The old outcome is gone: the refill must not use it.
                 self.last_to[edge] = NONE;
                 self.raise_through(learner, from, action, None);
@@ -225,6 +236,7 @@ impl Watcher {
         }
         learner.observe(action, step)?;
         self.grow(learner.table().len());
+        self.tried_again(edge);
         let to = learner
             .table()
             .row_of(step.to)

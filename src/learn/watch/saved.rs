@@ -20,6 +20,8 @@ pub struct WatcherState {
     pending: bool,
     detections: Detections,
     first_nondeterministic: Option<(StateId, ActionId)>,
+    /// The suspect pairs, waiting to be re-tried.
+    suspects: Vec<usize>,
 }
 
 impl Watcher {
@@ -33,6 +35,7 @@ impl Watcher {
             pending: self.pending,
             detections: self.detections,
             first_nondeterministic: self.first_nondeterministic,
+            suspects: (0..self.suspect.len()).filter(|&i| self.suspect[i]).collect(),
         }
     }
 
@@ -68,7 +71,17 @@ impl Watcher {
                 s.last_to[i]
             ));
         }
+        if let Some(&i) = s.suspects.iter().find(|&&i| i >= pairs) {
+            return Err(format!(
+                "the watcher's suspect pair {i} is beyond its {pairs} outcomes"
+            ));
+        }
         let mut w = Watcher::new(actions);
+        w.suspect = vec![false; pairs];
+        for &i in &s.suspects {
+            w.suspects += usize::from(!w.suspect[i]);
+            w.suspect[i] = true;
+        }
         w.last_to = s.last_to;
         w.last_cost = s.last_cost.into_iter().map(f64::from_bits).collect();
         w.changes = s.changes;

@@ -25,7 +25,10 @@ use crate::table::{AnyTable, Table};
 use crate::world::changing::ChangingWorld;
 use crate::world::{Model, StateId, World};
 
+mod report;
 mod saved;
+
+pub use report::{ChangeReport, CurvePoint, GoalReport, LiveReport, curve_csv};
 
 pub use saved::{LifeOutcome, LiveFiles, SavedLife, is_life_checkpoint, live_saved, load_life};
 
@@ -66,94 +69,6 @@ pub struct LiveConfig {
 
 fn no_limit() -> u128 {
     u128::MAX
-}
-
-/// One goal of a life.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct GoalReport {
-    /// The step at which the drive began.
-    pub at: u64,
-    /// Where it began.
-    pub from: String,
-    /// The goal.
-    pub goal: String,
-    /// Whether the goal was reached.
-    pub reached: bool,
-    /// Steps driven.
-    pub steps: u64,
-    /// The true distance when the drive began.
-    pub true_distance: f64,
-    /// What the drive cost less the true distance (reached goals only).
-    pub excess: Option<f64>,
-    /// Why it failed: "no path known", "too long".
-    pub failure: Option<String>,
-    /// Changes made before the drive began.
-    pub changes_before: usize,
-    /// Whether the table was exact when the drive began.
-    pub table_exact: bool,
-}
-
-/// One change of a life.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct ChangeReport {
-    /// The step after which it was made.
-    pub at: u64,
-    /// What it did.
-    pub what: String,
-    /// Transitions it rewrote.
-    pub transitions: usize,
-    /// Steps until the table was exact again (checked every
-    /// [`LiveConfig::check_every`]); `None`: not before the next change or
-    /// the end.
-    pub steps_to_exact: Option<u64>,
-    /// Detections (outcome, cost, Lyapunov) in the transient.
-    pub detections: u64,
-    /// Goals driven in the transient, and how many of them failed.
-    pub goals: u64,
-    /// ...failed.
-    pub failed_walks: u64,
-    /// Entries below the truth right after the change (what the change made wrong).
-    pub below_truth_after: u64,
-}
-
-/// One point of the curve.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct CurvePoint {
-    /// Steps taken.
-    pub steps: u64,
-    /// Fraction of reachable pairs whose learned distance is the truth.
-    pub fraction_exact: f64,
-    /// Pairs below the truth.
-    pub below_truth: u64,
-    /// Goals reached of the goals begun since the last point (`None`: none begun).
-    pub goal_success: Option<f64>,
-    /// Changes made so far.
-    pub changes: usize,
-}
-
-/// What a life did.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct LiveReport {
-    /// Steps taken.
-    pub steps: u64,
-    /// Per goal.
-    pub goals: Vec<GoalReport>,
-    /// Per change.
-    pub changes: Vec<ChangeReport>,
-    /// Everything the watcher noticed.
-    pub detections: Detections,
-    /// The curve.
-    pub curve: Vec<CurvePoint>,
-    /// Warnings (a non-deterministic pair).
-    pub warnings: Vec<String>,
-    /// Whether the table was exact for the final world.
-    pub exact_at_end: bool,
-    /// Steps spent exploring (the rest were driven).
-    pub explore_steps: u64,
-    /// Wall time, seconds (less the truth and the checks).
-    pub seconds: f64,
-    /// Wall time of the truth and the checks, seconds.
-    pub checking_seconds: f64,
 }
 
 /// How a table stands against the current truth.
@@ -532,7 +447,11 @@ where
     /// none).
     fn explore_phase(&mut self) -> Result<usize> {
         while self.explore_left > 0 {
-            let action = self.explorer.choose(&self.learner, &mut self.rng);
+            // After a change: the suspect pairs first, then the explorer.
+            let action = match self.watcher.toward_suspect(&self.learner) {
+                Some(a) => a,
+                None => self.explorer.choose(&self.learner, &mut self.rng),
+            };
             self.step(action)?;
             self.report.explore_steps += 1;
             self.explore_left -= 1;
@@ -666,17 +585,4 @@ where
         self.report.seconds = self.earlier.0 + (self.began.elapsed().as_secs_f64() - self.checking).max(0.0);
         (self.report, self.learner)
     }
-}
-
-/// The curve as CSV: `steps,fraction_exact,below_truth,goal_success,changes`.
-pub fn curve_csv(curve: &[CurvePoint]) -> String {
-    let mut csv = String::from("steps,fraction_exact,below_truth,goal_success,changes\n");
-    for p in curve {
-        let success = p.goal_success.map_or(String::new(), |g| g.to_string());
-        csv.push_str(&format!(
-            "{},{},{},{},{}\n",
-            p.steps, p.fraction_exact, p.below_truth, success, p.changes
-        ));
-    }
-    csv
 }

@@ -79,12 +79,13 @@ impl LiveFiles {
     }
 }
 
-/// How a life ended.
+/// How a life ended (made once per life: its size does not matter).
+#[allow(clippy::large_enum_variant)]
 pub enum LifeOutcome<D: Distance> {
     /// It lived its steps.
     Finished {
         /// What it did.
-        report: LiveReport,
+        report: Box<LiveReport>,
         /// The learner, its table refreshed.
         learner: Learner<D>,
         /// The final checkpoint, if one was written.
@@ -238,7 +239,7 @@ where
         persist::save(out, &TableFile { meta, table })?;
     }
     Ok(LifeOutcome::Finished {
-        report,
+        report: Box::new(report),
         learner,
         checkpoint,
     })
