@@ -123,9 +123,7 @@ fn checkpoint_content(path: &Path) -> (Vec<u8>, String) {
 fn stopped_and_resumed_equals_straight(spec: &str, config: &LiveConfig, stop_at: u64) {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let LifeOutcome::Finished {
-        report: straight, ..
-    } = life(
+    let LifeOutcome::Finished { report: straight, .. } = life(
         spec,
         config,
         &d.join("straight.tbl"),
