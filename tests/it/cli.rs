@@ -368,11 +368,16 @@ fn truncated_and_foreign_files_are_refused() {
             "length {len}: {err}"
         );
     }
-    // Version 2 is a checkpoint; 3 is from the future.
+    // Version 2 is a checkpoint, 3 and 4 are of a changed world (a plain
+    // table numbered 3 is refused), 5 is from the future.
     let mut v3 = good.clone();
     v3[8] = 3;
     std::fs::write(&bad, &v3).unwrap();
-    assert!(assert_refused(&bad, "version").contains("format version 3, written by a newer asad"));
+    assert_refused(&bad, "version 3");
+    let mut v5 = good.clone();
+    v5[8] = 5;
+    std::fs::write(&bad, &v5).unwrap();
+    assert!(assert_refused(&bad, "version 5").contains("format version 5, written by a newer asad"));
     let text = write(dir.path(), "graph.txt", "A x A\n");
     assert!(assert_refused(&text, "text").contains("not an asad table file"));
     let err = fails(&["eval", s(&dir.path().join("none.tbl"))]);
