@@ -352,3 +352,61 @@ fn sigkill_during_checkpoint_writes_never_loses_the_checkpoint() {
         "after {kills} kills the resumed table differs from the straight one"
     );
 }
+
+#[test]
+fn a_changing_world_interrupted_by_sigint_resumes_bit_identically() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let learn = [
+        "learn",
+        "grid:24x24:0.2:2",
+        "--changes",
+        "random:3:4",
+        "--steps",
+        "600000",
+        "--explore",
+        "recent",
+        "--seed",
+        "3",
+    ];
+    let mut straight = learn.to_vec();
+    straight.extend(["-o", "straight.tbl", "--json"]);
+    let straight_json = ok_in(d, &straight);
+    let mut args = learn.to_vec();
+    args.extend([
+        "-o",
+        "resumed.tbl",
+        "--checkpoint",
+        "run.ckpt",
+        "--checkpoint-every",
+        "2000",
+    ]);
+    let mut child = spawn(d, &args);
+    wait_for(&d.join("run.ckpt"), &mut child);
+    signal(&child, libc::SIGINT);
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("checkpoint saved to run.ckpt"), "{err}");
+    assert!(err.contains("resume with: asad learn --resume run.ckpt"), "{err}");
+    assert!(
+        !d.join("resumed.tbl").exists(),
+        "an interrupted run writes no table"
+    );
+    // The checkpoint of a changed world is a table eval reads.
+    ok_in(d, &["eval", "run.ckpt", "--no-walks"]);
+    let resumed_json = ok_in(d, &["learn", "--resume", "run.ckpt", "--json"]);
+    let a = std::fs::read(d.join("straight.tbl")).unwrap();
+    let b = std::fs::read(d.join("resumed.tbl")).unwrap();
+    assert!(a == b, "the resumed table differs from the straight one");
+    let timeless = |s: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(s).unwrap();
+        v["seconds"] = serde_json::Value::Null;
+        v["checking_seconds"] = serde_json::Value::Null;
+        v
+    };
+    assert!(
+        timeless(&straight_json) == timeless(&resumed_json),
+        "the reports differ"
+    );
+}

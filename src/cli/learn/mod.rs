@@ -46,7 +46,7 @@ pub struct Args {
     /// detections; -o saves the table of the world as it is at the end,
     /// and checkpoints and --resume continue it bit for bit (no stopping
     /// rules, curve or --start).
-    #[arg(long, value_name = "FILE|random:K:SEED", conflicts_with_all = ["resume", "until_exact", "until_stable", "curve", "start", "threads"])]
+    #[arg(long, value_name = "FILE|random:K:SEED", conflicts_with_all = ["resume", "until_exact", "until_stable", "curve", "start"])]
     changes: Option<String>,
     /// With --changes: a (state, action) that keeps leading to different
     /// places is an error instead of a warning.
