@@ -3,7 +3,8 @@
 
 use super::layout::distance_bytes;
 use super::{
-    CHECKPOINT_VERSION, CRC_LEN, FORMAT_VERSION, MAGIC, PREFIX_LEN, SECTION_LEN_LEN, TableFile, TableMeta,
+    CHANGED_CHECKPOINT_VERSION, CHANGED_FORMAT_VERSION, CHECKPOINT_VERSION, CRC_LEN, FORMAT_VERSION, MAGIC,
+    PREFIX_LEN, SECTION_LEN_LEN, TableFile, TableMeta,
 };
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
@@ -55,10 +56,11 @@ impl<'a, D: Distance> Encoder<'a, D> {
     /// # Errors
     /// As [`encode`].
     pub(super) fn new(meta: &'a TableMeta, table: &'a Table<D>, state: Option<&'a [u8]>) -> Result<Self> {
-        let version = if state.is_some() {
-            CHECKPOINT_VERSION
-        } else {
-            FORMAT_VERSION
+        let version = match (state.is_some(), meta.world.changes.is_some()) {
+            (true, false) => CHECKPOINT_VERSION,
+            (false, false) => FORMAT_VERSION,
+            (true, true) => CHANGED_CHECKPOINT_VERSION,
+            (false, true) => CHANGED_FORMAT_VERSION,
         };
         let n = table.len();
         let action_count = table.action_count();

@@ -65,8 +65,10 @@ use crate::rng::SeededRng;
 mod compile;
 mod random;
 mod schedule;
+mod source;
 
 pub use schedule::{Change, ChangeKind, MAX_CHANGES, Schedule, ScheduleSpec};
+pub use source::schedule_of;
 
 /// One change as the world makes it: transitions rewritten, states that
 /// appear or vanish.
