@@ -33,6 +33,7 @@ from ._asad import (
     DEFAULT_RULE,
     EXPLORERS,
     RULES,
+    CompressedTable,
     Learner,
     Path,
     Table,
@@ -40,6 +41,7 @@ from ._asad import (
     __version__,
     learn,
     load,
+    load_compressed,
 )
 from . import render
 
@@ -48,6 +50,7 @@ __all__ = [
     "DEFAULT_RULE",
     "EXPLORERS",
     "RULES",
+    "CompressedTable",
     "Learner",
     "Path",
     "Table",
@@ -58,6 +61,7 @@ __all__ = [
     "grid",
     "learn",
     "load",
+    "load_compressed",
     "movingai",
     "render",
     "world",

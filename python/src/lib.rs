@@ -4,6 +4,7 @@
 //! module only converts arguments, errors and arrays. The Python package
 //! (`python/asad/`) adds the world builders and the Gymnasium adapter on top.
 
+mod compressed;
 mod learner;
 mod render;
 mod table;
@@ -83,5 +84,7 @@ fn _asad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<table::Path>()?;
     m.add_function(wrap_pyfunction!(learner::learn, m)?)?;
     m.add_function(wrap_pyfunction!(table::load, m)?)?;
+    m.add_class::<compressed::CompressedTable>()?;
+    m.add_function(wrap_pyfunction!(compressed::load_compressed, m)?)?;
     Ok(())
 }

@@ -607,13 +607,13 @@ impl Table {
 #[pyclass(name = "Path", module = "asad", frozen, get_all)]
 pub struct Path {
     /// States visited, from the source to the goal inclusive.
-    states: Vec<StateId>,
+    pub(crate) states: Vec<StateId>,
     /// Their labels.
-    labels: Vec<String>,
+    pub(crate) labels: Vec<String>,
     /// Actions taken; one fewer than `states`.
-    actions: Vec<usize>,
+    pub(crate) actions: Vec<usize>,
     /// Summed cost of the actions.
-    cost: f64,
+    pub(crate) cost: f64,
 }
 
 #[pymethods]

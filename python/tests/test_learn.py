@@ -286,3 +286,28 @@ def test_defaults_agree_with_the_command_line(tmp_path, asad_bin):
     assert (py.rule, py.explorer, py.steps) == (cli.rule, cli.explorer, cli.steps)
     assert np.array_equal(py.raw_distances, cli.raw_distances)
     assert np.array_equal(py.raw_best_actions, cli.raw_best_actions)
+
+
+def test_compressed_tables_give_the_tables_moves_and_walks(tmp_path, asad_bin):
+    """A .cpd made by `asad compress` answers as the table it came from."""
+    table = asad.learn("paper-arm:16", steps=20000, seed=2)
+    path = tmp_path / "arm.tbl"
+    table.save(path)
+    cpd_path = tmp_path / "arm.cpd"
+    subprocess.run([asad_bin, "compress", str(path), "-o", str(cpd_path)], capture_output=True, check=True)
+    cpd = asad.load_compressed(cpd_path)
+    assert len(cpd) == len(table)
+    assert 0 < cpd.file_bytes < (tmp_path / "arm.tbl").stat().st_size
+    states = list(table.states)
+    for source in states[::7]:
+        for goal in states[::5]:
+            assert cpd.best_action(int(source), int(goal)) == table.best_action(int(source), int(goal))
+            if table.best_action(int(source), int(goal)) is not None:
+                walked = cpd.path(int(source), int(goal))
+                assert walked.states == table.path(int(source), int(goal)).states
+                assert walked.cost == table.distance(int(source), int(goal))
+    damaged = bytearray(cpd_path.read_bytes())
+    damaged[len(damaged) // 2] ^= 1
+    (tmp_path / "bad.cpd").write_bytes(bytes(damaged))
+    with pytest.raises(ValueError, match="checksum"):
+        asad.load_compressed(tmp_path / "bad.cpd")

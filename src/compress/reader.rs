@@ -2,37 +2,21 @@
 //! binary search over one source's runs, and walks.
 
 use std::collections::HashMap;
-use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use super::CpdMeta;
 use super::format::{Layout, corrupt, parse, u32_at, u64_at};
 use crate::error::{Error, Result};
 use crate::exploit::Path as Walk;
+use crate::persist::FileBytes;
 use crate::table::{NO_ACTION, Row};
 use crate::world::{ActionId, Model, StateId, World};
-
-/// The bytes of a file: mapped, or read when it is too short to map.
-enum Bytes {
-    Mapped(memmap2::Mmap),
-    Read(Vec<u8>),
-}
-
-impl std::ops::Deref for Bytes {
-    type Target = [u8];
-    fn deref(&self) -> &[u8] {
-        match self {
-            Bytes::Mapped(m) => m,
-            Bytes::Read(v) => v,
-        }
-    }
-}
 
 /// A compressed first-move table opened in place: O(N) memory (row ids,
 /// ranks, the offset of each row's runs); the runs stay in the file.
 pub struct CompressedTable {
     path: PathBuf,
-    bytes: Bytes,
+    bytes: FileBytes,
     meta: CpdMeta,
     ids: Vec<StateId>,
     rows: HashMap<StateId, Row>,
@@ -52,18 +36,7 @@ impl CompressedTable {
     /// [`Error::Io`] when the file cannot be read; [`Error::NotAFile`] for a
     /// device or directory; [`Error::CorruptTable`] for any damage.
     pub fn open(path: &Path, verify_crc: bool) -> Result<Self> {
-        let stat = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
-        let bytes = if !stat.is_file() || stat.len() < 4096 {
-            Bytes::Read(crate::persist::read_table_file(
-                path,
-                crate::persist::DEFAULT_LOAD_LIMIT,
-            )?)
-        } else {
-            let file = File::open(path).map_err(|e| Error::io(path, e))?;
-            // SAFETY: read-only, and asad replaces files by renaming new ones
-            // over them, never in place (as persist::mapped).
-            Bytes::Mapped(unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, e))?)
-        };
+        let bytes = crate::persist::open_table_file(path, crate::persist::DEFAULT_LOAD_LIMIT)?;
         Self::from_bytes(bytes, path, verify_crc)
     }
 
@@ -72,10 +45,10 @@ impl CompressedTable {
     /// # Errors
     /// As [`open`](Self::open).
     pub fn from_vec(bytes: Vec<u8>, path: &Path, verify_crc: bool) -> Result<Self> {
-        Self::from_bytes(Bytes::Read(bytes), path, verify_crc)
+        Self::from_bytes(bytes.into(), path, verify_crc)
     }
 
-    fn from_bytes(bytes: Bytes, path: &Path, verify_crc: bool) -> Result<Self> {
+    fn from_bytes(bytes: FileBytes, path: &Path, verify_crc: bool) -> Result<Self> {
         let Layout {
             meta,
             ids_at,
@@ -139,7 +112,7 @@ impl CompressedTable {
 
     /// Whether the file lives in a memory map (files under 4 KiB are read).
     pub fn is_mapped(&self) -> bool {
-        matches!(self.bytes, Bytes::Mapped(_))
+        matches!(self.bytes, FileBytes::Mapped(_))
     }
 
     /// The file's size in bytes.

@@ -17,8 +17,8 @@ pub(crate) enum FileBytes {
     Read(Vec<u8>),
 }
 
-/// Files shorter than this are read: mapping them gains nothing.
-const MAP_AT_LEAST: u64 = 1 << 20;
+/// Files shorter than a page are read: mapping them gains nothing.
+const MAP_AT_LEAST: u64 = 4096;
 
 impl FileBytes {
     /// Maps the regular file at `path` if it is no longer than `bound`
@@ -73,6 +73,12 @@ impl FileBytes {
             let _ =
                 unsafe { map.unchecked_advise_range(memmap2::UncheckedAdvice::DontNeed, first, end - first) };
         }
+    }
+}
+
+impl From<Vec<u8>> for FileBytes {
+    fn from(bytes: Vec<u8>) -> Self {
+        FileBytes::Read(bytes)
     }
 }
 

@@ -14,7 +14,6 @@
 //! place can still make the reader fail with SIGBUS.
 
 use std::collections::HashMap;
-use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use super::TableMeta;
@@ -26,28 +25,11 @@ use crate::exploit::Path as Walk;
 use crate::table::{NO_ACTION, Row};
 use crate::world::{ActionId, Model, StateId, World};
 
-/// The bytes of a table file: mapped, or read when the file is too short to
-/// map usefully.
-enum Bytes {
-    Mapped(memmap2::Mmap),
-    Read(Vec<u8>),
-}
-
-impl std::ops::Deref for Bytes {
-    type Target = [u8];
-    fn deref(&self) -> &[u8] {
-        match self {
-            Bytes::Mapped(m) => m,
-            Bytes::Read(v) => v,
-        }
-    }
-}
-
 /// A table file opened in place: entries are read from the mapped file on
 /// demand, so opening a table of N states takes O(N) memory, not O(N²).
 pub struct MappedTable {
     path: PathBuf,
-    bytes: Bytes,
+    bytes: super::FileBytes,
     meta: TableMeta,
     n: usize,
     width: usize,
@@ -69,16 +51,7 @@ impl MappedTable {
     pub fn open(path: &Path, verify_crc: bool) -> Result<Self> {
         // Only a regular file is mapped; a pipe is read with a bound, and a
         // device is refused before it is opened.
-        let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
-        let bytes = if !meta.is_file() || meta.len() < 4096 {
-            Bytes::Read(super::read_table_file(path, super::DEFAULT_LOAD_LIMIT)?)
-        } else {
-            let file = File::open(path).map_err(|e| Error::io(path, e))?;
-            // SAFETY: the map is read-only, and asad never modifies a table
-            // file in place (it renames new files over old ones); see the
-            // module docs for what another program could do.
-            Bytes::Mapped(unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, e))?)
-        };
+        let bytes = super::open_table_file(path, super::DEFAULT_LOAD_LIMIT)?;
         let Layout { meta, payload, .. } = parse_layout(&bytes, path, verify_crc)?;
         let n = meta.states.len();
         let width = distance_bytes(meta.distance);
@@ -142,7 +115,7 @@ impl MappedTable {
     /// Whether the file lives in a memory map (rather than having been read,
     /// as files under 4 KiB are).
     pub fn is_mapped(&self) -> bool {
-        matches!(self.bytes, Bytes::Mapped(_))
+        matches!(self.bytes, super::FileBytes::Mapped(_))
     }
 
     /// Rebuilds the stored world and checks that the table belongs to it

@@ -67,6 +67,7 @@ use crate::world::Model;
 
 pub use decoding::{decode, decode_with_state};
 pub use encoding::{encode, encode_with_state};
+pub(crate) use file_bytes::FileBytes;
 pub(crate) use goal_major::{BadEntry, decode_goal_major};
 pub use meta::{Method, TableFile, TableMeta};
 pub use world::{check_world, check_world_meta, decode_with_world};
@@ -181,7 +182,7 @@ fn file_bound(limit: u128) -> u64 {
 /// file), with the bound of [`read_table_file`]. The loaders decode from
 /// this and let each stretch of the map go once it is decoded, so that a
 /// table and its file are not both in memory at once.
-fn open_table_file(path: &Path, limit: u128) -> Result<file_bytes::FileBytes> {
+pub(crate) fn open_table_file(path: &Path, limit: u128) -> Result<FileBytes> {
     file_bytes::FileBytes::open(path, "table file", file_bound(limit))
 }
 
