@@ -11,7 +11,7 @@
 //! | 4 | format version, `u32` (1) |
 //! | 4 | header length `H`, `u32` |
 //! | `H` | header: [`TableMeta`] as JSON |
-//! | `N·N·B` | distances, goal-major (`[goal][source]`), `B` bytes each ([`Distance::write_le`](crate::Distance::write_le)) |
+//! | `N·N·B` | distances, goal-major (`[goal][source]`), `B` bytes each ([`Distance::write_le`]) |
 //! | `N·N` | best actions, same order, one byte each (255 = none) |
 //! | `4·N` | world state id of each row, `u32` |
 //! | 4 | CRC-32 of every preceding byte |
