@@ -290,7 +290,7 @@ def test_defaults_agree_with_the_command_line(tmp_path, asad_bin):
 
 def test_compressed_tables_give_the_tables_moves_and_walks(tmp_path, asad_bin):
     """A .cpd made by `asad compress` answers as the table it came from."""
-    table = asad.learn("paper-arm:16", steps=20000, seed=2)
+    table = asad.learn(asad.world("paper-arm:16"), steps=20000, seed=2)
     path = tmp_path / "arm.tbl"
     table.save(path)
     cpd_path = tmp_path / "arm.cpd"
