@@ -221,15 +221,19 @@ impl<'a, D: Distance> Encoder<'a, D> {
             inner: w,
             crc: crc32fast::Hasher::new(),
         };
-        out.write_all(MAGIC)?;
-        out.write_all(&self.version.to_le_bytes())?;
-        out.write_all(&(self.header.len() as u32).to_le_bytes())?;
-        out.write_all(&self.header)?;
-        write_payload(self.table, &mut out)?;
-        if let Some(state) = self.state {
-            out.write_all(&(state.len() as u64).to_le_bytes())?;
-            out.write_all(state)?;
+        out.write_all(&self.head())?;
+        let t = self.table;
+        let mut buf = Vec::with_capacity(t.len() * D::BYTES);
+        for goal in 0..t.len() {
+            buf.clear();
+            encode_distances(t, goal, &mut buf);
+            out.write_all(&buf)?;
         }
+        for goal in 0..t.len() {
+            // Stored as the table keeps them: an action, or NO_ACTION.
+            out.write_all(t.goal_row(goal).1)?;
+        }
+        out.write_all(&self.tail())?;
         let crc = out.crc.finalize();
         out.inner.write_all(&crc.to_le_bytes())
     }
@@ -301,25 +305,11 @@ impl Write for Checksummed<'_> {
     }
 }
 
-/// The entries, goal row by goal row (each row's sources are contiguous in
-/// the table), then the best actions the same way, then the row states.
-fn write_payload<D: Distance>(t: &Table<D>, out: &mut dyn Write) -> std::io::Result<()> {
-    let n = t.len();
-    let mut buf = Vec::with_capacity(n * D::BYTES.max(4));
-    for goal in 0..n {
-        buf.clear();
-        for &d in t.goal_row(goal).0 {
-            d.write_le(&mut buf);
-        }
-        out.write_all(&buf)?;
+/// Appends goal row `goal`'s distances, little-endian (the entries of a
+/// file are goal row by goal row, each row's sources contiguous in the
+/// table; then the best actions the same way; then the row states).
+fn encode_distances<D: Distance>(t: &Table<D>, goal: usize, out: &mut Vec<u8>) {
+    for &d in t.goal_row(goal).0 {
+        d.write_le(out);
     }
-    for goal in 0..n {
-        // Stored as the table keeps them: an action, or NO_ACTION.
-        out.write_all(t.goal_row(goal).1)?;
-    }
-    buf.clear();
-    for &s in t.states() {
-        buf.extend_from_slice(&s.to_le_bytes());
-    }
-    out.write_all(&buf)
 }
