@@ -402,6 +402,22 @@ impl Watcher {
                 }
             }
         }
+        self.lower_backward(learner, g, &mut heap, |p| inside(&self.status, p) || p == g);
+    }
+
+    /// Dijkstra backward toward goal `g` over the recorded outcomes, from
+    /// the entries already in `heap`: every entry `p → g` that a recorded
+    /// outcome of `p` into a settled row makes shorter is lowered, with that
+    /// outcome's action as its best, for the rows `admit` lets in.
+    fn lower_backward<D: Distance>(
+        &self,
+        learner: &mut Learner<D>,
+        g: Row,
+        heap: &mut std::collections::BinaryHeap<std::cmp::Reverse<(Ordered, Row)>>,
+        admit: impl Fn(Row) -> bool,
+    ) {
+        use std::cmp::Reverse;
+        let a_count = self.actions;
         while let Some(Reverse((Ordered(d), x))) = heap.pop() {
             let dx = learner.table().get(x, g);
             if d > dx.to_f64() || x == g {
@@ -410,7 +426,7 @@ impl Watcher {
             for i in self.pred_start[x]..self.pred_start[x + 1] {
                 let (p, b) = self.pred[i];
                 let (p, b) = (p as Row, b as ActionId);
-                if !inside(&self.status, p) && p != g {
+                if !admit(p) {
                     continue;
                 }
                 let Some(c) = D::from_cost(self.last_cost[p * a_count + b]) else {
@@ -455,24 +471,7 @@ impl Watcher {
             learner.repair_entry(s, g, cand, a);
             lowered = true;
             heap.push(Reverse((Ordered(cand.to_f64()), s)));
-            while let Some(Reverse((Ordered(d), x))) = heap.pop() {
-                let dx = learner.table().get(x, g);
-                if d > dx.to_f64() || x == g {
-                    continue;
-                }
-                for i in self.pred_start[x]..self.pred_start[x + 1] {
-                    let (p, b) = self.pred[i];
-                    let (p, b) = (p as Row, b as ActionId);
-                    let Some(c) = D::from_cost(self.last_cost[p * a_count + b]) else {
-                        continue;
-                    };
-                    let cand = c.add(dx);
-                    if cand.is_finite() && cand < learner.table().get(p, g) {
-                        learner.repair_entry(p, g, cand, b);
-                        heap.push(Reverse((Ordered(cand.to_f64()), p)));
-                    }
-                }
-            }
+            self.lower_backward(learner, g, &mut heap, |_| true);
         }
         if lowered {
             learner.entries_lowered();
