@@ -5,6 +5,7 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
 
+use super::bit_bfs::{BitSearch, LANES, RowMut, goal_batches};
 use super::{all_states, successors};
 use crate::distance::Distance;
 use crate::error::Result;
@@ -70,7 +71,8 @@ pub fn all_pairs_bfs_bytes<D: Distance>(states: usize, actions: usize) -> u128 {
         + succ
         + Predecessors::<D>::bytes(states, edges)
         + 8 * (n + 1)
-        + GoalSearch::<D>::scratch_bytes(states) * search_threads(states) as u128
+        + GoalSearch::<D>::scratch_bytes(states).max(BitSearch::<D>::scratch_bytes(states))
+            * search_threads(states) as u128
 }
 
 /// How many threads solve the goals of a table of `n` rows
@@ -134,6 +136,9 @@ fn solve_goals_unless_stopped<D: Distance>(
     let threads = search_threads(n);
     let per = n.div_ceil(threads).max(1);
     let solve_goals = |first: usize, dist: &mut [D], best: &mut [u8]| {
+        if unit {
+            return solve_goals_bitwise(succ, &pred, first, dist, best, stride, n, a_count, stop, compare);
+        }
         let mut search = GoalSearch::new(succ, &pred, n, a_count, unit);
         let mut changed = false;
         // With `compare`, each row is solved beside the old one first.
@@ -180,6 +185,67 @@ fn solve_goals_unless_stopped<D: Distance>(
             .collect();
         (results.iter().all(|r| r.0), results.iter().any(|r| r.1))
     })
+}
+
+/// The goal rows `first..` held in `dist` and `best` (`stride` apart) of a
+/// unit-cost world, solved [`LANES`] goals at a time by [`BitSearch`];
+/// returns as the per-goal loop of [`solve_goals_unless_stopped`] does.
+#[allow(clippy::too_many_arguments)]
+fn solve_goals_bitwise<D: Distance>(
+    succ: &[(StateId, D)],
+    pred: &Predecessors<D>,
+    first: usize,
+    dist: &mut [D],
+    best: &mut [u8],
+    stride: usize,
+    n: usize,
+    a_count: usize,
+    stop: &AtomicUsize,
+    compare: bool,
+) -> (bool, bool) {
+    let mut rows: Vec<Option<RowMut<'_, D>>> = dist
+        .chunks_mut(stride)
+        .zip(best.chunks_mut(stride))
+        .map(|(d, b)| Some((&mut d[..n], &mut b[..n])))
+        .collect();
+    let mut search = BitSearch::new(succ, pred, n, a_count);
+    // With `compare`, a batch is solved beside its old rows first.
+    let mut fresh: Vec<(Vec<D>, Vec<u8>)> = if compare {
+        (0..LANES).map(|_| (vec![D::INFINITY; n], vec![0u8; n])).collect()
+    } else {
+        Vec::new()
+    };
+    let mut changed = false;
+    for goals in goal_batches(succ, pred, a_count, first, rows.len()) {
+        if stop.load(AtomicOrdering::Relaxed) != 0 {
+            return (false, changed);
+        }
+        let mut batch: Vec<RowMut<'_, D>> = goals
+            .iter()
+            .map(|&g| {
+                rows[g as usize - first]
+                    .take()
+                    .expect("each goal is in one batch")
+            })
+            .collect();
+        if compare {
+            let mut scratch: Vec<RowMut<'_, D>> = fresh[..goals.len()]
+                .iter_mut()
+                .map(|(d, b)| (&mut d[..], &mut b[..]))
+                .collect();
+            search.goal_rows(&goals, &mut scratch);
+            for ((old_d, old_b), (new_d, new_b)) in batch.iter_mut().zip(scratch) {
+                if !changed && (new_d[..] != old_d[..] || new_b[..] != old_b[..]) {
+                    changed = true;
+                }
+                old_d.copy_from_slice(new_d);
+                old_b.copy_from_slice(new_b);
+            }
+        } else {
+            search.goal_rows(&goals, &mut batch);
+        }
+    }
+    (true, changed)
 }
 
 /// One goal row of the exact table at a time, from a model's successor list
@@ -242,22 +308,34 @@ impl<'a, D: Distance> GoalSearch<'a, D> {
         } else {
             backward_dijkstra(goal, self.pred, dist, best, &mut self.heap);
         }
-        let mut best_d = D::INFINITY;
-        let mut best_a = crate::table::NO_ACTION;
         let a_count = self.a_count;
-        for (a, &(next, cost)) in self.succ[goal * a_count..(goal + 1) * a_count].iter().enumerate() {
-            if next == NO_EDGE {
-                continue;
-            }
-            let d = cost.add(dist[next as usize]);
-            if d < best_d {
-                best_d = d;
-                best_a = a as u8;
-            }
-        }
-        dist[goal] = best_d;
-        best[goal] = best_a;
+        close_cycle(goal, &self.succ[goal * a_count..(goal + 1) * a_count], dist, best);
     }
+}
+
+/// Sets the diagonal of goal `goal`'s row, searched with the goal at 0, to
+/// the shortest cycle through it: the best `cost + d(next)` over its
+/// transitions `goal_succ`, the lowest-numbered action on ties.
+pub(super) fn close_cycle<D: Distance>(
+    goal: usize,
+    goal_succ: &[(StateId, D)],
+    dist: &mut [D],
+    best: &mut [u8],
+) {
+    let mut best_d = D::INFINITY;
+    let mut best_a = crate::table::NO_ACTION;
+    for (a, &(next, cost)) in goal_succ.iter().enumerate() {
+        if next == NO_EDGE {
+            continue;
+        }
+        let d = cost.add(dist[next as usize]);
+        if d < best_d {
+            best_d = d;
+            best_a = a as u8;
+        }
+    }
+    dist[goal] = best_d;
+    best[goal] = best_a;
 }
 
 /// Breadth-first search backward from `goal` (at distance 0 in `dist`),

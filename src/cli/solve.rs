@@ -11,7 +11,7 @@ use asad::persist::{self, Method, TableMeta};
 use asad::table::AnyTable;
 use asad::with_table;
 use asad::world::{self, analysis::distance_kind_for};
-use asad::{DistanceKind, Model, distance::Octile};
+use asad::{DistanceKind, Model, distance::Distance, distance::Octile};
 
 use super::learn::check_output;
 use super::{
@@ -147,6 +147,12 @@ struct Longest {
     max: Option<(f64, usize, usize)>,
 }
 
+/// Whether entry `a` (distance, from row, to row) is the longer of two, or
+/// as long and shown first.
+fn later(rank: &[usize], a: (f64, usize, usize), b: (f64, usize, usize)) -> bool {
+    a.0 > b.0 || (a.0 == b.0 && (rank[a.1], rank[a.2]) < (rank[b.1], rank[b.2]))
+}
+
 /// A solved world, with the order its states are shown in.
 struct Solved<'a> {
     w: &'a dyn Model,
@@ -176,23 +182,60 @@ impl Solved<'_> {
         for (i, &r) in self.rows.iter().enumerate() {
             rank[r] = i;
         }
-        let mut with_path = 0u64;
-        let mut max: Option<(f64, usize, usize)> = None;
-        for t in 0..n {
-            for f in 0..n {
-                let d = table.get_f64(f, t);
-                if d.is_finite() {
-                    with_path += 1;
-                    let first = |(m, mf, mt): (f64, usize, usize)| {
-                        d > m || (d == m && (rank[f], rank[t]) < (rank[mf], rank[mt]))
-                    };
-                    if max.is_none_or(first) {
-                        max = Some((d, f, t));
+        // Goal rows split over the cores: (distance, display rank of the
+        // pair) orders every entry strictly, so the parts' firsts combine
+        // into the first of all.
+        let part = |goals: std::ops::Range<usize>| {
+            with_table!(table, t => {
+                let mut with_path = 0u64;
+                let mut max: Option<(f64, usize, usize)> = None;
+                for g in goals {
+                    let (dist, _) = t.goal_row(g);
+                    for (f, &d) in dist.iter().enumerate() {
+                        if d.is_finite() {
+                            with_path += 1;
+                            let d = d.to_f64();
+                            if max.is_none_or(|m| later(&rank, (d, f, g), m)) {
+                                max = Some((d, f, g));
+                            }
+                        }
                     }
                 }
-            }
-        }
-        Longest { with_path, max }
+                Longest { with_path, max }
+            })
+        };
+        let threads = if n < 512 {
+            1
+        } else {
+            asad::threads::max_threads().min(n / 256).max(1)
+        };
+        let per = n.div_ceil(threads).max(1);
+        let parts: Vec<Longest> = std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..n)
+                .step_by(per)
+                .map(|first| {
+                    let part = &part;
+                    scope.spawn(move || part(first..(first + per).min(n)))
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("a scan does not panic"))
+                .collect()
+        });
+        parts.into_iter().fold(
+            Longest {
+                with_path: 0,
+                max: None,
+            },
+            |a, b| Longest {
+                with_path: a.with_path + b.with_path,
+                max: match (a.max, b.max) {
+                    (Some(x), Some(y)) => Some(if later(&rank, y, x) { y } else { x }),
+                    (x, y) => x.or(y),
+                },
+            },
+        )
     }
 
     fn report(
