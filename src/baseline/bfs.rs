@@ -216,7 +216,8 @@ fn solve_goals_bitwise<D: Distance>(
         Vec::new()
     };
     let mut changed = false;
-    for goals in goal_batches(succ, pred, a_count, first, rows.len()) {
+    let goals: Vec<StateId> = (first..first + rows.len()).map(|g| g as StateId).collect();
+    for goals in goal_batches(succ, pred, a_count, &goals, n) {
         if stop.load(AtomicOrdering::Relaxed) != 0 {
             return (false, changed);
         }

@@ -181,30 +181,36 @@ impl<'a, D: Distance> BitSearch<'a, D> {
     }
 }
 
-/// The goals `first..first + count` in batches of at most [`LANES`], each
-/// batch a ball of neighbouring states where the world allows it: grown
-/// breadth-first over transitions in either direction from the lowest goal
-/// not yet taken, and seeded again from the next one when a ball runs out.
-/// The batches only decide how the work is shared, never what is written.
+/// The goals `goals` (distinct states of a world of `states` states) in
+/// batches of at most [`LANES`], each batch a ball of neighbouring states
+/// where the world allows it: grown breadth-first over transitions in either
+/// direction, through goals only, from the first goal in `goals` not yet
+/// taken, and seeded again from the next one when a ball runs out. The
+/// batches only decide how the work is shared, never what is written.
 pub(crate) fn goal_batches<D: Copy>(
     succ: &[(StateId, D)],
     pred: &Predecessors<D>,
     a_count: usize,
-    first: usize,
-    count: usize,
+    goals: &[StateId],
+    states: usize,
 ) -> Vec<Vec<StateId>> {
-    let mut taken = vec![false; count];
-    let mut batches = Vec::with_capacity(count.div_ceil(LANES));
+    const NOT_A_GOAL: u32 = u32::MAX;
+    let mut local = vec![NOT_A_GOAL; states];
+    for (k, &g) in goals.iter().enumerate() {
+        local[g as usize] = k as u32;
+    }
+    let local = |s: StateId| local.get(s as usize).copied().filter(|&k| k != NOT_A_GOAL);
+    let mut taken = vec![false; goals.len()];
+    let mut batches = Vec::with_capacity(goals.len().div_ceil(LANES));
     let mut batch = Vec::with_capacity(LANES);
     let mut queue: Vec<StateId> = Vec::new();
-    let local = |s: StateId| (s as usize).checked_sub(first).filter(|&k| k < count);
-    for seed in 0..count {
+    for (seed, &seed_state) in goals.iter().enumerate() {
         if taken[seed] {
             continue;
         }
         taken[seed] = true;
         queue.clear();
-        queue.push((first + seed) as StateId);
+        queue.push(seed_state);
         let mut head = 0;
         while head < queue.len() && batch.len() < LANES {
             let g = queue[head];
@@ -214,8 +220,8 @@ pub(crate) fn goal_batches<D: Copy>(
             let out = succ[g * a_count..(g + 1) * a_count].iter().map(|&(t, _)| t);
             let into = pred.sources_of(g).0.iter().copied();
             for s in out.chain(into) {
-                if let Some(k) = local(s).filter(|&k| !taken[k]) {
-                    taken[k] = true;
+                if let Some(k) = local(s).filter(|&k| !taken[k as usize]) {
+                    taken[k as usize] = true;
                     queue.push(s);
                 }
             }
@@ -223,7 +229,7 @@ pub(crate) fn goal_batches<D: Copy>(
         // The ball is full: what it queued but did not take seeds later balls.
         for &s in &queue[head..] {
             if let Some(k) = local(s) {
-                taken[k] = false;
+                taken[k as usize] = false;
             }
         }
         if batch.len() == LANES {
@@ -267,14 +273,21 @@ mod tests {
         let pred = Predecessors::new(&succ, n, a);
         let mut one = GoalSearch::new(&succ, &pred, n, a, true);
         let mut many = BitSearch::new(&succ, &pred, n, a);
-        let batches = goal_batches(&succ, &pred, a, 0, n);
+        // Every goal, and every third goal (a subset, as the evaluation asks).
+        let all: Vec<StateId> = (0..n as StateId).collect();
+        let some: Vec<StateId> = all.iter().copied().filter(|g| g % 3 == 1).collect();
+        let mut batches = goal_batches(&succ, &pred, a, &all, n);
         let mut covered: Vec<StateId> = batches.concat();
         covered.sort_unstable();
+        assert_eq!(covered, all, "every goal in one batch");
+        let subset = goal_batches(&succ, &pred, a, &some, n);
+        let mut covered: Vec<StateId> = subset.concat();
+        covered.sort_unstable();
         assert_eq!(
-            covered,
-            (0..n as StateId).collect::<Vec<_>>(),
-            "every goal in one batch"
+            covered, some,
+            "every goal of the subset in one batch, and no other"
         );
+        batches.extend(subset);
         let (mut want_d, mut want_b) = (vec![0u16; n], vec![0u8; n]);
         for goals in batches {
             assert!(!goals.is_empty() && goals.len() <= LANES);

@@ -7,7 +7,7 @@
 //! holding world state `i` and the diagonal holding the shortest cycle.
 
 pub mod bfs;
-mod bit_bfs;
+pub(crate) mod bit_bfs;
 pub mod diameter;
 pub mod floyd_warshall;
 pub mod path;

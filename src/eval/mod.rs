@@ -102,7 +102,8 @@ pub fn scratch_bytes(states: usize) -> u128 {
 pub fn evaluate_world_bytes<D: Distance>(states: usize, actions: usize) -> u128 {
     let threads = crate::baseline::bfs::search_threads(states) as u128;
     scratch_bytes(states)
-        + threads * verify::ModelRows::<D>::bytes(states, actions)
+        + threads
+            * (verify::ModelRows::<D>::bytes(states, actions) + verify::ModelRows::<D>::batch_bytes(states))
         + ExactnessCheck::<D>::bytes(states, actions)
 }
 
@@ -408,6 +409,14 @@ fn tally_goals<D: Distance>(
         Truth::Model(model) => Some(model.search()),
         Truth::Table(_) => None,
     };
+    // With unit costs, the goals whose truth must be searched are searched
+    // many at a time, after the others; integer counts add up the same in
+    // any order.
+    let batched = match p.truth {
+        Truth::Model(model) if model.unit() && D::EXACT_SUMS => Some(model),
+        _ => None,
+    };
+    let mut pending: Vec<usize> = Vec::new();
     for gi in goals {
         match stopped() {
             0 => {}
@@ -452,6 +461,8 @@ fn tally_goals<D: Distance>(
                     } else {
                         tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
                     }
+                } else if batched.is_some() {
+                    pending.push(gi);
                 } else {
                     let column = search.truth(goal as usize);
                     let truth_at = |fi: usize| column[p.universe[fi] as usize];
@@ -459,6 +470,36 @@ fn tally_goals<D: Distance>(
                 }
             }
             (Truth::Model(_), None) => unreachable!("a model's truth comes with its search"),
+        }
+    }
+    if let (Some(model), false) = (batched, pending.is_empty()) {
+        let mut index = vec![0usize; model.states()];
+        let goal_states: Vec<StateId> = pending.iter().map(|&gi| p.universe[gi]).collect();
+        for (&gi, &g) in pending.iter().zip(&goal_states) {
+            index[g as usize] = gi;
+        }
+        let mut batch = model.batch_search();
+        for goals in model.batches(&goal_states) {
+            match stopped() {
+                0 => {}
+                why => return Err(why),
+            }
+            batch.solve(&goals);
+            for (i, &goal) in goals.iter().enumerate() {
+                let gi = index[goal as usize];
+                let lg = p.learned_rows[gi];
+                if let Some(lg) = lg {
+                    walks.reset(lg);
+                }
+                let goal_pairs = GoalPairs {
+                    goal,
+                    lg,
+                    first_index: gi as u64 * p.universe.len() as u64,
+                };
+                let column = batch.truth(i);
+                let truth_at = |fi: usize| column[p.universe[fi] as usize];
+                tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
+            }
         }
     }
     Ok(tally)

@@ -14,6 +14,7 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::baseline::bfs::GoalSearch;
+use crate::baseline::bit_bfs::{BitSearch, LANES, RowMut};
 use crate::distance::Distance;
 use crate::error::Result;
 use crate::table::{Row, Table};
@@ -62,6 +63,37 @@ impl<D: Distance> ModelRows<D> {
         &self.succ
     }
 
+    /// The model's states.
+    pub(super) fn states(&self) -> usize {
+        self.states
+    }
+
+    /// Whether every cost is 1: then truths are best searched for many
+    /// goals at a time ([`batches`](Self::batches)).
+    pub(super) fn unit(&self) -> bool {
+        self.unit
+    }
+
+    /// `goals` in batches for [`TruthBatch::solve`] (neighbouring goals
+    /// together).
+    pub(super) fn batches(&self, goals: &[StateId]) -> Vec<Vec<StateId>> {
+        crate::baseline::bit_bfs::goal_batches(&self.succ, &self.pred, self.a_count, goals, self.states)
+    }
+
+    /// A search for the truths of a batch of goals at a time (unit costs).
+    pub(super) fn batch_search(&self) -> TruthBatch<'_, D> {
+        TruthBatch {
+            search: BitSearch::new(&self.succ, &self.pred, self.states, self.a_count),
+            rows: Vec::new(),
+            states: self.states,
+        }
+    }
+
+    /// Bytes one [`TruthBatch`] holds, for `states` states.
+    pub(super) fn batch_bytes(states: usize) -> u128 {
+        BitSearch::<D>::scratch_bytes(states) + (LANES * states) as u128 * (D::BYTES as u128 + 1)
+    }
+
     /// A search for one goal's truth at a time.
     pub(super) fn search(&self) -> TruthSearch<'_, D> {
         TruthSearch {
@@ -85,6 +117,36 @@ impl<D: Distance> TruthSearch<'_, D> {
     pub(super) fn truth(&mut self, goal: usize) -> &[D] {
         self.search.goal_row(goal, &mut self.dist, &mut self.best);
         &self.dist
+    }
+}
+
+/// The truths of up to [`LANES`] goals at a time, for unit costs (see
+/// [`ModelRows::batch_search`]).
+pub(super) struct TruthBatch<'a, D: Distance> {
+    search: BitSearch<'a, D>,
+    rows: Vec<(Vec<D>, Vec<u8>)>,
+    states: usize,
+}
+
+impl<D: Distance> TruthBatch<'_, D> {
+    /// Searches the truths of `goals` (at most [`LANES`]); then
+    /// [`truth(i)`](Self::truth) is that of `goals[i]`.
+    pub(super) fn solve(&mut self, goals: &[StateId]) {
+        let n = self.states;
+        while self.rows.len() < goals.len() {
+            self.rows.push((vec![D::INFINITY; n], vec![0; n]));
+        }
+        let mut rows: Vec<RowMut<'_, D>> = self.rows[..goals.len()]
+            .iter_mut()
+            .map(|(d, b)| (&mut d[..], &mut b[..]))
+            .collect();
+        self.search.goal_rows(goals, &mut rows);
+    }
+
+    /// The exact times from every world state to the `i`-th goal of the
+    /// last [`solve`](Self::solve), as [`TruthSearch::truth`] gives them.
+    pub(super) fn truth(&self, i: usize) -> &[D] {
+        &self.rows[i].0
     }
 }
 
@@ -253,9 +315,28 @@ pub fn exact_by_construction<W: Model + ?Sized, D: Distance>(
         return None;
     }
     // Every row is a universe state: each goal row is the universe's sources.
-    let finite: u64 = (0..n)
-        .map(|g| learned.goal_row(g).0.iter().filter(|d| d.is_finite()).count() as u64)
-        .sum();
+    // Counted over the cores, in contiguous runs of goal rows.
+    let count = |goals: std::ops::Range<usize>| -> u64 {
+        goals
+            .map(|g| learned.goal_row(g).0.iter().filter(|d| d.is_finite()).count() as u64)
+            .sum()
+    };
+    let threads = crate::threads::for_goals(n);
+    let per = n.div_ceil(threads).max(1);
+    let finite: u64 = if threads < 2 {
+        count(0..n)
+    } else {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..n)
+                .step_by(per)
+                .map(|first| scope.spawn(move || count(first..(first + per).min(n))))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                .sum()
+        })
+    };
     Some(exact_evaluation(n, finite, 0.0))
 }
 

@@ -23,14 +23,49 @@ use crate::table::{NO_ACTION, Table};
 pub(crate) fn consolidate_table<D: Distance>(table: &mut Table<D>, action_cost: &[D], unit: bool) -> bool {
     let n = table.len();
     let a_count = table.action_count();
-    let mut succ = vec![(NO_EDGE, D::INFINITY); n * a_count];
-    for y in 0..n {
-        let (dist, best) = table.goal_row(y);
-        for (x, (&d, &b)) in dist.iter().zip(best).enumerate() {
-            if b != NO_ACTION && d.is_finite() && d == action_cost[x * a_count + b as usize] {
-                succ[x * a_count + b as usize] = (y as u32, d);
+    let one_steps = |goals: std::ops::Range<usize>| {
+        let mut succ = vec![(NO_EDGE, D::INFINITY); n * a_count];
+        for y in goals {
+            let (dist, best) = table.goal_row(y);
+            for (x, (&d, &b)) in dist.iter().zip(best).enumerate() {
+                if b != NO_ACTION && d.is_finite() && d == action_cost[x * a_count + b as usize] {
+                    succ[x * a_count + b as usize] = (y as u32, d);
+                }
             }
         }
-    }
+        succ
+    };
+    // The goal rows are read over the cores, each part finding its own
+    // one-step entries; where two parts found one for the same (row,
+    // action), the later goal's stands, as in one pass over the goals.
+    let threads = crate::threads::for_goals(n);
+    let succ = if threads < 2 {
+        one_steps(0..n)
+    } else {
+        let per = n.div_ceil(threads);
+        let parts: Vec<Vec<(u32, D)>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..n)
+                .step_by(per)
+                .map(|first| {
+                    let one_steps = &one_steps;
+                    scope.spawn(move || one_steps(first..(first + per).min(n)))
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                .collect()
+        });
+        let mut parts = parts.into_iter();
+        let mut succ = parts.next().unwrap_or_default();
+        for part in parts {
+            for (s, p) in succ.iter_mut().zip(part) {
+                if p.0 != NO_EDGE {
+                    *s = p;
+                }
+            }
+        }
+        succ
+    };
     solve_from_successors(table, &succ, unit)
 }
