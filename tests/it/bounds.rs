@@ -261,11 +261,12 @@ fn the_memory_limit_counts_the_truth_only_where_a_table_of_it_is_kept() {
             "8",
         ],
     );
-    // eval holds the table and the model's transitions, not a second table.
+    // eval holds the table (3.4 MB), the model's transitions and the truths
+    // of 64 goals at a time (0.2 MB), not a second table (3.4 MB more).
     ok_in(d, &["solve", "paper-arm:36", "-o", "arm.tbl"]);
     let err = fails_in(d, &["eval", "arm.tbl", "--memory-limit", "3"]);
     assert!(err.contains("needs"), "{err}");
-    ok_in(d, &["eval", "arm.tbl", "--memory-limit", "4", "--no-walks"]);
+    ok_in(d, &["eval", "arm.tbl", "--memory-limit", "5", "--no-walks"]);
 }
 
 /// Runs asad under `ulimit -v KIB` (through `sh`), in `dir`.
