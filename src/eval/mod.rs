@@ -417,6 +417,7 @@ fn tally_goals<D: Distance>(
         _ => None,
     };
     let mut pending: Vec<usize> = Vec::new();
+    let mut column_scratch = Vec::new();
     for gi in goals {
         match stopped() {
             0 => {}
@@ -439,25 +440,21 @@ fn tally_goals<D: Distance>(
                 tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
             }
             (Truth::Model(_), Some(search)) => {
-                let verified = match (&p.verifiable, lg) {
-                    (Some(v), Some(lg)) => v.first_inconsistent(p.learned, lg, 0).is_none(),
-                    _ => false,
+                let check = match (&p.verifiable, lg) {
+                    (Some(v), Some(lg)) => Some(v.check_row(p.learned, lg, &mut column_scratch)),
+                    _ => None,
                 };
+                let verified = check.as_ref().is_some_and(|c| c.consistent);
                 if let (true, Some(lg)) = (verified, lg) {
                     // The learned row is the truth.
                     let (learned, rows) = (p.learned, p.learned_rows);
                     let truth_at = |fi: usize| learned.get(rows[fi].expect("verified: all known"), lg);
-                    let descends = p.every != u64::MAX
-                        && p.verifiable
-                            .as_ref()
-                            .is_some_and(|v| v.best_actions_descend(p.learned, lg));
+                    let descends = p.every != u64::MAX && check.is_some_and(|c| c.descends);
                     if descends {
                         // Every best action keeps Bellman's equation, so
                         // each walk comes down the exact distances to the
                         // goal: it arrives, at the truth's cost.
-                        let mut arrives =
-                            |_: &mut GoalWalks, lf: Row, _from, _goal| Some(learned.get(lf, lg).to_f64());
-                        tally_pairs(p, &goal_pairs, truth_at, &mut walks, &mut arrives, &mut tally);
+                        tally_exact_row(p, &goal_pairs, lg, &mut tally);
                     } else {
                         tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
                     }
@@ -511,6 +508,29 @@ struct GoalPairs {
     goal: StateId,
     lg: Option<Row>,
     first_index: u64,
+}
+
+/// Adds the pairs toward one goal to `tally`, as [`tally_pairs`] would, for
+/// a learned goal row `lg` that is the truth and whose every best action
+/// keeps Bellman's equation (so every walk arrives at the exact cost):
+/// every finite entry is a pair reached exactly, and every walked one an
+/// optimal walk. One pass over the row, with nothing to compare.
+fn tally_exact_row<D: Distance>(p: &Pairs<'_, D>, g: &GoalPairs, lg: Row, tally: &mut Tally) {
+    let (column, _) = p.learned.goal_row(lg);
+    let (mut finite, mut walked) = (0u64, 0u64);
+    for (fi, lf) in p.learned_rows.iter().enumerate() {
+        let lf = lf.expect("verified: every state is known");
+        if column[lf].is_finite() {
+            finite += 1;
+            walked += u64::from((g.first_index + fi as u64 + 1).is_multiple_of(p.every));
+        }
+    }
+    tally.pairs += finite;
+    tally.reached += finite;
+    tally.exact += finite;
+    tally.walks_checked += walked;
+    tally.walks_reached += walked;
+    tally.walks_optimal += walked;
 }
 
 /// Adds the pairs toward one goal to `tally`; `truth_at(i)` is the truth

@@ -196,37 +196,45 @@ impl<D: Distance> LearnedSuccessors<D> {
         best == column[self.rows[i]]
     }
 
-    /// The first universe state from `start` on whose entry toward learned
-    /// row `goal` breaks Bellman's equation; `None`: the goal row is exact.
-    pub(super) fn first_inconsistent(&self, learned: &Table<D>, goal: Row, start: usize) -> Option<usize> {
-        let (column, _) = learned.goal_row(goal);
-        (start..self.rows.len()).find(|&i| !self.consistent_at(column, goal, i))
-    }
-
-    /// Whether, in a goal row that is exact, every state with a finite
-    /// entry has a best action that keeps Bellman's equation: its cost plus
-    /// the next state's entry (0 at the goal) is the state's entry. Then
-    /// every exploit walk toward the goal strictly comes down and arrives,
-    /// at the exact cost, without being walked.
-    pub(super) fn best_actions_descend(&self, learned: &Table<D>, goal: Row) -> bool {
+    /// Whether goal row `goal` satisfies Bellman's equation at every state
+    /// of the universe (then it is exact), and if it does, whether every
+    /// state with a finite entry has a best action that keeps the equation:
+    /// its cost plus the next state's entry (0 at the goal) is the state's
+    /// entry. Then every exploit walk toward the goal strictly comes down
+    /// and arrives, at the exact cost, without being walked. One pass over
+    /// the row's actions; `scratch` holds a copy of the row
+    /// with the goal's entry at 0, so that a look at an action is a plain
+    /// read, with no test for the goal.
+    pub(super) fn check_row(&self, learned: &Table<D>, goal: Row, scratch: &mut Vec<D>) -> RowCheck {
         let (column, best) = learned.goal_row(goal);
-        self.rows.iter().enumerate().all(|(i, &r)| {
-            let d = column[r];
-            if !d.is_finite() {
-                return true;
+        scratch.clear();
+        scratch.extend_from_slice(column);
+        scratch[goal] = D::ZERO;
+        let mut descends = true;
+        for (actions, &r) in self.succ.chunks_exact(self.a_count).zip(&self.rows) {
+            let (d, b) = (column[r], best[r]);
+            let mut min = D::INFINITY;
+            let mut via_best = D::INFINITY;
+            for (a, &(next, cost)) in actions.iter().enumerate() {
+                let value = cost.add(scratch[next as usize]);
+                min = min.min_of(value);
+                if a == b as usize {
+                    via_best = value;
+                }
             }
-            let Some(&(next, cost)) =
-                self.succ[i * self.a_count..(i + 1) * self.a_count].get(best[r] as usize)
-            else {
-                return false; // no best action
-            };
-            let rest = if next as usize == goal {
-                D::ZERO
-            } else {
-                column[next as usize]
-            };
-            cost.add(rest) == d
-        })
+            if min != d {
+                return RowCheck {
+                    consistent: false,
+                    descends: false,
+                };
+            }
+            // A finite entry needs a best action that comes down to it.
+            descends &= !d.is_finite() || via_best == d;
+        }
+        RowCheck {
+            consistent: true,
+            descends,
+        }
     }
 
     /// Verifies the goal row of the universe's state `gi`: `Ok` with its
@@ -281,6 +289,14 @@ impl<D: Distance> LearnedSuccessors<D> {
             wrong: None,
         })
     }
+}
+
+/// What [`LearnedSuccessors::check_row`] found.
+pub(super) struct RowCheck {
+    /// The row satisfies Bellman's equation: it is exact.
+    pub(super) consistent: bool,
+    /// It is exact and every finite entry's best action leads to it.
+    pub(super) descends: bool,
 }
 
 /// What [`LearnedSuccessors::scan`] found.
