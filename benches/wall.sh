@@ -11,6 +11,7 @@
 #
 # For each world:
 #   learn W --until-exact -o t.tbl   vs  solve W          (model-free vs the known model)
+#   learn W --until-exact -o t.tbl   vs  solve W -o s.tbl (both pay for saving the table)
 #   learn W -o t.tbl (fixed steps)   vs  solve W          (final evaluation included)
 #   eval t.tbl                       vs  solve W
 #   learn --until-exact --threads 1  vs  --threads 2      (the parts that split over the cores)
@@ -56,6 +57,7 @@ echo "asad $(${ASAD} --version 2>/dev/null | cut -d' ' -f2) on $(nproc) cores, $
 for w in "${worlds[@]}"; do
     echo "== ${w}"
     run solve "${ASAD}" solve "$w"
+    run solve_o "${ASAD}" solve "$w" -o "$tmp/s.tbl"
     run exact "${ASAD}" learn "$w" "${steps[@]}" --until-exact -o "$tmp/t.tbl" --force --json
     cp "$tmp/exact.out" "$tmp/exact.json"
     run fixed "${ASAD}" learn "$w" "${steps[@]}" -o "$tmp/f.tbl" --force --json
@@ -63,6 +65,7 @@ for w in "${worlds[@]}"; do
     run one "${ASAD}" learn "$w" "${steps[@]}" --until-exact --threads 1 -o "$tmp/t1.tbl" --force --json
     cp "$tmp/one.out" "$tmp/one.json"
     show "solve W" solve
+    show "solve W -o s.tbl" solve_o
     show "learn W --until-exact -o t.tbl" exact
     show "learn W -o t.tbl (fixed --steps)" fixed
     show "eval t.tbl" eval
@@ -74,6 +77,7 @@ for w in "${worlds[@]}"; do
     echo "  stopped: $(json_field "$tmp/exact.json" stopped) at step $(json_field "$tmp/exact.json" steps), $(json_field "$tmp/exact.json" states_discovered) states"
     echo "  ratio learn --until-exact / solve:      $(ratio exact solve)"
     echo "  ratio learn (fixed steps) / solve:      $(ratio fixed solve)"
+    echo "  ratio learn --until-exact -o / solve -o: $(ratio exact solve_o)   (both save the table)"
     echo "  ratio eval / solve:                     $(ratio eval solve)"
     echo "  speed-up --threads 2 over --threads 1:  $(ratio one exact)"
     awk -v kb="$(cat "$tmp/exact.kb")" -v t="$table" \
