@@ -142,7 +142,10 @@ proptest! {
             }
         }
         for goal in &report.goals {
-            if goal.table_exact {
+            // A change made during the drive may break the path it began on.
+            let changed_on_the_way =
+                report.changes.iter().any(|c| c.at > goal.at && c.at <= goal.at + goal.steps);
+            if goal.table_exact && !changed_on_the_way {
                 prop_assert!(goal.reached && goal.excess == Some(0.0), "{:?}", goal);
             }
         }
