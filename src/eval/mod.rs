@@ -425,9 +425,6 @@ fn tally_goals<D: Distance>(
         }
         let goal = p.universe[gi];
         let lg = p.learned_rows[gi];
-        if let Some(lg) = lg {
-            walks.reset(lg);
-        }
         let goal_pairs = GoalPairs {
             goal,
             lg,
@@ -437,7 +434,14 @@ fn tally_goals<D: Distance>(
             (Truth::Table(t), _) => {
                 let tg = truth_table_rows[gi];
                 let truth_at = |fi: usize| t.get(truth_table_rows[fi], tg);
-                tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
+                tally_pairs(
+                    p,
+                    &goal_pairs,
+                    truth_at,
+                    fresh_walks(&mut walks, lg),
+                    walk_cost,
+                    &mut tally,
+                );
             }
             (Truth::Model(_), Some(search)) => {
                 let check = match (&p.verifiable, lg) {
@@ -456,14 +460,28 @@ fn tally_goals<D: Distance>(
                         // goal: it arrives, at the truth's cost.
                         tally_exact_row(p, &goal_pairs, lg, &mut tally);
                     } else {
-                        tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
+                        tally_pairs(
+                            p,
+                            &goal_pairs,
+                            truth_at,
+                            fresh_walks(&mut walks, goal_pairs.lg),
+                            walk_cost,
+                            &mut tally,
+                        );
                     }
                 } else if batched.is_some() {
                     pending.push(gi);
                 } else {
                     let column = search.truth(goal as usize);
                     let truth_at = |fi: usize| column[p.universe[fi] as usize];
-                    tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
+                    tally_pairs(
+                        p,
+                        &goal_pairs,
+                        truth_at,
+                        fresh_walks(&mut walks, lg),
+                        walk_cost,
+                        &mut tally,
+                    );
                 }
             }
             (Truth::Model(_), None) => unreachable!("a model's truth comes with its search"),
@@ -485,9 +503,6 @@ fn tally_goals<D: Distance>(
             for (i, &goal) in goals.iter().enumerate() {
                 let gi = index[goal as usize];
                 let lg = p.learned_rows[gi];
-                if let Some(lg) = lg {
-                    walks.reset(lg);
-                }
                 let goal_pairs = GoalPairs {
                     goal,
                     lg,
@@ -495,11 +510,27 @@ fn tally_goals<D: Distance>(
                 };
                 let column = batch.truth(i);
                 let truth_at = |fi: usize| column[p.universe[fi] as usize];
-                tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
+                tally_pairs(
+                    p,
+                    &goal_pairs,
+                    truth_at,
+                    fresh_walks(&mut walks, lg),
+                    walk_cost,
+                    &mut tally,
+                );
             }
         }
     }
     Ok(tally)
+}
+
+/// `walks`, reset for walks toward learned row `lg`. Done only for goals
+/// that are walked: an exact row that descends is counted without walks.
+fn fresh_walks(walks: &mut GoalWalks, lg: Option<Row>) -> &mut GoalWalks {
+    if let Some(lg) = lg {
+        walks.reset(lg);
+    }
+    walks
 }
 
 /// The pairs toward one goal: its state, learned row, and the index of
@@ -517,12 +548,28 @@ struct GoalPairs {
 /// optimal walk. One pass over the row, with nothing to compare.
 fn tally_exact_row<D: Distance>(p: &Pairs<'_, D>, g: &GoalPairs, lg: Row, tally: &mut Tally) {
     let (column, _) = p.learned.goal_row(lg);
-    let (mut finite, mut walked) = (0u64, 0u64);
-    for (fi, lf) in p.learned_rows.iter().enumerate() {
-        let lf = lf.expect("verified: every state is known");
-        if column[lf].is_finite() {
-            finite += 1;
-            walked += u64::from((g.first_index + fi as u64 + 1).is_multiple_of(p.every));
+    let entry = |fi: usize| column[p.learned_rows[fi].expect("verified: every state is known")];
+    // When the universe is every row of the table, its entries are the
+    // whole row, counted front to back.
+    let finite = if p.learned_rows.len() == column.len() {
+        column.iter().filter(|d| d.is_finite()).count() as u64
+    } else {
+        (0..p.learned_rows.len())
+            .filter(|&fi| entry(fi).is_finite())
+            .count() as u64
+    };
+    // The walked pairs are those whose index (from 1, goal-major) is a
+    // multiple of `every`: all of them when every pair is walked (the
+    // default), otherwise visited directly rather than tested one by one.
+    let (first, end) = (g.first_index + 1, g.first_index + 1 + p.learned_rows.len() as u64);
+    let mut walked = 0u64;
+    if p.every == 1 {
+        walked = finite;
+    } else {
+        let mut index = first.div_ceil(p.every).checked_mul(p.every);
+        while let Some(i) = index.filter(|&i| i < end) {
+            walked += u64::from(entry((i - first) as usize).is_finite());
+            index = i.checked_add(p.every);
         }
     }
     tally.pairs += finite;

@@ -159,6 +159,15 @@ pub(super) struct LearnedSuccessors<D: Distance> {
     /// universe's state `i`.
     succ: Vec<(u32, D)>,
     a_count: usize,
+    /// The universe's learned rows in ascending order, and `succ` in that
+    /// order: [`check_row`](Self::check_row) then reads the goal row
+    /// front to back instead of at random.
+    sorted_rows: Vec<Row>,
+    sorted_succ: Vec<(u32, D)>,
+    /// The one cost of every transition, where there is one (unit-cost
+    /// worlds): the minimum over the actions is then taken before the cost
+    /// is added, once.
+    uniform_cost: Option<D>,
 }
 
 impl<D: Distance> LearnedSuccessors<D> {
@@ -176,7 +185,26 @@ impl<D: Distance> LearnedSuccessors<D> {
                 succ.push((row_of[next as usize], cost));
             }
         }
-        LearnedSuccessors { rows, succ, a_count }
+        let mut order: Vec<usize> = (0..universe.len()).collect();
+        order.sort_unstable_by_key(|&i| rows[i]);
+        let sorted_rows = order.iter().map(|&i| rows[i]).collect();
+        let sorted_succ = order
+            .iter()
+            .flat_map(|&i| &succ[i * a_count..(i + 1) * a_count])
+            .copied()
+            .collect();
+        let uniform_cost = succ
+            .first()
+            .map(|&(_, cost)| cost)
+            .filter(|&c| succ.iter().all(|&(_, cost)| cost == c));
+        LearnedSuccessors {
+            rows,
+            succ,
+            a_count,
+            sorted_rows,
+            sorted_succ,
+            uniform_cost,
+        }
     }
 
     /// Whether the entry from the universe's state `i` to learned row
@@ -211,7 +239,32 @@ impl<D: Distance> LearnedSuccessors<D> {
         scratch.extend_from_slice(column);
         scratch[goal] = D::ZERO;
         let mut descends = true;
-        for (actions, &r) in self.succ.chunks_exact(self.a_count).zip(&self.rows) {
+        let states = self.sorted_succ.chunks_exact(self.a_count).zip(&self.sorted_rows);
+        if let Some(cost) = self.uniform_cost {
+            // cost + min(x, y) = min(cost + x, cost + y): a saturating
+            // addition never reorders two values.
+            for (actions, &r) in states {
+                let (d, b) = (column[r], best[r]);
+                let nearest = actions
+                    .iter()
+                    .fold(D::INFINITY, |m, &(next, _)| m.min_of(scratch[next as usize]));
+                if cost.add(nearest) != d {
+                    return RowCheck {
+                        consistent: false,
+                        descends: false,
+                    };
+                }
+                let via_best = actions
+                    .get(usize::from(b))
+                    .map_or(D::INFINITY, |&(next, _)| cost.add(scratch[next as usize]));
+                descends &= !d.is_finite() || via_best == d;
+            }
+            return RowCheck {
+                consistent: true,
+                descends,
+            };
+        }
+        for (actions, &r) in states {
             let (d, b) = (column[r], best[r]);
             let mut min = D::INFINITY;
             let mut via_best = D::INFINITY;

@@ -48,7 +48,7 @@ pub(super) fn decode_layout<'a>(
     layout: Layout,
     path: &Path,
     limit: u128,
-    release: &dyn Fn(&[u8]),
+    release: &(dyn Fn(&[u8]) + Sync),
 ) -> Result<(TableFile, Option<&'a [u8]>)> {
     let corrupt = corrupt_in(path);
     let meta = layout.meta;
@@ -70,7 +70,7 @@ fn read_table<D: Distance>(
     action_count: usize,
     limit: u128,
     corrupt: &dyn Fn(String) -> Error,
-    release: &dyn Fn(&[u8]),
+    release: &(dyn Fn(&[u8]) + Sync),
 ) -> Result<Table<D>> {
     let nn = n * n;
     let (dist, rest) = payload.split_at(nn * D::BYTES);

@@ -48,7 +48,7 @@ pub(crate) fn decode_goal_major<D: Distance>(
     distances: &[u8],
     actions: &[u8],
     bad: impl Fn(BadEntry<D>) -> Error,
-    release: &dyn Fn(&[u8]),
+    release: &(dyn Fn(&[u8]) + Sync),
 ) -> Result<Table<D>> {
     let n = states.len();
     assert_eq!(
@@ -58,40 +58,119 @@ pub(crate) fn decode_goal_major<D: Distance>(
     );
     assert_eq!(actions.len(), n * n, "goal-major actions of {n} rows");
     let mut table = Table::<D>::with_states(action_count, states, u128::MAX)?;
+    if n == 0 {
+        return Ok(table);
+    }
+    let stride = table.stride();
+    let (dist, best) = table.raw_mut();
+    let (dist, best) = (&mut dist[..n * stride], &mut best[..n * stride]);
+    // Goal rows are independent: contiguous runs of them are decoded on
+    // every core. Each run stops at its first bad entry, and the first run
+    // that found one holds the first bad entry in goal-major order, so the
+    // error is the one a single pass would give.
+    let threads = crate::threads::for_goals(n);
+    let per = n.div_ceil(threads).max(1);
+    let runs: Vec<std::result::Result<(), BadEntry<D>>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = dist
+            .chunks_mut(per * stride)
+            .zip(best.chunks_mut(per * stride))
+            .enumerate()
+            .map(|(run, (dist, best))| {
+                let first = run * per;
+                let distances = &distances[first * n * D::BYTES..];
+                let actions = &actions[first * n..];
+                scope.spawn(move || {
+                    decode_rows(
+                        first,
+                        n,
+                        action_count,
+                        stride,
+                        distances,
+                        actions,
+                        dist,
+                        best,
+                        release,
+                    )
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("a decoding thread panicked"))
+            .collect()
+    });
+    match runs.into_iter().find_map(std::result::Result::err) {
+        Some(entry) => Err(bad(entry)),
+        None => Ok(table),
+    }
+}
+
+/// Decodes the goal rows `first..` that `dist` and `best` hold (`stride`
+/// entries a row) from `distances` and `actions` (`n` entries a row, from
+/// goal row `first` on), checking a whole row at a time and looking for
+/// the first bad entry only in a row that has one.
+#[allow(clippy::too_many_arguments)]
+fn decode_rows<D: Distance>(
+    first: usize,
+    n: usize,
+    action_count: usize,
+    stride: usize,
+    distances: &[u8],
+    actions: &[u8],
+    dist: &mut [D],
+    best: &mut [u8],
+    release: &(dyn Fn(&[u8]) + Sync),
+) -> std::result::Result<(), BadEntry<D>> {
     // Every so many goal rows, the bytes decoded so far may be let go.
     let rows_per_release = ((1 << 20) / (n * (D::BYTES + 1)).max(1)).max(1);
-    for goal in 0..n {
-        if goal > 0 && goal % rows_per_release == 0 {
-            let done = (goal - rows_per_release) * n..goal * n;
-            release(&distances[done.start * D::BYTES..done.end * D::BYTES]);
-            release(&actions[done]);
+    let mut released = 0;
+    let rows = dist.chunks_mut(stride).zip(best.chunks_mut(stride));
+    for (i, (dist, best)) in rows.enumerate() {
+        if i - released >= rows_per_release {
+            release(&distances[released * n * D::BYTES..i * n * D::BYTES]);
+            release(&actions[released * n..i * n]);
+            released = i;
         }
-        for source in 0..n {
-            let i = goal * n + source;
-            let d = D::read_le(&distances[i * D::BYTES..(i + 1) * D::BYTES]);
-            let value = d.to_f64();
-            if value.is_nan() || value <= 0.0 {
-                return Err(bad(BadEntry::Distance {
-                    distance: d,
+        let (dist, best) = (&mut dist[..n], &mut best[..n]);
+        let row_distances = &distances[i * n * D::BYTES..(i + 1) * n * D::BYTES];
+        let row_actions = &actions[i * n..(i + 1) * n];
+        let mut not_positive = false;
+        for (d, bytes) in dist.iter_mut().zip(row_distances.chunks_exact(D::BYTES)) {
+            *d = D::read_le(bytes);
+            // NaN, zero and negative all fail `> 0`.
+            not_positive |= !(*d > D::ZERO);
+        }
+        let out_of_range = row_actions.iter().fold(false, |acc, &a| {
+            acc | (a != NO_ACTION && usize::from(a) >= action_count)
+        });
+        if not_positive || out_of_range {
+            return Err(first_bad(first + i, action_count, dist, row_actions));
+        }
+        best.copy_from_slice(row_actions);
+    }
+    Ok(())
+}
+
+/// The first bad entry of a goal row known to hold one: by source, the
+/// distance before the action.
+fn first_bad<D: Distance>(goal: Row, action_count: usize, dist: &[D], actions: &[u8]) -> BadEntry<D> {
+    dist.iter()
+        .zip(actions)
+        .enumerate()
+        .find_map(|(source, (&distance, &action))| {
+            if !(distance > D::ZERO) {
+                Some(BadEntry::Distance {
+                    distance,
                     source,
                     goal,
-                }));
+                })
+            } else if action != NO_ACTION && usize::from(action) >= action_count {
+                Some(BadEntry::Action { action, source, goal })
+            } else {
+                None
             }
-            let action = match actions[i] {
-                NO_ACTION => None,
-                a if (a as usize) < action_count => Some(a as usize),
-                a => {
-                    return Err(bad(BadEntry::Action {
-                        action: a,
-                        source,
-                        goal,
-                    }));
-                }
-            };
-            table.set(source, goal, d, action);
-        }
-    }
-    Ok(table)
+        })
+        .expect("the row holds a bad entry")
 }
 
 #[cfg(test)]
@@ -144,6 +223,68 @@ mod tests {
                 goal: 1
             })
             .to_string()
+        );
+    }
+
+    /// Large enough for the rows to be decoded on several threads (where
+    /// there are cores): the table is the block, and the error is the first
+    /// bad entry in goal-major order, whichever run of rows found it.
+    #[test]
+    fn rows_decoded_in_runs_give_the_block_and_its_first_bad_entry() {
+        crate::threads::set_max_threads(2);
+        let n = 600;
+        let states: Vec<StateId> = (0..n as StateId).rev().collect();
+        let dist: Vec<u16> = (0..n * n)
+            .map(|i| {
+                if i % 7 == 0 {
+                    u16::MAX
+                } else {
+                    1 + (i % 500) as u16
+                }
+            })
+            .collect();
+        let best: Vec<u8> = (0..n * n)
+            .map(|i| if i % 11 == 0 { NO_ACTION } else { (i % 4) as u8 })
+            .collect();
+        let (d, b) = block(&dist, &best);
+        let t = decode_goal_major::<u16>(&states, 4, &d, &b, message, &|_| {}).unwrap();
+        for goal in 0..n {
+            for source in 0..n {
+                let i = goal * n + source;
+                let action = (best[i] != NO_ACTION).then_some(usize::from(best[i]));
+                assert_eq!((t.get(source, goal), t.best(source, goal)), (dist[i], action));
+            }
+        }
+        // Bad entries in the second half and a later one in the first: the
+        // first half's (goal 250) is reported, then, once it is mended, the
+        // second's, the action first where it comes first in its row.
+        let (mut dist, mut best) = (dist, best);
+        dist[500 * n + 3] = 0;
+        best[500 * n + 2] = 4;
+        dist[250 * n + 9] = 0;
+        let decode = |dist: &[u16], best: &[u8]| {
+            let (d, b) = block(dist, best);
+            decode_goal_major::<u16>(&states, 4, &d, &b, message, &|_| {})
+                .unwrap_err()
+                .to_string()
+        };
+        let want = |e| message(e).to_string();
+        assert_eq!(
+            decode(&dist, &best),
+            want(BadEntry::Distance {
+                distance: 0,
+                source: 9,
+                goal: 250
+            })
+        );
+        dist[250 * n + 9] = 1;
+        assert_eq!(
+            decode(&dist, &best),
+            want(BadEntry::Action {
+                action: 4,
+                source: 2,
+                goal: 500
+            })
         );
     }
 }

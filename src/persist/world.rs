@@ -32,7 +32,7 @@ pub(super) fn decode_with_world_releasing<'a>(
     bytes: &'a [u8],
     path: &Path,
     limit: u128,
-    release: &dyn Fn(&[u8]),
+    release: &(dyn Fn(&[u8]) + Sync),
 ) -> Result<(TableFile, Option<&'a [u8]>, Box<dyn Model + Send + Sync>)> {
     let layout = parse_layout(bytes, path, true)?;
     release(bytes);
