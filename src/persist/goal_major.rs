@@ -137,8 +137,7 @@ fn decode_rows<D: Distance>(
         let mut not_positive = false;
         for (d, bytes) in dist.iter_mut().zip(row_distances.chunks_exact(D::BYTES)) {
             *d = D::read_le(bytes);
-            // NaN, zero and negative all fail `> 0`.
-            not_positive |= !(*d > D::ZERO);
+            not_positive |= !positive(*d);
         }
         let out_of_range = row_actions.iter().fold(false, |acc, &a| {
             acc | (a != NO_ACTION && usize::from(a) >= action_count)
@@ -151,6 +150,12 @@ fn decode_rows<D: Distance>(
     Ok(())
 }
 
+/// Whether a stored distance is valid: NaN, zero and negative all fail.
+#[inline(always)]
+fn positive<D: Distance>(d: D) -> bool {
+    d > D::ZERO
+}
+
 /// The first bad entry of a goal row known to hold one: by source, the
 /// distance before the action.
 fn first_bad<D: Distance>(goal: Row, action_count: usize, dist: &[D], actions: &[u8]) -> BadEntry<D> {
@@ -158,7 +163,7 @@ fn first_bad<D: Distance>(goal: Row, action_count: usize, dist: &[D], actions: &
         .zip(actions)
         .enumerate()
         .find_map(|(source, (&distance, &action))| {
-            if !(distance > D::ZERO) {
+            if !positive(distance) {
                 Some(BadEntry::Distance {
                     distance,
                     source,
