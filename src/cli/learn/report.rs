@@ -119,30 +119,49 @@ where
     Table<D>: Into<AnyTable>,
 {
     let w: &dyn Model = &*plan.loaded.world;
-    let (evaluation, skipped, stopped_by) = final_evaluation(w, &owned, done, plan, ending)?;
     let start = owned.states().first().map(|&s| w.state_label(s).into_owned());
-    let report = report(plan, &owned, &walked, evaluation.as_ref(), skipped, start.clone());
-    let mut saved = None;
-    let any: AnyTable = owned.into();
-    let mut meta = TableMeta::new(w, plan.loaded.source.clone(), Method::Learn, &any);
+    let mut meta = TableMeta::of_table(w, plan.loaded.source.clone(), Method::Learn, &owned);
     meta.rule = Some(plan.config.rule);
     meta.explorer = Some(plan.config.explorer);
     meta.seed = Some(plan.config.seed);
     meta.steps = Some(walked.steps);
-    meta.start = start;
-    let file = TableFile { meta, table: any };
-    if let Some(path) = &plan.config.output {
-        (ending.status)("saving the table");
-        match persist::save(path, &file) {
-            Ok(()) => saved = Some(std::fs::metadata(path).map(|m| m.len()).unwrap_or(0)),
+    meta.start = start.clone();
+    // The table is saved while it is evaluated: both only read it, the save
+    // mostly waits for the disk, and a finished table is on disk however
+    // the evaluation ends.
+    let (evaluated, written) = std::thread::scope(|scope| {
+        let save = plan.config.output.as_deref().map(|path| {
+            (ending.status)("saving the table");
+            let (meta, table) = (&meta, &owned);
+            scope.spawn(move || persist::save_table(path, meta, table, None))
+        });
+        let evaluated = final_evaluation(w, &owned, done, plan, ending);
+        if save.as_ref().is_some_and(|h| !h.is_finished()) {
+            (ending.status)("saving the table");
+        }
+        let written = save.map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+        (evaluated, written)
+    });
+    let mut saved = None;
+    if let (Some(path), Some(written)) = (&plan.config.output, written) {
+        match written {
+            Ok(bytes) => saved = Some(bytes),
             Err(error) => walked.unsaved.push(Unsaved {
                 what: "table",
                 path: path.clone(),
                 error,
-                rescued: asad::train::rescue(path, |p| persist::save(p, &file)),
+                rescued: asad::train::rescue(path, |p| {
+                    persist::save_table(p, &meta, &owned, None).map(|_| ())
+                }),
             }),
         }
     }
+    let (evaluation, skipped, stopped_by) = evaluated?;
+    let report = report(plan, &owned, &walked, evaluation.as_ref(), skipped, start);
+    let file = TableFile {
+        meta,
+        table: owned.into(),
+    };
     // After the table: a compression that fails loses no table.
     let mut compressed = None;
     if let Some(path) = &plan.compress {
