@@ -15,6 +15,8 @@
 #   learn W -o t.tbl (fixed steps)   vs  solve W          (final evaluation included)
 #   eval t.tbl                       vs  solve W
 #   learn --until-exact --threads 1  vs  --threads 2      (the parts that split over the cores)
+#   the same two without -o                                (the pipeline alone: walk,
+#                                                           consolidation, evaluation; no save)
 #   peak RSS of learn                vs  the table's bytes (table_bytes in --json)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -64,12 +66,16 @@ for w in "${worlds[@]}"; do
     run eval "${ASAD}" eval "$tmp/t.tbl"
     run one "${ASAD}" learn "$w" "${steps[@]}" --until-exact --threads 1 -o "$tmp/t1.tbl" --force --json
     cp "$tmp/one.out" "$tmp/one.json"
+    run plain "${ASAD}" learn "$w" "${steps[@]}" --until-exact
+    run plain1 "${ASAD}" learn "$w" "${steps[@]}" --until-exact --threads 1
     show "solve W" solve
     show "solve W -o s.tbl" solve_o
     show "learn W --until-exact -o t.tbl" exact
     show "learn W -o t.tbl (fixed --steps)" fixed
     show "eval t.tbl" eval
     show "learn W --until-exact --threads 1" one
+    show "learn W --until-exact (no -o)" plain
+    show "learn W --until-exact --threads 1 (no -o)" plain1
     table=$(json_field "$tmp/exact.json" table_bytes)
     learning=$(json_field "$tmp/exact.json" seconds)
     learning1=$(json_field "$tmp/one.json" seconds)
@@ -80,6 +86,8 @@ for w in "${worlds[@]}"; do
     echo "  ratio learn --until-exact -o / solve -o: $(ratio exact solve_o)   (both save the table)"
     echo "  ratio eval / solve:                     $(ratio eval solve)"
     echo "  speed-up --threads 2 over --threads 1:  $(ratio one exact)"
+    echo "  the same without -o (no save):          $(ratio plain1 plain)   ($(cat "$tmp/plain1.s") s / $(cat "$tmp/plain.s") s)"
+    echo "  ratio learn --until-exact / solve, no -o: $(ratio plain solve)"
     awk -v kb="$(cat "$tmp/exact.kb")" -v t="$table" \
         'BEGIN {printf "  peak RSS of learn / table bytes:        %.2f (%.0f MB / %.0f MB)\n", kb * 1024 / t, kb / 1024, t / 1048576}'
     cmp -s "$tmp/t.tbl" "$tmp/t1.tbl" && echo "  tables with 1 and 2 threads: byte-identical" || echo "  tables with 1 and 2 threads: DIFFERENT"
