@@ -434,14 +434,7 @@ fn tally_goals<D: Distance>(
             (Truth::Table(t), _) => {
                 let tg = truth_table_rows[gi];
                 let truth_at = |fi: usize| t.get(truth_table_rows[fi], tg);
-                tally_pairs(
-                    p,
-                    &goal_pairs,
-                    truth_at,
-                    fresh_walks(&mut walks, lg),
-                    walk_cost,
-                    &mut tally,
-                );
+                tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
             }
             (Truth::Model(_), Some(search)) => {
                 let check = match (&p.verifiable, lg) {
@@ -460,28 +453,14 @@ fn tally_goals<D: Distance>(
                         // goal: it arrives, at the truth's cost.
                         tally_exact_row(p, &goal_pairs, lg, &mut tally);
                     } else {
-                        tally_pairs(
-                            p,
-                            &goal_pairs,
-                            truth_at,
-                            fresh_walks(&mut walks, goal_pairs.lg),
-                            walk_cost,
-                            &mut tally,
-                        );
+                        tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
                     }
                 } else if batched.is_some() {
                     pending.push(gi);
                 } else {
                     let column = search.truth(goal as usize);
                     let truth_at = |fi: usize| column[p.universe[fi] as usize];
-                    tally_pairs(
-                        p,
-                        &goal_pairs,
-                        truth_at,
-                        fresh_walks(&mut walks, lg),
-                        walk_cost,
-                        &mut tally,
-                    );
+                    tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
                 }
             }
             (Truth::Model(_), None) => unreachable!("a model's truth comes with its search"),
@@ -510,27 +489,11 @@ fn tally_goals<D: Distance>(
                 };
                 let column = batch.truth(i);
                 let truth_at = |fi: usize| column[p.universe[fi] as usize];
-                tally_pairs(
-                    p,
-                    &goal_pairs,
-                    truth_at,
-                    fresh_walks(&mut walks, lg),
-                    walk_cost,
-                    &mut tally,
-                );
+                tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
             }
         }
     }
     Ok(tally)
-}
-
-/// `walks`, reset for walks toward learned row `lg`. Done only for goals
-/// that are walked: an exact row that descends is counted without walks.
-fn fresh_walks(walks: &mut GoalWalks, lg: Option<Row>) -> &mut GoalWalks {
-    if let Some(lg) = lg {
-        walks.reset(lg);
-    }
-    walks
 }
 
 /// The pairs toward one goal: its state, learned row, and the index of
@@ -581,7 +544,9 @@ fn tally_exact_row<D: Distance>(p: &Pairs<'_, D>, g: &GoalPairs, lg: Row, tally:
 }
 
 /// Adds the pairs toward one goal to `tally`; `truth_at(i)` is the truth
-/// from the universe's state `i`.
+/// from the universe's state `i`. `walks` start afresh for the goal (only
+/// goals counted here are walked: an exact row that descends is counted by
+/// [`tally_exact_row`] without walks).
 fn tally_pairs<D: Distance>(
     p: &Pairs<'_, D>,
     g: &GoalPairs,
@@ -590,6 +555,9 @@ fn tally_pairs<D: Distance>(
     walk_cost: &mut WalkCost<'_>,
     tally: &mut Tally,
 ) {
+    if let Some(lg) = g.lg {
+        walks.reset(lg);
+    }
     for (fi, (&from, &lf)) in p.universe.iter().zip(p.learned_rows).enumerate() {
         let t = truth_at(fi).to_f64();
         let index = g.first_index + fi as u64 + 1;
