@@ -204,25 +204,7 @@ impl Solved<'_> {
                 Longest { with_path, max }
             })
         };
-        let threads = if n < 512 {
-            1
-        } else {
-            asad::threads::max_threads().min(n / 256).max(1)
-        };
-        let per = n.div_ceil(threads).max(1);
-        let parts: Vec<Longest> = std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..n)
-                .step_by(per)
-                .map(|first| {
-                    let part = &part;
-                    scope.spawn(move || part(first..(first + per).min(n)))
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| h.join().expect("a scan does not panic"))
-                .collect()
-        });
+        let parts = asad::threads::map_runs(n, part);
         parts.into_iter().fold(
             Longest {
                 with_path: 0,

@@ -390,22 +390,7 @@ pub fn exact_by_construction<W: Model + ?Sized, D: Distance>(
             .map(|g| learned.goal_row(g).0.iter().filter(|d| d.is_finite()).count() as u64)
             .sum()
     };
-    let threads = crate::threads::for_goals(n);
-    let per = n.div_ceil(threads).max(1);
-    let finite: u64 = if threads < 2 {
-        count(0..n)
-    } else {
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..n)
-                .step_by(per)
-                .map(|first| scope.spawn(move || count(first..(first + per).min(n))))
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-                .sum()
-        })
-    };
+    let finite: u64 = crate::threads::map_runs(n, count).into_iter().sum();
     Some(exact_evaluation(n, finite, 0.0))
 }
 

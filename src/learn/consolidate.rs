@@ -38,34 +38,14 @@ pub(crate) fn consolidate_table<D: Distance>(table: &mut Table<D>, action_cost: 
     // The goal rows are read over the cores, each part finding its own
     // one-step entries; where two parts found one for the same (row,
     // action), the later goal's stands, as in one pass over the goals.
-    let threads = crate::threads::for_goals(n);
-    let succ = if threads < 2 {
-        one_steps(0..n)
-    } else {
-        let per = n.div_ceil(threads);
-        let parts: Vec<Vec<(u32, D)>> = std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..n)
-                .step_by(per)
-                .map(|first| {
-                    let one_steps = &one_steps;
-                    scope.spawn(move || one_steps(first..(first + per).min(n)))
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-                .collect()
-        });
-        let mut parts = parts.into_iter();
-        let mut succ = parts.next().unwrap_or_default();
-        for part in parts {
-            for (s, p) in succ.iter_mut().zip(part) {
-                if p.0 != NO_EDGE {
-                    *s = p;
-                }
+    let mut parts = crate::threads::map_runs(n, one_steps).into_iter();
+    let mut succ = parts.next().unwrap_or_default();
+    for part in parts {
+        for (s, p) in succ.iter_mut().zip(part) {
+            if p.0 != NO_EDGE {
+                *s = p;
             }
         }
-        succ
-    };
+    }
     solve_from_successors(table, &succ, unit)
 }
