@@ -5,9 +5,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --locked -q
+# Where cargo put it: a CARGO_TARGET_DIR moves the binary.
+ASAD=${CARGO_TARGET_DIR:-target}/release/asad
 VENV=${VENV:-target/numba-venv}
 if [ ! -x "$VENV/bin/python" ]; then
     python3 -m venv "$VENV"
     "$VENV/bin/pip" install -q --disable-pip-version-check numba numpy
 fi
-"$VENV/bin/python" benches/numba_peer.py target/release/asad "$@"
+"$VENV/bin/python" benches/numba_peer.py "$ASAD" "$@"

@@ -15,7 +15,7 @@ if ! "$VENV/bin/python" -c "import numpy, scipy" 2>/dev/null; then
     "$VENV/bin/pip" install -q --disable-pip-version-check numpy scipy
 fi
 cargo build --release -q
-ASAD=target/release/asad
+ASAD=${CARGO_TARGET_DIR:-target}/release/asad   # where cargo put it
 WORLDS=("$@")
 [ ${#WORLDS[@]} -gt 0 ] || WORLDS=(paper-arm:64 grid:128x128:0.2:1)
 for W in "${WORLDS[@]}"; do

@@ -20,11 +20,12 @@
 #   peak RSS of learn                vs  the table's bytes (table_bytes in --json)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-ASAD=${ASAD:-target/release/asad}
+built=${CARGO_TARGET_DIR:-target}/release/asad   # where cargo puts it
+ASAD=${ASAD:-$built}
 RUNS=${RUNS:-1}
 steps=()
 [ -z "${STEPS:-}" ] || steps=(--steps "$STEPS")
-if [ "${ASAD}" = target/release/asad ]; then
+if [ "${ASAD}" = "$built" ]; then
     cargo build --release --locked -q
 fi
 worlds=("$@")
