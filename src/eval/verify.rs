@@ -152,18 +152,16 @@ impl<D: Distance> TruthBatch<'_, D> {
 
 /// The successors of the states of a universe (the states reachable from
 /// the start), by learned row, for a table that knows every one of them.
+/// The states are kept in ascending learned row, so that a pass over them
+/// reads a goal row front to back instead of at random.
 pub(super) struct LearnedSuccessors<D: Distance> {
-    /// Learned row of each universe state.
+    /// Learned row of each universe state, ascending; "state `i`" below is
+    /// the `i`-th of them.
     rows: Vec<Row>,
-    /// `succ[i * A + a]`: (learned row of the next state, cost) from the
-    /// universe's state `i`.
+    /// `succ[i * A + a]`: (learned row of the next state, cost) from state
+    /// `i`.
     succ: Vec<(u32, D)>,
     a_count: usize,
-    /// The universe's learned rows in ascending order, and `succ` in that
-    /// order: [`check_row`](Self::check_row) then reads the goal row
-    /// front to back instead of at random.
-    sorted_rows: Vec<Row>,
-    sorted_succ: Vec<(u32, D)>,
     /// The one cost of every transition, where there is one (unit-cost
     /// worlds): the minimum over the actions is then taken before the cost
     /// is added, once.
@@ -179,35 +177,28 @@ impl<D: Distance> LearnedSuccessors<D> {
         for (&s, &r) in universe.iter().zip(&rows) {
             row_of[s as usize] = r as u32;
         }
+        let mut order: Vec<usize> = (0..universe.len()).collect();
+        order.sort_unstable_by_key(|&i| rows[i]);
         let mut succ = Vec::with_capacity(universe.len() * a_count);
-        for &s in universe {
-            for &(next, cost) in &model.succ[s as usize * a_count..(s as usize + 1) * a_count] {
+        for &i in &order {
+            let s = universe[i] as usize;
+            for &(next, cost) in &model.succ[s * a_count..(s + 1) * a_count] {
                 succ.push((row_of[next as usize], cost));
             }
         }
-        let mut order: Vec<usize> = (0..universe.len()).collect();
-        order.sort_unstable_by_key(|&i| rows[i]);
-        let sorted_rows = order.iter().map(|&i| rows[i]).collect();
-        let sorted_succ = order
-            .iter()
-            .flat_map(|&i| &succ[i * a_count..(i + 1) * a_count])
-            .copied()
-            .collect();
         let uniform_cost = succ
             .first()
             .map(|&(_, cost)| cost)
             .filter(|&c| succ.iter().all(|&(_, cost)| cost == c));
         LearnedSuccessors {
-            rows,
+            rows: order.iter().map(|&i| rows[i]).collect(),
             succ,
             a_count,
-            sorted_rows,
-            sorted_succ,
             uniform_cost,
         }
     }
 
-    /// Whether the entry from the universe's state `i` to learned row
+    /// Whether the entry from state `i` to learned row
     /// `goal` is the minimum over its actions of cost plus the next
     /// state's entry.
     #[inline]
@@ -239,7 +230,7 @@ impl<D: Distance> LearnedSuccessors<D> {
         scratch.extend_from_slice(column);
         scratch[goal] = D::ZERO;
         let mut descends = true;
-        let states = self.sorted_succ.chunks_exact(self.a_count).zip(&self.sorted_rows);
+        let states = self.succ.chunks_exact(self.a_count).zip(&self.rows);
         if let Some(cost) = self.uniform_cost {
             // cost + min(x, y) = min(cost + x, cost + y): a saturating
             // addition never reorders two values.
@@ -290,7 +281,7 @@ impl<D: Distance> LearnedSuccessors<D> {
         }
     }
 
-    /// Verifies the goal row of the universe's state `gi`: `Ok` with its
+    /// Verifies the goal row of state `gi`: `Ok` with its
     /// finite entries if it is exact, `Err` with the first state whose entry
     /// is wrong.
     fn verify_goal(&self, learned: &Table<D>, gi: usize) -> std::result::Result<u64, usize> {
@@ -442,14 +433,17 @@ pub struct ExactnessCheck<D: Distance> {
     model: ModelRows<D>,
     universe: Vec<StateId>,
     learned: Option<LearnedSuccessors<D>>,
-    /// Goals `universe[..next_goal]` are verified exact.
+    /// The first `next_goal` goals are verified exact: in `learned`'s
+    /// order (ascending row) for integer distances, in `universe` order for
+    /// real ones.
     next_goal: usize,
     /// Finite entries toward the verified goals.
     finite: u64,
     /// Real distances: the sum of (learned − true) over them, added in the
     /// evaluation's order (exact pairs of reals may differ in the last bits).
     excess_sum: f64,
-    /// The universe index of a source whose entry toward `next_goal` was wrong.
+    /// The index, in `learned`'s order, of a source whose entry toward
+    /// `next_goal` was wrong.
     witness: Option<usize>,
     /// Real distances: the truth toward `universe[next_goal]`, by world state.
     truth: Option<(usize, Vec<D>)>,

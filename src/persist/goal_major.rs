@@ -70,35 +70,40 @@ pub(crate) fn decode_goal_major<D: Distance>(
     // error is the one a single pass would give.
     let threads = crate::threads::for_goals(n);
     let per = n.div_ceil(threads).max(1);
-    let runs: Vec<std::result::Result<(), BadEntry<D>>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = dist
-            .chunks_mut(per * stride)
-            .zip(best.chunks_mut(per * stride))
-            .enumerate()
-            .map(|(run, (dist, best))| {
-                let first = run * per;
-                let distances = &distances[first * n * D::BYTES..];
-                let actions = &actions[first * n..];
-                scope.spawn(move || {
-                    decode_rows(
-                        first,
-                        n,
-                        action_count,
-                        stride,
-                        distances,
-                        actions,
-                        dist,
-                        best,
-                        release,
-                    )
+    let decode_run = |run: usize, dist: &mut [D], best: &mut [u8]| {
+        let first = run * per;
+        let (distances, actions) = (&distances[first * n * D::BYTES..], &actions[first * n..]);
+        decode_rows(
+            first,
+            n,
+            action_count,
+            stride,
+            distances,
+            actions,
+            dist,
+            best,
+            release,
+        )
+    };
+    let runs: Vec<std::result::Result<(), BadEntry<D>>> = if threads < 2 {
+        vec![decode_run(0, dist, best)]
+    } else {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = dist
+                .chunks_mut(per * stride)
+                .zip(best.chunks_mut(per * stride))
+                .enumerate()
+                .map(|(run, (dist, best))| {
+                    let decode_run = &decode_run;
+                    scope.spawn(move || decode_run(run, dist, best))
                 })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().expect("a decoding thread panicked"))
-            .collect()
-    });
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                .collect()
+        })
+    };
     match runs.into_iter().find_map(std::result::Result::err) {
         Some(entry) => Err(bad(entry)),
         None => Ok(table),
