@@ -27,6 +27,9 @@ pub trait Distance: Copy + PartialOrd + PartialEq + Debug + Send + Sync + 'stati
     /// Work that splits or shares sums (threads, shared walks, a settled
     /// table) is done only where this holds, so that results stay the same.
     const EXACT_SUMS: bool = true;
+    /// Every value is an integer ([`integer`](Self::integer) is exact): the
+    /// integer types.
+    const INTEGER: bool = false;
 
     /// Saturating addition.
     fn add(self, other: Self) -> Self;
@@ -57,6 +60,12 @@ pub trait Distance: Copy + PartialOrd + PartialEq + Debug + Send + Sync + 'stati
     fn is_finite(self) -> bool {
         self != Self::INFINITY
     }
+    /// A finite value as an integer, exact where [`INTEGER`](Self::INTEGER)
+    /// holds (otherwise truncated).
+    #[inline(always)]
+    fn integer(self) -> i64 {
+        self.to_f64() as i64
+    }
     /// Little-endian bytes, for table files.
     fn write_le(self, out: &mut Vec<u8>);
     /// Reads a value written by [`write_le`](Self::write_le).
@@ -70,7 +79,12 @@ macro_rules! integer_distance {
             const ZERO: Self = 0;
             const NAME: &'static str = $name;
             const BYTES: usize = std::mem::size_of::<$t>();
+            const INTEGER: bool = true;
 
+            #[inline(always)]
+            fn integer(self) -> i64 {
+                i64::from(self)
+            }
             #[inline(always)]
             fn add(self, other: Self) -> Self {
                 // Saturates at MAX == INFINITY; compiles to one vector instruction.

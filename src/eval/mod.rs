@@ -240,10 +240,13 @@ struct Tally {
     walks_optimal: u64,
     walks_reached: u64,
     walks_checked: u64,
+    /// Sum of |learned − true| over the pairs counted in row order.
+    abs_excess_in_row_order: f64,
 }
 
 impl Tally {
     fn add(&mut self, o: &Tally) {
+        self.abs_excess_in_row_order += o.abs_excess_in_row_order;
         self.pairs += o.pairs;
         self.exact += o.exact;
         self.reached += o.reached;
@@ -266,7 +269,24 @@ struct Pairs<'a, D: Distance> {
     verifiable: Option<verify::LearnedSuccessors<D>>,
     /// Walk every `every`-th pair (in goal-major order, counting from 1).
     every: u64,
+    /// For integer distances, where every learned state is in the universe:
+    /// where each pair's truth is, so that a goal's pairs are counted in
+    /// the learned row's order ([`tally_in_row_order`]).
+    row_order: Option<RowOrder>,
 }
+
+/// Where the truths of a goal's pairs lie in its truth row, for counting
+/// them in the learned row's order: the truth's index of each learned row,
+/// and which indices are states of the universe. Indices are truth-table
+/// rows (a truth table) or world states (a searched truth column).
+struct RowOrder {
+    learned: Vec<u32>,
+    in_universe: Vec<bool>,
+}
+
+/// Above this, a sum of integer excesses in `f64` might not be exact, and
+/// so might depend on the order it is added in.
+const EXACT_F64_SUMS: f64 = (1u64 << 52) as f64;
 
 /// An exploit walk's cost from learned row `lf` (state `from`) to `goal`,
 /// `None` if it fails; the goal's walks share a [`GoalWalks`].
@@ -281,6 +301,30 @@ fn evaluate_with<W: Model + ?Sized, D: Distance>(
     by: WalkBy,
     threads: Option<usize>,
 ) -> Result<Evaluation, usize> {
+    let ev = evaluate_in_order(world, learned, truth, max_walks, stop, by, threads, true)?;
+    if ev.1 < EXACT_F64_SUMS {
+        return Ok(ev.0);
+    }
+    // Excesses so large that their sum may round: added pair by pair, in
+    // the universe's order, as always.
+    evaluate_in_order(world, learned, truth, max_walks, stop, by, threads, false).map(|ev| ev.0)
+}
+
+/// [`evaluate_with`], counting each goal's pairs in the learned row's
+/// order where it can (`in_row_order`); also returns the sum of the
+/// absolute excesses it added that way (whose sums are exact, and so the
+/// same in any order, while that stays below [`EXACT_F64_SUMS`]).
+#[allow(clippy::too_many_arguments)]
+fn evaluate_in_order<W: Model + ?Sized, D: Distance>(
+    world: &W,
+    learned: &Table<D>,
+    truth: Truth<'_, D>,
+    max_walks: u64,
+    stop: Option<&AtomicUsize>,
+    by: WalkBy,
+    threads: Option<usize>,
+    in_row_order: bool,
+) -> Result<(Evaluation, f64), usize> {
     let universe = match learned.states().first() {
         Some(&start) => reachable_from(world, start),
         None => Vec::new(),
@@ -301,6 +345,25 @@ fn evaluate_with<W: Model + ?Sized, D: Distance>(
         }
         _ => None,
     };
+    // Integer costs add up exactly in any order, so a walk's cost can be
+    // shared by every walk through the same state (one pass per goal), and
+    // the goals split over the cores. Real costs are summed in walking
+    // order, as `exploit::walk` does, and the excesses in goal order.
+    let exact = by == WalkBy::Fastest && D::EXACT_SUMS;
+    let row_order = (exact && D::INTEGER && in_row_order && states_visited == learned.len()).then(|| {
+        let (index, len): (&dyn Fn(StateId) -> u32, usize) = match truth {
+            Truth::Table(t) => (&|s| truth_row_of(t, s), t.len()),
+            Truth::Model(_) => (&|s| s, world.state_count()),
+        };
+        let mut in_universe = vec![false; len];
+        for &s in &universe {
+            in_universe[index(s) as usize] = true;
+        }
+        RowOrder {
+            learned: learned.states().iter().map(|&s| index(s)).collect(),
+            in_universe,
+        }
+    });
     let pairs = Pairs {
         learned,
         truth,
@@ -308,12 +371,8 @@ fn evaluate_with<W: Model + ?Sized, D: Distance>(
         learned_rows: &learned_rows,
         verifiable,
         every,
+        row_order,
     };
-    // Integer costs add up exactly in any order, so a walk's cost can be
-    // shared by every walk through the same state (one pass per goal), and
-    // the goals split over the cores. Real costs are summed in walking
-    // order, as `exploit::walk` does, and the excesses in goal order.
-    let exact = by == WalkBy::Fastest && D::EXACT_SUMS;
     // Threads step by a successor list (a world need not be `Sync`).
     let own_list;
     let list: Option<&[(StateId, D)]> = match truth {
@@ -369,22 +428,31 @@ fn evaluate_with<W: Model + ?Sized, D: Distance>(
             tally_goals(&pairs, 0..goals, stop, &mut cost)?
         }
     };
-    Ok(Evaluation {
-        states: universe.len(),
-        states_visited,
-        pairs: tally.pairs,
-        exact: tally.exact,
-        reached: tally.reached,
-        below_truth: tally.below_truth,
-        mean_excess: if tally.reached == 0 {
-            0.0
-        } else {
-            tally.excess_sum / tally.reached as f64
+    Ok((
+        Evaluation {
+            states: universe.len(),
+            states_visited,
+            pairs: tally.pairs,
+            exact: tally.exact,
+            reached: tally.reached,
+            below_truth: tally.below_truth,
+            mean_excess: if tally.reached == 0 {
+                0.0
+            } else {
+                tally.excess_sum / tally.reached as f64
+            },
+            walks_optimal: tally.walks_optimal,
+            walks_reached: tally.walks_reached,
+            walks_checked: tally.walks_checked,
         },
-        walks_optimal: tally.walks_optimal,
-        walks_reached: tally.walks_reached,
-        walks_checked: tally.walks_checked,
-    })
+        tally.abs_excess_in_row_order,
+    ))
+}
+
+/// The truth table's row of state `s` (`u32::MAX` if it has none: that
+/// truth is never read, as only states of the universe are).
+fn truth_row_of<D: Distance>(t: &Table<D>, s: StateId) -> u32 {
+    t.row_of(s).map_or(u32::MAX, |r| r as u32)
 }
 
 /// The counts over the goals `goals` (indices into the universe).
@@ -434,7 +502,8 @@ fn tally_goals<D: Distance>(
             (Truth::Table(t), _) => {
                 let tg = truth_table_rows[gi];
                 let truth_at = |fi: usize| t.get(truth_table_rows[fi], tg);
-                tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
+                let row = t.goal_row(tg).0;
+                tally_goal(p, &goal_pairs, row, truth_at, &mut walks, walk_cost, &mut tally);
             }
             (Truth::Model(_), Some(search)) => {
                 let check = match (&p.verifiable, lg) {
@@ -460,7 +529,15 @@ fn tally_goals<D: Distance>(
                 } else {
                     let column = search.truth(goal as usize);
                     let truth_at = |fi: usize| column[p.universe[fi] as usize];
-                    tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
+                    tally_goal(
+                        p,
+                        &goal_pairs,
+                        column,
+                        truth_at,
+                        &mut walks,
+                        walk_cost,
+                        &mut tally,
+                    );
                 }
             }
             (Truth::Model(_), None) => unreachable!("a model's truth comes with its search"),
@@ -489,7 +566,15 @@ fn tally_goals<D: Distance>(
                 };
                 let column = batch.truth(i);
                 let truth_at = |fi: usize| column[p.universe[fi] as usize];
-                tally_pairs(p, &goal_pairs, truth_at, &mut walks, walk_cost, &mut tally);
+                tally_goal(
+                    p,
+                    &goal_pairs,
+                    column,
+                    truth_at,
+                    &mut walks,
+                    walk_cost,
+                    &mut tally,
+                );
             }
         }
     }
@@ -541,6 +626,105 @@ fn tally_exact_row<D: Distance>(p: &Pairs<'_, D>, g: &GoalPairs, lg: Row, tally:
     tally.walks_checked += walked;
     tally.walks_reached += walked;
     tally.walks_optimal += walked;
+}
+
+/// [`tally_in_row_order`] where the evaluation counts in row order, else
+/// [`tally_pairs`]. `truth_row` is the goal's truth, indexed as the
+/// evaluation's [`RowOrder`] says; `truth_at(i)` is the truth from the
+/// universe's state `i`.
+fn tally_goal<D: Distance>(
+    p: &Pairs<'_, D>,
+    g: &GoalPairs,
+    truth_row: &[D],
+    truth_at: impl Fn(usize) -> D,
+    walks: &mut GoalWalks,
+    walk_cost: &mut WalkCost<'_>,
+    tally: &mut Tally,
+) {
+    match &p.row_order {
+        Some(order) => tally_in_row_order(p, g, truth_row, order, truth_at, walks, walk_cost, tally),
+        None => tally_pairs(p, g, truth_at, walks, walk_cost, tally),
+    }
+}
+
+/// [`tally_pairs`] for integer distances ([`Distance::INTEGER`]), with
+/// every learned state in the universe: the pairs counted in the order of the learned row, which is
+/// read front to back (with the truth looked up by `order`) instead of
+/// entry by entry in the universe's order, and the walked pairs (every
+/// `every`-th) visited directly. Counts add up the same in any order, and
+/// so do the excesses while they are exact (see [`EXACT_F64_SUMS`]).
+#[allow(clippy::too_many_arguments)]
+fn tally_in_row_order<D: Distance>(
+    p: &Pairs<'_, D>,
+    g: &GoalPairs,
+    truth_row: &[D],
+    order: &RowOrder,
+    truth_at: impl Fn(usize) -> D,
+    walks: &mut GoalWalks,
+    walk_cost: &mut WalkCost<'_>,
+    tally: &mut Tally,
+) {
+    // Pairs with a finite truth: one pass over the truth row, as it lies.
+    let pairs: usize = truth_row
+        .iter()
+        .zip(&order.in_universe)
+        .map(|(t, &u)| usize::from(u & t.is_finite()))
+        .sum();
+    tally.pairs += pairs as u64;
+    if let Some(lg) = g.lg {
+        let (mut reached, mut exact, mut below) = (0u64, 0u64, 0u64);
+        let (mut excess, mut abs_excess) = (0i64, 0u64);
+        for (&l, &i) in p.learned.goal_row(lg).0.iter().zip(&order.learned) {
+            let t = truth_row[i as usize];
+            let known = t.is_finite();
+            let both = known & l.is_finite();
+            let (l, t) = (l.integer(), t.integer());
+            // `same_distance`, which for integers below 10⁹ is equality.
+            let same = both & (l == t || (t >= 1_000_000_000 && same_distance(l as f64, t as f64)));
+            reached += u64::from(both);
+            exact += u64::from(same);
+            below += u64::from(both & !same & (l < t));
+            let e = if both { l - t } else { 0 };
+            excess += e;
+            abs_excess += e.unsigned_abs();
+        }
+        tally.reached += reached;
+        tally.exact += exact;
+        tally.below_truth += below;
+        tally.excess_sum += excess as f64;
+        tally.abs_excess_in_row_order += abs_excess as f64;
+    }
+    if p.every == u64::MAX {
+        return;
+    }
+    // The walked pairs, in the universe's order as `tally_pairs` walks them.
+    let universe = p.universe.len() as u64;
+    let (first, end) = (g.first_index + 1, g.first_index + 1 + universe);
+    let mut index = first.div_ceil(p.every).checked_mul(p.every);
+    let mut reset = false;
+    while let Some(i) = index.filter(|&i| i < end) {
+        index = i.checked_add(p.every);
+        let fi = (i - first) as usize;
+        let t = truth_at(fi).to_f64();
+        if !t.is_finite() {
+            continue;
+        }
+        tally.walks_checked += 1;
+        let (Some(lf), Some(lg)) = (p.learned_rows[fi], g.lg) else {
+            continue;
+        };
+        if !p.learned.get(lf, lg).is_finite() {
+            continue;
+        }
+        if !reset {
+            walks.reset(lg);
+            reset = true;
+        }
+        if let Some(cost) = walk_cost(walks, lf, p.universe[fi], g.goal) {
+            tally.walks_reached += 1;
+            tally.walks_optimal += u64::from(same_distance(cost, t));
+        }
+    }
 }
 
 /// Adds the pairs toward one goal to `tally`; `truth_at(i)` is the truth
