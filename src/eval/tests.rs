@@ -329,3 +329,61 @@ fn the_exactness_check_agrees_with_the_evaluation() {
         );
     }
 }
+
+/// Counting a goal's pairs in the learned row's order gives what counting
+/// them in the universe's order gives, against a truth table and against
+/// the model, with and without walks, on learned, foreign and wrong tables
+/// (tables that know fewer states than the universe, and below the truth).
+#[test]
+fn counting_in_row_order_equals_counting_in_the_universes_order() {
+    let both_ways = |w: &dyn Model, table: &Table<u32>, truth: Truth<'_, u32>, what: &str| {
+        for walks in [0, 37, u64::MAX] {
+            for threads in [1, 2] {
+                let in_order = |row_order| {
+                    evaluate_in_order(
+                        w,
+                        table,
+                        truth,
+                        walks,
+                        None,
+                        WalkBy::Fastest,
+                        Some(threads),
+                        row_order,
+                    )
+                    .map(|ev| ev.0)
+                };
+                assert_eq!(
+                    in_order(true),
+                    in_order(false),
+                    "{what}, walks {walks}, {threads} threads"
+                );
+            }
+        }
+    };
+    for spec in [
+        "paper-arm:10",
+        "grid:9x9:0.3:2",
+        "grid:6x6:0.2:1:wrap",
+        "paper-graph",
+    ] {
+        let w = crate::world::load(spec).unwrap().world;
+        let truth = all_pairs_bfs::<u32, _>(&*w, u128::MAX).unwrap();
+        let model = verify::ModelRows::new(&*w).unwrap();
+        learning_stages(spec, ExplorerKind::Random, |w, a, _| {
+            both_ways(w, a.table(), Truth::Table(&truth), spec);
+            both_ways(w, a.table(), Truth::Model(&model), spec);
+        });
+    }
+    let a = crate::world::load("grid:7x7:0.2:3").unwrap().world;
+    let b = crate::world::load("grid:7x7:0.2:4").unwrap().world;
+    let foreign = all_pairs_bfs::<u32, _>(&*b, u128::MAX).unwrap();
+    let truth = all_pairs_bfs::<u32, _>(&*a, u128::MAX).unwrap();
+    assert!(evaluate(&*a, &foreign, &truth, false).below_truth > 0);
+    both_ways(&*a, &foreign, Truth::Table(&truth), "foreign");
+    both_ways(
+        &*a,
+        &foreign,
+        Truth::Model(&verify::ModelRows::new(&*a).unwrap()),
+        "foreign",
+    );
+}
