@@ -281,6 +281,10 @@ struct Pairs<'a, D: Distance> {
 /// rows (a truth table) or world states (a searched truth column).
 struct RowOrder {
     learned: Vec<u32>,
+    /// The truth's index of each state of the universe the table does not
+    /// know, when they are few; otherwise `in_universe` says which indices
+    /// are states of the universe.
+    unlearned: Option<Vec<u32>>,
     in_universe: Vec<bool>,
 }
 
@@ -355,12 +359,20 @@ fn evaluate_in_order<W: Model + ?Sized, D: Distance>(
             Truth::Table(t) => (&|s| truth_row_of(t, s), t.len()),
             Truth::Model(_) => (&|s| s, world.state_count()),
         };
-        let mut in_universe = vec![false; len];
-        for &s in &universe {
-            in_universe[index(s) as usize] = true;
+        let unlearned = universe.iter().zip(&learned_rows).filter(|(_, r)| r.is_none());
+        // Few unknown states are looked up one by one; many, by one pass
+        // over each truth row.
+        let few = universe.len() - states_visited <= len / 8;
+        let mut in_universe = Vec::new();
+        if !few {
+            in_universe = vec![false; len];
+            for &s in &universe {
+                in_universe[index(s) as usize] = true;
+            }
         }
         RowOrder {
             learned: learned.states().iter().map(|&s| index(s)).collect(),
+            unlearned: few.then(|| unlearned.map(|(&s, _)| index(s)).collect()),
             in_universe,
         }
     });
@@ -486,6 +498,7 @@ fn tally_goals<D: Distance>(
     };
     let mut pending: Vec<usize> = Vec::new();
     let mut column_scratch = Vec::new();
+    let mut lined_up = Vec::new();
     for gi in goals {
         match stopped() {
             0 => {}
@@ -503,7 +516,16 @@ fn tally_goals<D: Distance>(
                 let tg = truth_table_rows[gi];
                 let truth_at = |fi: usize| t.get(truth_table_rows[fi], tg);
                 let row = t.goal_row(tg).0;
-                tally_goal(p, &goal_pairs, row, truth_at, &mut walks, walk_cost, &mut tally);
+                tally_goal(
+                    p,
+                    &goal_pairs,
+                    row,
+                    &mut lined_up,
+                    truth_at,
+                    &mut walks,
+                    walk_cost,
+                    &mut tally,
+                );
             }
             (Truth::Model(_), Some(search)) => {
                 let check = match (&p.verifiable, lg) {
@@ -533,6 +555,7 @@ fn tally_goals<D: Distance>(
                         p,
                         &goal_pairs,
                         column,
+                        &mut lined_up,
                         truth_at,
                         &mut walks,
                         walk_cost,
@@ -570,6 +593,7 @@ fn tally_goals<D: Distance>(
                     p,
                     &goal_pairs,
                     column,
+                    &mut lined_up,
                     truth_at,
                     &mut walks,
                     walk_cost,
@@ -632,17 +656,21 @@ fn tally_exact_row<D: Distance>(p: &Pairs<'_, D>, g: &GoalPairs, lg: Row, tally:
 /// [`tally_pairs`]. `truth_row` is the goal's truth, indexed as the
 /// evaluation's [`RowOrder`] says; `truth_at(i)` is the truth from the
 /// universe's state `i`.
+#[allow(clippy::too_many_arguments)]
 fn tally_goal<D: Distance>(
     p: &Pairs<'_, D>,
     g: &GoalPairs,
     truth_row: &[D],
+    lined_up: &mut Vec<D>,
     truth_at: impl Fn(usize) -> D,
     walks: &mut GoalWalks,
     walk_cost: &mut WalkCost<'_>,
     tally: &mut Tally,
 ) {
     match &p.row_order {
-        Some(order) => tally_in_row_order(p, g, truth_row, order, truth_at, walks, walk_cost, tally),
+        Some(order) => tally_in_row_order(
+            p, g, truth_row, order, lined_up, truth_at, walks, walk_cost, tally,
+        ),
         None => tally_pairs(p, g, truth_at, walks, walk_cost, tally),
     }
 }
@@ -659,40 +687,53 @@ fn tally_in_row_order<D: Distance>(
     g: &GoalPairs,
     truth_row: &[D],
     order: &RowOrder,
+    lined_up: &mut Vec<D>,
     truth_at: impl Fn(usize) -> D,
     walks: &mut GoalWalks,
     walk_cost: &mut WalkCost<'_>,
     tally: &mut Tally,
 ) {
-    // Pairs with a finite truth: one pass over the truth row, as it lies.
-    let pairs: usize = truth_row
-        .iter()
-        .zip(&order.in_universe)
-        .map(|(t, &u)| usize::from(u & t.is_finite()))
-        .sum();
-    tally.pairs += pairs as u64;
-    if let Some(lg) = g.lg {
-        let (mut reached, mut exact, mut below) = (0u64, 0u64, 0u64);
-        let (mut excess, mut abs_excess) = (0i64, 0u64);
-        for (&l, &i) in p.learned.goal_row(lg).0.iter().zip(&order.learned) {
-            let t = truth_row[i as usize];
-            let known = t.is_finite();
-            let both = known & l.is_finite();
-            let (l, t) = (l.integer(), t.integer());
-            // `same_distance`, which for integers below 10⁹ is equality.
-            let same = both & (l == t || (t >= 1_000_000_000 && same_distance(l as f64, t as f64)));
-            reached += u64::from(both);
-            exact += u64::from(same);
-            below += u64::from(both & !same & (l < t));
-            let e = if both { l - t } else { 0 };
-            excess += e;
-            abs_excess += e.unsigned_abs();
+    // Pairs with a finite truth: those of the known states (counted with
+    // the learned row) and the few unknown ones, or one pass over the truth
+    // row as it lies.
+    let finite = |i: &u32| truth_row[*i as usize].is_finite();
+    let known_sources = match &order.unlearned {
+        Some(unlearned) => {
+            tally.pairs += unlearned.iter().filter(|i| finite(i)).count() as u64;
+            true
         }
-        tally.reached += reached;
-        tally.exact += exact;
-        tally.below_truth += below;
-        tally.excess_sum += excess as f64;
-        tally.abs_excess_in_row_order += abs_excess as f64;
+        None => {
+            let pairs: usize = truth_row
+                .iter()
+                .zip(&order.in_universe)
+                .map(|(t, &u)| usize::from(u & t.is_finite()))
+                .sum();
+            tally.pairs += pairs as u64;
+            false
+        }
+    };
+    if g.lg.is_none() && known_sources {
+        tally.pairs += order.learned.iter().filter(|i| finite(i)).count() as u64;
+    }
+    if let Some(lg) = g.lg {
+        // The truths lined up with the learned row first (the one pass that
+        // looks entries up), so that the comparison reads two rows front to
+        // back, which the compiler can vectorise.
+        lined_up.clear();
+        lined_up.extend(order.learned.iter().map(|&i| truth_row[i as usize]));
+        let learned_row = p.learned.goal_row(lg).0;
+        let c = match compare_rows(learned_row, lined_up) {
+            Some(c) => c,
+            None => compare_rows_near(learned_row, lined_up),
+        };
+        if known_sources {
+            tally.pairs += c.known;
+        }
+        tally.reached += c.reached;
+        tally.exact += c.exact;
+        tally.below_truth += c.below;
+        tally.excess_sum += c.excess as f64;
+        tally.abs_excess_in_row_order += c.abs_excess as f64;
     }
     if p.every == u64::MAX {
         return;
@@ -725,6 +766,103 @@ fn tally_in_row_order<D: Distance>(
             tally.walks_optimal += u64::from(same_distance(cost, t));
         }
     }
+}
+
+/// What [`compare_rows`] counts over a learned row and its truths.
+#[derive(Default)]
+struct RowCounts {
+    known: u64,
+    reached: u64,
+    exact: u64,
+    below: u64,
+    excess: i64,
+    abs_excess: u64,
+}
+
+/// Counts, over a learned row and the truths lined up with it (integer
+/// distances), the pairs with a finite truth, those reached (both finite),
+/// exact and below the truth,
+/// and sums their excesses; `None` if a truth is 10⁹ or more, where
+/// [`same_distance`] is not equality ([`compare_rows_near`] counts those).
+fn compare_rows<D: Distance>(learned: &[D], truth: &[D]) -> Option<RowCounts> {
+    if D::BYTES == 2 {
+        return Some(compare_short_rows(learned, truth));
+    }
+    let mut c = RowCounts::default();
+    let mut big = false;
+    for (&l, &t) in learned.iter().zip(truth) {
+        let known = t.is_finite();
+        let both = known & l.is_finite();
+        let (l, t) = (l.integer(), t.integer());
+        big |= both & (t >= 1_000_000_000);
+        c.known += u64::from(known);
+        c.reached += u64::from(both);
+        c.exact += u64::from(both & (l == t));
+        c.below += u64::from(both & (l < t));
+        let e = if both { l - t } else { 0 };
+        c.excess += e;
+        c.abs_excess += e.unsigned_abs();
+    }
+    (!big).then_some(c)
+}
+
+avx2_dispatch! {
+    /// [`compare_rows`] for 2-byte distances (below 10⁹, so `same_distance`
+    /// is equality), counted a chunk at a time in narrow integers, which
+    /// fill a vector register with more lanes.
+    fn compare_short_rows[D: Distance](learned: &[D], truth: &[D]) -> RowCounts
+        => compare_short_rows_portable::<D>;
+}
+
+/// Pairs counted in `u16` and `i32`/`u32` before they are added up: with
+/// 2-byte distances neither overflows within a chunk.
+const SHORT_CHUNK: usize = 4096;
+
+#[inline(always)]
+fn compare_short_rows_portable<D: Distance>(learned: &[D], truth: &[D]) -> RowCounts {
+    let mut c = RowCounts::default();
+    for (learned, truth) in learned.chunks(SHORT_CHUNK).zip(truth.chunks(SHORT_CHUNK)) {
+        let (mut known, mut reached, mut exact, mut below) = (0u16, 0u16, 0u16, 0u16);
+        let (mut excess, mut abs_excess) = (0i32, 0u32);
+        for (&l, &t) in learned.iter().zip(truth) {
+            let k = t.is_finite();
+            let both = k & l.is_finite();
+            let (l, t) = (l.integer() as i32, t.integer() as i32);
+            known += u16::from(k);
+            reached += u16::from(both);
+            exact += u16::from(both & (l == t));
+            below += u16::from(both & (l < t));
+            let e = if both { l - t } else { 0 };
+            excess += e;
+            abs_excess += e.unsigned_abs();
+        }
+        c.known += u64::from(known);
+        c.reached += u64::from(reached);
+        c.exact += u64::from(exact);
+        c.below += u64::from(below);
+        c.excess += i64::from(excess);
+        c.abs_excess += u64::from(abs_excess);
+    }
+    c
+}
+
+/// [`compare_rows`] with [`same_distance`] itself, for truths of 10⁹ and more.
+fn compare_rows_near<D: Distance>(learned: &[D], truth: &[D]) -> RowCounts {
+    let mut c = RowCounts::default();
+    for (&l, &t) in learned.iter().zip(truth) {
+        c.known += u64::from(t.is_finite());
+        if !(t.is_finite() && l.is_finite()) {
+            continue;
+        }
+        let (l, t) = (l.integer(), t.integer());
+        let same = same_distance(l as f64, t as f64);
+        c.reached += 1;
+        c.exact += u64::from(same);
+        c.below += u64::from(!same && l < t);
+        c.excess += l - t;
+        c.abs_excess += (l - t).unsigned_abs();
+    }
+    c
 }
 
 /// Adds the pairs toward one goal to `tally`; `truth_at(i)` is the truth

@@ -336,6 +336,15 @@ fn the_exactness_check_agrees_with_the_evaluation() {
 /// (tables that know fewer states than the universe, and below the truth).
 #[test]
 fn counting_in_row_order_equals_counting_in_the_universes_order() {
+    fn both_ways16(w: &dyn Model, table: &Table<u16>, truth: Truth<'_, u16>, what: &str) {
+        for walks in [0, 37, u64::MAX] {
+            let in_order = |row_order| {
+                evaluate_in_order(w, table, truth, walks, None, WalkBy::Fastest, Some(2), row_order)
+                    .map(|ev| ev.0)
+            };
+            assert_eq!(in_order(true), in_order(false), "{what} u16, walks {walks}");
+        }
+    }
     let both_ways = |w: &dyn Model, table: &Table<u32>, truth: Truth<'_, u32>, what: &str| {
         for walks in [0, 37, u64::MAX] {
             for threads in [1, 2] {
@@ -373,6 +382,19 @@ fn counting_in_row_order_equals_counting_in_the_universes_order() {
             both_ways(w, a.table(), Truth::Table(&truth), spec);
             both_ways(w, a.table(), Truth::Model(&model), spec);
         });
+        // 2-byte distances are counted in narrow integers.
+        let truth16 = all_pairs_bfs::<u16, _>(&*w, u128::MAX).unwrap();
+        let model16 = verify::ModelRows::new(&*w).unwrap();
+        for rule in [Rule::Paper, Rule::Forward] {
+            let mut l = Learner::<u16>::new(rule, w.action_count());
+            let mut rng = SeededRng::seed_from_u64(9);
+            let mut explorer = ExplorerKind::Random.build();
+            for steps in [0, 1, 30, 300, 3_000, 30_000] {
+                run(&*w, &mut l, &mut *explorer, &mut rng, steps, |_| {}).unwrap();
+                both_ways16(&*w, l.table(), Truth::Table(&truth16), spec);
+                both_ways16(&*w, l.table(), Truth::Model(&model16), spec);
+            }
+        }
     }
     let a = crate::world::load("grid:7x7:0.2:3").unwrap().world;
     let b = crate::world::load("grid:7x7:0.2:4").unwrap().world;
