@@ -703,12 +703,7 @@ fn tally_in_row_order<D: Distance>(
             true
         }
         None => {
-            let pairs: usize = truth_row
-                .iter()
-                .zip(&order.in_universe)
-                .map(|(t, &u)| usize::from(u & t.is_finite()))
-                .sum();
-            tally.pairs += pairs as u64;
+            tally.pairs += count_finite_in(truth_row, &order.in_universe);
             false
         }
     };
@@ -844,6 +839,25 @@ fn compare_short_rows_portable<D: Distance>(learned: &[D], truth: &[D]) -> RowCo
         c.abs_excess += u64::from(abs_excess);
     }
     c
+}
+
+avx2_dispatch! {
+    /// The finite entries of `row` where `mask` is set.
+    fn count_finite_in[D: Distance](row: &[D], mask: &[bool]) -> u64 => count_finite_in_portable::<D>;
+}
+
+#[inline(always)]
+fn count_finite_in_portable<D: Distance>(row: &[D], mask: &[bool]) -> u64 {
+    let mut count = 0u64;
+    // Counted in `u16` a chunk at a time, which fills a register with lanes.
+    for (row, mask) in row.chunks(SHORT_CHUNK).zip(mask.chunks(SHORT_CHUNK)) {
+        let mut c = 0u16;
+        for (&d, &m) in row.iter().zip(mask) {
+            c += u16::from(m & d.is_finite());
+        }
+        count += u64::from(c);
+    }
+    count
 }
 
 /// [`compare_rows`] with [`same_distance`] itself, for truths of 10⁹ and more.

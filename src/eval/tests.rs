@@ -396,6 +396,53 @@ fn counting_in_row_order_equals_counting_in_the_universes_order() {
             }
         }
     }
+    // States outside the universe with a way into it (x, y lead into the
+    // start's cycle but nothing leads to them): their pairs are not counted.
+    let text = "a go b\na back c\nb go c\nb back a\nc go a\nc back b\nx go a\nx back y\ny go x\ny back c\n";
+    let w = crate::world::graph::GraphWorld::parse(text, "one-way").unwrap();
+    let (truth16, truth32) = (
+        all_pairs_bfs::<u16, _>(&w, u128::MAX).unwrap(),
+        all_pairs_bfs::<u32, _>(&w, u128::MAX).unwrap(),
+    );
+    let (model16, model32) = (
+        verify::ModelRows::new(&w).unwrap(),
+        verify::ModelRows::new(&w).unwrap(),
+    );
+    use crate::world::World;
+    let start = 0; // a, the first state named
+    for steps in [0, 1, 2, 5, 50] {
+        let mut l16 = Learner::<u16>::new(Rule::Paper, w.action_count());
+        let mut l32 = Learner::<u32>::new(Rule::Paper, w.action_count());
+        l16.begin_episode(start);
+        l32.begin_episode(start);
+        let mut rng = SeededRng::seed_from_u64(1);
+        run(
+            &w,
+            &mut l16,
+            &mut *ExplorerKind::Random.build(),
+            &mut rng,
+            steps,
+            |_| {},
+        )
+        .unwrap();
+        let mut rng = SeededRng::seed_from_u64(1);
+        run(
+            &w,
+            &mut l32,
+            &mut *ExplorerKind::Random.build(),
+            &mut rng,
+            steps,
+            |_| {},
+        )
+        .unwrap();
+        let ev = evaluate(&w, l16.table(), &truth16, false);
+        assert_eq!(ev.states, 3, "a, b and c are reachable from a");
+        assert_eq!(ev.pairs, 9, "{steps} steps: {ev:?}");
+        both_ways16(&w, l16.table(), Truth::Table(&truth16), "one-way");
+        both_ways16(&w, l16.table(), Truth::Model(&model16), "one-way");
+        both_ways(&w, l32.table(), Truth::Table(&truth32), "one-way");
+        both_ways(&w, l32.table(), Truth::Model(&model32), "one-way");
+    }
     let a = crate::world::load("grid:7x7:0.2:3").unwrap().world;
     let b = crate::world::load("grid:7x7:0.2:4").unwrap().world;
     let foreign = all_pairs_bfs::<u32, _>(&*b, u128::MAX).unwrap();
