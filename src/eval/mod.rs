@@ -550,13 +550,11 @@ fn tally_goals<D: Distance>(
                     pending.push(gi);
                 } else {
                     let column = search.truth(goal as usize);
-                    let truth_at = |fi: usize| column[p.universe[fi] as usize];
-                    tally_goal(
+                    tally_searched_goal(
                         p,
                         &goal_pairs,
                         column,
                         &mut lined_up,
-                        truth_at,
                         &mut walks,
                         walk_cost,
                         &mut tally,
@@ -588,13 +586,11 @@ fn tally_goals<D: Distance>(
                     first_index: gi as u64 * p.universe.len() as u64,
                 };
                 let column = batch.truth(i);
-                let truth_at = |fi: usize| column[p.universe[fi] as usize];
-                tally_goal(
+                tally_searched_goal(
                     p,
                     &goal_pairs,
                     column,
                     &mut lined_up,
-                    truth_at,
                     &mut walks,
                     walk_cost,
                     &mut tally,
@@ -650,6 +646,20 @@ fn tally_exact_row<D: Distance>(p: &Pairs<'_, D>, g: &GoalPairs, lg: Row, tally:
     tally.walks_checked += walked;
     tally.walks_reached += walked;
     tally.walks_optimal += walked;
+}
+
+/// [`tally_goal`] with a searched truth: `column`, indexed by world state.
+fn tally_searched_goal<D: Distance>(
+    p: &Pairs<'_, D>,
+    g: &GoalPairs,
+    column: &[D],
+    lined_up: &mut Vec<D>,
+    walks: &mut GoalWalks,
+    walk_cost: &mut WalkCost<'_>,
+    tally: &mut Tally,
+) {
+    let truth_at = |fi: usize| column[p.universe[fi] as usize];
+    tally_goal(p, g, column, lined_up, truth_at, walks, walk_cost, tally);
 }
 
 /// [`tally_in_row_order`] where the evaluation counts in row order, else

@@ -330,45 +330,40 @@ fn the_exactness_check_agrees_with_the_evaluation() {
     }
 }
 
+/// Evaluates `table` counting in row order and in the universe's order,
+/// and asserts they agree, with and without walks, on one thread and two.
+fn both_ways<D: Distance>(w: &dyn Model, table: &Table<D>, truth: Truth<'_, D>, what: &str) {
+    for walks in [0, 37, u64::MAX] {
+        for threads in [1, 2] {
+            let in_order = |row_order| {
+                evaluate_in_order(
+                    w,
+                    table,
+                    truth,
+                    walks,
+                    None,
+                    WalkBy::Fastest,
+                    Some(threads),
+                    row_order,
+                )
+                .map(|ev| ev.0)
+            };
+            assert_eq!(
+                in_order(true),
+                in_order(false),
+                "{what} ({}), walks {walks}, {threads} threads",
+                D::NAME
+            );
+        }
+    }
+}
+
 /// Counting a goal's pairs in the learned row's order gives what counting
 /// them in the universe's order gives, against a truth table and against
 /// the model, with and without walks, on learned, foreign and wrong tables
 /// (tables that know fewer states than the universe, and below the truth).
 #[test]
 fn counting_in_row_order_equals_counting_in_the_universes_order() {
-    fn both_ways16(w: &dyn Model, table: &Table<u16>, truth: Truth<'_, u16>, what: &str) {
-        for walks in [0, 37, u64::MAX] {
-            let in_order = |row_order| {
-                evaluate_in_order(w, table, truth, walks, None, WalkBy::Fastest, Some(2), row_order)
-                    .map(|ev| ev.0)
-            };
-            assert_eq!(in_order(true), in_order(false), "{what} u16, walks {walks}");
-        }
-    }
-    let both_ways = |w: &dyn Model, table: &Table<u32>, truth: Truth<'_, u32>, what: &str| {
-        for walks in [0, 37, u64::MAX] {
-            for threads in [1, 2] {
-                let in_order = |row_order| {
-                    evaluate_in_order(
-                        w,
-                        table,
-                        truth,
-                        walks,
-                        None,
-                        WalkBy::Fastest,
-                        Some(threads),
-                        row_order,
-                    )
-                    .map(|ev| ev.0)
-                };
-                assert_eq!(
-                    in_order(true),
-                    in_order(false),
-                    "{what}, walks {walks}, {threads} threads"
-                );
-            }
-        }
-    };
     for spec in [
         "paper-arm:10",
         "grid:9x9:0.3:2",
@@ -391,8 +386,8 @@ fn counting_in_row_order_equals_counting_in_the_universes_order() {
             let mut explorer = ExplorerKind::Random.build();
             for steps in [0, 1, 30, 300, 3_000, 30_000] {
                 run(&*w, &mut l, &mut *explorer, &mut rng, steps, |_| {}).unwrap();
-                both_ways16(&*w, l.table(), Truth::Table(&truth16), spec);
-                both_ways16(&*w, l.table(), Truth::Model(&model16), spec);
+                both_ways(&*w, l.table(), Truth::Table(&truth16), spec);
+                both_ways(&*w, l.table(), Truth::Model(&model16), spec);
             }
         }
     }
@@ -438,8 +433,8 @@ fn counting_in_row_order_equals_counting_in_the_universes_order() {
         let ev = evaluate(&w, l16.table(), &truth16, false);
         assert_eq!(ev.states, 3, "a, b and c are reachable from a");
         assert_eq!(ev.pairs, 9, "{steps} steps: {ev:?}");
-        both_ways16(&w, l16.table(), Truth::Table(&truth16), "one-way");
-        both_ways16(&w, l16.table(), Truth::Model(&model16), "one-way");
+        both_ways(&w, l16.table(), Truth::Table(&truth16), "one-way");
+        both_ways(&w, l16.table(), Truth::Model(&model16), "one-way");
         both_ways(&w, l32.table(), Truth::Table(&truth32), "one-way");
         both_ways(&w, l32.table(), Truth::Model(&model32), "one-way");
     }
