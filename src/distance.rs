@@ -66,6 +66,14 @@ pub trait Distance: Copy + PartialOrd + PartialEq + Debug + Send + Sync + 'stati
     fn integer(self) -> i64 {
         self.to_f64() as i64
     }
+    /// A finite value as `(a, b)` meaning `a + b·√2`, where the type holds
+    /// exactly that (integers: `(v, 0)`; [`Octile`]); `None` for `f64`.
+    /// Sums of these are exact, so a sum of many values (an evaluation's
+    /// excesses) is the same in any order and on any number of threads.
+    #[inline(always)]
+    fn parts(self) -> Option<(i64, i64)> {
+        Self::INTEGER.then(|| (self.integer(), 0))
+    }
     /// Little-endian bytes, for table files.
     fn write_le(self, out: &mut Vec<u8>);
     /// Reads a value written by [`write_le`](Self::write_le).
@@ -322,6 +330,9 @@ impl Distance for Octile {
         } else {
             self.value()
         }
+    }
+    fn parts(self) -> Option<(i64, i64)> {
+        Some((i64::from(self.straight), i64::from(self.diagonal)))
     }
     fn write_le(self, out: &mut Vec<u8>) {
         out.extend_from_slice(&self.straight.to_le_bytes());

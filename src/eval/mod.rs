@@ -240,13 +240,22 @@ struct Tally {
     walks_optimal: u64,
     walks_reached: u64,
     walks_checked: u64,
-    /// Sum of |learned − true| over the pairs counted in row order.
-    abs_excess_in_row_order: f64,
+    /// The excesses of distance types with exact [`Distance::parts`],
+    /// summed exactly as `(a, b)`, meaning `a + b·√2`.
+    excess_parts: (i128, i128),
 }
 
 impl Tally {
+    /// The sum of the excesses: the exact parts, rounded once, and the
+    /// `f64` sum of the rest.
+    fn excess(&self) -> f64 {
+        let (a, b) = self.excess_parts;
+        self.excess_sum + a as f64 + b as f64 * std::f64::consts::SQRT_2
+    }
+
     fn add(&mut self, o: &Tally) {
-        self.abs_excess_in_row_order += o.abs_excess_in_row_order;
+        self.excess_parts.0 += o.excess_parts.0;
+        self.excess_parts.1 += o.excess_parts.1;
         self.pairs += o.pairs;
         self.exact += o.exact;
         self.reached += o.reached;
@@ -288,10 +297,6 @@ struct RowOrder {
     in_universe: Vec<bool>,
 }
 
-/// Above this, a sum of integer excesses in `f64` might not be exact, and
-/// so might depend on the order it is added in.
-const EXACT_F64_SUMS: f64 = (1u64 << 52) as f64;
-
 /// An exploit walk's cost from learned row `lf` (state `from`) to `goal`,
 /// `None` if it fails; the goal's walks share a [`GoalWalks`].
 type WalkCost<'f> = dyn FnMut(&mut GoalWalks, Row, StateId, StateId) -> Option<f64> + 'f;
@@ -305,19 +310,11 @@ fn evaluate_with<W: Model + ?Sized, D: Distance>(
     by: WalkBy,
     threads: Option<usize>,
 ) -> Result<Evaluation, usize> {
-    let ev = evaluate_in_order(world, learned, truth, max_walks, stop, by, threads, true)?;
-    if ev.1 < EXACT_F64_SUMS {
-        return Ok(ev.0);
-    }
-    // Excesses so large that their sum may round: added pair by pair, in
-    // the universe's order, as always.
-    evaluate_in_order(world, learned, truth, max_walks, stop, by, threads, false).map(|ev| ev.0)
+    evaluate_in_order(world, learned, truth, max_walks, stop, by, threads, true)
 }
 
 /// [`evaluate_with`], counting each goal's pairs in the learned row's
-/// order where it can (`in_row_order`); also returns the sum of the
-/// absolute excesses it added that way (whose sums are exact, and so the
-/// same in any order, while that stays below [`EXACT_F64_SUMS`]).
+/// order where it can (`in_row_order`, which the tests turn off to compare).
 #[allow(clippy::too_many_arguments)]
 fn evaluate_in_order<W: Model + ?Sized, D: Distance>(
     world: &W,
@@ -328,7 +325,7 @@ fn evaluate_in_order<W: Model + ?Sized, D: Distance>(
     by: WalkBy,
     threads: Option<usize>,
     in_row_order: bool,
-) -> Result<(Evaluation, f64), usize> {
+) -> Result<Evaluation, usize> {
     let universe = match learned.states().first() {
         Some(&start) => reachable_from(world, start),
         None => Vec::new(),
@@ -440,25 +437,22 @@ fn evaluate_in_order<W: Model + ?Sized, D: Distance>(
             tally_goals(&pairs, 0..goals, stop, &mut cost)?
         }
     };
-    Ok((
-        Evaluation {
-            states: universe.len(),
-            states_visited,
-            pairs: tally.pairs,
-            exact: tally.exact,
-            reached: tally.reached,
-            below_truth: tally.below_truth,
-            mean_excess: if tally.reached == 0 {
-                0.0
-            } else {
-                tally.excess_sum / tally.reached as f64
-            },
-            walks_optimal: tally.walks_optimal,
-            walks_reached: tally.walks_reached,
-            walks_checked: tally.walks_checked,
+    Ok(Evaluation {
+        states: universe.len(),
+        states_visited,
+        pairs: tally.pairs,
+        exact: tally.exact,
+        reached: tally.reached,
+        below_truth: tally.below_truth,
+        mean_excess: if tally.reached == 0 {
+            0.0
+        } else {
+            tally.excess() / tally.reached as f64
         },
-        tally.abs_excess_in_row_order,
-    ))
+        walks_optimal: tally.walks_optimal,
+        walks_reached: tally.walks_reached,
+        walks_checked: tally.walks_checked,
+    })
 }
 
 /// The truth table's row of state `s` (`u32::MAX` if it has none: that
@@ -690,7 +684,7 @@ fn tally_goal<D: Distance>(
 /// read front to back (with the truth looked up by `order`) instead of
 /// entry by entry in the universe's order, and the walked pairs (every
 /// `every`-th) visited directly. Counts add up the same in any order, and
-/// so do the excesses while they are exact (see [`EXACT_F64_SUMS`]).
+/// so do the excesses, which are summed exactly ([`Distance::parts`]).
 #[allow(clippy::too_many_arguments)]
 fn tally_in_row_order<D: Distance>(
     p: &Pairs<'_, D>,
@@ -737,8 +731,7 @@ fn tally_in_row_order<D: Distance>(
         tally.reached += c.reached;
         tally.exact += c.exact;
         tally.below_truth += c.below;
-        tally.excess_sum += c.excess as f64;
-        tally.abs_excess_in_row_order += c.abs_excess as f64;
+        tally.excess_parts.0 += i128::from(c.excess);
     }
     if p.every == u64::MAX {
         return;
@@ -781,7 +774,6 @@ struct RowCounts {
     exact: u64,
     below: u64,
     excess: i64,
-    abs_excess: u64,
 }
 
 /// Counts, over a learned row and the truths lined up with it (integer
@@ -806,7 +798,6 @@ fn compare_rows<D: Distance>(learned: &[D], truth: &[D]) -> Option<RowCounts> {
         c.below += u64::from(both & (l < t));
         let e = if both { l - t } else { 0 };
         c.excess += e;
-        c.abs_excess += e.unsigned_abs();
     }
     (!big).then_some(c)
 }
@@ -828,7 +819,7 @@ fn compare_short_rows_portable<D: Distance>(learned: &[D], truth: &[D]) -> RowCo
     let mut c = RowCounts::default();
     for (learned, truth) in learned.chunks(SHORT_CHUNK).zip(truth.chunks(SHORT_CHUNK)) {
         let (mut known, mut reached, mut exact, mut below) = (0u16, 0u16, 0u16, 0u16);
-        let (mut excess, mut abs_excess) = (0i32, 0u32);
+        let mut excess = 0i32;
         for (&l, &t) in learned.iter().zip(truth) {
             let k = t.is_finite();
             let both = k & l.is_finite();
@@ -839,14 +830,12 @@ fn compare_short_rows_portable<D: Distance>(learned: &[D], truth: &[D]) -> RowCo
             below += u16::from(both & (l < t));
             let e = if both { l - t } else { 0 };
             excess += e;
-            abs_excess += e.unsigned_abs();
         }
         c.known += u64::from(known);
         c.reached += u64::from(reached);
         c.exact += u64::from(exact);
         c.below += u64::from(below);
         c.excess += i64::from(excess);
-        c.abs_excess += u64::from(abs_excess);
     }
     c
 }
@@ -884,7 +873,6 @@ fn compare_rows_near<D: Distance>(learned: &[D], truth: &[D]) -> RowCounts {
         c.exact += u64::from(same);
         c.below += u64::from(!same && l < t);
         c.excess += l - t;
-        c.abs_excess += (l - t).unsigned_abs();
     }
     c
 }
@@ -905,7 +893,8 @@ fn tally_pairs<D: Distance>(
         walks.reset(lg);
     }
     for (fi, (&from, &lf)) in p.universe.iter().zip(p.learned_rows).enumerate() {
-        let t = truth_at(fi).to_f64();
+        let truth = truth_at(fi);
+        let t = truth.to_f64();
         let index = g.first_index + fi as u64 + 1;
         if !t.is_finite() {
             continue;
@@ -916,7 +905,8 @@ fn tally_pairs<D: Distance>(
         let (Some(lf), Some(lg)) = (lf, g.lg) else {
             continue;
         };
-        let l = p.learned.get(lf, lg).to_f64();
+        let learned = p.learned.get(lf, lg);
+        let l = learned.to_f64();
         if !l.is_finite() {
             continue;
         }
@@ -926,7 +916,13 @@ fn tally_pairs<D: Distance>(
         } else if l < t {
             tally.below_truth += 1;
         }
-        tally.excess_sum += l - t;
+        match (learned.parts(), truth.parts()) {
+            (Some(l), Some(t)) => {
+                tally.excess_parts.0 += i128::from(l.0 - t.0);
+                tally.excess_parts.1 += i128::from(l.1 - t.1);
+            }
+            _ => tally.excess_sum += l - t,
+        }
         if !walk {
             continue;
         }

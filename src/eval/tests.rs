@@ -346,7 +346,6 @@ fn both_ways<D: Distance>(w: &dyn Model, table: &Table<D>, truth: Truth<'_, D>, 
                     Some(threads),
                     row_order,
                 )
-                .map(|ev| ev.0)
             };
             assert_eq!(
                 in_order(true),
@@ -450,4 +449,30 @@ fn counting_in_row_order_equals_counting_in_the_universes_order() {
         Truth::Model(&verify::ModelRows::new(&*a).unwrap()),
         "foreign",
     );
+}
+
+/// An octile table's evaluation is the same on one thread and two: its
+/// excesses (`a + b·√2`) are summed exactly, as two integers.
+#[test]
+fn octile_evaluations_do_not_depend_on_the_threads() {
+    use crate::distance::Octile;
+    let w = crate::world::load("tests/data/arena.map").unwrap().world;
+    let truth = all_pairs_bfs::<Octile, _>(&*w, u128::MAX).unwrap();
+    let model = verify::ModelRows::<Octile>::new(&*w).unwrap();
+    let mut l = Learner::<Octile>::new(Rule::Paper, w.action_count());
+    let mut rng = SeededRng::seed_from_u64(4);
+    let mut explorer = ExplorerKind::Random.build();
+    for steps in [300, 3_000, 20_000] {
+        run(&*w, &mut l, &mut *explorer, &mut rng, steps, |_| {}).unwrap();
+        for truth in [Truth::Table(&truth), Truth::Model(&model)] {
+            let on = |threads| evaluate_with(&*w, l.table(), truth, 0, None, WalkBy::Fastest, Some(threads));
+            let one = on(1).unwrap();
+            assert!(one.mean_excess > 0.0 && one.exact < one.pairs, "{one:?}");
+            assert_eq!(
+                one.mean_excess.to_bits(),
+                on(2).unwrap().mean_excess.to_bits(),
+                "after {steps} more steps"
+            );
+        }
+    }
 }
