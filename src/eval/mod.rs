@@ -566,6 +566,20 @@ struct GoalPairs {
     first_index: u64,
 }
 
+impl GoalPairs {
+    /// The universe's indices of this goal's walked pairs, in order: those
+    /// whose index (from 1, goal-major) is a multiple of `every`, visited
+    /// directly rather than tested one by one.
+    fn walked<D: Distance>(&self, p: &Pairs<'_, D>) -> impl Iterator<Item = usize> {
+        let (first, every) = (self.first_index + 1, p.every);
+        let end = first + p.universe.len() as u64;
+        let start = first.div_ceil(every).checked_mul(every);
+        std::iter::successors(start, move |i| i.checked_add(every))
+            .take_while(move |&i| i < end)
+            .map(move |i| (i - first) as usize)
+    }
+}
+
 /// Adds the pairs toward one goal to `tally`, as [`tally_pairs`] would, for
 /// a learned goal row `lg` that is the truth and whose every best action
 /// keeps Bellman's equation (so every walk arrives at the exact cost):
@@ -586,17 +600,11 @@ fn tally_exact_row<D: Distance>(p: &Pairs<'_, D>, g: &GoalPairs, lg: Row, tally:
     // The walked pairs are those whose index (from 1, goal-major) is a
     // multiple of `every`: all of them when every pair is walked (the
     // default), otherwise visited directly rather than tested one by one.
-    let (first, end) = (g.first_index + 1, g.first_index + 1 + p.learned_rows.len() as u64);
-    let mut walked = 0u64;
-    if p.every == 1 {
-        walked = finite;
+    let walked = if p.every == 1 {
+        finite
     } else {
-        let mut index = first.div_ceil(p.every).checked_mul(p.every);
-        while let Some(i) = index.filter(|&i| i < end) {
-            walked += u64::from(entry((i - first) as usize).is_finite());
-            index = i.checked_add(p.every);
-        }
-    }
+        g.walked(p).filter(|&fi| entry(fi).is_finite()).count() as u64
+    };
     tally.pairs += finite;
     tally.reached += finite;
     tally.exact += finite;

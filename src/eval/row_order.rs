@@ -62,12 +62,13 @@ fn truth_row_of<D: Distance>(t: &Table<D>, s: StateId) -> u32 {
     t.row_of(s).map_or(u32::MAX, |r| r as u32)
 }
 
-/// [`tally_pairs`](super::tally_pairs) for integer distances ([`Distance::INTEGER`]), with
-/// every learned state in the universe: the pairs counted in the order of the learned row, which is
-/// read front to back (with the truth looked up by `order`) instead of
-/// entry by entry in the universe's order, and the walked pairs (every
-/// `every`-th) visited directly. Counts add up the same in any order, and
-/// so do the excesses, which are summed exactly ([`Distance::parts`]).
+/// [`tally_pairs`](super::tally_pairs) for integer distances
+/// ([`Distance::INTEGER`]), with every learned state in the universe: the
+/// pairs counted in the order of the learned row, which is read front to
+/// back (with the truth looked up by `order`) instead of entry by entry in
+/// the universe's order, and the walked pairs (every `every`-th) visited
+/// directly. Counts add up the same in any order, and so do the excesses,
+/// which are summed exactly ([`Distance::parts`]).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn tally_in_row_order<D: Distance>(
     p: &Pairs<'_, D>,
@@ -120,13 +121,8 @@ pub(super) fn tally_in_row_order<D: Distance>(
         return;
     }
     // The walked pairs, in the universe's order as `tally_pairs` walks them.
-    let universe = p.universe.len() as u64;
-    let (first, end) = (g.first_index + 1, g.first_index + 1 + universe);
-    let mut index = first.div_ceil(p.every).checked_mul(p.every);
     let mut reset = false;
-    while let Some(i) = index.filter(|&i| i < end) {
-        index = i.checked_add(p.every);
-        let fi = (i - first) as usize;
+    for fi in g.walked(p) {
         let t = truth_at(fi).to_f64();
         if !t.is_finite() {
             continue;
