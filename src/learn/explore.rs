@@ -42,6 +42,15 @@ pub trait AgentView<D: Distance> {
     fn distance(&self, from: Row, to: Row) -> D;
     /// The table's best action from row `from` toward row `to`.
     fn best(&self, from: Row, to: Row) -> Option<ActionId>;
+    /// The row with untried actions that the table says is nearest from
+    /// `from` (ties: the first row), if the table knows a way to any.
+    fn nearest_untried(&self, from: Row) -> Option<Row> {
+        self.untried_rows()
+            .map(|g| (self.distance(from, g), g))
+            .filter(|(d, _)| d.is_finite())
+            .min_by(|(a, _), (b, _)| a.partial_cmp(b).expect("finite distances"))
+            .map(|(_, g)| g)
+    }
 }
 
 impl<D: Distance> AgentView<D> for Learner<D> {
@@ -88,6 +97,26 @@ impl<D: Distance> AgentView<D> for Learner<D> {
     }
     fn best(&self, from: Row, to: Row) -> Option<ActionId> {
         self.table().best(from, to)
+    }
+    /// The same choice as the trait's, read 64 rows at a time: each
+    /// distance lies in another goal row, a cache miss, so a word's rows are
+    /// all asked for before any is compared.
+    fn nearest_untried(&self, from: Row) -> Option<Row> {
+        let (dist, _, stride) = self.table().storage();
+        let mut nearest: Option<(D, Row)> = None;
+        self.derived.untried.for_each_word(|rows| {
+            #[cfg(target_arch = "x86_64")]
+            for g in rows {
+                crate::learn::kernels::prefetch(std::slice::from_ref(&dist[g * stride + from]));
+            }
+            for g in rows {
+                let d = dist[g * stride + from];
+                if d.is_finite() && nearest.is_none_or(|(best, _)| d < best) {
+                    nearest = Some((d, g));
+                }
+            }
+        });
+        nearest.map(|(_, g)| g)
     }
 }
 
@@ -347,12 +376,7 @@ impl Frontier {
     /// another goal row, a cache miss, and late in exploration few rows
     /// qualify.)
     fn nearest_untried<D: Distance>(learner: &dyn AgentView<D>, from: Row) -> Option<Row> {
-        learner
-            .untried_rows()
-            .map(|g| (learner.distance(from, g), g))
-            .filter(|(d, _)| d.is_finite())
-            .min_by(|(a, _), (b, _)| a.partial_cmp(b).expect("finite distances"))
-            .map(|(_, g)| g)
+        learner.nearest_untried(from)
     }
 }
 

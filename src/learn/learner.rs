@@ -359,17 +359,23 @@ impl<D: Distance> Learner<D> {
     /// or [`Error::CostNotStorable`] if the distance type `D` cannot hold
     /// the cost.
     pub fn observe(&mut self, action: ActionId, step: Step) -> Result<()> {
-        let from = self.current.ok_or(Error::NoWalk { call: "observe" })?;
+        // (`let else`, not `ok_or`: an error built on every step, then
+        // dropped, costs even when unused.)
+        let Some(from) = self.current else {
+            return Err(Error::NoWalk { call: "observe" });
+        };
         if action >= self.table.action_count() {
             return Err(Error::ActionOutOfRange {
                 action,
                 actions: self.table.action_count(),
             });
         }
-        let cost = D::from_cost(step.cost).ok_or(Error::CostNotStorable {
-            cost: step.cost,
-            distance: D::NAME,
-        })?;
+        let Some(cost) = D::from_cost(step.cost) else {
+            return Err(Error::CostNotStorable {
+                cost: step.cost,
+                distance: D::NAME,
+            });
+        };
         self.counts.steps += 1;
         self.rows.last_action[from] = action as u8;
         let was_terminal = self.rows.terminal[from];

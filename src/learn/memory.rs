@@ -151,17 +151,40 @@ impl UntriedRows {
         self.words.get(row / 64).is_some_and(|w| w >> (row % 64) & 1 == 1)
     }
 
+    /// Calls `f` with the rows of each word of the set that has any, in
+    /// increasing order (a word's rows as an iterator that can be cloned).
+    pub(crate) fn for_each_word(&self, mut f: impl FnMut(RowBits)) {
+        for (w, &word) in self.words.iter().enumerate() {
+            if word != 0 {
+                f(RowBits {
+                    base: w * 64,
+                    bits: word,
+                });
+            }
+        }
+    }
+
     /// The rows with actions left to try, in increasing order.
     pub(crate) fn iter(&self) -> impl Iterator<Item = usize> + '_ {
-        self.words.iter().enumerate().flat_map(|(w, &word)| {
-            let mut bits = word;
-            std::iter::from_fn(move || {
-                (bits != 0).then(|| {
-                    let b = bits.trailing_zeros() as usize;
-                    bits &= bits - 1;
-                    w * 64 + b
-                })
-            })
+        (self.words.iter().enumerate()).flat_map(|(w, &bits)| RowBits { base: w * 64, bits })
+    }
+}
+
+/// The rows of one word of [`UntriedRows`], in increasing order.
+#[derive(Clone, Copy)]
+pub(crate) struct RowBits {
+    base: usize,
+    bits: u64,
+}
+
+impl Iterator for RowBits {
+    type Item = usize;
+    #[inline]
+    fn next(&mut self) -> Option<usize> {
+        (self.bits != 0).then(|| {
+            let b = self.bits.trailing_zeros() as usize;
+            self.bits &= self.bits - 1;
+            self.base + b
         })
     }
 }
