@@ -5,8 +5,10 @@
 //! Every result is the same whatever the number: goals are split into
 //! contiguous runs, and what the threads add up is added exactly. So the
 //! setting is process-wide, like a thread pool's size, rather than an
-//! argument threaded through every call.
+//! argument threaded through every call; [`map_jobs`] narrows it for the
+//! threads it runs whole jobs on.
 
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// 0: every core the system gives the process.
@@ -17,13 +19,71 @@ pub fn set_max_threads(n: usize) {
     MAX_THREADS.store(n, Ordering::Relaxed);
 }
 
+thread_local! {
+    /// This thread's own bound, set by [`map_jobs`] (0: none).
+    static THREAD_MAX: Cell<usize> = const { Cell::new(0) };
+}
+
 /// The most threads a split part of a run uses: [`set_max_threads`]'s
-/// number, or the cores the system gives the process.
+/// number, or the cores the system gives the process; on a thread of
+/// [`map_jobs`], that thread's share.
 pub fn max_threads() -> usize {
-    match MAX_THREADS.load(Ordering::Relaxed) {
-        0 => cores(),
+    match THREAD_MAX.with(Cell::get) {
+        0 => match MAX_THREADS.load(Ordering::Relaxed) {
+            0 => cores(),
+            n => n,
+        },
         n => n,
     }
+}
+
+/// `job(i)` for each `i` in `0..jobs`, in order, the jobs done by up to
+/// `workers` threads at once (each takes the next job not yet started), and
+/// each thread's split parts ([`max_threads`]) given its share of the
+/// threads. For independent jobs, such as whole learning runs: a job's
+/// result does not depend on which thread ran it, so neither does the
+/// result.
+///
+/// # Examples
+/// ```
+/// let squares = asad::threads::map_jobs(5, 2, |i| i * i);
+/// assert_eq!(squares, vec![0, 1, 4, 9, 16]);
+/// ```
+///
+/// # Panics
+/// Passes on a panic of `job`.
+pub fn map_jobs<T: Send>(jobs: usize, workers: usize, job: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let threads = max_threads();
+    let workers = workers.min(threads).min(jobs);
+    if workers < 2 {
+        return (0..jobs).map(job).collect();
+    }
+    let share = (threads / workers).max(1);
+    let next = AtomicUsize::new(0);
+    let (job, next) = (&job, &next);
+    let mut done: Vec<(usize, T)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| {
+                scope.spawn(move || {
+                    THREAD_MAX.with(|m| m.set(share));
+                    let mut mine = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        if i >= jobs {
+                            return mine;
+                        }
+                        mine.push((i, job(i)));
+                    }
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    });
+    done.sort_unstable_by_key(|&(i, _)| i);
+    done.into_iter().map(|(_, t)| t).collect()
 }
 
 /// The cores the system gives the process (1 if it cannot tell).
@@ -72,5 +132,29 @@ pub(crate) fn for_goals(items: usize) -> usize {
         1 // (and no system call to count the cores)
     } else {
         max_threads().min(items / 256).max(1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Jobs come back in order however long each takes, and each worker's
+    /// split parts get its share of the threads.
+    #[test]
+    fn jobs_come_back_in_order_with_each_thread_its_share() {
+        // This thread's bound, not the process's: tests run side by side.
+        THREAD_MAX.with(|m| m.set(4));
+        let out = map_jobs(9, 2, |i| {
+            std::thread::sleep(std::time::Duration::from_millis(((9 - i) % 3 * 5) as u64));
+            (i, max_threads())
+        });
+        assert_eq!(out, (0..9).map(|i| (i, 2)).collect::<Vec<_>>());
+        // One worker: the jobs run here, with every thread for their parts.
+        assert_eq!(
+            map_jobs(3, 1, |i| (i, max_threads())),
+            vec![(0, 4), (1, 4), (2, 4)]
+        );
+        THREAD_MAX.with(|m| m.set(0));
     }
 }

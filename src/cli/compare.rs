@@ -47,6 +47,12 @@ pub struct Args {
     /// Print the results as one JSON object (schema asad.compare.v1).
     #[arg(long)]
     json: bool,
+    /// Use at most T threads: runs go side by side, one a thread, as many
+    /// at once as the memory limit allows (each is one seed of one rule
+    /// and explorer, and does not depend on the others), so every result
+    /// is the same for any T. [default: the number of cores]
+    #[arg(long, value_name = "T")]
+    threads: Option<usize>,
 }
 
 #[derive(serde::Serialize)]
@@ -71,7 +77,8 @@ struct Row {
     median_steps_to_exact: Option<u64>,
     /// Median fraction of pairs exact at the end of each run.
     median_final_fraction_exact: f64,
-    /// Median learning time per run in seconds (checkpoint checks excluded).
+    /// Median learning time per run in seconds (checkpoint checks excluded),
+    /// each run on one thread.
     median_seconds: f64,
     /// Median learning time per step in microseconds.
     median_us_per_step: f64,
@@ -110,6 +117,11 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     if args.seeds == 0 {
         bail!("--seeds must be at least 1");
     }
+    match args.threads {
+        Some(0) => bail!("--threads 0: expected a number of threads, 1 or more"),
+        Some(t) => asad::threads::set_max_threads(t),
+        None => asad::threads::set_max_threads(asad::threads::cores()),
+    }
     // Each seed is a whole learning run per rule and explorer.
     if args.seeds > MAX_SEEDS {
         bail!(
@@ -118,60 +130,70 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         );
     }
     let loaded = world::load(&args.world)?;
-    let w = &*loaded.world;
+    let w: &(dyn Model + Sync) = &*loaded.world;
     asad::with_distance!(distance_kind_for(w), D => compare_as::<D>(&args, w, &rules, &explorers, limit))
 }
 
 fn compare_as<D: Distance>(
     args: &Args,
-    w: &dyn Model,
+    w: &(dyn Model + Sync),
     rules: &[Rule],
     explorers: &[ExplorerKind],
     limit: u128,
 ) -> Result<String> {
     let truth = all_pairs_bfs::<D, _>(w, limit).map_err(memory_hint)?;
     let consolidate = !args.no_consolidate;
+    let combinations: Vec<(Rule, ExplorerKind)> = rules
+        .iter()
+        .flat_map(|&r| explorers.iter().map(move |&e| (r, e)))
+        .collect();
+    let seeds = args.seeds as usize;
+    let one_run = |job: usize| {
+        let (rule, explorer) = combinations[job / seeds];
+        let seed = (job % seeds) as u64;
+        let model_free = !matches!(rule, Rule::Paper | Rule::Model);
+        let mut learner =
+            Learner::<D>::new(rule, w.action_count()).with_consolidation(consolidate && model_free);
+        let mut ex = explorer.build::<D>();
+        let mut rng = SeededRng::seed_from_u64(seed);
+        run_until_exact(
+            w,
+            &mut learner,
+            &mut *ex,
+            &mut rng,
+            &truth,
+            args.max_steps,
+            Checkpoints::default(),
+            0,
+        )
+    };
+    let workers = runs_at_once::<D>(w.state_count(), rules, truth.len(), limit);
+    let mut finished = asad::threads::map_jobs(combinations.len() * seeds, workers, one_run).into_iter();
     let mut rows = Vec::new();
     let mut csv = String::from("rule,explorer,seed,steps,fraction_exact,mean_excess\n");
     let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    for &rule in rules {
-        for &explorer in explorers {
-            let mut runs: Vec<UntilExact> = Vec::new();
-            for seed in 0..args.seeds {
-                let model_free = !matches!(rule, Rule::Paper | Rule::Model);
-                let mut learner =
-                    Learner::<D>::new(rule, w.action_count()).with_consolidation(consolidate && model_free);
-                let mut ex = explorer.build::<D>();
-                let mut rng = SeededRng::seed_from_u64(seed);
-                let run = run_until_exact(
-                    w,
-                    &mut learner,
-                    &mut *ex,
-                    &mut rng,
-                    &truth,
-                    args.max_steps,
-                    Checkpoints::default(),
-                    0,
-                )?;
-                for p in &run.curve {
-                    let _ = writeln!(
-                        csv,
-                        "{},{},{seed},{},{},{}",
-                        rule.name(),
-                        explorer.name(),
-                        p.steps,
-                        p.eval.fraction_exact(),
-                        p.eval.mean_excess
-                    );
-                }
-                runs.push(run);
+    for &(rule, explorer) in &combinations {
+        let mut runs: Vec<UntilExact> = Vec::new();
+        for seed in 0..args.seeds {
+            let run = finished.next().expect("a run per seed")?;
+            for p in &run.curve {
+                let _ = writeln!(
+                    csv,
+                    "{},{},{seed},{},{},{}",
+                    rule.name(),
+                    explorer.name(),
+                    p.steps,
+                    p.eval.fraction_exact(),
+                    p.eval.mean_excess
+                );
             }
-            series.push((
-                format!("{} / {}", rule.name(), explorer.name()),
-                mean_curve(&runs),
-            ));
-            rows.push(summarise(rule, explorer, &runs));
+            runs.push(run);
         }
+        series.push((
+            format!("{} / {}", rule.name(), explorer.name()),
+            mean_curve(&runs),
+        ));
+        rows.push(summarise(rule, explorer, &runs));
     }
     if let Some(path) = &args.csv {
         asad::atomic_file::write(path, csv.as_bytes())?;
@@ -209,6 +231,26 @@ fn compare_as<D: Distance>(
         let _ = writeln!(s, "plot saved to {}", path.display());
     }
     Ok(s)
+}
+
+/// How many runs may go at once: as many as there are threads
+/// ([`asad::threads::map_jobs`] takes the smaller), but no more than the
+/// memory limit holds beside the exact solution (`truth_states` rows), each
+/// run a learner's table of `states` rows, and its mirror for the backward
+/// rules.
+fn runs_at_once<D: Distance>(states: usize, rules: &[Rule], truth_states: usize, limit: u128) -> usize {
+    let entry = D::BYTES as u128 + 1;
+    let mirror = if rules.iter().any(|r| matches!(r, Rule::Bellman | Rule::Both)) {
+        D::BYTES as u128
+    } else {
+        0
+    };
+    let per_run = (states as u128).pow(2) * (entry + mirror);
+    let truth = (truth_states as u128).pow(2) * entry;
+    match limit.saturating_sub(truth).checked_div(per_run) {
+        Some(runs) => usize::try_from(runs).unwrap_or(usize::MAX).max(1),
+        None => usize::MAX,
+    }
 }
 
 /// Fraction exact at each checkpoint, averaged over runs. Checkpoints are
@@ -314,4 +356,40 @@ fn text(r: &Report) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn runs_at_once_are_as_many_as_the_memory_limit_holds() {
+        // u16: 3 bytes an entry, 5 with the backward rules' mirror.
+        let truth = 100u128 * 100 * 3;
+        let run = 100u128 * 100 * 3;
+        assert_eq!(
+            runs_at_once::<u16>(100, &[Rule::Forward], 100, truth + 2 * run),
+            2
+        );
+        assert_eq!(
+            runs_at_once::<u16>(100, &[Rule::Forward], 100, truth + 2 * run - 1),
+            1
+        );
+        let mirrored = 100u128 * 100 * 5;
+        assert_eq!(
+            runs_at_once::<u16>(100, &[Rule::Paper, Rule::Both], 100, truth + 2 * mirrored),
+            2
+        );
+        assert_eq!(
+            runs_at_once::<u16>(100, &[Rule::Paper, Rule::Both], 100, truth + 2 * run),
+            1
+        );
+        // Even a limit that holds nothing runs one (the truth's own check
+        // has already said whether it fits).
+        assert_eq!(runs_at_once::<u16>(100, &[Rule::Forward], 100, 0), 1);
+        assert_eq!(
+            runs_at_once::<u16>(100, &[Rule::Forward], 100, u128::MAX),
+            usize::MAX
+        );
+    }
 }

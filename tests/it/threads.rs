@@ -124,3 +124,61 @@ fn consolidation_and_the_exact_solution_do_not_depend_on_threads() {
     asad::threads::set_max_threads(0);
     assert!(one == two);
 }
+
+/// JSON of a compare report without the columns that time the runs.
+fn compare_without_timings(json: &str) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_str(json).unwrap();
+    for row in v["rows"].as_array_mut().unwrap() {
+        let o = row.as_object_mut().unwrap();
+        o.remove("median_seconds");
+        o.remove("median_us_per_step");
+    }
+    v
+}
+
+/// `compare` runs its runs side by side on the threads: the report, the
+/// CSV of every checkpoint and the plot are what one thread gives, for a
+/// rule of each kind (the paper's, one that consolidates, the oracle) and
+/// for more runs than threads.
+#[test]
+fn compare_finds_the_same_on_one_thread_as_on_three() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut reports = Vec::new();
+    for t in ["1", "3"] {
+        let json = ok_in(
+            d,
+            &[
+                "compare",
+                "grid:12x12:0.2:5",
+                "--rules",
+                "paper,forward,model",
+                "--explore",
+                "random,frontier",
+                "--seeds",
+                "3",
+                "--max-steps",
+                "20000",
+                "--threads",
+                t,
+                "--csv",
+                &format!("t{t}.csv"),
+                "-o",
+                &format!("t{t}.png"),
+                "--json",
+            ],
+        );
+        reports.push(compare_without_timings(&json));
+    }
+    assert_eq!(reports[0], reports[1]);
+    assert_eq!(reports[0]["rows"].as_array().unwrap().len(), 6);
+    for file in ["csv", "png"] {
+        assert_eq!(
+            std::fs::read(d.join(format!("t1.{file}"))).unwrap(),
+            std::fs::read(d.join(format!("t3.{file}"))).unwrap(),
+            "{file}"
+        );
+    }
+    let err = fails_in(d, &["compare", "paper-graph", "--threads", "0"]);
+    assert!(err.contains("--threads 0"), "{err}");
+}
