@@ -370,13 +370,24 @@ impl Palette {
     /// `img` as palette indices, each pixel its nearest colour.
     fn index(&mut self, img: &Image) -> Vec<u8> {
         let mut out = Vec::with_capacity(img.data().len() / 3);
+        // The pictures are flat colours: most pixels are their left
+        // neighbour's colour, and need no look-up (which was half the time
+        // of an animation).
+        let mut run: Option<(Rgb, u8)> = None;
         for p in img.data().chunks_exact(3) {
             let c = [p[0], p[1], p[2]];
-            let i = match self.nearest.get(&c) {
-                Some(&i) => i,
-                None => {
-                    let i = self.closest(c);
-                    self.nearest.insert(c, i);
+            let i = match run {
+                Some((rc, ri)) if rc == c => ri,
+                _ => {
+                    let i = match self.nearest.get(&c) {
+                        Some(&i) => i,
+                        None => {
+                            let i = self.closest(c);
+                            self.nearest.insert(c, i);
+                            i
+                        }
+                    };
+                    run = Some((c, i));
                     i
                 }
             };
@@ -425,6 +436,27 @@ mod tests {
         let idx = p.index(&img);
         assert_eq!(p.colors[idx[300] as usize], AGENT);
         assert!(idx.iter().all(|&i| i != TRANSPARENT));
+    }
+
+    /// Runs of one colour reuse its index; every pixel still gets the
+    /// nearest palette colour of its own, in a picture of runs and of
+    /// colours the palette does not hold.
+    #[test]
+    fn every_pixel_is_indexed_as_its_own_colour() {
+        let mut img = Image::new(64, 64, BACKGROUND);
+        for y in 0..64i64 {
+            for x in 0..64i64 {
+                if (x / 3 + y) % 5 != 0 {
+                    img.set(x, y, [(x * 4) as u8, (y * 4) as u8, ((x ^ y) * 3) as u8]);
+                }
+            }
+        }
+        let small = Image::new(2, 2, AGENT);
+        let mut p = Palette::from_images(&[&small]);
+        let idx = p.index(&img);
+        for (i, px) in img.data().chunks_exact(3).enumerate() {
+            assert_eq!(idx[i], p.closest([px[0], px[1], px[2]]), "pixel {i}");
+        }
     }
 
     #[test]

@@ -26,11 +26,11 @@ impl Image {
     /// A `width × height` image filled with `background`.
     pub fn new(width: u32, height: u32, background: Rgb) -> Self {
         let n = width as usize * height as usize;
-        let mut data = Vec::with_capacity(3 * n);
-        for _ in 0..n {
-            data.extend_from_slice(&background);
+        Image {
+            width,
+            height,
+            data: background.repeat(n),
         }
-        Image { width, height, data }
     }
 
     /// Width in pixels.
