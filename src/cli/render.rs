@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use asad::compress::CompressedTable;
+use asad::persist::mapped::MappedTable;
 use asad::render::{self, Options, Route, View};
 use asad::world::{self as lib_world, Layout, StateId};
-use asad::{Model, exploit, persist, with_table};
+use asad::{Model, exploit};
 
 use super::learn::check_file;
 use super::{count_text, number_text, provenance, state_by_label, to_json};
@@ -111,7 +112,7 @@ fn is_table_file(input: &str) -> bool {
     let mut magic = [0u8; 8];
     std::fs::File::open(input)
         .and_then(|mut f| f.read_exact(&mut magic))
-        .is_ok_and(|()| &magic == persist::MAGIC)
+        .is_ok_and(|()| &magic == asad::persist::MAGIC)
 }
 
 /// `out.png` -> `out-workspace.png`.
@@ -209,15 +210,19 @@ pub fn run(args: Args) -> Result<String> {
 }
 
 /// The world to draw, its name, and the table file when `input` is one
-/// (`table`); otherwise `input` is a world.
+/// (`table`); otherwise `input` is a world. The table is mapped, not read:
+/// a route needs one goal row of it, and a picture of a table of gigabytes
+/// should not need gigabytes of memory. (Its checksum is still verified.)
 #[allow(clippy::type_complexity)]
 fn load_input(
     input: &str,
     table: bool,
-) -> Result<(Box<dyn Model + Send + Sync>, String, Option<persist::TableFile>)> {
+) -> Result<(Box<dyn Model + Send + Sync>, String, Option<MappedTable>)> {
     Ok(if table {
-        let (file, world) = persist::load_with_world(Path::new(input))?;
-        (world, file.meta.world.spec.clone(), Some(file))
+        let file = MappedTable::open(Path::new(input), true)?;
+        let world = file.world()?;
+        let name = file.meta().world.spec.clone();
+        (world, name, Some(file))
     } else {
         let loaded = lib_world::load(input)?;
         (loaded.world, loaded.source.spec, None)
@@ -386,27 +391,26 @@ fn label_state(w: &dyn Model, name: &str, label: &str) -> Result<StateId> {
 /// A table that contradicts itself is an error, not a missing path.
 fn learned_route(
     w: &dyn Model,
-    file: &persist::TableFile,
+    t: &MappedTable,
     input: &str,
     from: StateId,
     to: StateId,
     from_label: &str,
     to_label: &str,
 ) -> Result<Route> {
-    let source = format!("table {input}, {}", provenance(&file.meta));
-    let t = &file.table;
+    let source = format!("table {input}, {}", provenance(t.meta()));
     let unvisited = [(from, from_label), (to, to_label)]
         .into_iter()
         .find(|&(s, _)| t.row_of(s).is_none());
     let path = if let Some((_, label)) = unvisited {
         Err(format!("'{label}' was never visited while the table was made"))
     } else if !t
-        .get_f64(t.row_of(from).expect("checked"), t.row_of(to).expect("checked"))
+        .get_f64(t.row_of(from).expect("checked"), t.row_of(to).expect("checked"))?
         .is_finite()
     {
         Err("the table has learned no path".to_string())
     } else {
-        Ok(with_table!(t, tab => exploit::walk(w, tab, from, to))
+        Ok(exploit::walk(w, t, from, to)
             .with_context(|| format!("following the table from '{from_label}' to '{to_label}'"))?)
     };
     Ok(Route {
