@@ -237,10 +237,10 @@ fn compare_as<D: Distance>(
 /// ([`asad::threads::map_jobs`] takes the smaller), but no more than the
 /// memory limit holds beside the exact solution (`truth_states` rows), each
 /// run a learner's table of `states` rows, and its mirror for the backward
-/// rules.
+/// rules ([`Rule::backward`]).
 fn runs_at_once<D: Distance>(states: usize, rules: &[Rule], truth_states: usize, limit: u128) -> usize {
     let entry = D::BYTES as u128 + 1;
-    let mirror = if rules.iter().any(|r| matches!(r, Rule::Bellman | Rule::Both)) {
+    let mirror = if rules.iter().any(|r| r.backward()) {
         D::BYTES as u128
     } else {
         0
@@ -382,6 +382,10 @@ mod tests {
         );
         assert_eq!(
             runs_at_once::<u16>(100, &[Rule::Paper, Rule::Both], 100, truth + 2 * run),
+            1
+        );
+        assert_eq!(
+            runs_at_once::<u16>(100, &[Rule::Forward, Rule::Model], 100, truth + 2 * run),
             1
         );
         // Even a limit that holds nothing runs one (the truth's own check

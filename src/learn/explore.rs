@@ -43,7 +43,10 @@ pub trait AgentView<D: Distance> {
     /// The table's best action from row `from` toward row `to`.
     fn best(&self, from: Row, to: Row) -> Option<ActionId>;
     /// The row with untried actions that the table says is nearest from
-    /// `from` (ties: the first row), if the table knows a way to any.
+    /// `from` (ties: the first row), if the table knows a way to any: where
+    /// [`ExplorerKind::Frontier`] heads. Only rows with untried actions are
+    /// looked at: each distance from `from` is in another goal row, a cache
+    /// miss, and late in exploration few rows qualify.
     fn nearest_untried(&self, from: Row) -> Option<Row> {
         self.untried_rows()
             .map(|g| (self.distance(from, g), g))
@@ -369,15 +372,6 @@ impl Frontier {
     fn has_untried<D: Distance>(learner: &dyn AgentView<D>, row: Row) -> bool {
         learner.has_untried(row)
     }
-
-    /// The known state with untried actions that the table says is nearest.
-    /// (Ties: the first row. Only rows with untried actions are looked at,
-    /// from the learner's set of them: each distance from `from` is in
-    /// another goal row, a cache miss, and late in exploration few rows
-    /// qualify.)
-    fn nearest_untried<D: Distance>(learner: &dyn AgentView<D>, from: Row) -> Option<Row> {
-        learner.nearest_untried(from)
-    }
 }
 
 impl<D: Distance> Explorer<D> for Frontier {
@@ -395,7 +389,7 @@ impl<D: Distance> Explorer<D> for Frontier {
             .target
             .is_none_or(|t| t == row || !Self::has_untried(learner, t));
         if stale {
-            self.target = Self::nearest_untried(learner, row);
+            self.target = learner.nearest_untried(row);
         }
         match self.target.and_then(|t| learner.best(row, t)) {
             Some(a) => a,

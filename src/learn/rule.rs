@@ -33,8 +33,10 @@ pub enum Rule {
 }
 
 impl Rule {
-    /// Whether the rule does the backward (source-row) Bellman backup.
-    pub(crate) fn backward(self) -> bool {
+    /// Whether the rule does the backward (source-row) Bellman backup, for
+    /// which the learner keeps a second, source-major copy of the
+    /// distances: its memory is then a table and a half's.
+    pub fn backward(self) -> bool {
         matches!(self, Rule::Bellman | Rule::Both | Rule::Model)
     }
 
