@@ -114,6 +114,17 @@ fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
     // recent (`<=`: the goal's own entry, the cycle, counts) and its
     // smallest time-since is below its bound on the distances.
     let recent = since[goal].add(cost);
+    if settled {
+        // Only the counters advance: one flat pass each, which the compiler
+        // turns into whole registers, instead of the block loops below.
+        for m in since_min[..n.div_ceil(BLOCK)].iter_mut() {
+            *m = m.add(cost);
+        }
+        for e in since.iter_mut() {
+            *e = e.add(cost);
+        }
+        return false;
+    }
     let full = n / BLOCK;
     macro_rules! wanted {
         ($b:expr) => {

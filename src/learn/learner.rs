@@ -561,6 +561,8 @@ mod tests {
                 let what = format!("{} stage {stage}", rule.name());
                 assert!(settled.table == plain.table, "{what}");
                 assert_eq!(settled.rows.since, plain.rows.since, "{what}");
+                assert_eq!(settled.derived.since_min, plain.derived.since_min, "{what}");
+                assert_derived_consistent(&settled, &what);
                 assert_eq!(settled.rows.last_action, plain.rows.last_action, "{what}");
                 assert_eq!(settled.pairs.backed_up, plain.pairs.backed_up, "{what}");
                 assert_eq!(

@@ -131,8 +131,9 @@ fn a_table_that_cannot_be_saved_at_the_end_is_rescued() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     std::fs::create_dir(d.join("gone")).unwrap();
+    // Long enough (about 2.5 s) that the directory goes while it walks.
     let child = asad_command()
-        .args(["learn", "paper-arm:40", "--steps", "3000000", "-o", "gone/t.tbl"])
+        .args(["learn", "paper-arm:40", "--steps", "20000000", "-o", "gone/t.tbl"])
         .current_dir(d)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
