@@ -168,32 +168,47 @@ fn compare_as<D: Distance>(
         )
     };
     let workers = runs_at_once::<D>(w.state_count(), rules, truth.len(), limit);
-    let mut finished = asad::threads::map_jobs(combinations.len() * seeds, workers, one_run).into_iter();
     let mut rows = Vec::new();
     let mut csv = String::from("rule,explorer,seed,steps,fraction_exact,mean_excess\n");
     let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    for &(rule, explorer) in &combinations {
-        let mut runs: Vec<UntilExact> = Vec::new();
-        for seed in 0..args.seeds {
-            let run = finished.next().expect("a run per seed")?;
-            for p in &run.curve {
-                let _ = writeln!(
-                    csv,
-                    "{},{},{seed},{},{},{}",
-                    rule.name(),
-                    explorer.name(),
-                    p.steps,
-                    p.eval.fraction_exact(),
-                    p.eval.mean_excess
-                );
+    // Runs come in order; a combination is summed up as its last seed
+    // arrives, so only one combination's runs are held at a time.
+    let mut runs: Vec<UntilExact> = Vec::new();
+    let mut failed = None;
+    asad::threads::for_each_job(combinations.len() * seeds, workers, one_run, |run| {
+        let run = match run {
+            Ok(run) => run,
+            Err(e) => {
+                failed = Some(e);
+                return false;
             }
-            runs.push(run);
+        };
+        let (rule, explorer) = combinations[rows.len()];
+        let seed = runs.len();
+        for p in &run.curve {
+            let _ = writeln!(
+                csv,
+                "{},{},{seed},{},{},{}",
+                rule.name(),
+                explorer.name(),
+                p.steps,
+                p.eval.fraction_exact(),
+                p.eval.mean_excess
+            );
         }
-        series.push((
-            format!("{} / {}", rule.name(), explorer.name()),
-            mean_curve(&runs),
-        ));
-        rows.push(summarise(rule, explorer, &runs));
+        runs.push(run);
+        if runs.len() == seeds {
+            series.push((
+                format!("{} / {}", rule.name(), explorer.name()),
+                mean_curve(&runs),
+            ));
+            rows.push(summarise(rule, explorer, &runs));
+            runs.clear();
+        }
+        true
+    });
+    if let Some(e) = failed {
+        return Err(e.into());
     }
     if let Some(path) = &args.csv {
         asad::atomic_file::write(path, csv.as_bytes())?;
@@ -234,7 +249,7 @@ fn compare_as<D: Distance>(
 }
 
 /// How many runs may go at once: as many as there are threads
-/// ([`asad::threads::map_jobs`] takes the smaller), but no more than the
+/// ([`asad::threads::for_each_job`] takes the smaller), but no more than the
 /// memory limit holds beside the exact solution (`truth_states` rows), each
 /// run a learner's table of `states` rows, and its mirror for the backward
 /// rules ([`Rule::backward`]).
