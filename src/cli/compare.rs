@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use asad::baseline::all_pairs_bfs;
 use asad::learn::{ExplorerKind, Learner, Rule};
+use asad::train::default_consolidation;
 use asad::train::until::{Checkpoints, UntilExact, run_until_exact};
 use asad::world::{self, analysis::distance_kind_for};
 use asad::{Distance, Model, SeededRng};
@@ -151,9 +152,8 @@ fn compare_as<D: Distance>(
     let one_run = |job: usize| {
         let (rule, explorer) = combinations[job / seeds];
         let seed = (job % seeds) as u64;
-        let model_free = !matches!(rule, Rule::Paper | Rule::Model);
-        let mut learner =
-            Learner::<D>::new(rule, w.action_count()).with_consolidation(consolidate && model_free);
+        let mut learner = Learner::<D>::new(rule, w.action_count())
+            .with_consolidation(consolidate && default_consolidation(rule));
         let mut ex = explorer.build::<D>();
         let mut rng = SeededRng::seed_from_u64(seed);
         run_until_exact(
@@ -251,17 +251,15 @@ fn compare_as<D: Distance>(
 /// How many runs may go at once: as many as there are threads
 /// ([`asad::threads::for_each_job`] takes the smaller), but no more than the
 /// memory limit holds beside the exact solution (`truth_states` rows), each
-/// run a learner's table of `states` rows, and its mirror for the backward
-/// rules ([`Rule::backward`]).
+/// run as large as the largest of the rules' learners
+/// ([`learner_bytes`](asad::learn::learner_bytes)).
 fn runs_at_once<D: Distance>(states: usize, rules: &[Rule], truth_states: usize, limit: u128) -> usize {
-    let entry = D::BYTES as u128 + 1;
-    let mirror = if rules.iter().any(|r| r.backward()) {
-        D::BYTES as u128
-    } else {
-        0
-    };
-    let per_run = (states as u128).pow(2) * (entry + mirror);
-    let truth = (truth_states as u128).pow(2) * entry;
+    let per_run = rules
+        .iter()
+        .map(|&r| asad::learn::learner_bytes::<D>(r, states))
+        .max()
+        .unwrap_or(0);
+    let truth = asad::table::table_bytes::<D>(truth_states);
     match limit.saturating_sub(truth).checked_div(per_run) {
         Some(runs) => usize::try_from(runs).unwrap_or(usize::MAX).max(1),
         None => usize::MAX,
@@ -379,36 +377,21 @@ mod tests {
 
     #[test]
     fn runs_at_once_are_as_many_as_the_memory_limit_holds() {
-        // u16: 3 bytes an entry, 5 with the backward rules' mirror.
-        let truth = 100u128 * 100 * 3;
-        let run = 100u128 * 100 * 3;
-        assert_eq!(
-            runs_at_once::<u16>(100, &[Rule::Forward], 100, truth + 2 * run),
-            2
-        );
-        assert_eq!(
-            runs_at_once::<u16>(100, &[Rule::Forward], 100, truth + 2 * run - 1),
-            1
-        );
-        let mirrored = 100u128 * 100 * 5;
-        assert_eq!(
-            runs_at_once::<u16>(100, &[Rule::Paper, Rule::Both], 100, truth + 2 * mirrored),
-            2
-        );
-        assert_eq!(
-            runs_at_once::<u16>(100, &[Rule::Paper, Rule::Both], 100, truth + 2 * run),
-            1
-        );
-        assert_eq!(
-            runs_at_once::<u16>(100, &[Rule::Forward, Rule::Model], 100, truth + 2 * run),
-            1
-        );
+        let truth = asad::table::table_bytes::<u16>(100);
+        let run = asad::learn::learner_bytes::<u16>(Rule::Forward, 100);
+        let at = |rules: &[Rule], limit| runs_at_once::<u16>(100, rules, 100, limit);
+        assert_eq!(at(&[Rule::Forward], truth + 2 * run), 2);
+        assert_eq!(at(&[Rule::Forward], truth + 2 * run - 1), 1);
+        // The backward rules (the model rule among them) keep a mirror:
+        // the largest learner of the rules sizes every run.
+        let mirrored = asad::learn::learner_bytes::<u16>(Rule::Both, 100);
+        assert!(mirrored > run);
+        assert_eq!(at(&[Rule::Paper, Rule::Both], truth + 2 * mirrored), 2);
+        assert_eq!(at(&[Rule::Paper, Rule::Both], truth + 2 * run), 1);
+        assert_eq!(at(&[Rule::Forward, Rule::Model], truth + 2 * run), 1);
         // Even a limit that holds nothing runs one (the truth's own check
         // has already said whether it fits).
-        assert_eq!(runs_at_once::<u16>(100, &[Rule::Forward], 100, 0), 1);
-        assert_eq!(
-            runs_at_once::<u16>(100, &[Rule::Forward], 100, u128::MAX),
-            usize::MAX
-        );
+        assert_eq!(at(&[Rule::Forward], 0), 1);
+        assert_eq!(at(&[Rule::Forward], u128::MAX), usize::MAX);
     }
 }

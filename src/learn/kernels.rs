@@ -108,12 +108,6 @@ fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
     } = pass;
     let n = dist.len();
     let since = &mut since[..n];
-    // Only states visited since the goal's previous visit can improve: for
-    // any other, that visit recorded a time shorter than today's by the
-    // time since. So a block is read only if one of its states is that
-    // recent (`<=`: the goal's own entry, the cycle, counts) and its
-    // smallest time-since is below its bound on the distances.
-    let recent = since[goal].add(cost);
     if settled {
         // Only the counters advance: one flat pass each, which the compiler
         // turns into whole registers, instead of the block loops below.
@@ -125,10 +119,16 @@ fn update_row_portable<D: Distance, const DIRTY: bool, const VIA: bool>(
         }
         return false;
     }
+    // Only states visited since the goal's previous visit can improve: for
+    // any other, that visit recorded a time shorter than today's by the
+    // time since. So a block is read only if one of its states is that
+    // recent (`<=`: the goal's own entry, the cycle, counts) and its
+    // smallest time-since is below its bound on the distances.
+    let recent = since[goal].add(cost);
     let full = n / BLOCK;
     macro_rules! wanted {
         ($b:expr) => {
-            !settled && (VIA || (since_min[$b] <= recent && ($b >= full || since_min[$b] < block_max[$b])))
+            VIA || (since_min[$b] <= recent && ($b >= full || since_min[$b] < block_max[$b]))
         };
     }
     // Ask for every block that will be read before reading any, so that
