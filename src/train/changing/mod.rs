@@ -18,7 +18,6 @@ use rand::{RngExt, SeedableRng};
 use crate::baseline::all_pairs_bfs;
 use crate::distance::Distance;
 use crate::error::{Error, Result};
-use crate::eval::same_distance;
 use crate::learn::{Detections, Explorer, ExplorerKind, Learner, Noticed, Rule, Watcher};
 use crate::rng::SeededRng;
 use crate::table::{AnyTable, Table};
@@ -27,10 +26,12 @@ use crate::world::{Model, StateId, World};
 
 mod report;
 mod saved;
+mod standing;
 
 pub use report::{ChangeReport, CurvePoint, GoalReport, LiveReport, curve_csv};
 
 pub use saved::{LifeOutcome, LiveFiles, SavedLife, is_life_checkpoint, live_saved, load_life};
+use standing::Standing;
 
 /// Fewest steps between consolidations after repairs (on worlds of more
 /// states: as many steps as states).
@@ -69,27 +70,6 @@ pub struct LiveConfig {
 
 fn no_limit() -> u128 {
     u128::MAX
-}
-
-/// How a table stands against the current truth.
-#[derive(Clone, Copy, Debug)]
-struct Standing {
-    pairs: u64,
-    exact: u64,
-    below: u64,
-}
-
-impl Standing {
-    fn is_exact(&self) -> bool {
-        self.exact == self.pairs && self.below == 0
-    }
-    fn fraction(&self) -> f64 {
-        if self.pairs == 0 {
-            1.0
-        } else {
-            self.exact as f64 / self.pairs as f64
-        }
-    }
 }
 
 /// A life in `world`; returns its report and the learner.
@@ -362,51 +342,12 @@ where
             self.learner.refresh();
         }
         let here = self.learner.current_state().expect("walk has begun");
-        let n = self.world.state_count();
-        let mut s = Standing {
-            pairs: 0,
-            exact: 0,
-            below: 0,
-        };
-        let table = self.learner.table();
         let truth = &self.truth;
         let reach = |x: StateId| x == here || truth.distance(here, x).is_some_and(|d| d.is_finite());
-        let reachable: Vec<StateId> = (0..n as StateId)
+        let reachable: Vec<StateId> = (0..self.world.state_count() as StateId)
             .filter(|&x| self.world.is_present(x) && reach(x))
             .collect();
-        // Rows of each reachable state in the truth and in the table.
-        let truth_rows: Vec<usize> = reachable
-            .iter()
-            .map(|&x| truth.row_of(x).expect("truth has every state"))
-            .collect();
-        let learned_rows: Vec<Option<usize>> = reachable.iter().map(|&x| table.row_of(x)).collect();
-        for (gi, _) in reachable.iter().enumerate() {
-            let (truth_row, _) = truth.goal_row(truth_rows[gi]);
-            let learned_row = learned_rows[gi].map(|r| table.goal_row(r).0);
-            for (xi, &tr) in truth_rows.iter().enumerate() {
-                let t = truth_row[tr];
-                let l = match (learned_row, learned_rows[xi]) {
-                    (Some(row), Some(r)) => row[r],
-                    _ => D::INFINITY,
-                };
-                if l == t {
-                    if t.is_finite() {
-                        s.pairs += 1;
-                        s.exact += 1;
-                    }
-                    continue;
-                }
-                let (l, t) = (l.to_f64(), t.to_f64());
-                let same = same_distance(l, t);
-                if t.is_finite() {
-                    s.pairs += 1;
-                    s.exact += u64::from(same);
-                }
-                if l < t && !same {
-                    s.below += 1;
-                }
-            }
-        }
+        let s = standing::standing(self.learner.table(), truth, &reachable);
         self.checking += t0.elapsed().as_secs_f64();
         s
     }
