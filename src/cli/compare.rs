@@ -86,6 +86,11 @@ struct Row {
 }
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
+    super::clash::Files::default()
+        .world("world file", Some(&args.world))
+        .output("--csv", args.csv.as_deref())
+        .output("-o", args.output.as_deref())
+        .check()?;
     if let Some(path) = &args.csv {
         check_file(
             path,

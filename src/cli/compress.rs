@@ -64,6 +64,11 @@ struct Report {
 }
 
 pub fn run(args: Args) -> Result<String> {
+    super::clash::Files::default()
+        .input("table", args.table.as_deref())
+        .world("world file", args.world.as_deref())
+        .output("-o", Some(&args.output))
+        .check()?;
     check_output(&args.output)?;
     let began = Instant::now();
     let moves = if args.any_optimal {

@@ -44,6 +44,14 @@ struct Summary {
 }
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
+    let written = asad::export::FILES.map(|f| args.output.join(f));
+    written
+        .iter()
+        .fold(
+            super::clash::Files::default().input("table", Some(&args.file)),
+            |files, f| files.output("-o", Some(f)),
+        )
+        .check()?;
     if args.output.exists() && !args.output.is_dir() {
         bail!(
             "{}: exists and is not a directory; -o takes a directory",

@@ -115,6 +115,19 @@ pub struct LearnChanges<'a> {
 }
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
+    super::clash::Files::default()
+        .world("world file", args.world.as_deref())
+        .input(
+            "change schedule",
+            args.changes.as_deref().map(std::path::Path::new),
+        )
+        .input("checkpoint", args.resume.as_deref())
+        .output("-o", args.files.output.as_deref())
+        .output("--checkpoint", args.files.checkpoint.as_deref())
+        .output("--curve", args.curve.as_deref())
+        .output("--plot", args.plot.as_deref())
+        .continuing("checkpoint", "--checkpoint")
+        .check()?;
     if let Some(path) = &args.resume {
         return resume(path, args.steps, args.files, args.json, limit);
     }

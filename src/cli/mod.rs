@@ -2,6 +2,7 @@
 //! helpers the subcommands share. Each subcommand lives in its own module
 //! and returns the text for standard output; `main` prints it.
 
+mod clash;
 mod compare;
 mod compress;
 mod eval;

@@ -127,6 +127,14 @@ fn workspace_path(output: &Path) -> PathBuf {
 }
 
 pub fn run(args: Args) -> Result<String> {
+    let input = Path::new(&args.input);
+    let workspace = matches!(args.view, Some(ViewArg::Both)).then(|| workspace_path(&args.output));
+    super::clash::Files::default()
+        .input("table or world", Some(input).filter(|p| p.is_file()))
+        .world("world file", Some(&args.input))
+        .output("-o", Some(&args.output))
+        .output("the workspace picture (-o with -workspace)", workspace.as_deref())
+        .check()?;
     let what = if args.animate {
         "-o takes the path of the GIF file to write"
     } else {

@@ -68,6 +68,10 @@ struct Report {
 }
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
+    super::clash::Files::default()
+        .world("world file", Some(&args.world))
+        .output("-o", args.output.as_deref())
+        .check()?;
     if let Some(out) = &args.output {
         check_output(out)?;
     }

@@ -346,6 +346,34 @@ fn file_kind(spec: &str) -> Result<(&str, FileKind)> {
     }
 }
 
+/// The file a world spec reads, as [`load`] would read it: the spec, or for
+/// a Moving AI map with a move set (`arena.map:4`) the part before it.
+/// `None` for a built-in world, an external environment, and a spec that
+/// names no world file (a `.scen` file, an unknown move set). Only the
+/// spelling is looked at: the file need not exist.
+///
+/// # Examples
+/// ```
+/// use asad::world::spec_file;
+/// assert_eq!(spec_file("maps/arena.map:4"), Some("maps/arena.map"));
+/// assert_eq!(spec_file("scene.toml"), Some("scene.toml"));
+/// assert_eq!(spec_file("paper-arm:64"), None);
+/// ```
+pub fn spec_file(spec: &str) -> Option<&str> {
+    if spec.starts_with(EXTERNAL_PREFIX) || is_builtin(spec) {
+        return None;
+    }
+    file_kind(spec).ok().map(|(file, _)| file)
+}
+
+/// Whether `spec` names a built-in world (well formed or not): the names
+/// [`builtin`] builds.
+fn is_builtin(spec: &str) -> bool {
+    let family =
+        |name: &str| spec == name || spec.strip_prefix(name).is_some_and(|rest| rest.starts_with(':'));
+    spec == "paper-graph" || family("paper-arm") || family("paper-arm3") || spec.starts_with("grid:")
+}
+
 /// The built-in world for `spec`, or `None` when `spec` names no built-in.
 fn builtin(spec: &str) -> Option<Result<Box<dyn Model + Send + Sync>>> {
     if spec == "paper-graph" {

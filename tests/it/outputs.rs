@@ -392,3 +392,99 @@ fn a_stop_during_the_exact_solution_ends_the_search() {
     assert_eq!((i.reason, i.steps, i.checkpoint), (15, 0, None));
     assert!(!dir.path().join("c.ckpt").exists());
 }
+
+/// Every command that both reads and writes files refuses, before doing
+/// anything, an output that is one of its inputs (which the atomic write
+/// would replace) or two outputs that are one file; what was there is
+/// untouched, and the checkpoint a resumed run goes on writing is allowed.
+#[test]
+fn an_output_never_replaces_an_input_or_another_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok_in(d, &["learn", "grid:8x8:0.1:1", "--steps", "3000", "-o", "t.tbl"]);
+    std::fs::write(d.join("w.txt"), "a x b\nb x a\n").unwrap();
+    ok_in(
+        d,
+        &[
+            "learn",
+            "grid:8x8:0.1:1",
+            "--steps",
+            "2000",
+            "--checkpoint",
+            "s.ckpt",
+        ],
+    );
+    symlink("t.tbl", d.join("link.tbl")).unwrap();
+    let kept: Vec<(&str, Vec<u8>)> = ["t.tbl", "w.txt", "s.ckpt"]
+        .iter()
+        .map(|f| (*f, std::fs::read(d.join(f)).unwrap()))
+        .collect();
+    for (args, says) in [
+        (
+            vec!["compress", "t.tbl", "-o", "t.tbl"],
+            "t.tbl: is the table this command reads",
+        ),
+        (
+            vec!["compress", "link.tbl", "-o", "./t.tbl"],
+            "./t.tbl: is the table this command reads",
+        ),
+        (
+            vec!["render", "t.tbl", "--from", "5,6", "--to", "5,3", "-o", "t.tbl"],
+            "is the table or world",
+        ),
+        (
+            vec!["solve", "w.txt", "-o", "w.txt"],
+            "w.txt: is the world file this command reads, and -o would replace it",
+        ),
+        (vec!["learn", "w.txt", "-o", "w.txt"], "is the world file"),
+        (
+            vec!["learn", "--resume", "s.ckpt", "--steps", "4000", "-o", "s.ckpt"],
+            "is the checkpoint this command reads",
+        ),
+        (
+            vec![
+                "learn",
+                "grid:8x8:0.1:1",
+                "--checkpoint",
+                "c.ckpt",
+                "-o",
+                "c.ckpt",
+            ],
+            "c.ckpt: both -o and --checkpoint would write it",
+        ),
+        (
+            vec!["learn", "grid:8x8:0.1:1", "-o", "g.tbl", "--compress", "g.tbl"],
+            "both -o and --compress",
+        ),
+        (vec!["compare", "w.txt", "--csv", "w.txt"], "is the world file"),
+    ] {
+        let err = fails_in(d, &args);
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+    // export writes its own file names into the directory: here, a table
+    // that happens to be called labels.json.
+    std::fs::create_dir(d.join("e")).unwrap();
+    std::fs::copy(d.join("t.tbl"), d.join("e/labels.json")).unwrap();
+    let err = fails_in(d, &["export", "e/labels.json", "-o", "e"]);
+    assert!(
+        err.contains("e/labels.json: is the table this command reads"),
+        "{err}"
+    );
+    for (f, bytes) in &kept {
+        assert_eq!(&std::fs::read(d.join(f)).unwrap(), bytes, "{f} changed");
+    }
+    assert!(!d.join("c.ckpt").exists() && !d.join("g.tbl").exists());
+    // A resumed run goes on writing the checkpoint it read.
+    ok_in(
+        d,
+        &[
+            "learn",
+            "--resume",
+            "s.ckpt",
+            "--steps",
+            "4000",
+            "--checkpoint",
+            "s.ckpt",
+        ],
+    );
+}

@@ -176,6 +176,16 @@ struct Plan {
 }
 
 pub fn run(args: Args, limit: u128) -> Result<String> {
+    super::clash::Files::default()
+        .world("world file", args.world.as_deref())
+        .input("change schedule", args.changes.as_deref().map(Path::new))
+        .input("checkpoint", args.resume.as_deref())
+        .output("-o", args.output.as_deref())
+        .output("--compress", args.compress.as_deref())
+        .output("--checkpoint", args.checkpoint.as_deref())
+        .output("--curve", args.curve.as_deref())
+        .continuing("checkpoint", "--checkpoint")
+        .check()?;
     if let (Some(changes), Some(world)) = (&args.changes, &args.world) {
         let rule = args.rule.unwrap_or(asad::train::DEFAULT_RULE);
         return super::live::learn_changes(
