@@ -74,6 +74,11 @@ impl GraphWorld {
             ));
         }
         reader.check_complete().map_err(invalid)?;
+        reader.check_cost_span().map_err(|(line, message)| Error::Parse {
+            file: file.to_string(),
+            line,
+            message,
+        })?;
         Ok(reader.into_world())
     }
 
@@ -110,7 +115,14 @@ impl Reader {
         let cost = match tokens.get(3) {
             None => 1.0,
             Some(t) => match t.parse::<f64>() {
-                Ok(c) if c.is_finite() && c > 0.0 => c,
+                Ok(c) if c.is_finite() && c > 0.0 => {
+                    if t.parse::<u128>().is_ok_and(|whole| c as u128 != whole) {
+                        return Err(format!(
+                            "cost '{t}' cannot be held exactly: integers above 2^53 = 9007199254740992 are rounded in 64-bit floats"
+                        ));
+                    }
+                    c
+                }
                 _ => return Err(format!("cost '{t}' is not a positive finite number")),
             },
         };
@@ -156,6 +168,42 @@ impl Reader {
         Ok(())
     }
 
+    /// Checks that the costs span a range whose path sums stay exact: a
+    /// path of up to one step per state must not overflow, and one smallest
+    /// step must stay larger than the billionth by which distances are
+    /// compared ([`same_distance`](crate::eval::same_distance)), else a
+    /// table one step off a shortest path would be called exact. The same
+    /// bound, states × largest cost, as the one that chooses the distance
+    /// type. The error names the line of the largest cost.
+    fn check_cost_span(&self) -> std::result::Result<(), (usize, String)> {
+        // (cost, line), ties to the first line: the message does not depend
+        // on the map's order.
+        let (mut low, mut high) = ((f64::INFINITY, 0), (0.0, 0));
+        for &(_, c, line) in self.edges.values() {
+            if c < low.0 || (c == low.0 && line < low.1) {
+                low = (c, line);
+            }
+            if c > high.0 || (c == high.0 && line < high.1) {
+                high = (c, line);
+            }
+        }
+        let states = self.states.len();
+        let longest = states as f64 * high.0;
+        if longest / low.0 < MAX_COST_SPAN {
+            return Ok(());
+        }
+        Err((
+            high.1,
+            format!(
+                "cost {} is too far from cost {} (line {}): with {states} states a path may sum to {longest:e}, where a difference of {} is within the billionth that distances are compared to; states × largest cost / smallest cost must stay under 1e9",
+                cost_text(high.0),
+                cost_text(low.0),
+                low.1,
+                cost_text(low.0)
+            ),
+        ))
+    }
+
     /// The world of a complete list of transitions.
     fn into_world(self) -> GraphWorld {
         let a_count = self.actions.len();
@@ -176,6 +224,20 @@ impl Reader {
         }
     }
 }
+
+/// A cost as written in messages: exponent notation where the digits would
+/// run long.
+fn cost_text(c: f64) -> String {
+    if (1e-6..1e15).contains(&c) {
+        c.to_string()
+    } else {
+        format!("{c:e}")
+    }
+}
+
+/// The most that states × largest cost / smallest cost may be
+/// ([`Reader::check_cost_span`]).
+const MAX_COST_SPAN: f64 = 1e9;
 
 /// The number of `name` in `names`, adding it at the end if it is new.
 fn intern(names: &mut Vec<String>, index: &mut HashMap<String, u32>, name: &str) -> u32 {
@@ -281,6 +343,33 @@ mod tests {
                 .contains("state 'B' has no transition for action 'x'"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn costs_whose_sums_cannot_be_compared_are_refused() {
+        let err = GraphWorld::parse("a x b 1e308\nb x c 1e308\nc x a 1\n", "o.txt").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "o.txt:1: cost 1e308 is too far from cost 1 (line 3): with 3 states a path may sum to inf, where a difference of 1 is within the billionth that distances are compared to; states × largest cost / smallest cost must stay under 1e9"
+        );
+        let err = GraphWorld::parse("x go y 1\ny go g 1e17\ng go x 1\n", "p.txt").unwrap_err();
+        assert!(
+            err.to_string().starts_with(
+                "p.txt:2: cost 1e17 is too far from cost 1 (line 1): with 3 states a path may sum to 3e17"
+            ),
+            "{err}"
+        );
+        let err = GraphWorld::parse("a x b 9007199254740993\nb x a 9007199254740993\n", "i.txt").unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("i.txt:1: cost '9007199254740993' cannot be held exactly"),
+            "{err}"
+        );
+        // The widest span allowed: 2 states × 4.9e8 / 1 < 1e9.
+        GraphWorld::parse("a x b 490000000\nb x a 1\n", "ok.txt").unwrap();
+        GraphWorld::parse("a x b 9007199254740992\nb x a 9007199254740992\n", "ok.txt").unwrap();
+        GraphWorld::parse("a x b 0.000001\nb x a 0.0001\n", "ok.txt").unwrap();
+        assert!(GraphWorld::parse("a x b 500000000\nb x a 1\n", "no.txt").is_err());
     }
 
     #[test]
