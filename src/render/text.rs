@@ -147,17 +147,40 @@ pub(crate) fn draw_vertical(img: &mut Image, text: &str, cx: f64, cy: f64, size:
     }
 }
 
-/// `text`, shortened with `…` until it is at most `max` pixels wide.
+/// `text`, shortened with `…` until it is at most `max` pixels wide: the
+/// longest prefix that fits with the `…` after it (or `text` whole, if it
+/// fits; or nothing, if not even `…` does).
 pub(crate) fn fit(text: &str, size: f64, max: u32) -> String {
-    if width(text, size) <= max {
+    let sf = font().as_scaled(PxScale::from(size as f32));
+    let fits = |pen: f32| pen.ceil().max(0.0) as u32 <= max;
+    // Each prefix's pen end is summed once, in the order `layout` sums it,
+    // so that every candidate's width is the very f32 `width` would give
+    // for it: cutting a label of n characters takes O(n), not O(n²).
+    let ids: Vec<ab_glyph::GlyphId> = text.chars().map(|c| sf.glyph_id(c)).collect();
+    let mut pens = Vec::with_capacity(ids.len() + 1);
+    let mut pen = 0.0f32;
+    pens.push(pen);
+    for (k, &id) in ids.iter().enumerate() {
+        if k > 0 {
+            pen += sf.kern(ids[k - 1], id);
+        }
+        pen += sf.h_advance(id);
+        pens.push(pen);
+    }
+    if fits(pen) {
         return text.to_string();
     }
-    let mut chars: Vec<char> = text.chars().collect();
-    while !chars.is_empty() {
-        chars.pop();
-        let s: String = chars.iter().collect::<String>() + "…";
-        if width(&s, size) <= max {
-            return s;
+    let ellipsis = sf.glyph_id('…');
+    // Kerning can make a longer prefix narrower than a shorter one, so the
+    // cut is searched from the longest down rather than by bisection.
+    for k in (0..ids.len()).rev() {
+        let mut pen = pens[k];
+        if k > 0 {
+            pen += sf.kern(ids[k - 1], ellipsis);
+        }
+        pen += sf.h_advance(ellipsis);
+        if fits(pen) {
+            return text.chars().take(k).chain(['…']).collect();
         }
     }
     String::new()
@@ -187,5 +210,59 @@ mod tests {
         assert!(fit("a long title that does not fit", 16.0, 80).ends_with('…'));
         assert!(width(&fit("a long title that does not fit", 16.0, 80), 16.0) <= 80);
         assert_eq!(fit("short", 16.0, 800), "short");
+    }
+
+    /// `fit` as it was first written: drop a character, measure the whole
+    /// text again. Quadratic, but plainly right.
+    fn fit_by_remeasuring(text: &str, size: f64, max: u32) -> String {
+        if width(text, size) <= max {
+            return text.to_string();
+        }
+        let mut chars: Vec<char> = text.chars().collect();
+        while !chars.is_empty() {
+            chars.pop();
+            let s: String = chars.iter().collect::<String>() + "…";
+            if width(&s, size) <= max {
+                return s;
+            }
+        }
+        String::new()
+    }
+
+    #[test]
+    fn fit_cuts_where_remeasuring_cuts() {
+        let texts = [
+            "",
+            "x",
+            "a long title that does not fit",
+            // Kerned pairs, which make widths not grow one-for-one.
+            "AVAVAVAVAVAV To Ty Wa Yo LT LV AWAY",
+            "T.T.T.T.Y.Y.Y.V.V.V.",
+            "ÅÆØ ß ĳ ﬁ ǅ 漢字 𝔘𝔫𝔦 🙂🙂 e\u{301}e\u{301}",
+            "\u{2026}\u{2026}\u{2026}\u{2026}",
+            "iiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiiii",
+            "WWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWWW",
+        ];
+        for text in texts {
+            for size in [9.0, 12.5, 16.0, 20.0] {
+                for max in (0..=120).chain([200, 400, 1000]) {
+                    assert_eq!(
+                        fit(text, size, max),
+                        fit_by_remeasuring(text, size, max),
+                        "{text:?} at {size} px in {max} px"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_very_long_label_is_cut_to_the_longest_prefix_that_fits() {
+        let label = "x".repeat(200_000);
+        let fitted = fit(&label, 16.0, 300);
+        let kept = fitted.strip_suffix('…').expect("cut with an ellipsis");
+        assert!(label.starts_with(kept) && !kept.is_empty());
+        assert!(width(&fitted, 16.0) <= 300);
+        assert!(width(&format!("{kept}x…"), 16.0) > 300);
     }
 }

@@ -656,3 +656,27 @@ fn render_animate_end_to_end_and_its_refusals() {
     ]);
     assert!(e.contains("--view both"), "{e}");
 }
+
+#[test]
+fn a_very_long_state_label_is_cut_to_what_fits() {
+    // Both labels are far wider than a node, so each is cut to the same
+    // prefix and the pictures are the same.
+    let dir = tempfile::tempdir().unwrap();
+    let picture = |len: usize| {
+        let label = "x".repeat(len);
+        let g = write(
+            dir.path(),
+            &format!("g{len}.txt"),
+            &format!("{label} a b\nb a {label}\n"),
+        );
+        let w = world::load(s(&g)).unwrap().world;
+        render::draw(&*w, View::Cells, None, &Options::new("g")).unwrap()
+    };
+    let long = picture(200_000);
+    let short = picture(2_000);
+    assert!(
+        long.image == short.image,
+        "a 200,000-character label is drawn as a 2,000-character one"
+    );
+    assert!(picture(1).image != short.image, "labels are drawn at all");
+}
