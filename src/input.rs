@@ -23,16 +23,27 @@ pub const MAX_TEXT_BYTES: u64 = 256 << 20;
 pub const MAX_HEADER_BYTES: u64 = 512 << 20;
 
 /// Reads the text file at `path`, a `what` (`"world file"`), of at most
-/// `limit` bytes.
+/// `limit` bytes, without the byte-order mark it may start with.
 ///
 /// # Errors
 /// As [`read_bounded`]; [`Error::Parse`] naming the file, line and column of
 /// the first byte that is not UTF-8.
 pub fn read_text(path: &Path, what: &'static str, limit: u64) -> Result<String> {
     let bytes = read_bounded(path, what, limit)?;
-    String::from_utf8(bytes)
-        .map_err(|e| not_utf8(e.as_bytes(), e.utf8_error(), &path.display().to_string(), what))
+    let mut text = String::from_utf8(bytes)
+        .map_err(|e| not_utf8(e.as_bytes(), e.utf8_error(), &path.display().to_string(), what))?;
+    // Some editors start UTF-8 files with a byte-order mark; it is no
+    // part of the text, and left in it would become part of the first
+    // label or header word. Stripped after the UTF-8 check, so that columns
+    // in its errors still count the file's bytes.
+    if text.starts_with(BOM) {
+        text.drain(..BOM.len_utf8());
+    }
+    Ok(text)
 }
+
+/// The byte-order mark, U+FEFF, as text.
+const BOM: char = '\u{feff}';
 
 /// The [`Error::Parse`] for text that is not UTF-8 from `error.valid_up_to()` on.
 fn not_utf8(bytes: &[u8], error: std::str::Utf8Error, file: &str, what: &str) -> Error {
@@ -145,6 +156,21 @@ mod tests {
             path.display()
         );
         assert_eq!(e.to_string(), want);
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_is_not_part_of_the_text() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("w.txt");
+        std::fs::write(&path, b"\xef\xbb\xbfA x B\n").unwrap();
+        assert_eq!(read_text(&path, "world file", 100).unwrap(), "A x B\n");
+        // Only the first: a mark further in is text, as any other character.
+        std::fs::write(&path, b"\xef\xbb\xbf\xef\xbb\xbfA\n").unwrap();
+        assert_eq!(read_text(&path, "world file", 100).unwrap(), "\u{feff}A\n");
+        // Columns of bytes that are not UTF-8 still count the mark's bytes.
+        std::fs::write(&path, b"\xef\xbb\xbfA \xff\n").unwrap();
+        let e = read_text(&path, "world file", 100).unwrap_err();
+        assert!(e.to_string().contains(":1: byte 0xff at column 6 "), "{e}");
     }
 
     #[test]

@@ -373,3 +373,46 @@ fn documented_scene_examples_parse() {
     assert_eq!(scene.obstacles.len(), 3);
     assert!(w.free_count() > 0 && w.free_count() < 64 * 48);
 }
+
+#[test]
+fn a_byte_order_mark_is_not_part_of_a_world_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let graph = "a x b\nb x a\n".to_string();
+    let map = std::fs::read_to_string(ARENA_MAP).unwrap();
+    let scene = asad::world::arm::PAPER_ARM_SCENE.replace("cells = 64", "cells = 8");
+    for (name, text) in [("g.txt", graph), ("m.map", map), ("s.toml", scene)] {
+        let plain = dir.path().join(name);
+        let marked = dir.path().join(format!("bom-{name}"));
+        std::fs::write(&plain, &text).unwrap();
+        std::fs::write(&marked, format!("\u{feff}{text}")).unwrap();
+        let want = world::load(plain.to_str().unwrap()).unwrap();
+        let got = world::load(marked.to_str().unwrap())
+            .unwrap_or_else(|e| panic!("{name} with a byte-order mark: {e}"));
+        assert_eq!(transitions(&*got.world), transitions(&*want.world), "{name}");
+        // What a table stores is the text without the mark.
+        assert_eq!(got.source.text, want.source.text, "{name}");
+    }
+}
+
+#[test]
+fn scenario_files_may_start_with_a_byte_order_mark() {
+    let dir = tempfile::tempdir().unwrap();
+    let tbl = dir.path().join("arena.tbl");
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    crate::common::ok(&["solve", ARENA_MAP, "-o", &s(&tbl)]);
+    let scen = std::fs::read_to_string(ARENA_SCEN).unwrap();
+    let marked = dir.path().join("bom.scen");
+    std::fs::write(&marked, format!("\u{feff}{scen}")).unwrap();
+    // The report less its timing.
+    let eval = |scen: &str| {
+        crate::common::ok(&["eval", &s(&tbl), "--scen", scen])
+            .replace(scen, "SCEN")
+            .lines()
+            .filter(|l| !l.starts_with("  evaluated in"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let want = eval(ARENA_SCEN);
+    assert!(want.contains("scenarios       160/160 match (SCEN)"), "{want}");
+    assert_eq!(eval(&s(&marked)), want);
+}
