@@ -71,7 +71,7 @@ use crate::table::{AnyTable, Table};
 use crate::world::{CostKind, Model, StateId, WorldSource};
 
 /// The first 8 bytes of every `.cpd` file.
-pub const CPD_MAGIC: &[u8; 8] = b"ASADCPD\n";
+pub const CPD_MAGIC: &[u8; 8] = crate::persist::CPD_MAGIC;
 
 /// The format version this crate writes and reads.
 pub const CPD_VERSION: u32 = 1;

@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use super::{
-    CHANGED_CHECKPOINT_VERSION, CHANGED_FORMAT_VERSION, CHECKPOINT_VERSION, CRC_LEN, FORMAT_VERSION, MAGIC,
-    PREFIX_LEN, SECTION_LEN_LEN, TableMeta, has_state,
+    CHANGED_CHECKPOINT_VERSION, CHANGED_FORMAT_VERSION, CHECKPOINT_VERSION, CPD_MAGIC, CRC_LEN,
+    FORMAT_VERSION, MAGIC, PREFIX_LEN, SECTION_LEN_LEN, TableMeta, has_state,
 };
 use crate::distance::{Distance, DistanceKind};
 use crate::error::{Error, Result};
@@ -61,6 +61,12 @@ pub(crate) fn parse_layout(bytes: &[u8], path: &Path, verify_crc: bool) -> Resul
 /// Checks the length, the magic and the format version; returns the version.
 /// Afterwards the file is known to hold at least the prefix and the CRC.
 fn check_prefix(bytes: &[u8], corrupt: &impl Fn(String) -> Error) -> Result<u32> {
+    if bytes.starts_with(CPD_MAGIC) {
+        // Both are "tables" to a user; say which commands take this one.
+        return Err(corrupt(
+            "it is a compressed first-move table (.cpd), which only `asad query` and `asad render` read (in Python, `asad.load_compressed`)".to_string(),
+        ));
+    }
     let len = bytes.len();
     if len < PREFIX_LEN + CRC_LEN {
         return Err(corrupt(

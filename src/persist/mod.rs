@@ -75,6 +75,11 @@ pub use world::{check_world, check_world_meta, decode_with_world};
 /// The first 8 bytes of every table file.
 pub const MAGIC: &[u8; 8] = b"ASADTBL\n";
 
+/// The first 8 bytes of a compressed first-move table
+/// ([`crate::compress::CPD_MAGIC`]), defined on this floor so that a table
+/// reader can tell a `.cpd` given in a table's place.
+pub(crate) const CPD_MAGIC: &[u8; 8] = b"ASADCPD\n";
+
 /// The format version of plain table files: the version this crate writes
 /// for tables, and the oldest it reads.
 pub const FORMAT_VERSION: u32 = 1;

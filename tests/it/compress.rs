@@ -103,3 +103,26 @@ fn damaged_compressed_tables_are_refused_with_the_file_named() {
     let err = fails(&["compress", "--world", "paper-graph", "-o", s(dir.path())]);
     assert!(err.contains("is a directory"), "{err}");
 }
+
+#[test]
+fn a_compressed_table_given_for_a_table_says_what_it_is() {
+    let dir = tempfile::tempdir().unwrap();
+    let cpd = dir.path().join("g.cpd");
+    ok(&["compress", "--world", "paper-graph", "-o", s(&cpd)]);
+    let want = format!(
+        "error: {}: not a valid asad table file: it is a compressed first-move table (.cpd), which only `asad query` and `asad render` read (in Python, `asad.load_compressed`)\n",
+        s(&cpd)
+    );
+    let out = dir.path().join("out");
+    for args in [
+        vec!["eval", s(&cpd)],
+        vec!["export", s(&cpd), "--format", "npy", "-o", s(&out)],
+        vec!["learn", "--resume", s(&cpd)],
+    ] {
+        assert_eq!(fails(&args), want, "asad {args:?}");
+    }
+    // What the message says is so.
+    ok(&["query", s(&cpd), "A", "B"]);
+    let png = dir.path().join("g.png");
+    ok(&["render", s(&cpd), "--from", "A", "--to", "B", "-o", s(&png)]);
+}
