@@ -14,8 +14,8 @@
 //! @@@@@
 //! ```
 //!
-//! A header of `type octile`, `height H` and `width W` lines (in any order),
-//! then the line `map`, then `H` rows of exactly `W` cells. `.`, `G` and `S`
+//! A header of `type octile`, `height H` and `width W` lines (in any order,
+//! each once), then the line `map`, then `H` rows of exactly `W` cells. `.`, `G` and `S`
 //! are passable; `@`, `O`, `T` and `W` are blocked. Trailing white space
 //! (a Windows `\r` included) is ignored, and so are blank lines after the last
 //! row. The map becomes a [`GridWorld`] whose states are the passable cells,
@@ -51,7 +51,7 @@ use crate::error::{Error, Result};
 /// error messages.
 ///
 /// # Errors
-/// [`Error::Parse`] naming the line of a malformed header line, a row of the
+/// [`Error::Parse`] naming the line of a malformed or repeated header line, a row of the
 /// wrong width, an unknown cell character (with its column), missing rows or
 /// text after the last row; [`Error::InvalidWorld`] when no cell is passable.
 ///
@@ -100,8 +100,16 @@ struct Header {
 fn read_header<'a>(
     lines: &mut impl Iterator<Item = (usize, &'a str)>,
 ) -> std::result::Result<Header, LineError> {
-    let (mut height, mut width, mut typed) = (None, None, false);
+    // Each field with the line that gave it: a second line for a field is
+    // refused rather than letting the later one win unseen.
+    let (mut height, mut width, mut typed) = (None, None, None);
     let mut last_line = 0;
+    let again = |n: usize, field: &str, first: usize| {
+        (
+            n,
+            format!("the header gives '{field}' a second time (first on line {first})"),
+        )
+    };
     loop {
         let Some((n, line)) = lines.next() else {
             return Err((
@@ -115,25 +123,32 @@ fn read_header<'a>(
             (None, _, _) => continue,
             (Some("map"), None, _) => break,
             (Some("type"), Some(t), None) => {
+                if let Some(first) = typed {
+                    return Err(again(n, "type octile", first));
+                }
                 if t != "octile" {
                     return Err((
                         n,
                         format!("map type '{t}' is not supported: expected 'type octile'"),
                     ));
                 }
-                typed = true;
+                typed = Some(n);
             }
             (Some(key @ ("height" | "width")), Some(v), None) => {
+                let (field, slot) = if key == "height" {
+                    ("height H", &mut height)
+                } else {
+                    ("width W", &mut width)
+                };
+                if let Some((_, first)) = *slot {
+                    return Err(again(n, field, first));
+                }
                 let v = v
                     .parse::<usize>()
                     .ok()
                     .filter(|&v| v > 0)
                     .ok_or_else(|| (n, format!("{key} '{v}' is not a positive integer")))?;
-                if key == "height" {
-                    height = Some(v);
-                } else {
-                    width = Some(v);
-                }
+                *slot = Some((v, n));
             }
             _ => {
                 return Err((
@@ -147,11 +162,11 @@ fn read_header<'a>(
     }
     let map_line = last_line;
     let missing = |what: &str| (map_line, format!("the header before 'map' gives no {what}"));
-    if !typed {
+    if typed.is_none() {
         return Err(missing("'type octile'"));
     }
-    let height = height.ok_or_else(|| missing("'height H'"))?;
-    let width = width.ok_or_else(|| missing("'width W'"))?;
+    let (height, _) = height.ok_or_else(|| missing("'height H'"))?;
+    let (width, _) = width.ok_or_else(|| missing("'width W'"))?;
     let cells = width
         .checked_mul(height)
         .filter(|&c| c <= super::grid::MAX_CELLS)
@@ -421,6 +436,18 @@ mod tests {
             (
                 "type octile\nheight 1\nwidth 1\n",
                 "m.map:4: the file ends before the 'map' line that starts the rows",
+            ),
+            (
+                "type octile\nheight 2\nwidth 1\nheight 1\nmap\n.\n",
+                "m.map:4: the header gives 'height H' a second time (first on line 2)",
+            ),
+            (
+                "width 1\ntype octile\nheight 1\n\nwidth 1\nmap\n.\n",
+                "m.map:5: the header gives 'width W' a second time (first on line 1)",
+            ),
+            (
+                "type octile\nheight 1\ntype octile\nwidth 1\nmap\n.\n",
+                "m.map:3: the header gives 'type octile' a second time (first on line 1)",
             ),
             (
                 "type octile\nlength 1\n",

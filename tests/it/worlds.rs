@@ -115,6 +115,20 @@ fn malformed_map_file_names_the_line() {
         err.to_string(),
         "arena.map:15: map row 10 has 48 cells, expected width 49"
     );
+    // A header field given twice: the later one no longer wins unseen.
+    let twice = text.replacen("width 49\n", "width 49\nheight 48\n", 1);
+    assert_ne!(twice, text);
+    let err = world::from_source(&WorldSource {
+        spec: "arena.map".into(),
+        text: Some(twice),
+        changes: None,
+    })
+    .err()
+    .unwrap();
+    assert_eq!(
+        err.to_string(),
+        "arena.map:4: the header gives 'height H' a second time (first on line 2)"
+    );
 }
 
 #[test]
