@@ -292,12 +292,15 @@ pub fn from_source(source: &WorldSource) -> Result<Box<dyn Model + Send + Sync>>
     let (file, kind) = file_kind(&source.spec)?;
     Ok(match kind {
         FileKind::Map(moves) => Box::new(movingai::parse_map(text, file, moves)?),
-        // Two [[joint]] tables (or a file that does not parse that far) are
-        // the paper's arm, with its own errors; any other number a chain.
-        FileKind::Scene => match arm::scene_joint_count(text) {
-            Some(n) if n != 2 && n > 0 => Box::new(arm::ChainArm::from_toml(text, file)?),
-            _ => Box::new(ArmWorld::from_toml(text, file)?),
-        },
+        // The paper's 2-link arm, with its own errors (a file that is not
+        // TOML among them), unless the file is plainly an n-link arm's.
+        FileKind::Scene => {
+            if arm::is_chain_scene(text) {
+                Box::new(arm::ChainArm::from_toml(text, file)?)
+            } else {
+                Box::new(ArmWorld::from_toml(text, file)?)
+            }
+        }
         FileKind::Graph => Box::new(GraphWorld::parse(text, &source.spec)?),
     })
 }

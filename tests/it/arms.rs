@@ -175,6 +175,41 @@ fn scene_files_describe_arms_of_any_number_of_links() {
 }
 
 #[test]
+fn a_scene_with_no_links_or_too_many_is_told_the_link_count() {
+    let paper = asad::world::arm::PAPER_ARM_SCENE;
+    let seventeen = format!("links = [{}]", ["1"; 17].join(", "));
+    let no_joints = paper.replace("[[joint]]\ncells = 64\n", "");
+    let seventeen_joints = paper.replacen("[[joint]]\ncells = 64\n", &"[[joint]]\ncells = 2\n".repeat(16), 1);
+    let cases = [
+        (paper.replace("links = [6, 5]", "links = []"), "0 links and 2"),
+        (no_joints.replace("links = [6, 5]", "links = []"), "0 links and 0"),
+        (paper.replace("links = [6, 5]", &seventeen), "17 links and 2"),
+        (no_joints.replace("links = [6, 5]", &seventeen), "17 links and 0"),
+        (
+            seventeen_joints.replace("links = [6, 5]", &seventeen),
+            "17 links and 17",
+        ),
+    ];
+    // The line of the scene's `[arm]` table, as for any count that is wrong.
+    let arm_line = paper.lines().position(|l| l == "[arm]").unwrap() + 1;
+    for (text, counts) in cases {
+        let Err(err) = world::from_source(&world::WorldSource {
+            spec: "bad.toml".into(),
+            text: Some(text.clone()),
+            changes: None,
+        }) else {
+            panic!("accepted:\n{text}")
+        };
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "bad.toml:{arm_line}: {counts} [[joint]] tables: expected from 1 to 16 links, one [[joint]] table each"
+            )
+        );
+    }
+}
+
+#[test]
 fn the_command_line_takes_paper_arm3() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("arm3.png");

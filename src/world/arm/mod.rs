@@ -84,7 +84,7 @@ use rand::RngExt;
 
 pub use chain::{ChainArm, ChainScene};
 pub use geometry::{Joint, JointRange, Obstacle, Point, Rect, Scene};
-pub(crate) use scene::joint_count as scene_joint_count;
+pub(crate) use scene::is_chain_scene;
 pub use scene::{PAPER_ARM_DEFAULT_CELLS, PAPER_ARM_SCENE};
 
 use super::{ActionId, Layout, Model, StateId, Step, World};

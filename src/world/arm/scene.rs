@@ -73,12 +73,23 @@ impl Scene {
     }
 }
 
-/// The number of `[[joint]]` tables of a scene file, if it is TOML with a
-/// `joint` array: 2 is the paper's arm ([`Scene::from_toml`]), any other
-/// number an n-link arm ([`chain_from_toml`]).
-pub(crate) fn joint_count(text: &str) -> Option<usize> {
-    let table: toml::Table = toml::from_str(text).ok()?;
-    table.get("joint")?.as_array().map(Vec::len)
+/// Whether a scene file is an n-link arm's ([`chain_from_toml`]) rather
+/// than the paper's 2-link arm's ([`Scene::from_toml`]): it is TOML with a
+/// `joint` array of other than two tables (and not none), or with an arm
+/// of no links or more than [`MAX_LINKS`](super::chain::MAX_LINKS), which
+/// the n-link parser reports as a link count (the 2-link one could only
+/// say that `links` is not two numbers).
+pub(crate) fn is_chain_scene(text: &str) -> bool {
+    let Ok(table) = toml::from_str::<toml::Table>(text) else {
+        return false;
+    };
+    let joints = table.get("joint").and_then(|j| j.as_array()).map(Vec::len);
+    let links = table
+        .get("arm")
+        .and_then(|a| a.get("links"))
+        .and_then(|l| l.as_array())
+        .map(Vec::len);
+    joints.is_some_and(|n| n != 2 && n > 0) || links.is_some_and(|n| n == 0 || n > super::chain::MAX_LINKS)
 }
 
 /// Parses a scene file of an arm with any number of links: as
@@ -97,7 +108,7 @@ pub(crate) fn chain_from_toml(text: &str, file: &str) -> Result<super::ChainScen
     let source = Source { text, file };
     let workspace = source.workspace(&def.workspace)?;
     let arm = def.arm.get_ref();
-    let defs = def.joint.get_ref();
+    let defs = def.joint.as_ref().map_or(&[][..], |j| j.get_ref());
     let n = arm.links.len();
     if !(1..=super::chain::MAX_LINKS).contains(&n) || defs.len() != n {
         return Err(source.at(
@@ -378,7 +389,9 @@ struct SceneDef {
 struct ChainSceneDef {
     workspace: Spanned<WorkspaceDef>,
     arm: Spanned<ChainArmDef>,
-    joint: Spanned<Vec<Spanned<JointDef>>>,
+    // Optional so that an arm with too many links and no `[[joint]]` is
+    // told its link count, not that a key is missing.
+    joint: Option<Spanned<Vec<Spanned<JointDef>>>>,
     #[serde(default)]
     obstacle: Vec<Spanned<ObstacleDef>>,
 }
