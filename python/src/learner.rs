@@ -25,9 +25,11 @@ use crate::{distance_named, explorer_named, rule_named, to_py};
 /// nothing measurable.
 const SIGNAL_CHECK: Duration = Duration::from_millis(50);
 
-/// Memory a table may take unless the caller says otherwise (8 GiB), as for
-/// table files.
-const DEFAULT_MEMORY_LIMIT: u128 = asad::persist::DEFAULT_LOAD_LIMIT;
+/// Memory a run may take unless the caller says otherwise, in bytes: the
+/// command line's default (`--memory-limit`), what the machine has.
+pub(crate) fn default_memory_limit() -> u128 {
+    asad::memory::default_limit()
+}
 
 /// State ids a learner without a state count accepts: below 2^24, so that a
 /// stray huge id cannot make the table's id index take gigabytes.
@@ -318,7 +320,7 @@ impl Learner {
         }
         let states = w.state_count() as u64;
         self.max_state = self.max_state.max(states);
-        self.core.check_fits(w.state_count(), DEFAULT_MEMORY_LIMIT)?;
+        self.core.check_fits(w.state_count(), default_memory_limit())?;
         self.world = Some(world.clone().unbind());
         let (core, rng) = (&mut self.core, &mut self.rng);
         let (taken, stopped) = py.detach(|| with_core!(core, c => c.run(&*w, rng, steps)));
@@ -445,7 +447,10 @@ impl Learner {
 /// Rust with the interpreter released; Ctrl-C stops it with
 /// `KeyboardInterrupt`. Returns the learned `Table`. It is the command
 /// line's `asad learn`: the same driver (`asad::train::Session`) and the
-/// same defaults (rule, explorer, consolidation).
+/// same defaults (rule, explorer, consolidation, memory limit).
+/// `memory_limit` is in bytes (the command line's `--memory-limit` is in
+/// MiB); by default what the machine has, as on the command line:
+/// MemAvailable, or the cgroup's limit where one is set and smaller.
 #[pyfunction]
 #[pyo3(signature = (world, *, rule = None, explore = None, steps = asad::train::DEFAULT_STEPS, seed = 0, start = None, distance = None, consolidate = None, memory_limit = None))]
 #[allow(clippy::too_many_arguments)]
@@ -465,7 +470,7 @@ pub fn learn(
     let inner: SharedWorld = w.inner.clone();
     let mut config = Config::new(
         rule.map(rule_named).transpose()?,
-        memory_limit.unwrap_or(DEFAULT_MEMORY_LIMIT),
+        memory_limit.unwrap_or_else(default_memory_limit),
     );
     if let Some(e) = explore {
         config.explorer = explorer_named(e)?;

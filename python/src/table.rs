@@ -494,6 +494,8 @@ impl Table {
     /// Compares the table with the exact solution (BFS/Dijkstra over the
     /// world's model) on every pair reachable from the walk's start; see
     /// `asad eval`. `walks`: also follow best actions for every pair.
+    /// `memory_limit`: bytes the truth and the evaluation may take (by
+    /// default what the machine has, as for `asad eval`).
     #[pyo3(signature = (*, walks = true, memory_limit = None))]
     fn evaluate<'py>(
         &self,
@@ -502,7 +504,7 @@ impl Table {
         memory_limit: Option<u128>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let w = self.world_or_err()?.clone();
-        let limit = memory_limit.unwrap_or(persist::DEFAULT_LOAD_LIMIT);
+        let limit = memory_limit.unwrap_or_else(crate::learner::default_memory_limit);
         let table = &self.file.table;
         let ev = py
             .detach(|| {
@@ -631,14 +633,21 @@ impl Path {
 /// Reads a table file written by `Table.save` or by the `asad` command line.
 /// A table of one of asad's worlds comes back with its world (checked
 /// against the table); a table of an external environment without one.
+/// `memory_limit`: bytes the table may take once loaded (by default what
+/// the machine has, as for the command line).
 #[pyfunction]
-pub fn load(path: PathBuf) -> PyResult<Table> {
-    match persist::load_with_world(&path) {
-        Ok((file, world)) => {
+#[pyo3(signature = (path, *, memory_limit = None))]
+pub fn load(path: PathBuf, memory_limit: Option<u128>) -> PyResult<Table> {
+    let limit = memory_limit.unwrap_or_else(crate::learner::default_memory_limit);
+    match persist::load_all(&path, limit) {
+        Ok((file, _, world)) => {
             let source = file.meta.world.clone();
             Ok(Table::new(file, Some((Arc::from(world), source))))
         }
-        Err(asad::Error::ExternalWorld { .. }) => Ok(Table::new(persist::load(&path).map_err(to_py)?, None)),
+        Err(asad::Error::ExternalWorld { .. }) => Ok(Table::new(
+            persist::load_with_state(&path, limit).map_err(to_py)?.0,
+            None,
+        )),
         Err(e) => Err(to_py(e)),
     }
 }

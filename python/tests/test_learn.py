@@ -311,3 +311,12 @@ def test_compressed_tables_give_the_tables_moves_and_walks(tmp_path, asad_bin):
     (tmp_path / "bad.cpd").write_bytes(bytes(damaged))
     with pytest.raises(ValueError, match="checksum"):
         asad.load_compressed(tmp_path / "bad.cpd")
+
+
+def test_load_takes_a_memory_limit_in_bytes(tmp_path):
+    table = asad.learn(asad.world("grid:10x10:0.2:1"), steps=2_000, seed=0)
+    path = tmp_path / "t.tbl"
+    table.save(path)
+    assert len(asad.load(path)) == len(table)
+    with pytest.raises(MemoryError):
+        asad.load(path, memory_limit=1_000)
