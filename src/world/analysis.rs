@@ -250,7 +250,7 @@ mod tests {
             DistanceKind::U32
         );
         assert_eq!(
-            distance_kind_for(&graph("A x B 4000000000\nB x A\n")),
+            distance_kind_for(&graph("A x B 4000000000\nB x A 4000000000\n")),
             DistanceKind::F64
         );
         assert_eq!(distance_kind_for(&graph("A x B 1.5\nB x A\n")), DistanceKind::F64);

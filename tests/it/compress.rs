@@ -118,6 +118,7 @@ fn a_compressed_table_given_for_a_table_says_what_it_is() {
         vec!["eval", s(&cpd)],
         vec!["export", s(&cpd), "--format", "npy", "-o", s(&out)],
         vec!["learn", "--resume", s(&cpd)],
+        vec!["serve", s(&cpd), "--port", "0"],
     ] {
         assert_eq!(fails(&args), want, "asad {args:?}");
     }

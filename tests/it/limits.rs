@@ -17,7 +17,7 @@ use asad::world::{self, ActionId, GraphWorld, World};
 use asad::{Distance, SeededRng};
 use rand::SeedableRng;
 
-use crate::common::{fails_in, learned, ok_in};
+use crate::common::{fails_in, ok_in};
 
 #[test]
 fn a_world_too_large_for_memory_is_refused_before_learning() {
@@ -68,23 +68,23 @@ fn costs_no_type_holds_are_refused_by_the_parser() {
 }
 
 #[test]
-fn huge_costs_pick_f64_and_overflowing_sums_are_unknown() {
+fn huge_costs_pick_f64_and_sums_that_could_overflow_are_refused() {
     use asad::world::analysis::distance_kind_for;
     // Integer costs beyond u32, and sums beyond u32: f64.
-    let w = GraphWorld::parse("A x B 4294967295\nB x A\n", "g").unwrap();
+    let w = GraphWorld::parse("A x B 4294967295\nB x A 4294967295\n", "g").unwrap();
     assert_eq!(distance_kind_for(&w), asad::DistanceKind::F64);
-    // f64 sums beyond f64::MAX are infinite: "unknown", in the learner and
-    // in the ground truth alike, never a wrong finite number.
-    let w = GraphWorld::parse("A x B 1e308\nB x A 1e308\nA y A 1\nB y B 1\n", "g").unwrap();
-    let l = learned::<f64, _>(&w, Rule::Bellman, ExplorerKind::Random, 1, 2_000);
-    let (a, b) = (w.state_by_label("A").unwrap(), w.state_by_label("B").unwrap());
-    assert_eq!(l.table().distance(a, b), Some(1e308));
-    assert_eq!(l.table().distance(a, a), Some(1.0));
-    let truth = asad::baseline::all_pairs_bfs::<f64, _>(&w, u128::MAX).unwrap();
-    let ev = asad::eval::evaluate(&w, l.table(), &truth, true);
-    assert_eq!(ev.below_truth, 0);
-    assert!(ev.is_exact(), "{ev:?}");
+    // Sums beyond f64::MAX would be infinite: the world says every state
+    // reaches every other and the table that there is no path. Such a file
+    // is refused, naming the line of the largest cost.
+    let err = GraphWorld::parse("A x B 1e308\nB x A 1e308\nA y A 1\nB y B 1\n", "g").unwrap_err();
+    assert!(
+        err.to_string()
+            .starts_with("g:1: cost 1e308 is too far from cost 1 (line 3)"),
+        "{err}"
+    );
     // A u16 table given a cost it cannot hold refuses it rather than store it.
+    let w = GraphWorld::parse("A x B 100000\nB x A 100000\nA y A 100000\nB y B 100000\n", "g").unwrap();
+    let a = w.state_by_label("A").unwrap();
     let mut l = Learner::<u16>::new(Rule::Bellman, 2);
     l.begin_episode(a);
     let err = l.observe(0, w.step(a, 0)).unwrap_err();

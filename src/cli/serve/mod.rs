@@ -81,9 +81,11 @@ const STYLE_CSS: &str = include_str!("page/style.css");
 pub fn run(args: Args, limit: u128) -> Result<String> {
     let _ignored = args.threads;
     let mut magic = [0u8; 8];
+    // A compressed table too: loading it as a table says what it is, where
+    // reading it as a world file would report its bytes as not UTF-8.
     let is_table = std::fs::File::open(&args.input)
         .and_then(|mut f| f.read_exact(&mut magic))
-        .is_ok_and(|()| &magic == persist::MAGIC);
+        .is_ok_and(|()| &magic == persist::MAGIC || &magic == asad::compress::CPD_MAGIC);
     if is_table {
         let (file, world) = persist::load_with_world(Path::new(&args.input))?;
         check_size(&*world, &args.input)?;
