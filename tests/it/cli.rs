@@ -7,7 +7,7 @@ use std::process::Stdio;
 use serde_json::Value;
 
 use crate::common::{
-    ARENA_MAP, ARENA_SCEN, LABELS, TABLE3, TABLE4, asad, asad_command, fails, ok, s, stderr, write,
+    ARENA_MAP, ARENA_SCEN, LABELS, TABLE3, TABLE4, asad, asad_command, fails, ok, s, stderr, stdout, write,
 };
 
 fn json(args: &[&str]) -> Value {
@@ -530,4 +530,46 @@ fn compare_reports_steps_to_exact_and_plots() {
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(png).unwrap()));
     let info = decoder.read_info().unwrap().info().clone();
     assert!(info.width >= 400 && info.height >= 300);
+}
+
+/// Asking for an exact table with fewer steps than the world has (state,
+/// action) pairs is said before the walk, not only in the report after it;
+/// the run still goes as asked.
+#[test]
+fn until_exact_with_too_few_steps_says_so_before_walking() {
+    let few = asad(&["learn", "grid:20x20:0.2:1", "--until-exact", "--steps", "300"]);
+    assert!(few.status.success());
+    assert!(
+        stderr(&few).starts_with(
+            "note: --until-exact with --steps 300: the table becomes exact (by consolidation) once the walk has tried each of up to 1280 (state, action) pairs"
+        ),
+        "{}",
+        stderr(&few)
+    );
+    assert!(
+        stdout(&few).contains("stopped at the --steps limit of 300"),
+        "{}",
+        stdout(&few)
+    );
+    // Enough steps, or no consolidation to wait for: nothing to say.
+    for args in [
+        vec!["learn", "grid:20x20:0.2:1", "--until-exact", "--steps", "5000"],
+        vec![
+            "learn",
+            "grid:20x20:0.2:1",
+            "--until-exact",
+            "--steps",
+            "300",
+            "--rule",
+            "paper",
+        ],
+        vec!["learn", "grid:20x20:0.2:1", "--steps", "300"],
+    ] {
+        let o = asad(&args);
+        assert!(
+            o.status.success() && !stderr(&o).contains("note:"),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+    }
 }

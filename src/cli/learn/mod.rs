@@ -302,6 +302,9 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
     config.checkpoint = args.checkpoint;
     config.checkpoint_every = args.checkpoint_every;
     config.overwrite = args.force;
+    if let Some(note) = too_few_steps_to_be_exact(&config, w) {
+        eprintln!("note: {note}");
+    }
     Ok(Plan {
         loaded,
         config,
@@ -310,6 +313,22 @@ fn validate(args: Args, limit: u128) -> Result<Plan> {
         resume: None,
         threads,
         compress: args.compress,
+    })
+}
+
+/// Said before a run that asks for an exact table with fewer steps than the
+/// world has (state, action) pairs: consolidation makes a table exact once
+/// every pair the walk can reach has been tried, a step tries one, and on
+/// all but the smallest worlds the rules alone never get there first. The
+/// run goes on as asked (the pairs reachable from its start may be fewer);
+/// the note saves waiting for the report to say "raise --steps".
+fn too_few_steps_to_be_exact(config: &Config, w: &dyn asad::Model) -> Option<String> {
+    let pairs = (w.state_count() as u64).saturating_mul(w.action_count() as u64);
+    (config.until_exact && config.consolidate && config.steps < pairs).then(|| {
+        format!(
+            "--until-exact with --steps {}: the table becomes exact (by consolidation) once the walk has tried each of up to {pairs} (state, action) pairs, a step trying one; this run will likely stop at the step limit (raise --steps)",
+            config.steps
+        )
     })
 }
 
