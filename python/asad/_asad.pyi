@@ -1,7 +1,7 @@
 """Type stubs of the compiled module asad._asad (see the Rust sources in python/src/)."""
 
 import os
-from typing import List, Optional, Sequence, Tuple, Union
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -114,6 +114,7 @@ class Learner:
         distance: Optional[str] = None,
         states: Optional[int] = None,
         consolidate: Optional[bool] = None,
+        watch: bool = False,
     ) -> None: ...
     def begin_episode(self, state: int) -> None: ...
     def mark_terminal(self) -> None: ...
@@ -144,6 +145,10 @@ class Learner:
     def rule(self) -> str: ...
     @property
     def explorer(self) -> str: ...
+    @property
+    def detections(self) -> Optional[Dict[str, int]]: ...
+    @property
+    def nondeterministic(self) -> Optional[Tuple[int, int]]: ...
     @property
     def seed(self) -> int: ...
     @property

@@ -189,6 +189,16 @@ impl Reader {
         }
         let states = self.states.len();
         let longest = states as f64 * high.0;
+        if !longest.is_finite() {
+            return Err((
+                high.1,
+                format!(
+                    "cost {} is too large: with {states} states a path may sum past the largest 64-bit float ({:e})",
+                    cost_text(high.0),
+                    f64::MAX
+                ),
+            ));
+        }
         if longest / low.0 < MAX_COST_SPAN {
             return Ok(());
         }
@@ -350,7 +360,12 @@ mod tests {
         let err = GraphWorld::parse("a x b 1e308\nb x c 1e308\nc x a 1\n", "o.txt").unwrap_err();
         assert_eq!(
             err.to_string(),
-            "o.txt:1: cost 1e308 is too far from cost 1 (line 3): with 3 states a path may sum to inf, where a difference of 1 is within the billionth that distances are compared to; states × largest cost / smallest cost must stay under 1e9"
+            "o.txt:1: cost 1e308 is too large: with 3 states a path may sum past the largest 64-bit float (1.7976931348623157e308)"
+        );
+        let err = GraphWorld::parse("a x b 1e308\nb x c 1e308\nc x a 1e308\n", "o.txt").unwrap_err();
+        assert!(
+            err.to_string().starts_with("o.txt:1: cost 1e308 is too large"),
+            "{err}"
         );
         let err = GraphWorld::parse("x go y 1\ny go g 1e17\ng go x 1\n", "p.txt").unwrap_err();
         assert!(

@@ -79,7 +79,7 @@ fn huge_costs_pick_f64_and_sums_that_could_overflow_are_refused() {
     let err = GraphWorld::parse("A x B 1e308\nB x A 1e308\nA y A 1\nB y B 1\n", "g").unwrap_err();
     assert!(
         err.to_string()
-            .starts_with("g:1: cost 1e308 is too far from cost 1 (line 3)"),
+            .starts_with("g:1: cost 1e308 is too large: with 2 states a path may sum past"),
         "{err}"
     );
     // A u16 table given a cost it cannot hold refuses it rather than store it.
