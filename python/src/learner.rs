@@ -127,6 +127,40 @@ pub struct Learner {
 }
 
 impl Learner {
+    /// `run` walks the world the learner learns: the one it was made for
+    /// or first ran on. Another world's states would land in the same rows
+    /// (a table mixing two worlds, below the truth of either); so would a
+    /// world after steps observed by hand, and a world larger than
+    /// `states=`.
+    fn check_same_world(&self, py: Python<'_>, world: &Bound<'_, World>) -> PyResult<()> {
+        let new = &world.get().source;
+        if let Some(own) = &self.world {
+            let own = &own.bind(py).get().source;
+            if own != new {
+                return Err(PyValueError::new_err(format!(
+                    "this Learner learns world '{}'; run walks that world only (make a new Learner for '{}')",
+                    own.spec, new.spec
+                )));
+            }
+            return Ok(());
+        }
+        if self.steps() > 0 {
+            return Err(PyValueError::new_err(format!(
+                "this Learner has observed {} steps of an environment of its own; run cannot walk world '{}' into the same table (make a new Learner)",
+                self.steps(),
+                new.spec
+            )));
+        }
+        let states = world.get().inner.state_count() as u64;
+        if states > self.max_state {
+            return Err(PyValueError::new_err(format!(
+                "world '{}' has {states} states; this Learner was made for states={}",
+                new.spec, self.max_state
+            )));
+        }
+        Ok(())
+    }
+
     fn check_state(&self, state: i64) -> PyResult<StateId> {
         if state < 0 || state as u64 >= self.max_state {
             return Err(PyIndexError::new_err(format!(
@@ -318,6 +352,7 @@ impl Learner {
                 self.action_count()
             )));
         }
+        self.check_same_world(py, world)?;
         let states = w.state_count() as u64;
         self.max_state = self.max_state.max(states);
         self.core.check_fits(w.state_count(), default_memory_limit())?;

@@ -14,7 +14,7 @@ use asad::world::{StateId, WorldSource};
 use asad::{Distance, with_table};
 use numpy::ndarray::{Array1, Array2, ArrayView1, ArrayView2, ShapeBuilder};
 use numpy::{Element, IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
-use pyo3::exceptions::{PyIndexError, PyKeyError, PyMemoryError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyIndexError, PyKeyError, PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -139,11 +139,10 @@ impl Table {
                 .copied()
                 .ok_or_else(|| PyKeyError::new_err(format!("no state labelled '{label}' was visited")));
         }
-        let id: i64 = state
-            .extract()
-            .map_err(|_| PyTypeError::new_err("a state is an int (its id) or a str (its label)"))?;
+        let out_of_range = || PyIndexError::new_err(format!("state {state} out of range"));
+        let id = crate::world::state_id(state).map_err(|e| e.unwrap_or_else(out_of_range))?;
         if id < 0 || id >= StateId::MAX as i64 {
-            return Err(PyIndexError::new_err(format!("state {id} out of range")));
+            return Err(out_of_range());
         }
         Ok(id as StateId)
     }

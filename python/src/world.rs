@@ -45,20 +45,32 @@ pub(crate) fn resolve_state(w: &dyn Model, state: &Bound<'_, PyAny>) -> PyResult
             .state_by_label(&label)
             .ok_or_else(|| PyKeyError::new_err(format!("the world has no state labelled '{label}'")));
     }
-    let id: i64 = state.extract().map_err(|_| {
-        PyTypeError::new_err(format!(
-            "a state is an int (its id) or a str (its label), not {}",
-            state.get_type().name().map(|n| n.to_string()).unwrap_or_default()
-        ))
-    })?;
     let n = w.state_count();
-    if id < 0 || id as u128 >= n as u128 {
-        return Err(PyIndexError::new_err(format!(
-            "state {id} out of range: the world has states 0 to {}",
+    let out_of_range = || {
+        PyIndexError::new_err(format!(
+            "state {state} out of range: the world has states 0 to {}",
             n - 1
-        )));
+        ))
+    };
+    let id = state_id(state).map_err(|e| e.unwrap_or_else(out_of_range))?;
+    if id < 0 || id as u128 >= n as u128 {
+        return Err(out_of_range());
     }
     Ok(id as StateId)
+}
+
+/// A state given as an id: the int, or `Err(None)` for an int beyond
+/// 64 bits (out of range wherever it is used), or the `TypeError` for
+/// anything but an int.
+pub(crate) fn state_id(state: &Bound<'_, PyAny>) -> Result<i64, Option<PyErr>> {
+    match state.extract::<i64>() {
+        Ok(id) => Ok(id),
+        Err(_) if state.is_instance_of::<pyo3::types::PyInt>() => Err(None),
+        Err(_) => Err(Some(PyTypeError::new_err(format!(
+            "a state is an int (its id) or a str (its label), not {}",
+            state.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+        )))),
+    }
 }
 
 /// An action id, checked against `count`.

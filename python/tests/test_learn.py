@@ -320,3 +320,41 @@ def test_load_takes_a_memory_limit_in_bytes(tmp_path):
     assert len(asad.load(path)) == len(table)
     with pytest.raises(MemoryError):
         asad.load(path, memory_limit=1_000)
+
+
+def test_run_walks_only_the_learners_own_world():
+    w1 = asad.world("paper-graph")
+    w2 = asad.graph([(i, a, (i + 1) % 50 if a == "x" else (i * 7) % 50) for i in range(50) for a in "xy"])
+    learner = asad.Learner(w1)
+    learner.run(w1, 200)
+    learner.run(asad.world("paper-graph"), 100)  # the same world, another object
+    with pytest.raises(ValueError, match="this Learner learns world 'paper-graph'; run walks that world only"):
+        learner.run(w2, 100)
+    assert learner.table().evaluate()["below_truth"] == 0
+    small = asad.Learner(2, states=3)
+    with pytest.raises(ValueError, match="has 50 states; this Learner was made for states=3"):
+        small.run(w2, 100)
+    by_hand = asad.Learner(2)
+    by_hand.begin_episode(0)
+    by_hand.observe(0, 1)
+    with pytest.raises(ValueError, match="has observed 1 steps of an environment of its own"):
+        by_hand.run(w2, 100)
+    fresh = asad.Learner(2)
+    assert fresh.run(w2, 100) == 100
+
+
+def test_a_state_beyond_64_bits_is_out_of_range():
+    w = asad.world("paper-graph")
+    table = asad.learn(w, steps=500, seed=0)
+    for call in (lambda: asad.learn(w, steps=10, start=2**64), lambda: table.distance(0, 2**64)):
+        with pytest.raises(IndexError, match="state 18446744073709551616 out of range"):
+            call()
+
+
+def test_a_self_loop_that_ends_an_episode_is_learned_with_watch():
+    learner = asad.Learner(1, states=1, watch=True)
+    learner.begin_episode(0)
+    learner.observe(0, 0)
+    learner.mark_terminal()
+    assert learner.table(name="x").distances().tolist() == [[1.0]]
+    assert learner.detections["outcome"] == 0

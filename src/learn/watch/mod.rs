@@ -105,6 +105,12 @@ pub struct Watcher {
     /// Pairs to re-try soon ([`suspects`]): per pair, and how many.
     suspect: Vec<bool>,
     suspects: usize,
+    /// The pair walked at the learner's latest step, and that step: the
+    /// walk into a state that ends an episode (`mark_terminal`) is no sign
+    /// that the state became a dead end, even when it left that state (a
+    /// self-loop). Not saved: nothing marks a state terminal between a
+    /// step and a checkpoint.
+    walked: Option<(usize, u64)>,
 }
 
 /// A distance as a heap key (never NaN).
@@ -149,6 +155,7 @@ impl Watcher {
             subtree: Vec::new(),
             suspect: Vec::new(),
             suspects: 0,
+            walked: None,
         }
     }
 
@@ -235,6 +242,7 @@ impl Watcher {
             }
         }
         learner.observe(action, step)?;
+        self.walked = Some((edge, learner.steps()));
         self.grow(learner.table().len());
         self.tried_again(edge);
         let to = learner
@@ -252,7 +260,9 @@ impl Watcher {
     /// The episode ended where the agent is ([`Learner::mark_terminal`],
     /// which this calls): no action can be taken there. If actions were
     /// taken there before, the state has become a dead end (a cell that
-    /// turned into a hole), and every entry whose path left it is raised.
+    /// turned into a hole), and every entry whose path left it is raised;
+    /// but not the one walked at the latest step, the walk that ended here
+    /// (a self-loop into a state that ends the episode).
     ///
     /// # Errors
     /// As [`Learner::mark_terminal`].
@@ -260,9 +270,13 @@ impl Watcher {
         learner.mark_terminal()?;
         let row = learner.current_row().expect("mark_terminal checked the walk");
         self.grow(learner.table().len());
+        let just_walked = self
+            .walked
+            .filter(|&(_, at)| at == learner.steps())
+            .map(|(e, _)| e);
         for b in 0..self.actions {
             let edge = row * self.actions + b;
-            if self.last_to[edge] != NONE {
+            if self.last_to[edge] != NONE && Some(edge) != just_walked {
                 self.detections.outcome += 1;
                 self.last_to[edge] = NONE;
                 self.pending = true;
@@ -579,6 +593,33 @@ mod tests {
         assert_eq!(t.distance(b, a), Some(1), "the new outcome is learned");
         assert_eq!(watch.detections().outcome, 1);
         assert!(watch.detections().raised >= 3);
+    }
+
+    #[test]
+    fn the_walk_that_ends_an_episode_is_no_dead_end() {
+        // One state whose one action stays put and ends the episode (a
+        // Gymnasium environment with one observation), and a -> b, b -> b.
+        let mut l = Learner::<u16>::new(Rule::Forward, 1);
+        let mut watch = Watcher::new(1);
+        l.begin_episode(0);
+        watch.observe(&mut l, 0, Step { to: 0, cost: 1.0 }).unwrap();
+        watch.mark_terminal(&mut l).unwrap();
+        assert_eq!(l.table().distance(0, 0), Some(1), "the loop was walked");
+        assert_eq!(watch.detections().outcome, 0);
+        let mut l = Learner::<u16>::new(Rule::Forward, 1);
+        let mut watch = Watcher::new(1);
+        l.begin_episode(0);
+        watch.observe(&mut l, 0, Step { to: 1, cost: 1.0 }).unwrap();
+        watch.observe(&mut l, 0, Step { to: 1, cost: 1.0 }).unwrap();
+        watch.mark_terminal(&mut l).unwrap();
+        assert_eq!(l.table().distance(1, 1), Some(1));
+        assert_eq!(watch.detections().outcome, 0);
+        // A state left in an earlier episode that now ends one is a dead end.
+        l.begin_episode(0);
+        watch.observe(&mut l, 0, Step { to: 1, cost: 1.0 }).unwrap();
+        watch.mark_terminal(&mut l).unwrap();
+        assert_eq!(watch.detections().outcome, 1);
+        assert_eq!(l.table().distance(1, 1), Some(u16::MAX));
     }
 
     #[test]
