@@ -470,6 +470,65 @@ fn a_cell_toggled_while_learning_is_noticed_and_the_table_recovers() {
 }
 
 #[test]
+fn a_blocked_cell_answers_no_more() {
+    let srv = Server::start(&["grid:8x8:0", "--steps-per-second", "0"]);
+    let (st, v) = srv.post("/api/change", br#"{"block": ["2,0", "3,0"]}"#);
+    assert_eq!(st, 200, "{v}");
+    let (_, info) = srv.get("/api/world");
+    let labels = info["labels"].as_array().unwrap();
+    let id = |l: &str| labels.iter().position(|x| x == l).unwrap();
+    // Named as the start or the goal, by label or by id, in every endpoint
+    // that takes a state: a 409 naming it, never a move onto itself.
+    let gone = "is not present in world 'grid:8x8:0' now";
+    for path in [
+        "/api/next?from=2,0&goal=5,5",
+        "/api/next?from=5,5&goal=3,0",
+        "/api/route?from=2,0&goal=5,5",
+        "/api/route?from=5,5&goal=3,0",
+        "/api/distances?from=2,0",
+    ] {
+        let (st, v) = srv.get(path);
+        assert_eq!(st, 409, "{path}: {v}");
+        let msg = v["error"].as_str().unwrap();
+        assert!(msg.contains(gone) && msg.contains(",0' for '"), "{path}: {msg}");
+    }
+    refused(
+        srv.post("/api/next", br#"{"from": "2,0", "goal": "5,5"}"#),
+        409,
+        "state '2,0' for 'from' is not present",
+    );
+    refused(
+        srv.post(
+            "/api/next",
+            json!({"queries": [{"from": "0,0", "goal": "5,5"}, {"from": "5,5", "goal": id("3,0")}]})
+                .to_string()
+                .as_bytes(),
+        ),
+        409,
+        "query 1: state '3,0' for 'goal' is not present",
+    );
+    // Present states still answer, and see no distance to the blocked ones.
+    let (st, v) = srv.get("/api/distances?from=0,0");
+    assert_eq!(st, 200, "{v}");
+    assert_eq!(v["distances"][id("2,0")], Value::Null, "{v}");
+    assert_eq!(v["distances"][id("3,0")], Value::Null, "{v}");
+    let (st, v) = srv.get("/api/next?from=0,0&goal=5,5");
+    assert_eq!(st, 200, "{v}");
+    // Freed again, the same cell answers again.
+    let (st, v) = srv.post("/api/change", br#"{"free": ["2,0"]}"#);
+    assert_eq!(st, 200, "{v}");
+    let (st, v) = srv.get("/api/next?from=2,0&goal=5,5");
+    assert_eq!(st, 200, "{v}");
+    assert_eq!(v["from"], "2,0");
+    refused(
+        srv.get("/api/next?from=2,0&goal=3,0"),
+        409,
+        "state '3,0' for 'goal'",
+    );
+    srv.stop();
+}
+
+#[test]
 fn a_table_file_cannot_change() {
     let dir = tempfile::tempdir().unwrap();
     let table = dir.path().join("g.tbl");

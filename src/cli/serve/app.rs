@@ -196,9 +196,34 @@ where
     }
 
     /// The state a request names: a label (a JSON string, or a query
-    /// parameter) or an id (a JSON integer).
+    /// parameter) or an id (a JSON integer), present in the world as it is
+    /// now.
     pub fn state(&self, what: &str, v: Option<&Value>) -> std::result::Result<StateId, Refusal> {
         let world = self.world.read();
+        let id = self.state_id(&world, what, v)?;
+        // A state a change removed keeps its id and label, and every action
+        // there loops in place: answering for it would send a robot round
+        // in a circle, so it is refused, naming the change.
+        if world.changing().is_some_and(|c| !c.is_present(id)) {
+            return Err(Refusal {
+                status: 409,
+                message: format!(
+                    "state '{}' for '{what}' is not present in world '{}' now: a change blocked it",
+                    clip(&world.state_label(id)),
+                    self.name
+                ),
+            });
+        }
+        Ok(id)
+    }
+
+    /// The id a label or id names, present or not.
+    fn state_id(
+        &self,
+        world: &WorldRef<'_>,
+        what: &str,
+        v: Option<&Value>,
+    ) -> std::result::Result<StateId, Refusal> {
         let n = world.state_count();
         match v {
             None | Some(Value::Null) => Err(bad(format!("missing '{what}': a state label or id"))),
@@ -306,16 +331,20 @@ where
     }
 
     /// Learned distances from `from` to every state, in state-id order
-    /// (`null`: not known).
+    /// (`null`: not known, or not present now).
     pub fn distances(&self, from: StateId) -> Value {
         let w = self.world.read();
         let n = w.state_count();
+        let changing = w.changing();
+        // A state a change removed is no goal any more, whatever distance
+        // the table still holds for it.
+        let present = |g: StateId| changing.is_none_or(|c| c.is_present(g));
         let d: Vec<Option<f64>> = self.with_table(|t| {
-            (0..n)
+            (0..n as StateId)
                 .map(|g| {
-                    t.distance(from, g as StateId)
+                    t.distance(from, g)
                         .map(|d| d.to_f64())
-                        .filter(|d| d.is_finite())
+                        .filter(|d| d.is_finite() && present(g))
                 })
                 .collect()
         });
