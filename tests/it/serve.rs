@@ -291,10 +291,39 @@ fn bad_requests_get_4xx_json_errors_and_the_server_goes_on() {
         413,
         "10001 queries",
     );
-    let (st, _) = srv.raw(b"DELETE /api/next HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
-    assert_eq!(st, 405);
-    let (st, _) = srv.raw(b"POST / HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Length: 0\r\n\r\n");
-    assert_eq!(st, 405);
+    // A wrong method on any page or endpoint that exists is a 405 saying
+    // what it takes, never a 404 that says it does not exist.
+    for (path, takes) in [
+        ("/", "GET"),
+        ("/app.js", "GET"),
+        ("/style.css", "GET"),
+        ("/api/world", "GET"),
+        ("/api/status", "GET"),
+        ("/api/route", "GET"),
+        ("/api/distances", "GET"),
+        ("/api/pick", "GET"),
+        ("/api/events", "GET"),
+        ("/api/next", "GET, POST"),
+        ("/api/change", "POST"),
+    ] {
+        for method in ["DELETE", "POST", "PUT", "HEAD", "PATCH"] {
+            if takes.contains(method) {
+                continue;
+            }
+            let (st, body) = srv.raw(
+                format!(
+                    "{method} {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Length: 0\r\n\r\n"
+                )
+                .as_bytes(),
+            );
+            refused(
+                (st, serde_json::from_slice(&body).unwrap_or(Value::Null)),
+                405,
+                &format!("{method} is not allowed on {path}: it takes {takes}"),
+            );
+        }
+    }
+    refused(srv.post("/api/nothing", b"{}"), 404, "no such page or endpoint");
     // Garbage that is not HTTP: the connection is dropped or refused, the
     // server lives on.
     let mut c = TcpStream::connect(srv.addr).unwrap();

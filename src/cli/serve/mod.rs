@@ -220,17 +220,33 @@ where
         ("POST", "/api/change") => body(&req.body)
             .and_then(|b| app.change(&b))
             .map(|v| json_response(200, &v)),
-        (_, "/" | "/index.html" | "/app.js" | "/style.css" | "/api/next" | "/api/change")
-        | (_, "/api/events") => Err(Refusal {
-            status: 405,
-            message: format!("{} is not allowed on {path}", clip_path(method)),
-        }),
-        _ => Err(Refusal {
-            status: 404,
-            message: format!("no such page or endpoint: {}", clip_path(path)),
+        _ => Err(match allowed(path) {
+            Some(allow) => Refusal {
+                status: 405,
+                message: format!("{} is not allowed on {path}: it takes {allow}", clip_path(method)),
+            },
+            None => Refusal {
+                status: 404,
+                message: format!("no such page or endpoint: {}", clip_path(path)),
+            },
         }),
     };
     Handled::Respond(response.unwrap_or_else(|r| refuse(&r)))
+}
+
+/// The methods a path that exists takes (`None`: no such path). Every
+/// page and endpoint is here, so that a wrong method on any of them is a
+/// 405, not a 404 that says it does not exist.
+fn allowed(path: &str) -> Option<&'static str> {
+    match path {
+        "/" | "/index.html" | "/app.js" | "/style.css" => Some("GET"),
+        "/api/world" | "/api/status" | "/api/route" | "/api/distances" | "/api/pick" | "/api/events" => {
+            Some("GET")
+        }
+        "/api/next" => Some("GET, POST"),
+        "/api/change" => Some("POST"),
+        _ => None,
+    }
 }
 
 fn clip_path(p: &str) -> String {
