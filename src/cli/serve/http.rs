@@ -1,7 +1,7 @@
 //! A small HTTP/1.1 server on the standard library, for `asad serve`: one
 //! thread per connection (at most [`MAX_CONNECTIONS`] at once; more get a
-//! 503), keep-alive, `Content-Length` bodies only, each answer written in
-//! one piece.
+//! 503), keep-alive, `Content-Length` bodies only (no `Transfer-Encoding`),
+//! each answer written in one piece.
 //!
 //! Why not tiny_http (which served the page before): it hands each request
 //! from the connection's thread to an answering thread over a channel, a
@@ -147,7 +147,8 @@ struct Head {
     length: usize,
     keep: bool,
     expect_continue: bool,
-    chunked: bool,
+    /// A `Transfer-Encoding` header's value: no such body is taken.
+    transfer_encoding: Option<String>,
 }
 
 /// Headers a request may have; more is a 431.
@@ -188,14 +189,29 @@ fn parse_head(buf: &[u8]) -> Parsed {
         length: 0,
         keep: version == 1,
         expect_continue: false,
-        chunked: false,
+        transfer_encoding: None,
     };
+    let mut length: Option<usize> = None;
     for header in req.headers.iter() {
         let value = String::from_utf8_lossy(header.value);
         let value = value.trim();
         if header.name.eq_ignore_ascii_case("content-length") {
             match value.parse() {
-                Ok(n) => h.length = n,
+                // Two lengths that differ leave the end of the body unknown:
+                // taking either would read the rest as a request of its own
+                // (request smuggling), so it is an error that closes the
+                // connection (RFC 9112 section 6.3). The same value twice
+                // is harmless.
+                Ok(n) if length.is_some_and(|l| l != n) => {
+                    return Parsed::Bad(
+                        400,
+                        format!(
+                            "conflicting Content-Length headers: {} and {n}",
+                            length.unwrap_or_default()
+                        ),
+                    );
+                }
+                Ok(n) => length = Some(n),
                 Err(_) => return Parsed::Bad(400, format!("Content-Length {value:?} is not a number")),
             }
         } else if header.name.eq_ignore_ascii_case("connection") {
@@ -207,9 +223,10 @@ fn parse_head(buf: &[u8]) -> Parsed {
         } else if header.name.eq_ignore_ascii_case("expect") {
             h.expect_continue = value.eq_ignore_ascii_case("100-continue");
         } else if header.name.eq_ignore_ascii_case("transfer-encoding") {
-            h.chunked = true;
+            h.transfer_encoding = Some(value.chars().take(100).collect());
         }
     }
+    h.length = length.unwrap_or(0);
     Parsed::Head(h, len)
 }
 
@@ -270,9 +287,11 @@ where
                 return;
             }
         };
-        if head.chunked {
-            let msg = "chunked request bodies are not taken: send a Content-Length";
-            let _ = write_response(&mut conn, &error(411, msg), false);
+        if let Some(te) = &head.transfer_encoding {
+            let msg = format!(
+                "request bodies with a Transfer-Encoding (here {te}) are not taken: send a Content-Length"
+            );
+            let _ = write_response(&mut conn, &error(411, &msg), false);
             return;
         }
         if head.length > max_body {
@@ -302,6 +321,78 @@ where
                 }
             }
             Handled::Streamed => return,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicUsize;
+
+    /// Sends `raw` to [`connection`] over loopback, then closes the
+    /// sending side; returns everything it answered and how many requests
+    /// reached the handler.
+    fn exchange(raw: &[u8]) -> (String, usize) {
+        let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+        let mut client = TcpStream::connect(listener.local_addr().unwrap()).unwrap();
+        let (conn, _) = listener.accept().unwrap();
+        let stop = AtomicBool::new(false);
+        let seen = AtomicUsize::new(0);
+        let handle = |_: Request, _: &mut TcpStream| {
+            seen.fetch_add(1, Ordering::SeqCst);
+            Handled::Respond(error(200, "answered"))
+        };
+        let mut out = Vec::new();
+        std::thread::scope(|s| {
+            s.spawn(|| connection(conn, &stop, 1 << 20, &handle));
+            client.write_all(raw).unwrap();
+            client.shutdown(std::net::Shutdown::Write).unwrap();
+            client.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+            client.read_to_end(&mut out).unwrap();
+        });
+        (
+            String::from_utf8_lossy(&out).into_owned(),
+            seen.load(Ordering::SeqCst),
+        )
+    }
+
+    #[test]
+    fn conflicting_content_lengths_are_one_400_and_the_connection_closes() {
+        let body = r#"{"from":"11,16","goal":"1,0"}"#;
+        let raw = format!("POST /api/next HTTP/1.1\r\nContent-Length: 29\r\nContent-Length: 5\r\n\r\n{body}");
+        let (out, seen) = exchange(raw.as_bytes());
+        assert_eq!(seen, 0, "no request reached the handler: {out}");
+        assert_eq!(out.matches("HTTP/1.1 ").count(), 1, "one answer: {out}");
+        assert!(out.starts_with("HTTP/1.1 400 "), "{out}");
+        assert!(
+            out.contains("conflicting Content-Length headers: 29 and 5"),
+            "{out}"
+        );
+        assert!(out.contains("Connection: close"), "{out}");
+    }
+
+    #[test]
+    fn the_same_content_length_twice_is_taken() {
+        let raw = "POST /api/next HTTP/1.1\r\nContent-Length: 2\r\nContent-Length: 2\r\nConnection: close\r\n\r\n{}";
+        let (out, seen) = exchange(raw.as_bytes());
+        assert_eq!(seen, 1, "{out}");
+        assert!(out.starts_with("HTTP/1.1 200 "), "{out}");
+    }
+
+    #[test]
+    fn any_transfer_encoding_is_refused_by_name() {
+        for te in ["chunked", "gzip"] {
+            let raw = format!("POST /api/next HTTP/1.1\r\nTransfer-Encoding: {te}\r\n\r\n");
+            let (out, seen) = exchange(raw.as_bytes());
+            assert_eq!(seen, 0, "{out}");
+            assert!(out.starts_with("HTTP/1.1 411 "), "{out}");
+            assert!(
+                out.contains(&format!(
+                    "request bodies with a Transfer-Encoding (here {te}) are not taken"
+                )),
+                "{out}"
+            );
         }
     }
 }
