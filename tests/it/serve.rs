@@ -491,6 +491,26 @@ fn a_cell_toggled_while_learning_is_noticed_and_the_table_recovers() {
         "does not apply to grid:6x6:0",
     );
     refused(srv.post("/api/change", br#"{}"#), 400, "exactly one of");
+    for body in [
+        &br#"{"block": []}"#[..],
+        br#"{"free": []}"#,
+        br#"{"block": [], "free": []}"#,
+    ] {
+        refused(
+            srv.post("/api/change", body),
+            400,
+            "the change blocks and frees no cell: there is nothing to change",
+        );
+    }
+    for (body, given) in [(&b"[]"[..], "an array"), (b"null", "null"), (b"3", "a number")] {
+        refused(
+            srv.post("/api/change", body),
+            400,
+            &format!(
+                r#"the body must be a JSON object with "block" and/or "free" lists of cells: {{"block": ["x,y", …], "free": ["x,y", …]}}, not {given}"#
+            ),
+        );
+    }
     refused(srv.post("/api/change", b"[1, 2"), 400, "not JSON");
     refused(srv.get("/api/change"), 405, "POST a change");
     let (_, v) = srv.get("/api/status");

@@ -82,10 +82,46 @@ where
                 },
             });
         };
+        // Checked here, not left to the parser: on an array or `null` it
+        // names its own internal type, which says nothing to the client.
+        if !body.is_object() {
+            let given = match body {
+                Value::Array(_) => "an array",
+                Value::Null => "null",
+                Value::String(_) => "a string",
+                Value::Number(_) => "a number",
+                Value::Bool(_) => "a boolean",
+                Value::Object(_) => "an object",
+            };
+            let shape = match live.geometry {
+                Geometry::Grid(_) => {
+                    r#"with "block" and/or "free" lists of cells: {"block": ["x,y", …], "free": ["x,y", …]}"#
+                }
+                Geometry::Arm(_) => {
+                    r#"with one change: {"move_obstacle": K, "by": [dx, dy]}, {"add_circle": {"center": [x, y], "radius": r}}, {"add_rectangle": {"x": [x0, x1], "y": [y0, y1]}} or {"remove_obstacle": K}"#
+                }
+                Geometry::Graph => {
+                    r#"with one change: {"edge": {"from": S, "action": A, "to": T, "cost": C}}"#
+                }
+            };
+            return Err(bad(format!(
+                "the body must be a JSON object {shape}, not {given}"
+            )));
+        }
         let what = ChangeKind::from_json(body, "the request body").map_err(|e| match e {
             Error::Parse { message, .. } => bad(message),
             e => bad(format!("{e:#}")),
         })?;
+        // An empty list is a change of nothing: it would count as a change
+        // and send the learner exploring again for no reason.
+        if let ChangeKind::Cells { block, free } = &what
+            && block.is_empty()
+            && free.is_empty()
+        {
+            return Err(bad(
+                r#"the change blocks and frees no cell: there is nothing to change (give cells "x,y" in "block" or "free")"#,
+            ));
+        }
         let at = self.status().steps;
         let mut w = world.write().unwrap_or_else(|e| e.into_inner());
         if w.applied() >= MAX_LIVE_CHANGES {
