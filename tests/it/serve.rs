@@ -291,10 +291,39 @@ fn bad_requests_get_4xx_json_errors_and_the_server_goes_on() {
         413,
         "10001 queries",
     );
-    let (st, _) = srv.raw(b"DELETE /api/next HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
-    assert_eq!(st, 405);
-    let (st, _) = srv.raw(b"POST / HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Length: 0\r\n\r\n");
-    assert_eq!(st, 405);
+    // A wrong method on any page or endpoint that exists is a 405 saying
+    // what it takes, never a 404 that says it does not exist.
+    for (path, takes) in [
+        ("/", "GET"),
+        ("/app.js", "GET"),
+        ("/style.css", "GET"),
+        ("/api/world", "GET"),
+        ("/api/status", "GET"),
+        ("/api/route", "GET"),
+        ("/api/distances", "GET"),
+        ("/api/pick", "GET"),
+        ("/api/events", "GET"),
+        ("/api/next", "GET, POST"),
+        ("/api/change", "POST"),
+    ] {
+        for method in ["DELETE", "POST", "PUT", "HEAD", "PATCH"] {
+            if takes.contains(method) {
+                continue;
+            }
+            let (st, body) = srv.raw(
+                format!(
+                    "{method} {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Length: 0\r\n\r\n"
+                )
+                .as_bytes(),
+            );
+            refused(
+                (st, serde_json::from_slice(&body).unwrap_or(Value::Null)),
+                405,
+                &format!("{method} is not allowed on {path}: it takes {takes}"),
+            );
+        }
+    }
+    refused(srv.post("/api/nothing", b"{}"), 404, "no such page or endpoint");
     // Garbage that is not HTTP: the connection is dropped or refused, the
     // server lives on.
     let mut c = TcpStream::connect(srv.addr).unwrap();
@@ -462,10 +491,89 @@ fn a_cell_toggled_while_learning_is_noticed_and_the_table_recovers() {
         "does not apply to grid:6x6:0",
     );
     refused(srv.post("/api/change", br#"{}"#), 400, "exactly one of");
+    for body in [
+        &br#"{"block": []}"#[..],
+        br#"{"free": []}"#,
+        br#"{"block": [], "free": []}"#,
+    ] {
+        refused(
+            srv.post("/api/change", body),
+            400,
+            "the change blocks and frees no cell: there is nothing to change",
+        );
+    }
+    for (body, given) in [(&b"[]"[..], "an array"), (b"null", "null"), (b"3", "a number")] {
+        refused(
+            srv.post("/api/change", body),
+            400,
+            &format!(
+                r#"the body must be a JSON object with "block" and/or "free" lists of cells: {{"block": ["x,y", …], "free": ["x,y", …]}}, not {given}"#
+            ),
+        );
+    }
     refused(srv.post("/api/change", b"[1, 2"), 400, "not JSON");
     refused(srv.get("/api/change"), 405, "POST a change");
     let (_, v) = srv.get("/api/status");
     assert_eq!(v["live"]["changes"], 2);
+    srv.stop();
+}
+
+#[test]
+fn a_blocked_cell_answers_no_more() {
+    let srv = Server::start(&["grid:8x8:0", "--steps-per-second", "0"]);
+    let (st, v) = srv.post("/api/change", br#"{"block": ["2,0", "3,0"]}"#);
+    assert_eq!(st, 200, "{v}");
+    let (_, info) = srv.get("/api/world");
+    let labels = info["labels"].as_array().unwrap();
+    let id = |l: &str| labels.iter().position(|x| x == l).unwrap();
+    // Named as the start or the goal, by label or by id, in every endpoint
+    // that takes a state: a 409 naming it, never a move onto itself.
+    let gone = "is not present in world 'grid:8x8:0' now";
+    for path in [
+        "/api/next?from=2,0&goal=5,5",
+        "/api/next?from=5,5&goal=3,0",
+        "/api/route?from=2,0&goal=5,5",
+        "/api/route?from=5,5&goal=3,0",
+        "/api/distances?from=2,0",
+    ] {
+        let (st, v) = srv.get(path);
+        assert_eq!(st, 409, "{path}: {v}");
+        let msg = v["error"].as_str().unwrap();
+        assert!(msg.contains(gone) && msg.contains(",0' for '"), "{path}: {msg}");
+    }
+    refused(
+        srv.post("/api/next", br#"{"from": "2,0", "goal": "5,5"}"#),
+        409,
+        "state '2,0' for 'from' is not present",
+    );
+    refused(
+        srv.post(
+            "/api/next",
+            json!({"queries": [{"from": "0,0", "goal": "5,5"}, {"from": "5,5", "goal": id("3,0")}]})
+                .to_string()
+                .as_bytes(),
+        ),
+        409,
+        "query 1: state '3,0' for 'goal' is not present",
+    );
+    // Present states still answer, and see no distance to the blocked ones.
+    let (st, v) = srv.get("/api/distances?from=0,0");
+    assert_eq!(st, 200, "{v}");
+    assert_eq!(v["distances"][id("2,0")], Value::Null, "{v}");
+    assert_eq!(v["distances"][id("3,0")], Value::Null, "{v}");
+    let (st, v) = srv.get("/api/next?from=0,0&goal=5,5");
+    assert_eq!(st, 200, "{v}");
+    // Freed again, the same cell answers again.
+    let (st, v) = srv.post("/api/change", br#"{"free": ["2,0"]}"#);
+    assert_eq!(st, 200, "{v}");
+    let (st, v) = srv.get("/api/next?from=2,0&goal=5,5");
+    assert_eq!(st, 200, "{v}");
+    assert_eq!(v["from"], "2,0");
+    refused(
+        srv.get("/api/next?from=2,0&goal=3,0"),
+        409,
+        "state '3,0' for 'goal'",
+    );
     srv.stop();
 }
 
