@@ -46,6 +46,12 @@ impl Server {
 
     /// Sends `raw` (a whole request) and returns the status and the body.
     fn raw(&self, raw: &[u8]) -> (u16, Vec<u8>) {
+        let (status, _, body) = self.raw_with_head(raw);
+        (status, body)
+    }
+
+    /// [`raw`](Self::raw), with the response's status line and headers.
+    fn raw_with_head(&self, raw: &[u8]) -> (u16, String, Vec<u8>) {
         let mut c = TcpStream::connect(self.addr).unwrap();
         c.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
         // The server may answer (413) before reading a huge body; a
@@ -59,11 +65,14 @@ impl Server {
             .nth(1)
             .and_then(|s| s.parse().ok())
             .unwrap_or_else(|| panic!("no status in {text:?}"));
-        let body = match out.windows(4).position(|w| w == b"\r\n\r\n") {
-            Some(i) => out[i + 4..].to_vec(),
-            None => Vec::new(),
+        let (head, body) = match out.windows(4).position(|w| w == b"\r\n\r\n") {
+            Some(i) => (
+                String::from_utf8_lossy(&out[..i]).into_owned(),
+                out[i + 4..].to_vec(),
+            ),
+            None => (text.into_owned(), Vec::new()),
         };
-        (status, body)
+        (status, head, body)
     }
 
     fn get(&self, path: &str) -> (u16, Value) {
@@ -310,11 +319,15 @@ fn bad_requests_get_4xx_json_errors_and_the_server_goes_on() {
             if takes.contains(method) {
                 continue;
             }
-            let (st, body) = srv.raw(
+            let (st, head, body) = srv.raw_with_head(
                 format!(
                     "{method} {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Length: 0\r\n\r\n"
                 )
                 .as_bytes(),
+            );
+            assert!(
+                head.contains(&format!("\r\nAllow: {takes}\r\n")),
+                "{method} {path}: {head}"
             );
             refused(
                 (st, serde_json::from_slice(&body).unwrap_or(Value::Null)),

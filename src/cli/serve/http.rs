@@ -36,6 +36,8 @@ pub struct Response {
     pub content_type: &'static str,
     pub cache: &'static str,
     pub body: Vec<u8>,
+    /// The methods the path takes, sent as `Allow` (a 405 must say them).
+    pub allow: Option<&'static str>,
 }
 
 /// What a handler did with a request.
@@ -55,6 +57,7 @@ fn error(status: u16, message: &str) -> Response {
         content_type: "application/json",
         cache: "no-store",
         body: serde_json::to_vec(&body).expect("JSON values serialise"),
+        allow: None,
     }
 }
 
@@ -85,6 +88,10 @@ pub fn write_response(out: &mut TcpStream, r: &Response, keep: bool) -> std::io:
     head.push_str(r.content_type);
     head.push_str("\r\nCache-Control: ");
     head.push_str(r.cache);
+    if let Some(allow) = r.allow {
+        head.push_str("\r\nAllow: ");
+        head.push_str(allow);
+    }
     head.push_str("\r\nContent-Length: ");
     head.push_str(&r.body.len().to_string());
     head.push_str(if keep {

@@ -184,6 +184,7 @@ fn json_response(status: u16, v: &Value) -> Response {
         content_type: "application/json",
         cache: "no-store",
         body: serde_json::to_vec(v).expect("JSON values serialise"),
+        allow: None,
     }
 }
 
@@ -231,7 +232,11 @@ where
             },
         }),
     };
-    Handled::Respond(response.unwrap_or_else(|r| refuse(&r)))
+    let mut response = response.unwrap_or_else(|r| refuse(&r));
+    if response.status == 405 {
+        response.allow = allowed(path);
+    }
+    Handled::Respond(response)
 }
 
 /// The methods a path that exists takes (`None`: no such path). Every
@@ -259,6 +264,7 @@ fn page(text: &'static str, kind: &'static str) -> Response {
         content_type: kind,
         cache: "no-cache",
         body: text.as_bytes().to_vec(),
+        allow: None,
     }
 }
 
