@@ -329,6 +329,15 @@ fn bad_requests_get_4xx_json_errors_and_the_server_goes_on() {
                 head.contains(&format!("\r\nAllow: {takes}\r\n")),
                 "{method} {path}: {head}"
             );
+            if method == "HEAD" {
+                // Its status and headers only: a body would be read as the
+                // next response.
+                assert!(
+                    head.starts_with("HTTP/1.1 405 ") && body.is_empty(),
+                    "{path}: {head} {body:?}"
+                );
+                continue;
+            }
             refused(
                 (st, serde_json::from_slice(&body).unwrap_or(Value::Null)),
                 405,

@@ -79,6 +79,12 @@ fn reason(status: u16) -> &'static str {
 
 /// Writes `r` in one piece (with `Connection: close` unless `keep`).
 pub fn write_response(out: &mut TcpStream, r: &Response, keep: bool) -> std::io::Result<()> {
+    write_parts(out, r, keep, true)
+}
+
+/// `r` with its body (`false`: only its status and headers, the answer
+/// to a HEAD request, whose Content-Length is still the body's).
+fn write_parts(out: &mut TcpStream, r: &Response, keep: bool, with_body: bool) -> std::io::Result<()> {
     let mut head = String::with_capacity(160);
     head.push_str("HTTP/1.1 ");
     head.push_str(&r.status.to_string());
@@ -101,7 +107,9 @@ pub fn write_response(out: &mut TcpStream, r: &Response, keep: bool) -> std::io:
     });
     let mut all = Vec::with_capacity(head.len() + r.body.len());
     all.extend_from_slice(head.as_bytes());
-    all.extend_from_slice(&r.body);
+    if with_body {
+        all.extend_from_slice(&r.body);
+    }
     out.write_all(&all)
 }
 
@@ -316,6 +324,9 @@ where
         }
         let body = buf[end..end + head.length].to_vec();
         buf.drain(..end + head.length);
+        // A response to HEAD has no body (a client reading one would take
+        // it for the next response).
+        let with_body = head.method != "HEAD";
         let req = Request {
             method: head.method,
             target: head.target,
@@ -323,7 +334,7 @@ where
         };
         match handle(req, &mut conn) {
             Handled::Respond(r) => {
-                if write_response(&mut conn, &r, head.keep).is_err() || !head.keep {
+                if write_parts(&mut conn, &r, head.keep, with_body).is_err() || !head.keep {
                     return;
                 }
             }
