@@ -25,12 +25,6 @@ use crate::{distance_named, explorer_named, rule_named, to_py};
 /// nothing measurable.
 const SIGNAL_CHECK: Duration = Duration::from_millis(50);
 
-/// Memory a run may take unless the caller says otherwise, in bytes: the
-/// command line's default (`--memory-limit`), what the machine has.
-pub(crate) fn default_memory_limit() -> u128 {
-    asad::memory::default_limit()
-}
-
 /// State ids a learner without a state count accepts: below 2^24, so that a
 /// stray huge id cannot make the table's id index take gigabytes.
 const DEFAULT_MAX_STATE: u64 = 1 << 24;
@@ -355,7 +349,8 @@ impl Learner {
         self.check_same_world(py, world)?;
         let states = w.state_count() as u64;
         self.max_state = self.max_state.max(states);
-        self.core.check_fits(w.state_count(), default_memory_limit())?;
+        self.core
+            .check_fits(w.state_count(), asad::memory::default_limit())?;
         self.world = Some(world.clone().unbind());
         let (core, rng) = (&mut self.core, &mut self.rng);
         let (taken, stopped) = py.detach(|| with_core!(core, c => c.run(&*w, rng, steps)));
@@ -505,7 +500,7 @@ pub fn learn(
     let inner: SharedWorld = w.inner.clone();
     let mut config = Config::new(
         rule.map(rule_named).transpose()?,
-        memory_limit.unwrap_or_else(default_memory_limit),
+        memory_limit.unwrap_or_else(asad::memory::default_limit),
     );
     if let Some(e) = explore {
         config.explorer = explorer_named(e)?;

@@ -503,7 +503,7 @@ impl Table {
         memory_limit: Option<u128>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let w = self.world_or_err()?.clone();
-        let limit = memory_limit.unwrap_or_else(crate::learner::default_memory_limit);
+        let limit = memory_limit.unwrap_or_else(asad::memory::default_limit);
         let table = &self.file.table;
         let ev = py
             .detach(|| {
@@ -637,7 +637,7 @@ impl Path {
 #[pyfunction]
 #[pyo3(signature = (path, *, memory_limit = None))]
 pub fn load(path: PathBuf, memory_limit: Option<u128>) -> PyResult<Table> {
-    let limit = memory_limit.unwrap_or_else(crate::learner::default_memory_limit);
+    let limit = memory_limit.unwrap_or_else(asad::memory::default_limit);
     match persist::load_all(&path, limit) {
         Ok((file, _, world)) => {
             let source = file.meta.world.clone();

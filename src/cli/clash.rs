@@ -91,11 +91,15 @@ fn place(path: &Path) -> Option<PathBuf> {
         return Some(p);
     }
     let name = path.file_name()?;
-    let dir = match path.parent() {
+    Some(std::fs::canonicalize(directory_of(path)).ok()?.join(name))
+}
+
+/// The directory a file path names its file in (`.` for a bare name).
+pub(super) fn directory_of(path: &Path) -> &Path {
+    match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
-    };
-    Some(std::fs::canonicalize(dir).ok()?.join(name))
+    }
 }
 
 #[cfg(test)]

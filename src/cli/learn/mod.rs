@@ -400,10 +400,7 @@ pub(super) fn check_file(out: &Path, usage: &str, doing: &str) -> Result<()> {
     if out.is_dir() {
         bail!("{}: is a directory; {usage}", out.display());
     }
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
+    let parent = super::clash::directory_of(out);
     if !parent.is_dir() {
         bail!(
             "{}: cannot {doing} there: directory {} does not exist",
