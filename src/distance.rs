@@ -76,6 +76,16 @@ pub trait Distance: Copy + PartialOrd + PartialEq + Debug + Send + Sync + 'stati
     }
     /// Little-endian bytes, for table files.
     fn write_le(self, out: &mut Vec<u8>);
+    /// Appends every value of `values` as [`write_le`](Self::write_le)
+    /// would one by one. Saving a table is mostly this; the numeric types
+    /// write a row in one pass the compiler turns into plain copies on a
+    /// little-endian machine.
+    fn write_le_all(values: &[Self], out: &mut Vec<u8>) {
+        out.reserve(values.len() * Self::BYTES);
+        for &v in values {
+            v.write_le(out);
+        }
+    }
     /// Reads a value written by [`write_le`](Self::write_le).
     fn read_le(bytes: &[u8]) -> Self;
 }
@@ -127,6 +137,13 @@ macro_rules! integer_distance {
             fn write_le(self, out: &mut Vec<u8>) {
                 out.extend_from_slice(&self.to_le_bytes());
             }
+            fn write_le_all(values: &[Self], out: &mut Vec<u8>) {
+                let start = out.len();
+                out.resize(start + values.len() * Self::BYTES, 0);
+                for (bytes, v) in out[start..].chunks_exact_mut(Self::BYTES).zip(values) {
+                    bytes.copy_from_slice(&v.to_le_bytes());
+                }
+            }
             fn read_le(bytes: &[u8]) -> Self {
                 let mut b = [0u8; std::mem::size_of::<$t>()];
                 b.copy_from_slice(&bytes[..std::mem::size_of::<$t>()]);
@@ -162,6 +179,13 @@ impl Distance for f64 {
     }
     fn write_le(self, out: &mut Vec<u8>) {
         out.extend_from_slice(&self.to_le_bytes());
+    }
+    fn write_le_all(values: &[Self], out: &mut Vec<u8>) {
+        let start = out.len();
+        out.resize(start + values.len() * Self::BYTES, 0);
+        for (bytes, v) in out[start..].chunks_exact_mut(Self::BYTES).zip(values) {
+            bytes.copy_from_slice(&v.to_le_bytes());
+        }
     }
     fn read_le(bytes: &[u8]) -> Self {
         let mut b = [0u8; 8];
@@ -495,6 +519,31 @@ mod tests {
         assert_eq!(60_000u16.add(10_000), u16::INFINITY);
         assert_eq!(u16::INFINITY.add(1), u16::INFINITY);
         assert_eq!(2u32.add(3), 5);
+    }
+
+    /// A table file is written with `write_le_all` and read back with
+    /// `read_le`, so the two must agree with `write_le`, after bytes already
+    /// in the buffer, on every kind of value (`INFINITY` and `-0.0` too).
+    fn writes_like_one_by_one<D: Distance + std::fmt::Debug>(values: &[D]) {
+        let mut one_by_one = vec![7u8, 7];
+        for &v in values {
+            v.write_le(&mut one_by_one);
+        }
+        let mut all = vec![7u8, 7];
+        D::write_le_all(values, &mut all);
+        assert_eq!(all, one_by_one, "{}", D::NAME);
+        for (bytes, &v) in all[2..].chunks_exact(D::BYTES).zip(values) {
+            assert_eq!(D::read_le(bytes).to_f64().to_bits(), v.to_f64().to_bits());
+        }
+    }
+
+    #[test]
+    fn write_le_all_is_write_le_one_by_one() {
+        writes_like_one_by_one::<u16>(&[0, 1, 258, u16::INFINITY]);
+        writes_like_one_by_one::<u32>(&[0, 1, 0x0102_0304, u32::INFINITY]);
+        writes_like_one_by_one::<f64>(&[0.0, -0.0, 1.5, 1e300, f64::INFINITY]);
+        writes_like_one_by_one::<Octile>(&[Octile::new(3, 4), Octile::new(258, 0), Octile::INFINITY]);
+        writes_like_one_by_one::<u16>(&[]);
     }
 
     #[test]

@@ -240,9 +240,7 @@ impl<D: Distance> RowMemory<D> {
     /// Appends the checkpoint form: time-since, last actions, dirty flags,
     /// terminal flags, then `row_changed`, all little-endian.
     pub(crate) fn write_le(&self, out: &mut Vec<u8>) {
-        for &d in &self.since {
-            d.write_le(out);
-        }
+        D::write_le_all(&self.since, out);
         out.extend_from_slice(&self.last_action);
         out.extend_from_slice(&self.dirty);
         out.extend(self.terminal.iter().map(|&t| u8::from(t)));
@@ -305,9 +303,7 @@ impl<D: Distance> PairMemory<D> {
         for &x in &self.tried {
             out.extend_from_slice(&x.to_le_bytes());
         }
-        for &d in &self.action_cost {
-            d.write_le(out);
-        }
+        D::write_le_all(&self.action_cost, out);
     }
 
     /// Bytes of [`write_le`](Self::write_le) for `pairs` pairs.

@@ -180,9 +180,7 @@ impl<'a, D: Distance> Encoder<'a, D> {
                             let mut out =
                                 PlacedWriter::new(file, dist_at + (goals.start * n * D::BYTES) as u64);
                             for goal in goals.clone() {
-                                for &d in table.goal_row(goal).0 {
-                                    d.write_le(&mut out.buf);
-                                }
+                                D::write_le_all(table.goal_row(goal).0, &mut out.buf);
                                 out.spill_if_full()?;
                             }
                             let dist_crc = out.finish()?;
@@ -309,7 +307,5 @@ impl Write for Checksummed<'_> {
 /// file are goal row by goal row, each row's sources contiguous in the
 /// table; then the best actions the same way; then the row states).
 fn encode_distances<D: Distance>(t: &Table<D>, goal: usize, out: &mut Vec<u8>) {
-    for &d in t.goal_row(goal).0 {
-        d.write_le(out);
-    }
+    D::write_le_all(t.goal_row(goal).0, out);
 }

@@ -189,9 +189,7 @@ pub fn encode_state<D: Distance>(run: &Run<'_, D>, plan: &serde_json::Value) -> 
             d.write_le(&mut out);
         }
         for g in 0..n {
-            for &d in l.table.goal_row(g).0 {
-                d.write_le(&mut out);
-            }
+            D::write_le_all(l.table.goal_row(g).0, &mut out);
         }
         for g in 0..n {
             out.extend_from_slice(l.table.goal_row(g).1);
