@@ -31,6 +31,7 @@ from typing import Iterable, Sequence, Union
 from ._asad import (
     DEFAULT_EXPLORER,
     DEFAULT_RULE,
+    DEFAULT_SEED,
     EXPLORERS,
     RULES,
     CompressedTable,
@@ -48,6 +49,7 @@ from . import render
 __all__ = [
     "DEFAULT_EXPLORER",
     "DEFAULT_RULE",
+    "DEFAULT_SEED",
     "EXPLORERS",
     "RULES",
     "CompressedTable",

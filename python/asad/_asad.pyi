@@ -10,6 +10,7 @@ __version__: str
 RULES: List[str]
 DEFAULT_RULE: str
 DEFAULT_EXPLORER: str
+DEFAULT_SEED: int
 EXPLORERS: List[str]
 
 State = Union[int, str]

@@ -192,7 +192,7 @@ impl Learner {
     /// O(1) per step and changes nothing on an environment that does not
     /// change. `detections` counts what it noticed, and `nondeterministic`
     /// names a (state, action) that keeps leading to different places.
-    #[pyo3(signature = (actions, *, rule = None, explore = None, seed = 0, distance = None, states = None, consolidate = None, watch = false))]
+    #[pyo3(signature = (actions, *, rule = None, explore = None, seed = asad::train::DEFAULT_SEED, distance = None, states = None, consolidate = None, watch = false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         actions: &Bound<'_, PyAny>,
@@ -482,7 +482,7 @@ impl Learner {
 /// MiB); by default what the machine has, as on the command line:
 /// MemAvailable, or the cgroup's limit where one is set and smaller.
 #[pyfunction]
-#[pyo3(signature = (world, *, rule = None, explore = None, steps = asad::train::DEFAULT_STEPS, seed = 0, start = None, distance = None, consolidate = None, memory_limit = None))]
+#[pyo3(signature = (world, *, rule = None, explore = None, steps = asad::train::DEFAULT_STEPS, seed = asad::train::DEFAULT_SEED, start = None, distance = None, consolidate = None, memory_limit = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn learn(
     py: Python<'_>,

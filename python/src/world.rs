@@ -178,7 +178,7 @@ impl World {
     }
 
     /// Where a walk starts: the world's start, or one drawn from `seed`.
-    #[pyo3(signature = (seed = 0))]
+    #[pyo3(signature = (seed = asad::train::DEFAULT_SEED))]
     fn start_state(&self, seed: u64) -> StateId {
         self.inner.start_state(&mut SeededRng::seed_from_u64(seed))
     }

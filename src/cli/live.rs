@@ -48,7 +48,8 @@ pub struct Args {
     /// Do not consolidate (after all pairs are tried, and after repairs).
     #[arg(long)]
     no_consolidate: bool,
-    #[arg(long, default_value_t = 0)]
+    /// Seed of every random choice (start state, actions), as in `asad learn`.
+    #[arg(long, default_value_t = asad::train::DEFAULT_SEED)]
     seed: u64,
     /// A (state, action) that keeps leading to different places is an error.
     #[arg(long)]

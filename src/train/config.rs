@@ -19,6 +19,10 @@ pub const DEFAULT_RULE: Rule = Rule::Forward;
 pub const DEFAULT_EXPLORER: ExplorerKind = ExplorerKind::Frontier;
 /// Exploration steps unless told otherwise.
 pub const DEFAULT_STEPS: u64 = 100_000;
+/// The seed of every random choice unless told otherwise: the same in
+/// `learn`, `live`, `serve` and Python, so that one world learned in any of
+/// them walks the same way.
+pub const DEFAULT_SEED: u64 = 0;
 /// Seconds between periodic checkpoints unless told otherwise.
 pub const DEFAULT_CHECKPOINT_SECS: f64 = 60.0;
 

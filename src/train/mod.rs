@@ -15,8 +15,8 @@ mod session;
 pub mod until;
 
 pub use config::{
-    Config, DEFAULT_CHECKPOINT_SECS, DEFAULT_EXPLORER, DEFAULT_RULE, DEFAULT_STEPS, ResumeOverrides,
-    check_memory, default_consolidation, learner_bytes_for, resume_config,
+    Config, DEFAULT_CHECKPOINT_SECS, DEFAULT_EXPLORER, DEFAULT_RULE, DEFAULT_SEED, DEFAULT_STEPS,
+    ResumeOverrides, check_memory, default_consolidation, learner_bytes_for, resume_config,
 };
 pub use outcome::{Finished, Interrupted, Outcome, Phase, Stopped, Unsaved};
 pub use outputs::{rescue, rescue_paths};

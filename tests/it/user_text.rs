@@ -19,6 +19,27 @@ const FORMS: [&str; 7] = [
     "graph file",
 ];
 
+/// "Defaults must agree everywhere": a world learned by `learn`, `live`
+/// or `serve` (and Python, `python/tests/test_learn.py`) without `--seed`
+/// walks from the same seed.
+#[test]
+fn every_command_that_learns_has_the_same_default_seed() {
+    let want = asad::train::DEFAULT_SEED;
+    for command in ["learn", "live", "serve"] {
+        let long = ok(&[command, "--help"]);
+        let section = long
+            .split("\n      --")
+            .find(|option| option.starts_with("seed <SEED>"))
+            .unwrap_or_else(|| panic!("`asad {command} --help` has no --seed:\n{long}"));
+        assert!(
+            section.contains(&format!("[default: {want}]")),
+            "`asad {command} --help`: {section}"
+        );
+    }
+    let report: serde_json::Value = serde_json::from_str(&ok(&["learn", "paper-graph", "--json"])).unwrap();
+    assert_eq!(report["seed"], want);
+}
+
 #[test]
 fn every_command_that_takes_a_world_lists_every_spec_form() {
     for command in ["learn", "solve", "world", "compare", "render"] {

@@ -195,7 +195,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
                 rule,
                 explorer: args.explore.unwrap_or(asad::train::DEFAULT_EXPLORER),
                 consolidate: !args.no_consolidate && asad::train::default_consolidation(rule),
-                seed: args.seed.unwrap_or(0),
+                seed: args.seed.unwrap_or(asad::train::DEFAULT_SEED),
                 steps: args.steps.unwrap_or(asad::train::DEFAULT_STEPS),
                 strict: args.strict,
                 json: args.json,

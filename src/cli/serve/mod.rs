@@ -57,8 +57,9 @@ pub struct Args {
     /// fills in slowly enough to watch (0: as fast as it goes).
     #[arg(long, value_name = "N", default_value_t = 20_000)]
     steps_per_second: u64,
-    /// Learning a world: the explorer's seed.
-    #[arg(long, default_value_t = 1)]
+    /// Learning a world: the seed of the start state and the explorer, as
+    /// in `asad learn`.
+    #[arg(long, default_value_t = asad::train::DEFAULT_SEED)]
     seed: u64,
 }
 
