@@ -364,20 +364,48 @@ impl<D: Distance> Derived<D> {
         let stride = table.stride();
         let n = table.len();
         let (dist, _, _) = table.storage();
-        let mut mirror = crate::table::filled_large(stride * stride, D::INFINITY);
-        // In tiles, so that both the reads and the writes stay in cache.
-        const TILE: usize = 64;
-        for g0 in (0..n).step_by(TILE) {
-            for s0 in (0..n).step_by(TILE) {
-                for g in g0..(g0 + TILE).min(n) {
-                    for s in s0..(s0 + TILE).min(n) {
-                        mirror[s * stride + g] = dist[g * stride + s];
-                    }
+        // At the same stride the old copy is written over in place: the
+        // model rule rebuilds it at every refresh, and fresh memory costs
+        // the system a page zeroed for every 4 KiB. Entries beyond the `n`
+        // states are never written, so they are still `INFINITY` (states
+        // are only ever added).
+        let mut mirror = std::mem::take(&mut self.mirror);
+        if self.mirror_stride != stride || mirror.len() != stride * stride {
+            drop(mirror); // the old copy goes before the new one is made
+            mirror = crate::table::filled_large(stride * stride, D::INFINITY);
+        }
+        // Each thread writes the mirror rows of a run of sources.
+        let threads = crate::threads::for_goals(n);
+        let per = n.div_ceil(threads).max(1);
+        let sources = mirror[..n * stride].chunks_mut(per * stride);
+        if threads < 2 {
+            sources.for_each(|rows| transpose_into(rows, 0, dist, stride, n));
+        } else {
+            std::thread::scope(|scope| {
+                for (k, rows) in sources.enumerate() {
+                    scope.spawn(move || transpose_into(rows, k * per, dist, stride, n));
                 }
-            }
+            });
         }
         self.mirror = mirror;
         self.mirror_stride = stride;
+    }
+}
+
+/// Writes `rows`, the mirror rows of the sources from `first` on, from the
+/// goal-major distances `dist` of `n` states at `stride`.
+fn transpose_into<D: Distance>(rows: &mut [D], first: usize, dist: &[D], stride: usize, n: usize) {
+    let sources = first..first + rows.len() / stride;
+    // In tiles, so that both the reads and the writes stay in cache.
+    const TILE: usize = 64;
+    for g0 in (0..n).step_by(TILE) {
+        for s0 in sources.clone().step_by(TILE) {
+            for g in g0..(g0 + TILE).min(n) {
+                for s in s0..(s0 + TILE).min(sources.end) {
+                    rows[(s - first) * stride + g] = dist[g * stride + s];
+                }
+            }
+        }
     }
 }
 
