@@ -302,3 +302,46 @@ def test_frozenlake_whose_map_changes_is_relearned():
     first_table = asad.gym.learn(SwitchingMap(first, second, switch=10**9), steps=4_000, seed=0, explore="recent")
     d1 = first_table.distances(size=16)
     assert any(d1[s, g] != dist[s].get(g, math.inf) for s in states if s not in holes for g in states)
+
+
+class UniformStarts(gym.Env):
+    """A 4x4 grid (actions left, down, right, up; a move off the grid stays)
+    whose episodes end on arriving at the goal, 5, and start anywhere,
+    the goal included: the walk leaves the goal only after resets there.
+    ``P`` and ``initial_state_distrib`` as the toy-text environments have
+    them, for the truth."""
+
+    observation_space = gym.spaces.Discrete(16)
+    action_space = gym.spaces.Discrete(4)
+    GOAL = 5
+
+    def __init__(self):
+        self.P = {}
+        for s in range(16):
+            r, c = divmod(s, 4)
+            self.P[s] = {}
+            for a, (dr, dc) in enumerate([(0, -1), (1, 0), (0, 1), (-1, 0)]):
+                t = min(3, max(0, r + dr)) * 4 + min(3, max(0, c + dc))
+                self.P[s][a] = [(1.0, t, 0.0, t == self.GOAL)]
+        self.initial_state_distrib = np.ones(16) / 16
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.s = int(self.np_random.integers(16))
+        return self.s, {}
+
+    def step(self, action):
+        _, self.s, reward, done = self.P[self.s][int(action)][0]
+        return self.s, reward, done, False, {}
+
+
+@pytest.mark.parametrize("explore", ["frontier", "random"])
+def test_a_goal_where_episodes_also_start_keeps_its_paths(explore):
+    # The watcher took every arrival at the goal for a change (the goal
+    # turned into a dead end, its actions gone): the goal's row went to
+    # inf (5 -> 1, walked after every reset there, unknown) and 24 pairs
+    # differed from the model.
+    env = UniformStarts()
+    table = asad.gym.learn(env, steps=20_000, seed=0, explore=explore)
+    check_against_truth(env, table)
+    assert table.distance(5, 1) == 1

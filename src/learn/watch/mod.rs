@@ -105,12 +105,24 @@ pub struct Watcher {
     /// Pairs to re-try soon ([`suspects`]): per pair, and how many.
     suspect: Vec<bool>,
     suspects: usize,
-    /// The pair walked at the learner's latest step, and that step: the
-    /// walk into a state that ends an episode (`mark_terminal`) is no sign
-    /// that the state became a dead end, even when it left that state (a
-    /// self-loop). Not saved: nothing marks a state terminal between a
-    /// step and a checkpoint.
-    walked: Option<(usize, u64)>,
+    /// The pair walked at the learner's latest step, that step, and
+    /// whether the pair's outcome before it (the same place) ended an
+    /// episode (`None`: no such outcome): the walk into a state that ends an
+    /// episode (`mark_terminal`) is no sign that the state became a dead
+    /// end, even when it left that state (a self-loop). Not saved: nothing
+    /// marks a state terminal between a step and a checkpoint.
+    walked: Option<(usize, u64, Option<bool>)>,
+    /// Per pair: whether its last outcome ended an episode.
+    ended: Vec<bool>,
+    /// Per row: whether the walk has left it after arriving there by a step
+    /// that did not end the episode (since it was last found a dead end).
+    /// A state left only after resets there (an environment that may start
+    /// where its episodes end) is no dead end when an episode ends there.
+    passed: Vec<bool>,
+    /// The row the latest step arrived at, until an episode ends there.
+    arrived: Option<Row>,
+    // (`ended`, `passed` and `arrived` are read by `mark_terminal` only,
+    // which changing-world checkpoints never call: not saved either.)
 }
 
 /// A distance as a heap key (never NaN).
@@ -156,6 +168,9 @@ impl Watcher {
             suspect: Vec::new(),
             suspects: 0,
             walked: None,
+            ended: Vec::new(),
+            passed: Vec::new(),
+            arrived: None,
         }
     }
 
@@ -181,6 +196,10 @@ impl Watcher {
             self.last_cost.resize(pairs, f64::NAN);
             self.changes.resize(pairs, 0);
             self.suspect.resize(pairs, false);
+            self.ended.resize(pairs, false);
+        }
+        if self.passed.len() < rows {
+            self.passed.resize(rows, false);
         }
     }
 
@@ -208,6 +227,10 @@ impl Watcher {
         let to_row = learner.table().row_of(step.to);
         let mut noticed = Noticed::Nothing;
         let last = self.last_to[edge];
+        let ended_before = (last != NONE && to_row == Some(last as Row)).then_some(self.ended[edge]);
+        if self.arrived == Some(from) {
+            self.passed[from] = true;
+        }
         if last != NONE {
             let moved = to_row != Some(last as Row);
             let recosted = !moved && self.last_cost[edge] != step.cost;
@@ -242,7 +265,7 @@ impl Watcher {
             }
         }
         learner.observe(action, step)?;
-        self.walked = Some((edge, learner.steps()));
+        self.walked = Some((edge, learner.steps(), ended_before));
         self.grow(learner.table().len());
         self.tried_again(edge);
         let to = learner
@@ -251,6 +274,8 @@ impl Watcher {
             .expect("observe inserts the state");
         self.last_to[edge] = to as u32;
         self.last_cost[edge] = step.cost;
+        self.ended[edge] = false;
+        self.arrived = Some(to);
         if noticed != Noticed::Nothing {
             self.propagate_decreases(learner, from, action);
         }
@@ -258,11 +283,17 @@ impl Watcher {
     }
 
     /// The episode ended where the agent is ([`Learner::mark_terminal`],
-    /// which this calls): no action can be taken there. If actions were
-    /// taken there before, the state has become a dead end (a cell that
-    /// turned into a hole), and every entry whose path left it is raised;
-    /// but not the one walked at the latest step, the walk that ended here
-    /// (a self-loop into a state that ends the episode).
+    /// which this calls): no action can be taken there. If the state has
+    /// become a dead end (a cell that turned into a hole), every entry
+    /// whose path left it is raised; but not the one walked at the latest
+    /// step, the walk that ended here (a self-loop into a state that ends
+    /// the episode). It has become one when the step that arrived did not
+    /// end the episode the last time it was taken, or, taken for the first
+    /// time, when the walk has left the state after arriving by a step that
+    /// did not end the episode. A state whose actions were only taken after
+    /// resets there (an environment that may start where its episodes end)
+    /// is no dead end, and neither is one entered again the way that ended
+    /// an episode before.
     ///
     /// # Errors
     /// As [`Learner::mark_terminal`].
@@ -270,10 +301,22 @@ impl Watcher {
         learner.mark_terminal()?;
         let row = learner.current_row().expect("mark_terminal checked the walk");
         self.grow(learner.table().len());
-        let just_walked = self
-            .walked
-            .filter(|&(_, at)| at == learner.steps())
-            .map(|(e, _)| e);
+        let latest = self.walked.filter(|&(_, at, _)| at == learner.steps());
+        let just_walked = latest.map(|(e, _, _)| e);
+        if self.arrived == Some(row) {
+            self.arrived = None;
+        }
+        if let Some(e) = just_walked {
+            self.ended[e] = true;
+        }
+        let dead_end = match latest {
+            Some((_, _, Some(ended_before))) => !ended_before,
+            _ => self.passed[row],
+        };
+        if !dead_end {
+            return Ok(());
+        }
+        self.passed[row] = false;
         for b in 0..self.actions {
             let edge = row * self.actions + b;
             if self.last_to[edge] != NONE && Some(edge) != just_walked {
@@ -620,6 +663,46 @@ mod tests {
         watch.mark_terminal(&mut l).unwrap();
         assert_eq!(watch.detections().outcome, 1);
         assert_eq!(l.table().distance(1, 1), Some(u16::MAX));
+    }
+
+    #[test]
+    fn a_state_where_episodes_start_and_end_is_no_dead_end() {
+        // a <-> b by action 0; arriving at b ends the episode, and resets
+        // may put the agent at b (a gridworld whose resets are uniform
+        // over the cells, goal included). b is left only after resets.
+        let (a, b) = (0, 1);
+        let mut l = Learner::<u16>::new(Rule::Forward, 1);
+        let mut watch = Watcher::new(1);
+        for _ in 0..3 {
+            l.begin_episode(b);
+            watch.observe(&mut l, 0, Step { to: a, cost: 1.0 }).unwrap();
+            watch.observe(&mut l, 0, Step { to: b, cost: 1.0 }).unwrap();
+            watch.mark_terminal(&mut l).unwrap();
+        }
+        assert_eq!(watch.detections().outcome, 0);
+        assert_eq!(
+            l.table().distance(b, a),
+            Some(1),
+            "b -> a was walked after every reset"
+        );
+        assert_eq!(l.table().distance(b, b), Some(2));
+        // A state whose episodes end only one way in, and that is left by a
+        // self-loop that does not end them: the first end there looks like
+        // a change, the ones after it no more.
+        let mut l = Learner::<u16>::new(Rule::Forward, 2);
+        let mut watch = Watcher::new(2);
+        l.begin_episode(b);
+        watch.observe(&mut l, 1, Step { to: b, cost: 1.0 }).unwrap();
+        for _ in 0..3 {
+            watch.observe(&mut l, 0, Step { to: a, cost: 1.0 }).unwrap();
+            watch.observe(&mut l, 0, Step { to: b, cost: 1.0 }).unwrap();
+            watch.mark_terminal(&mut l).unwrap();
+            l.begin_episode(b);
+            watch.observe(&mut l, 1, Step { to: b, cost: 1.0 }).unwrap();
+        }
+        assert_eq!(watch.detections().outcome, 2, "b's two actions, raised once");
+        watch.settle(&mut l);
+        assert_eq!(l.table().distance(b, a), Some(1));
     }
 
     #[test]
