@@ -102,7 +102,11 @@ fn counts_of_one_are_singular() {
         "{out}"
     );
     let table = dir.path().join("one.tbl");
-    ok(&["learn", s(&one), "--steps", "1", "-o", s(&table)]);
+    let out = ok(&["learn", s(&one), "--steps", "1", "-o", s(&table)]);
+    assert!(
+        out.starts_with(&format!("learned {} (1 state, 1 action) with rule ", s(&one))),
+        "{out}"
+    );
     let out = ok(&["eval", s(&table)]);
     assert!(out.contains(", 1 step, start A)"), "{out}");
     let out = ok(&[

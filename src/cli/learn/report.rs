@@ -331,10 +331,10 @@ fn walk_text(r: &Report, ev: Option<&Evaluation>, plan: &Plan) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "learned {} ({} states, {} actions) with rule {}, explorer {}, seed {}, start {}",
+        "learned {} ({}, {}) with rule {}, explorer {}, seed {}, start {}",
         r.world,
-        r.world_states,
-        r.actions,
+        count_text(r.world_states as u64, "state", "states"),
+        count_text(r.actions as u64, "action", "actions"),
         r.rule,
         r.explorer,
         r.seed,
