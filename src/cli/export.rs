@@ -59,8 +59,14 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         );
     }
     asad::export::check_outputs(&args.output)?;
-    let (file, _, world) = persist::load_all(&args.file, limit)?;
-    if let Some(warning) = foreign_warning(&file, &*world) {
+    // A table of an external environment (Gymnasium) has no world to
+    // check it against; its arrays need none.
+    let (file, world) = match persist::load_all(&args.file, limit) {
+        Ok((file, _, world)) => (file, Some(world)),
+        Err(asad::Error::ExternalWorld { .. }) => (persist::load_with_state(&args.file, limit)?.0, None),
+        Err(e) => return Err(e.into()),
+    };
+    if let Some(warning) = world.and_then(|world| foreign_warning(&file, &*world)) {
         eprintln!(
             "warning: {}: {warning}; exporting it as it is",
             args.file.display()

@@ -10,7 +10,7 @@ use asad::table::AnyTable;
 use asad::world::{self, Step, WorldSource};
 use asad::{DistanceKind, Error};
 
-use crate::common::{asad, stderr};
+use crate::common::{asad, ok, s, stderr};
 
 /// A table of a 3-state ring walked from outside, as the Python bindings
 /// would write it: labels are the environment's observations.
@@ -82,4 +82,38 @@ fn eval_and_query_say_the_world_cannot_be_rebuilt() {
         );
         assert!(!err.contains("not a valid asad table file"), "{args:?}: {err}");
     }
+}
+
+#[test]
+fn export_writes_an_external_table_without_its_world() {
+    // It needs no world: export refused it as eval does ("cannot rebuild").
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ring.tbl");
+    let file = external_table(&path);
+    let out = dir.path().join("npy");
+    let o = asad(&["export", s(&path), "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(stderr(&o), "");
+    let labels: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("labels.json")).unwrap()).unwrap();
+    assert_eq!(labels["world"], "external:gymnasium:Ring-v0");
+    assert_eq!(labels["states"], serde_json::json!(file.meta.states));
+    // distances.npy (format 1.0): magic, version, header length, header,
+    // then float64 [source, goal].
+    let bytes = std::fs::read(out.join("distances.npy")).unwrap();
+    let data = 10 + usize::from(u16::from_le_bytes([bytes[8], bytes[9]]));
+    let n = file.table.len();
+    let dist: Vec<f64> = bytes[data..]
+        .chunks(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    assert_eq!(dist.len(), n * n);
+    for from in 0..n {
+        for to in 0..n {
+            let want = file.table.get_f64(from, to);
+            assert_eq!(dist[from * n + to], want, "{from} -> {to}");
+        }
+    }
+    let summary = ok(&["export", s(&path), "-o", s(&out), "--json"]);
+    assert!(summary.contains("\"states\":3"), "{summary}");
 }
