@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use asad::eval::scen::{Mismatch, ScenarioFailure, check_scenarios};
 use asad::eval::{Evaluation, evaluate_world, evaluate_world_bytes};
 use asad::persist::{self, TableFile};
-use asad::world::grid::GridWorld;
+use asad::world::grid::{GridWorld, Moves};
 use asad::world::{Layout, movingai};
 use asad::{Distance, Model, Table, with_table};
 
@@ -59,6 +59,9 @@ struct ScenJson {
     /// The first few failures, for people.
     #[serde(skip)]
     failure_text: Vec<String>,
+    /// Why many may fail: the table's moves are not the scenarios'.
+    #[serde(skip)]
+    note: Option<String>,
 }
 
 /// Checks the Moving AI scenarios of the file at `path` against `file`'s
@@ -80,7 +83,16 @@ fn check_scen_file(path: &Path, file: &TableFile, world: &dyn Model) -> Result<S
         );
     };
     let check = with_table!(&file.table, t => check_scenarios(grid, t, &scen, &name, 1e-6))?;
+    // Moving AI's lengths are octile: a 4-connected table (`PATH.map:4`,
+    // `grid:`) or a torus only matches where they happen to agree.
+    let note = (!check.all_match() && (grid.moves() != Moves::Octile || grid.wraps())).then(|| {
+        format!(
+            "(the scenarios' lengths are for 8-connected moves on the map as it is; this table's world is {}: learn PATH.map or PATH.map:8 for those)",
+            if grid.wraps() { "a torus" } else { "4-connected" }
+        )
+    });
     Ok(ScenJson {
+        note,
         file: name,
         total: check.total,
         matched: check.matched,
@@ -199,6 +211,9 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         );
         for line in &sc.failure_text {
             let _ = writeln!(s, "    {line}");
+        }
+        if let Some(note) = &sc.note {
+            let _ = writeln!(s, "    {note}");
         }
     }
     let _ = writeln!(s, "  evaluated in    {}", duration_text(seconds));

@@ -476,6 +476,11 @@ fn eval_checks_moving_ai_scenarios() {
     ok(&["solve", &format!("{ARENA_MAP}:4"), "-o", four]);
     let v = json(&["eval", four, "--no-walks", "--scen", ARENA_SCEN, "--json"]);
     assert!(v["scenarios"]["matched"].as_u64().unwrap() < 160);
+    // ...and the text says why, where the octile table's says nothing of it.
+    let note = "the scenarios' lengths are for 8-connected moves on the map as it is; this table's world is 4-connected";
+    let out = ok(&["eval", four, "--no-walks", "--scen", ARENA_SCEN]);
+    assert!(out.contains(note), "{out}");
+    assert!(!ok(&["eval", table, "--no-walks", "--scen", ARENA_SCEN]).contains("8-connected"));
     // A scenario file for a table that is not of a map is refused.
     let graph = dir.path().join("g.tbl");
     let graph = graph.to_str().unwrap();
