@@ -36,7 +36,9 @@ pub struct Evaluation {
     /// Pairs whose learned distance is below the truth: always 0 for a table
     /// learned on this world.
     pub below_truth: u64,
-    /// Mean of (learned − true) over reached pairs.
+    /// Mean of (learned − true) over reached pairs; an exact pair counts 0
+    /// (real distances equal within [`same_distance`]'s billionth may differ
+    /// in their last bits).
     pub mean_excess: f64,
     /// Pairs whose exploit walk (following best actions) costs exactly the truth.
     pub walks_optimal: u64,
@@ -684,7 +686,8 @@ fn tally_pairs<D: Distance>(
             continue;
         }
         tally.reached += 1;
-        if same_distance(l, t) {
+        let same = same_distance(l, t);
+        if same {
             tally.exact += 1;
         } else if l < t {
             tally.below_truth += 1;
@@ -694,6 +697,8 @@ fn tally_pairs<D: Distance>(
                 tally.excess_parts.0 += i128::from(l.0 - t.0);
                 tally.excess_parts.1 += i128::from(l.1 - t.1);
             }
+            // An exact pair of reals may differ in its last bits: no excess.
+            _ if same => {}
             _ => tally.excess_sum += l - t,
         }
         if !walk {

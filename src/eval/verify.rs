@@ -382,13 +382,14 @@ pub fn exact_by_construction<W: Model + ?Sized, D: Distance>(
             .sum()
     };
     let finite: u64 = crate::threads::map_runs(n, count).into_iter().sum();
-    Some(exact_evaluation(n, finite, 0.0))
+    Some(exact_evaluation(n, finite))
 }
 
 /// The evaluation (no walks) of an exact table over `states` states
-/// reachable from its start, `pairs` of them with a finite distance, the
-/// learned − true excesses adding up to `excess_sum` (0 but for reals).
-fn exact_evaluation(states: usize, pairs: u64, excess_sum: f64) -> super::Evaluation {
+/// reachable from its start, `pairs` of them with a finite distance: every
+/// pair exact, so no excess (real distances that are the same distance may
+/// differ in their last bits, which is no excess either).
+fn exact_evaluation(states: usize, pairs: u64) -> super::Evaluation {
     super::Evaluation {
         states,
         states_visited: states,
@@ -396,11 +397,7 @@ fn exact_evaluation(states: usize, pairs: u64, excess_sum: f64) -> super::Evalua
         exact: pairs,
         reached: pairs,
         below_truth: 0,
-        mean_excess: if pairs == 0 {
-            0.0
-        } else {
-            excess_sum / pairs as f64
-        },
+        mean_excess: 0.0,
         walks_optimal: 0,
         walks_reached: 0,
         walks_checked: 0,
@@ -439,9 +436,6 @@ pub struct ExactnessCheck<D: Distance> {
     next_goal: usize,
     /// Finite entries toward the verified goals.
     finite: u64,
-    /// Real distances: the sum of (learned − true) over them, added in the
-    /// evaluation's order (exact pairs of reals may differ in the last bits).
-    excess_sum: f64,
     /// The index, in `learned`'s order, of a source whose entry toward
     /// `next_goal` was wrong.
     witness: Option<usize>,
@@ -462,7 +456,6 @@ impl<D: Distance> ExactnessCheck<D> {
             learned: None,
             next_goal: 0,
             finite: 0,
-            excess_sum: 0.0,
             witness: None,
             truth: None,
         })
@@ -482,7 +475,6 @@ impl<D: Distance> ExactnessCheck<D> {
     pub fn reset(&mut self) {
         self.next_goal = 0;
         self.finite = 0;
-        self.excess_sum = 0.0;
         self.witness = None;
         self.truth = None;
     }
@@ -527,7 +519,7 @@ impl<D: Distance> ExactnessCheck<D> {
         };
         Ok(exact.then(|| {
             let u = self.universe.len();
-            exact_evaluation(u, self.finite, self.excess_sum)
+            exact_evaluation(u, self.finite)
         }))
     }
 
@@ -630,9 +622,7 @@ impl<D: Distance> ExactnessCheck<D> {
             for &s in universe {
                 let t = truth[s as usize].to_f64();
                 if t.is_finite() {
-                    let lf = learned.row_of(s).expect("verified: known");
                     self.finite += 1;
-                    self.excess_sum += learned.get(lf, lg).to_f64() - t;
                 }
             }
             self.next_goal += 1;

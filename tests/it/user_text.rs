@@ -73,6 +73,30 @@ fn an_exact_float_table_has_no_negative_zero_excess() {
     let out = ok(&["learn", ARENA_MAP, "--until-exact", "--steps", "3000000"]);
     assert!(out.contains("\n  mean excess     0 (learned minus true"), "{out}");
     assert!(!out.contains("-0"), "{out}");
+    // Learned left to right, (0.3 + 0.2) + 0.1 is an ulp below the truth's
+    // 0.3 + (0.2 + 0.1): the same distance, and no excess (the JSON said
+    // -6.9e-18 for a table exact in all 16 pairs; `eval` too).
+    let dir = tempfile::tempdir().unwrap();
+    let ring = write(
+        dir.path(),
+        "ring.txt",
+        "a go b 0.3\nb go c 0.2\nc go d 0.1\nd go a 1\n",
+    );
+    let table = dir.path().join("ring.tbl");
+    let args = [
+        "learn",
+        s(&ring),
+        "--until-exact",
+        "--no-consolidate",
+        "--json",
+        "-o",
+        s(&table),
+    ];
+    for out in [ok(&args), ok(&["eval", s(&table), "--json"])] {
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["evaluation"]["pairs_exact"], 16, "{out}");
+        assert_eq!(v["evaluation"]["mean_excess"].as_f64(), Some(0.0), "{out}");
+    }
 }
 
 #[test]
