@@ -106,8 +106,15 @@ impl Reader {
     /// tokens; the error is the message for that line.
     fn transition(&mut self, line_no: usize, tokens: &[&str]) -> std::result::Result<(), String> {
         if tokens.len() < 3 || tokens.len() > 4 {
+            // A Moving AI map under another name (`arena.map.txt`) is read
+            // as a graph file, by its name: say what it looks like.
+            let map = if tokens == ["type", "octile"] {
+                "; this looks like a Moving AI map: asad reads a file as one when its name ends in .map"
+            } else {
+                ""
+            };
             return Err(format!(
-                "expected 'FROM ACTION TO [COST]', found {} field{}",
+                "expected 'FROM ACTION TO [COST]', found {} field{}{map}",
                 tokens.len(),
                 if tokens.len() == 1 { "" } else { "s" }
             ));
@@ -337,6 +344,11 @@ mod tests {
         assert_eq!(
             err.to_string(),
             "g.txt:2: expected 'FROM ACTION TO [COST]', found 2 fields"
+        );
+        let err = GraphWorld::parse("type octile\nheight 1\nwidth 1\nmap\n.\n", "m.txt").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "m.txt:1: expected 'FROM ACTION TO [COST]', found 2 fields; this looks like a Moving AI map: asad reads a file as one when its name ends in .map"
         );
         let err = GraphWorld::parse("A x A 0\n", "g.txt").unwrap_err();
         assert!(err.to_string().starts_with("g.txt:1: cost '0'"), "{err}");

@@ -338,11 +338,9 @@ fn file_kind(spec: &str) -> Result<(&str, FileKind)> {
     } else if name.ends_with(".toml") {
         Ok((spec, FileKind::Scene))
     } else if name.ends_with(".scen") {
-        // The message names the function's old path (it is now
-        // asad::eval::scen::check_scenarios): errors stay byte-identical.
         Err(Error::InvalidWorld {
             file: spec.to_string(),
-            message: "a Moving AI scenario file is not a world: load the .map it names, then check the scenarios against a table (asad::world::movingai::check_scenarios)".into(),
+            message: "a Moving AI scenario file is not a world: learn or solve the .map it names, then check the scenarios against the table (asad eval TABLE --scen FILE; in Rust asad::eval::scen::check_scenarios)".into(),
         })
     } else {
         Ok((spec, FileKind::Graph))

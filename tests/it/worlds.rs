@@ -430,3 +430,16 @@ fn scenario_files_may_start_with_a_byte_order_mark() {
     assert!(want.contains("scenarios       160/160 match (SCEN)"), "{want}");
     assert_eq!(eval(&s(&marked)), want);
 }
+
+#[test]
+fn a_scenario_file_is_refused_naming_the_command_that_checks_it() {
+    // It named asad::world::movingai::check_scenarios, which moved to
+    // asad::eval::scen, and no command.
+    let err = world::load(ARENA_SCEN).err().unwrap().to_string();
+    assert!(
+        err.contains("is not a world")
+            && err.contains("asad eval TABLE --scen FILE")
+            && err.contains("asad::eval::scen::check_scenarios"),
+        "{err}"
+    );
+}
