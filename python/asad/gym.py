@@ -36,6 +36,10 @@ from . import Learner, Table
 __all__ = ["learn", "policy", "Policy", "drive"]
 
 
+# The most states a Learner takes (its states=): state ids are 32-bit.
+_MAX_OBSERVATIONS = 2**32 - 2
+
+
 def _discrete(space: Any, what: str):
     from gymnasium.spaces import Discrete
 
@@ -95,6 +99,12 @@ def learn(
         raise ValueError(f"steps={steps}: expected a number of steps, at least 0")
     n_obs, obs0 = _discrete(env.observation_space, "observation")
     n_act, act0 = _discrete(env.action_space, "action")
+    if n_obs > _MAX_OBSERVATIONS:
+        # Learner's own message names its states= argument, not the space.
+        raise ValueError(
+            f"the observation space {env.observation_space!r} has {n_obs} observations: "
+            f"asad numbers states with 32 bits, at most {_MAX_OBSERVATIONS}"
+        )
     learner = Learner(n_act, rule=rule, explore=explore, seed=seed, states=n_obs, consolidate=consolidate, watch=True)
 
     def state(obs: Any) -> int:

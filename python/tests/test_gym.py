@@ -345,3 +345,22 @@ def test_a_goal_where_episodes_also_start_keeps_its_paths(explore):
     table = asad.gym.learn(env, steps=20_000, seed=0, explore=explore)
     check_against_truth(env, table)
     assert table.distance(5, 1) == 1
+
+
+class Huge(gym.Env):
+    observation_space = gym.spaces.Discrete(10**12)
+    action_space = gym.spaces.Discrete(2)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return 0, {}
+
+    def step(self, action):
+        return 0, 0.0, False, False, {}
+
+
+def test_an_observation_space_beyond_32_bits_is_refused_naming_it():
+    # It said "states=1000000000000: expected 1 to 4294967294", naming an
+    # argument that asad.gym.learn's caller never gave.
+    with pytest.raises(ValueError, match=r"the observation space Discrete\(1000000000000\) has 1000000000000 observations: asad numbers states with 32 bits, at most 4294967294"):
+        asad.gym.learn(Huge(), steps=10, seed=0)
