@@ -196,6 +196,10 @@ impl Watcher {
             self.last_cost.resize(pairs, f64::NAN);
             self.changes.resize(pairs, 0);
             self.suspect.resize(pairs, false);
+        }
+        // Not saved (see `walked`): a watcher restored from a checkpoint
+        // starts with none.
+        if self.ended.len() < pairs {
             self.ended.resize(pairs, false);
         }
         if self.passed.len() < rows {
@@ -227,7 +231,7 @@ impl Watcher {
         let to_row = learner.table().row_of(step.to);
         let mut noticed = Noticed::Nothing;
         let last = self.last_to[edge];
-        let ended_before = (last != NONE && to_row == Some(last as Row)).then_some(self.ended[edge]);
+        let ended_before = (last != NONE && to_row == Some(last as Row)).then(|| self.ended[edge]);
         if self.arrived == Some(from) {
             self.passed[from] = true;
         }
@@ -720,12 +724,19 @@ mod tests {
         watch.observe(&mut l, 0, Step { to: 0, cost: 2.0 }).unwrap();
         assert!(watch.pending());
         let rows = l.table().len();
-        let back = Watcher::from_state(watch.state(), rows, 1).unwrap();
+        let mut back = Watcher::from_state(watch.state(), rows, 1).unwrap();
         assert_eq!(back.state(), watch.state());
         assert_eq!(
             format!("{:?}", (&back.last_to, back.pending, back.detections)),
             format!("{:?}", (&watch.last_to, watch.pending, watch.detections))
         );
+        // ...and it goes on watching, as the one saved does.
+        let mut again = l.clone();
+        for (w, l) in [(&mut watch, &mut l), (&mut back, &mut again)] {
+            w.observe(l, 0, Step { to: 1, cost: 1.0 }).unwrap();
+            w.mark_terminal(l).unwrap();
+        }
+        assert_eq!(back.state(), watch.state());
         // What would index out of bounds is refused.
         let mut bad = watch.state();
         bad.last_to[0] = 99;
