@@ -170,7 +170,15 @@ def grid(
         if len(r) != width:
             raise ValueError(f"row {i} has {len(r)} cells, row 0 has {width}")
     text = f"type octile\nheight {len(rows)}\nwidth {width}\nmap\n" + "\n".join(rows) + "\n"
-    return movingai_text(text, moves=moves, name=name)
+    try:
+        return movingai_text(text, moves=moves, name=name)
+    except ValueError as e:
+        # The map's line n + 5 is row n: name the row the caller gave.
+        prefix, sep, message = str(e).partition(": ")
+        line = prefix[len(name) + 1 :] if prefix.startswith(f"{name}:") else ""
+        if sep and line.isdigit() and int(line) > 4:
+            raise ValueError(f"row {int(line) - 5}: {message}") from None
+        raise
 
 
 def movingai(path: Union[str, os.PathLike], *, moves: int = 8) -> World:

@@ -82,6 +82,12 @@ def test_grid_from_spec_and_rows():
     assert g8.step(g8.state_at(0, 1), "down-right")[0] == g8.state_at(0, 1)
     with pytest.raises(ValueError, match="row 1 has 2 cells"):
         asad.grid(["...", ".."])
+    # A cell is named by the row given (it was 'python-grid.map:6', the
+    # line of the map text made from the rows).
+    with pytest.raises(ValueError, match=r"^row 1: unexpected 'x' in column 2: expected '\.'"):
+        asad.grid(["...", ".x."])
+    with pytest.raises(ValueError, match="every cell is blocked"):
+        asad.grid(["@@", "@@"])
     with pytest.raises(ValueError, match="not a grid spec"):
         asad.grid("paper-graph")
 
