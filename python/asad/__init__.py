@@ -117,7 +117,10 @@ def graph(
             )
         src, act, dst = (_token(v, w, i) for v, w in zip(t[:3], ("state", "action", "state")))
         cost = ""
-        if len(t) == 4:
+        if len(t) == 4 and isinstance(t[3], int) and not isinstance(t[3], bool):
+            # As written, so that the crate refuses an integer a float would round.
+            cost = f" {t[3]}"
+        elif len(t) == 4:
             try:
                 c = float(t[3])
             except (TypeError, ValueError):

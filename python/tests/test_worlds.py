@@ -56,6 +56,11 @@ def test_bad_transitions_name_the_transition():
         asad.graph([("a", "go")])
     with pytest.raises(ValueError, match="transition 0: cost 'fast'"):
         asad.graph([("a", "go", "a", "fast")])
+    # An integer cost no float holds is refused, as in a graph file (it was
+    # rounded to 2**53 through float()).
+    with pytest.raises(ValueError, match="cost '9007199254740993' cannot be held exactly"):
+        asad.graph([("a", "go", "a", 2**53 + 1)])
+    assert asad.graph([("a", "go", "a", 3)]).step("a", "go") == (0, 3.0)
     # Every action must be defined for every state: the crate's message.
     with pytest.raises(ValueError, match="state 'b' has no transition for action 'go'"):
         asad.graph([("a", "go", "b")])
