@@ -266,3 +266,31 @@ fn export_warns_about_a_table_of_another_world() {
         );
     }
 }
+
+#[test]
+fn until_exact_says_when_more_steps_may_not_help() {
+    // From A each action leaves for good, to B or to C: one of them is
+    // never learned. It said to raise --steps.
+    let dir = tempfile::tempdir().unwrap();
+    let fork = write(
+        dir.path(),
+        "fork.txt",
+        "A x B\nA y C\nB x B\nB y B\nC x C\nC y C\n",
+    );
+    let out = ok(&[
+        "learn",
+        s(&fork),
+        "--start",
+        "A",
+        "--until-exact",
+        "--steps",
+        "100",
+    ]);
+    assert!(
+        out.contains("; more steps may not help: the walk can leave the 1 state strongly connected to its start and never come back (asad world lists the components)\n"),
+        "{out}"
+    );
+    // A strongly connected world still says to raise them.
+    let out = ok(&["learn", "paper-graph", "--until-exact", "--steps", "3"]);
+    assert!(out.contains("; raise --steps to learn longer\n"), "{out}");
+}

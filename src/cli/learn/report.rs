@@ -11,6 +11,7 @@ use asad::eval::{evaluate_unless_stopped, evaluate_world, evaluate_world_bytes};
 use asad::persist::{self, Method, TableFile, TableMeta};
 use asad::table::{AnyTable, Table};
 use asad::train::{Finished, Unsaved};
+use asad::world::StateId;
 use asad::{Distance, Model};
 
 use super::{Interrupted, Plan, signal_name};
@@ -326,6 +327,21 @@ fn text(r: &Report, ev: Option<&Evaluation>, plan: &Plan, saved: Option<u64>) ->
     s
 }
 
+/// When a walk from `start` can leave, for good, the states strongly
+/// connected to it (a transition leads out of its component), their number:
+/// pairs it left unlearned stay so however long it walks.
+fn one_way_out(plan: &Plan, start: &str) -> Option<usize> {
+    let w: &dyn Model = &*plan.loaded.world;
+    let start = asad::world::resolve_label(w, &plan.loaded.source.spec, start).ok()?;
+    let c = asad::world::analysis::strongly_connected_components(w);
+    let home = c.component[start as usize];
+    let members = (0..w.state_count() as StateId).filter(|&s| c.component[s as usize] == home);
+    let leaves = members
+        .flat_map(|s| (0..w.action_count()).map(move |a| (s, a)))
+        .any(|(s, a)| c.component[w.step(s, a).to as usize] != home);
+    leaves.then(|| c.sizes[home as usize])
+}
+
 /// What was learned and how: the world, the walk and the table.
 fn walk_text(r: &Report, ev: Option<&Evaluation>, plan: &Plan) -> String {
     let mut s = String::new();
@@ -360,7 +376,18 @@ fn walk_text(r: &Report, ev: Option<&Evaluation>, plan: &Plan) -> String {
                 if let Some(ev) = ev {
                     let _ = write!(s, " with {:.1}% of pairs exact", 100.0 * ev.fraction_exact());
                 }
-                let _ = writeln!(s, "; raise --steps to learn longer");
+                match r.start.as_deref().and_then(|start| one_way_out(plan, start)) {
+                    Some(around) => {
+                        let _ = writeln!(
+                            s,
+                            "; more steps may not help: the walk can leave the {} strongly connected to its start and never come back (asad world lists the components)",
+                            count_text(around as u64, "state", "states")
+                        );
+                    }
+                    None => {
+                        let _ = writeln!(s, "; raise --steps to learn longer");
+                    }
+                }
             }
             None => {
                 let _ = writeln!(
