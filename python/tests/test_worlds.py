@@ -56,6 +56,11 @@ def test_bad_transitions_name_the_transition():
         asad.graph([("a", "go")])
     with pytest.raises(ValueError, match="transition 0: cost 'fast'"):
         asad.graph([("a", "go", "a", "fast")])
+    # An integer cost no float holds is refused, as in a graph file (it was
+    # rounded to 2**53 through float()).
+    with pytest.raises(ValueError, match="cost '9007199254740993' cannot be held exactly"):
+        asad.graph([("a", "go", "a", 2**53 + 1)])
+    assert asad.graph([("a", "go", "a", 3)]).step("a", "go") == (0, 3.0)
     # Every action must be defined for every state: the crate's message.
     with pytest.raises(ValueError, match="state 'b' has no transition for action 'go'"):
         asad.graph([("a", "go", "b")])
@@ -82,6 +87,12 @@ def test_grid_from_spec_and_rows():
     assert g8.step(g8.state_at(0, 1), "down-right")[0] == g8.state_at(0, 1)
     with pytest.raises(ValueError, match="row 1 has 2 cells"):
         asad.grid(["...", ".."])
+    # A cell is named by the row given (it was 'python-grid.map:6', the
+    # line of the map text made from the rows).
+    with pytest.raises(ValueError, match=r"^row 1: unexpected 'x' in column 2: expected '\.'"):
+        asad.grid(["...", ".x."])
+    with pytest.raises(ValueError, match="every cell is blocked"):
+        asad.grid(["@@", "@@"])
     with pytest.raises(ValueError, match="not a grid spec"):
         asad.grid("paper-graph")
 

@@ -94,6 +94,30 @@ fn an_exact_float_table_has_no_negative_zero_excess() {
     let out = ok(&["learn", ARENA_MAP, "--until-exact", "--steps", "3000000"]);
     assert!(out.contains("\n  mean excess     0 (learned minus true"), "{out}");
     assert!(!out.contains("-0"), "{out}");
+    // Learned left to right, (0.3 + 0.2) + 0.1 is an ulp below the truth's
+    // 0.3 + (0.2 + 0.1): the same distance, and no excess (the JSON said
+    // -6.9e-18 for a table exact in all 16 pairs; `eval` too).
+    let dir = tempfile::tempdir().unwrap();
+    let ring = write(
+        dir.path(),
+        "ring.txt",
+        "a go b 0.3\nb go c 0.2\nc go d 0.1\nd go a 1\n",
+    );
+    let table = dir.path().join("ring.tbl");
+    let args = [
+        "learn",
+        s(&ring),
+        "--until-exact",
+        "--no-consolidate",
+        "--json",
+        "-o",
+        s(&table),
+    ];
+    for out in [ok(&args), ok(&["eval", s(&table), "--json"])] {
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["evaluation"]["pairs_exact"], 16, "{out}");
+        assert_eq!(v["evaluation"]["mean_excess"].as_f64(), Some(0.0), "{out}");
+    }
 }
 
 #[test]
@@ -123,7 +147,11 @@ fn counts_of_one_are_singular() {
         "{out}"
     );
     let table = dir.path().join("one.tbl");
-    ok(&["learn", s(&one), "--steps", "1", "-o", s(&table)]);
+    let out = ok(&["learn", s(&one), "--steps", "1", "-o", s(&table)]);
+    assert!(
+        out.starts_with(&format!("learned {} (1 state, 1 action) with rule ", s(&one))),
+        "{out}"
+    );
     let out = ok(&["eval", s(&table)]);
     assert!(out.contains(", 1 step, start A)"), "{out}");
     let out = ok(&[
@@ -258,4 +286,32 @@ fn export_warns_about_a_table_of_another_world() {
             stderr(&o)
         );
     }
+}
+
+#[test]
+fn until_exact_says_when_more_steps_may_not_help() {
+    // From A each action leaves for good, to B or to C: one of them is
+    // never learned. It said to raise --steps.
+    let dir = tempfile::tempdir().unwrap();
+    let fork = write(
+        dir.path(),
+        "fork.txt",
+        "A x B\nA y C\nB x B\nB y B\nC x C\nC y C\n",
+    );
+    let out = ok(&[
+        "learn",
+        s(&fork),
+        "--start",
+        "A",
+        "--until-exact",
+        "--steps",
+        "100",
+    ]);
+    assert!(
+        out.contains("; more steps may not help: the walk can leave the 1 state strongly connected to its start and never come back (asad world lists the components)\n"),
+        "{out}"
+    );
+    // A strongly connected world still says to raise them.
+    let out = ok(&["learn", "paper-graph", "--until-exact", "--steps", "3"]);
+    assert!(out.contains("; raise --steps to learn longer\n"), "{out}");
 }
