@@ -31,6 +31,8 @@ pub struct Table<D> {
     dist: Vec<D>,
     /// `best[goal * capacity + source]`
     best: Vec<u8>,
+    /// Back the storage with huge pages when it grows ([`filled_large`]).
+    huge_pages: bool,
 }
 
 const UNKNOWN_ROW: u32 = u32::MAX;
@@ -57,6 +59,7 @@ impl<D: Distance> Table<D> {
             capacity: 0,
             dist: Vec::new(),
             best: Vec::new(),
+            huge_pages: false,
         }
     }
 
@@ -245,16 +248,23 @@ impl<D: Distance> Table<D> {
             let bytes = table_bytes::<D>(total);
             let too_much = || out_of_memory("a table's distances and best actions", bytes);
             let cells = cells.ok_or_else(too_much)?;
-            let dist = try_filled_large(cells, D::INFINITY).ok_or_else(too_much)?;
-            let best = try_filled_large(cells, NO_ACTION).ok_or_else(too_much)?;
+            let dist = try_filled_large(cells, D::INFINITY, self.huge_pages).ok_or_else(too_much)?;
+            let best = try_filled_large(cells, NO_ACTION, self.huge_pages).ok_or_else(too_much)?;
             self.move_into(dist, best, total);
         }
         Ok(())
     }
 
+    /// Storage allocated from now on is backed by huge pages where the
+    /// system offers them (see [`filled_large`]): for the learners whose
+    /// walk writes the table at a stride.
+    pub(crate) fn use_huge_pages(&mut self, yes: bool) {
+        self.huge_pages = yes;
+    }
+
     fn regrow(&mut self, capacity: usize) {
-        let dist = filled_large(capacity * capacity, D::INFINITY);
-        let best = filled_large(capacity * capacity, NO_ACTION);
+        let dist = filled_large(capacity * capacity, D::INFINITY, self.huge_pages);
+        let best = filled_large(capacity * capacity, NO_ACTION, self.huge_pages);
         self.move_into(dist, best, capacity);
     }
 
@@ -304,22 +314,33 @@ pub(crate) fn split_rows<T>(data: &mut [T], m: usize, v: usize, n: usize) -> (&m
     }
 }
 
-/// `vec![value; len]` for the table's large arrays, backed by huge pages
-/// where the system offers them. The learner reads one goal row at a random
-/// place each step and, for the backward rules, writes a column; with 4 KiB
-/// pages nearly every such access also misses the TLB.
-pub(crate) fn filled_large<T: Copy + Send>(len: usize, value: T) -> Vec<T> {
+/// `vec![value; len]` for the table's large arrays, over the cores, and
+/// with `huge`, backed by huge pages where the system offers them.
+///
+/// Huge pages are for the backward rules' walk, which writes the table and
+/// its mirror at a stride: with 4 KiB pages nearly every such write also
+/// misses the TLB (on paper-arm:128, `--rule bellman` walks about 1.4x
+/// slower without them). Everything else reads and writes rows, and there
+/// the first touch decides: on a VM whose free memory goes back to the host
+/// (free page reporting), fresh huge pages fill at about 0.25 GB/s and
+/// fresh 4 KiB pages at about 1.3 GB/s, and only the latter go faster on two
+/// cores (docs/benchmarks.md, 2026-12-20).
+pub(crate) fn filled_large<T: Copy + Send>(len: usize, value: T, huge: bool) -> Vec<T> {
     let mut v = Vec::with_capacity(len);
-    advise_huge_pages(v.spare_capacity_mut());
+    if huge {
+        advise_huge_pages(v.spare_capacity_mut());
+    }
     fill_split(&mut v, len, value);
     v
 }
 
 /// [`filled_large`], or `None` when the system refuses the memory (no abort).
-pub(crate) fn try_filled_large<T: Copy + Send>(len: usize, value: T) -> Option<Vec<T>> {
+pub(crate) fn try_filled_large<T: Copy + Send>(len: usize, value: T, huge: bool) -> Option<Vec<T>> {
     let mut v = Vec::new();
     v.try_reserve_exact(len).ok()?;
-    advise_huge_pages(v.spare_capacity_mut());
+    if huge {
+        advise_huge_pages(v.spare_capacity_mut());
+    }
     fill_split(&mut v, len, value);
     Some(v)
 }

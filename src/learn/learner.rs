@@ -54,9 +54,12 @@ pub struct Learner<D: Distance> {
 impl<D: Distance> Learner<D> {
     /// A learner that knows nothing yet but how many actions there are.
     pub fn new(rule: Rule, action_count: usize) -> Self {
+        let mut table = Table::new(action_count);
+        // The backward backup writes the table at a stride.
+        table.use_huge_pages(rule.backward());
         Learner {
             rule,
-            table: Table::new(action_count),
+            table,
             current: None,
             rows: RowMemory::default(),
             pairs: PairMemory::default(),

@@ -372,7 +372,7 @@ impl<D: Distance> Derived<D> {
         let mut mirror = std::mem::take(&mut self.mirror);
         if self.mirror_stride != stride || mirror.len() != stride * stride {
             drop(mirror); // the old copy goes before the new one is made
-            mirror = crate::table::filled_large(stride * stride, D::INFINITY);
+            mirror = crate::table::filled_large(stride * stride, D::INFINITY, true);
         }
         // Each thread writes the mirror rows of a run of sources.
         let threads = crate::threads::for_goals(n);

@@ -330,6 +330,9 @@ pub fn restore<D: Distance>(
         terminal_count: rows.terminal.iter().filter(|&&t| t).count(),
         all_unit_costs: h.all_unit_costs,
     };
+    let mut table = table;
+    // As `Learner::new` does, for the rows the run adds.
+    table.use_huge_pages(h.rule.backward());
     let mut learner = Learner {
         rule: h.rule,
         table,
