@@ -692,3 +692,82 @@ fn many_connections_opened_at_once_are_all_answered_at_once() {
     );
     srv.stop();
 }
+
+#[test]
+fn a_state_blocked_while_it_is_asked_for_never_gets_a_stale_answer() {
+    // The presence check and the look-up read the world once: a change
+    // between them used to answer for a blocked state as if it were
+    // present, with a move onto itself (every action there stays put).
+    let srv = Server::start(&["grid:8x8:0", "--steps-per-second", "0"]);
+    wait_status(&srv, "exact", |v| v["done"] == true);
+    let done = std::sync::atomic::AtomicBool::new(false);
+    let (mut answered, mut refused) = (0u32, 0u32);
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            // Cell 3,3 blocked and freed in turn (well below the 10,000
+            // changes a server makes).
+            for i in 0..3000 {
+                let body = if i % 2 == 0 {
+                    r#"{"block": ["3,3"]}"#
+                } else {
+                    r#"{"free": ["3,3"]}"#
+                };
+                let (st, v) = srv.post("/api/change", body.as_bytes());
+                assert_eq!(st, 200, "{v}");
+            }
+            done.store(true, std::sync::atomic::Ordering::SeqCst);
+        });
+        let c = TcpStream::connect(srv.addr).unwrap();
+        c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        let mut reader = BufReader::new(c.try_clone().unwrap());
+        let mut c = c;
+        while !done.load(std::sync::atomic::Ordering::SeqCst) {
+            c.write_all(b"GET /api/next?from=3,3&goal=7,7 HTTP/1.1\r\nHost: x\r\n\r\n")
+                .unwrap();
+            let (status, body) = read_response(&mut reader);
+            let v: Value = serde_json::from_slice(&body).unwrap();
+            match status {
+                200 => {
+                    answered += 1;
+                    assert_ne!(
+                        v["to_id"], v["from_id"],
+                        "a stale answer for a blocked state: {v}"
+                    );
+                }
+                409 => refused += 1,
+                _ => panic!("{status}: {v}"),
+            }
+        }
+    });
+    assert!(
+        answered > 0 && refused > 0,
+        "{answered} answered, {refused} refused"
+    );
+    srv.stop();
+}
+
+/// One response from a keep-alive connection: the status and the body
+/// (by its Content-Length).
+fn read_response(r: &mut BufReader<TcpStream>) -> (u16, Vec<u8>) {
+    let mut line = String::new();
+    r.read_line(&mut line).unwrap();
+    let status = line
+        .split(' ')
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("{line:?}"));
+    let mut length = 0;
+    loop {
+        let mut h = String::new();
+        r.read_line(&mut h).unwrap();
+        if h == "\r\n" {
+            break;
+        }
+        if let Some(v) = h.to_ascii_lowercase().strip_prefix("content-length:") {
+            length = v.trim().parse().unwrap();
+        }
+    }
+    let mut body = vec![0; length];
+    r.read_exact(&mut body).unwrap();
+    (status, body)
+}

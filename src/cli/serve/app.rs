@@ -196,11 +196,17 @@ where
     }
 
     /// The state a request names: a label (a JSON string, or a query
-    /// parameter) or an id (a JSON integer), present in the world as it is
-    /// now.
-    pub fn state(&self, what: &str, v: Option<&Value>) -> std::result::Result<StateId, Refusal> {
-        let world = self.world.read();
-        let id = self.state_id(&world, what, v)?;
+    /// parameter) or an id (a JSON integer), present in `world`: the world
+    /// as it is now, read once ([`Worlds::read`]) for the check and the
+    /// answer, so that no change can land between them (a state checked
+    /// present, then blocked, would get an answer that moves onto itself).
+    pub fn state(
+        &self,
+        world: &WorldRef<'_>,
+        what: &str,
+        v: Option<&Value>,
+    ) -> std::result::Result<StateId, Refusal> {
+        let id = self.state_id(world, what, v)?;
         // A state a change removed keeps its id and label, and every action
         // there loops in place: answering for it would send a robot round
         // in a circle, so it is refused, naming the change.
@@ -249,10 +255,9 @@ where
     }
 
     /// One look-up: the best action from `from` toward `goal` and where it
-    /// leads.
-    pub fn next(&self, from: StateId, goal: StateId) -> Value {
-        let w = self.world.read();
-        let w = &*w;
+    /// leads, in `w`, the world the states were checked in.
+    pub fn next(&self, w: &WorldRef<'_>, from: StateId, goal: StateId) -> Value {
+        let w = &**w;
         let (action, learned) = self.with_table(|t| {
             let action = exploit::next_action(t, from, goal).ok().flatten();
             let learned = t
@@ -296,9 +301,8 @@ where
 
     /// The learned walk from `from` to `goal`, the learned and the true
     /// distance.
-    pub fn route(&self, from: StateId, goal: StateId) -> Value {
-        let w = self.world.read();
-        let w = &*w;
+    pub fn route(&self, w: &WorldRef<'_>, from: StateId, goal: StateId) -> Value {
+        let w = &**w;
         let truth = asad::baseline::shortest_path(w, from, goal);
         let (learned, walk) = self.with_table(|t| {
             (
@@ -332,8 +336,7 @@ where
 
     /// Learned distances from `from` to every state, in state-id order
     /// (`null`: not known, or not present now).
-    pub fn distances(&self, from: StateId) -> Value {
-        let w = self.world.read();
+    pub fn distances(&self, w: &WorldRef<'_>, from: StateId) -> Value {
         let n = w.state_count();
         let changing = w.changing();
         // A state a change removed is no goal any more, whatever distance
@@ -355,8 +358,7 @@ where
     /// For an arm: the configuration whose tip is nearest workspace point
     /// `(x, y)` among those the table can reach from `from` (and `from`
     /// itself).
-    pub fn pick(&self, x: f64, y: f64, from: StateId) -> Answer {
-        let w = self.world.read();
+    pub fn pick(&self, w: &WorldRef<'_>, x: f64, y: f64, from: StateId) -> Answer {
         let layout = w.layout();
         let changing = w.changing();
         // A changing world's ids are not the initial arm's: its states are

@@ -327,17 +327,26 @@ where
             .find(|(k, _)| k == name)
             .map(|(_, v)| Value::String(v.clone()))
     };
-    let state = |name: &str| app.state(name, param(name).as_ref());
     match endpoint {
-        "world" => Ok((*app.world()).clone()),
-        "change" => Err(Refusal {
-            status: 405,
-            message: "GET is not allowed on /api/change: POST a change".into(),
-        }),
-        "status" => Ok(serde_json::to_value(app.status()).expect("status serialises")),
-        "next" => Ok(app.next(state("from")?, state("goal")?)),
-        "route" => Ok(app.route(state("from")?, state("goal")?)),
-        "distances" => Ok(app.distances(state("from")?)),
+        "world" => return Ok((*app.world()).clone()),
+        "change" => {
+            return Err(Refusal {
+                status: 405,
+                message: "GET is not allowed on /api/change: POST a change".into(),
+            });
+        }
+        "status" => return Ok(serde_json::to_value(app.status()).expect("status serialises")),
+        _ => {}
+    }
+    // One read of the world for the states' checks and the answer, so that
+    // a change waits for both. Nothing under it reads the world again (a
+    // second read could wait behind a change waiting for this one).
+    let world = app.world.read();
+    let state = |name: &str| app.state(&world, name, param(name).as_ref());
+    match endpoint {
+        "next" => Ok(app.next(&world, state("from")?, state("goal")?)),
+        "route" => Ok(app.route(&world, state("from")?, state("goal")?)),
+        "distances" => Ok(app.distances(&world, state("from")?)),
         "pick" => {
             let num = |name: &str| -> std::result::Result<f64, Refusal> {
                 match param(name) {
@@ -347,7 +356,7 @@ where
                     _ => Err(bad(format!("missing '{name}'"))),
                 }
             };
-            app.pick(num("x")?, num("y")?, state("from")?)
+            app.pick(&world, num("x")?, num("y")?, state("from")?)
         }
         _ => Err(Refusal {
             status: 404,
@@ -362,13 +371,17 @@ fn post_next<D: Distance>(app: &App<D>, body: &Value) -> Answer
 where
     Table<D>: Sync,
 {
+    // One read of the world for a whole batch: its states are checked
+    // and answered in the same world.
+    let world = app.world.read();
     let one = |q: &Value| -> Answer {
         if !q.is_object() {
             return Err(bad("a query is an object {\"from\": …, \"goal\": …}"));
         }
         Ok(app.next(
-            app.state("from", q.get("from"))?,
-            app.state("goal", q.get("goal"))?,
+            &world,
+            app.state(&world, "from", q.get("from"))?,
+            app.state(&world, "goal", q.get("goal"))?,
         ))
     };
     match body.get("queries") {
