@@ -693,6 +693,66 @@ fn many_connections_opened_at_once_are_all_answered_at_once() {
     srv.stop();
 }
 
+/// Opens `/api/events` and returns the connection and the status line.
+fn open_stream(srv: &Server) -> (TcpStream, String) {
+    let mut c = TcpStream::connect(srv.addr).unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    c.write_all(b"GET /api/events HTTP/1.1\r\nHost: x\r\n\r\n")
+        .unwrap();
+    let mut got = Vec::new();
+    let mut buf = [0u8; 1024];
+    while !got.windows(4).any(|w| w == b"\r\n\r\n") {
+        let n = c.read(&mut buf).unwrap();
+        assert!(n > 0, "closed: {}", String::from_utf8_lossy(&got));
+        got.extend_from_slice(&buf[..n]);
+    }
+    let text = String::from_utf8_lossy(&got);
+    (c, text.lines().next().unwrap_or_default().to_string())
+}
+
+#[test]
+fn a_closed_event_stream_frees_its_slot_at_once() {
+    // A table: its status never changes, so a stream only gets a comment
+    // every 5 s. A closed stream used to keep its slot until a write to it
+    // failed, seconds later; 16 closed ones refused every new one as long.
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("g.tbl");
+    ok(&["solve", "grid:4x4:0", "-o", s(&table)]);
+    let srv = Server::start(&[s(&table)]);
+    let streams: Vec<TcpStream> = (0..16)
+        .map(|i| {
+            let (c, status) = open_stream(&srv);
+            assert_eq!(status, "HTTP/1.1 200 OK", "stream {i}");
+            c
+        })
+        .collect();
+    let (_, status) = open_stream(&srv);
+    assert!(status.starts_with("HTTP/1.1 503 "), "a 17th stream: {status}");
+    drop(streams);
+    let closed = Instant::now();
+    loop {
+        let (c, status) = open_stream(&srv);
+        if status == "HTTP/1.1 200 OK" {
+            drop(c);
+            break;
+        }
+        assert!(
+            closed.elapsed() < Duration::from_secs(2),
+            "{status} {:?} after closing 16 streams",
+            closed.elapsed()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // All 16 slots are free, not just one.
+    std::thread::sleep(Duration::from_millis(300));
+    let again: Vec<(TcpStream, String)> = (0..16).map(|_| open_stream(&srv)).collect();
+    for (i, (_, status)) in again.iter().enumerate() {
+        assert_eq!(status, "HTTP/1.1 200 OK", "stream {i} opened again");
+    }
+    drop(again);
+    srv.stop();
+}
+
 #[test]
 fn a_state_blocked_while_it_is_asked_for_never_gets_a_stale_answer() {
     // The presence check and the look-up read the world once: a change

@@ -155,6 +155,57 @@ pub fn serve<'scope, 'env, H>(
     }
 }
 
+/// Waits `wait` for the client of an event stream to go away; returns
+/// whether it did: it closed the connection (or shut down its sending side:
+/// a stream takes no more requests), or the connection failed. Anything it
+/// sends meanwhile is read and dropped. The wait sleeps in `poll`, which
+/// wakes the moment the client closes, so a stream's slot is free at once
+/// rather than at its next write.
+pub fn gone_within(conn: &mut TcpStream, wait: Duration) -> bool {
+    use std::os::fd::AsRawFd as _;
+    let deadline = std::time::Instant::now() + wait;
+    let mut tmp = [0u8; 1024];
+    loop {
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        if left.is_zero() {
+            return false;
+        }
+        let mut fds = libc::pollfd {
+            fd: conn.as_raw_fd(),
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        // Rounded up, so that a wait under a millisecond is no busy loop.
+        let ms = left.as_millis().clamp(1, i32::MAX as u128) as libc::c_int;
+        // SAFETY: one pollfd, for the connection's own open descriptor.
+        let ready = unsafe { libc::poll(&mut fds, 1, ms) };
+        if ready < 0 {
+            if std::io::Error::last_os_error().kind() == std::io::ErrorKind::Interrupted {
+                continue;
+            }
+            return false;
+        }
+        if ready == 0 {
+            return false;
+        }
+        if fds.revents & (libc::POLLERR | libc::POLLHUP | libc::POLLNVAL) != 0 {
+            return true;
+        }
+        match conn.read(&mut tmp) {
+            Ok(0) => return true,
+            Ok(_) => {}
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock
+                        | std::io::ErrorKind::TimedOut
+                        | std::io::ErrorKind::Interrupted
+                ) => {}
+            Err(_) => return true,
+        }
+    }
+}
+
 /// The head of a request, parsed.
 struct Head {
     method: String,

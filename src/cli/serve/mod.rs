@@ -413,7 +413,8 @@ where
 
 /// GET /api/events: server-sent events, one `progress` event per change of
 /// the status, a comment every few seconds to keep the connection. The
-/// connection's own thread writes them until the client goes away.
+/// connection's own thread writes them until the client goes away, which
+/// it watches for between writes.
 fn events<D: Distance>(app: &App<D>, out: &mut std::net::TcpStream, streams: &AtomicUsize)
 where
     Table<D>: Sync,
@@ -445,7 +446,12 @@ where
         if let Some(m) = msg {
             ok = out.write_all(m.as_bytes()).is_ok() && out.flush().is_ok();
         }
-        std::thread::sleep(Duration::from_millis(200));
+        // Not a sleep: a client that closes is seen at once. A write to it
+        // fails only at a keep-alive seconds later, and until then its
+        // place among the MAX_STREAMS stayed taken.
+        if ok && http::gone_within(out, Duration::from_millis(200)) {
+            break;
+        }
     }
     streams.fetch_sub(1, Ordering::SeqCst);
 }
