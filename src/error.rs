@@ -56,7 +56,9 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
-    /// Neither a built-in world nor an existing file.
+    /// A bare name (no directory, no extension) that is neither a built-in
+    /// world nor an existing file. A missing file named as one (`x.map`,
+    /// `maps/x`) is an [`Error::Io`].
     #[error("unknown world '{spec}': not a built-in world ({builtins}) and no such file")]
     UnknownWorld {
         /// What was asked for.

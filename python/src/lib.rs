@@ -10,17 +10,24 @@ mod render;
 mod table;
 mod world;
 
-use pyo3::exceptions::{PyKeyError, PyMemoryError, PyOSError, PyValueError};
+use pyo3::exceptions::{
+    PyFileNotFoundError, PyKeyError, PyMemoryError, PyOSError, PyPermissionError, PyValueError,
+};
 use pyo3::prelude::*;
 
 /// A crate error as the Python exception a Python user would expect: file
-/// trouble is `OSError`, an unknown state `KeyError`, a table too large for
-/// memory `MemoryError`, anything else `ValueError`; always with the
-/// crate's message.
+/// trouble is `OSError` (`FileNotFoundError` for a missing file,
+/// `PermissionError` for one that may not be read or written), an unknown
+/// state `KeyError`, a table too large for memory `MemoryError`, anything
+/// else `ValueError`; always with the crate's message.
 pub(crate) fn to_py(e: asad::Error) -> PyErr {
     let message = e.to_string();
     match e {
-        asad::Error::Io { .. } => PyOSError::new_err(message),
+        asad::Error::Io { error, .. } => match error.kind() {
+            std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(message),
+            std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(message),
+            _ => PyOSError::new_err(message),
+        },
         asad::Error::UnknownState(_) => PyKeyError::new_err(message),
         asad::Error::TooLarge { .. } | asad::Error::OutOfMemory { .. } => PyMemoryError::new_err(message),
         _ => PyValueError::new_err(message),

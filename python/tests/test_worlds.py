@@ -1,6 +1,7 @@
 """Building worlds from Python: graphs, grids, Moving AI maps, arm scenes."""
 
 import math
+import os
 import pathlib
 
 import numpy as np
@@ -29,6 +30,33 @@ def test_world_by_spec_and_its_labels():
         w.step(0, 2)
     with pytest.raises(ValueError, match="unknown world"):
         asad.world("no-such-world")
+
+
+def test_a_missing_world_file_is_an_os_error(tmp_path):
+    # A spec that names a file (an extension, a directory) whose file is
+    # missing is file trouble, as asad.load's: FileNotFoundError (an
+    # OSError), with the message the command line prints.
+    for spec in ["nope.map", "nope.map:4", "nope.toml", "nope.txt", str(tmp_path / "nope")]:
+        with pytest.raises(FileNotFoundError, match="No such file") as e:
+            asad.world(spec)
+        assert spec.split(":")[0] in str(e.value)
+    with pytest.raises(FileNotFoundError, match="nope.map"):
+        asad.movingai(tmp_path / "nope.map")
+    with pytest.raises(FileNotFoundError, match="nope.toml"):
+        asad.arm(tmp_path / "nope.toml")
+    # Unknown built-in names stay ValueError, as do bad built-in specs.
+    for spec in ["paper-grph", "grid"]:
+        with pytest.raises(ValueError, match="unknown world"):
+            asad.world(spec)
+    with pytest.raises(ValueError):
+        asad.world("grid:0x0")
+    # A file that is there but may not be read is an OSError too.
+    if os.geteuid() != 0:
+        locked = tmp_path / "locked.txt"
+        locked.write_text("A x A\n")
+        locked.chmod(0)
+        with pytest.raises(PermissionError, match="locked.txt"):
+            asad.world(str(locked))
 
 
 def test_graph_from_transitions():

@@ -216,7 +216,9 @@ pub const PAPER_GRAPH: &str = include_str!("../../examples/paper-graph.txt");
 ///
 /// # Errors
 /// [`Error::UnknownWorld`] when `spec` is neither a built-in nor an existing
-/// file; [`Error::ExternalWorld`] for an `external:` spec (see
+/// file, and is a bare name (a spec with a directory or an extension in it
+/// names a file, and a missing one is an [`Error::Io`] of kind `NotFound`);
+/// [`Error::ExternalWorld`] for an `external:` spec (see
 /// [`WorldSource::external`]); [`Error::Io`] when the file cannot be read;
 /// [`Error::NotAFile`] for a device, socket or directory;
 /// [`Error::FileTooLarge`] beyond [`MAX_TEXT_BYTES`](crate::input::MAX_TEXT_BYTES);
@@ -248,7 +250,13 @@ pub fn load(spec: &str) -> Result<LoadedWorld> {
     }
     let (file, _) = file_kind(spec)?;
     let path = Path::new(file);
-    if !path.exists() {
+    // A missing name is an unknown world, unless it plainly names a file (a
+    // directory or an extension in it): then the file is missing, and
+    // reading it says so ([`Error::Io`]), as would any other file trouble
+    // (a directory that cannot be searched, a file that cannot be read).
+    if std::fs::symlink_metadata(path).is_err_and(|e| e.kind() == std::io::ErrorKind::NotFound)
+        && !names_a_file(file)
+    {
         return Err(Error::UnknownWorld {
             spec: spec.to_string(),
             builtins: BUILTIN_WORLDS.join(", "),
@@ -303,6 +311,13 @@ pub fn from_source(source: &WorldSource) -> Result<Box<dyn Model + Send + Sync>>
         }
         FileKind::Graph => Box::new(GraphWorld::parse(text, &source.spec)?),
     })
+}
+
+/// Whether `file` (a spec that is no built-in) plainly names a file: a
+/// directory in it (`maps/x`), or an extension (`x.map`, `g.txt`). A bare
+/// name (`paper-grid`) may be a mistyped built-in as well as a file.
+fn names_a_file(file: &str) -> bool {
+    file.contains('/') || file.contains(std::path::MAIN_SEPARATOR) || Path::new(file).extension().is_some()
 }
 
 /// What a file holds, judged by its name alone.

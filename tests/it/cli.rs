@@ -300,6 +300,21 @@ fn malformed_world_files_are_refused_naming_the_line() {
     let err = fails(&["learn", "no-such-world"]);
     assert!(err.contains("unknown world 'no-such-world'"), "{err}");
     assert!(err.contains("paper-graph"), "{err}");
+    // A spec that names a file (an extension, a directory) is a file that
+    // is missing, as Python's FileNotFoundError says too, in every command
+    // that loads a world.
+    let gone = dir.path().join("gone");
+    for spec in ["nope.map", "nope.map:4", "nope.toml", "nope.txt", s(&gone)] {
+        let file = spec.trim_end_matches(":4");
+        for cmd in ["learn", "solve", "world", "serve"] {
+            let err = fails(&[cmd, spec]);
+            assert!(
+                err.contains(&format!("error: {file}: No such file or directory")),
+                "{cmd} {spec}: {err}"
+            );
+            assert!(!err.contains("unknown world"), "{cmd} {spec}: {err}");
+        }
+    }
     let bin = write(dir.path(), "bin.txt", "");
     std::fs::write(&bin, [0xff, 0xfe, 0x00, 0x41]).unwrap();
     fails(&["world", s(&bin)]);
