@@ -3,8 +3,8 @@
 
 use std::time::{Duration, Instant};
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
 
 use asad::learn::{Explorer, ExplorerKind, Rule};
 use asad::table::{AnyTable, check_size};
@@ -107,13 +107,23 @@ impl AnyCore {
 /// environment that only steps from where it is, or let it walk a `World`
 /// with `run`. Every random choice (the explorer's, the start state's) is
 /// drawn from `seed`.
-#[pyclass(name = "Learner", module = "asad")]
+#[pyclass(name = "Learner", module = "asad", frozen)]
 pub struct Learner {
-    core: AnyCore,
-    rng: SeededRng,
     rule: Rule,
     explorer: ExplorerKind,
     seed: u64,
+    /// What the calls change. `run` and `consolidate` hold it while the
+    /// interpreter is released; a call from another thread meanwhile is
+    /// refused with a `RuntimeError` saying the learner is busy
+    /// ([`Learner::state`]), where pyo3's own borrow check said only
+    /// "Already mutably borrowed".
+    state: Mutex<State>,
+}
+
+/// The part of a [`Learner`] that calls change.
+struct State {
+    core: AnyCore,
+    rng: SeededRng,
     /// Largest state id + 1 accepted by `observe` and `begin_episode`.
     max_state: u64,
     /// The world it was made for or last ran on: labels its tables.
@@ -121,6 +131,24 @@ pub struct Learner {
 }
 
 impl Learner {
+    /// The learner's state, or the `RuntimeError` of a learner busy in
+    /// another thread's `run` or `consolidate` (never a wait: the other
+    /// call may take hours, and a signal handler on this thread must not
+    /// hang). A call that panicked left no half-made change that matters
+    /// here (a table is always one a walk could have made), so a poisoned
+    /// lock is taken as it is.
+    fn state(&self) -> PyResult<MutexGuard<'_, State>> {
+        match self.state.try_lock() {
+            Ok(g) => Ok(g),
+            Err(TryLockError::Poisoned(p)) => Ok(p.into_inner()),
+            Err(TryLockError::WouldBlock) => Err(PyRuntimeError::new_err(
+                "this Learner is busy: Learner.run (or consolidate) is running in another thread; call it again once that returns",
+            )),
+        }
+    }
+}
+
+impl State {
     /// `run` walks the world the learner learns: the one it was made for
     /// or first ran on. Another world's states would land in the same rows
     /// (a table mixing two worlds, below the truth of either); so would a
@@ -167,6 +195,14 @@ impl Learner {
 
     fn action_count(&self) -> usize {
         with_core!(&self.core, c => c.learner.table().action_count())
+    }
+
+    fn steps(&self) -> u64 {
+        with_core!(&self.core, c => c.learner.steps())
+    }
+
+    fn states(&self) -> usize {
+        with_core!(&self.core, c => c.learner.table().len())
     }
 }
 
@@ -248,21 +284,24 @@ impl Learner {
             with_core!(&mut core, c => c.watcher = Some(asad::learn::Watcher::new(action_count)));
         }
         Ok(Learner {
-            core,
-            rng: SeededRng::seed_from_u64(seed),
             rule,
             explorer,
             seed,
-            max_state,
-            world,
+            state: Mutex::new(State {
+                core,
+                rng: SeededRng::seed_from_u64(seed),
+                max_state,
+                world,
+            }),
         })
     }
 
     /// Starts (or restarts) the walk in `state`: an episode boundary. A
     /// restart is a teleport, and no path is ever recorded across it.
-    fn begin_episode(&mut self, state: i64) -> PyResult<()> {
-        let s = self.check_state(state)?;
-        with_core!(&mut self.core, c => c.learner.begin_episode(s));
+    fn begin_episode(&self, state: i64) -> PyResult<()> {
+        let mut st = self.state()?;
+        let s = st.check_state(state)?;
+        with_core!(&mut st.core, c => c.learner.begin_episode(s));
         Ok(())
     }
 
@@ -271,8 +310,8 @@ impl Learner {
     /// Explorers then stop heading for it, and `fraction_tried` (and
     /// `consolidate=True`) no longer wait for it. Not for `truncated`: a
     /// time limit says nothing about the state. Call `begin_episode` next.
-    fn mark_terminal(&mut self) -> PyResult<()> {
-        with_core!(&mut self.core, c => match &mut c.watcher {
+    fn mark_terminal(&self) -> PyResult<()> {
+        with_core!(&mut self.state()?.core, c => match &mut c.watcher {
             None => c.learner.mark_terminal(),
             Some(w) => w.mark_terminal(&mut c.learner),
         })
@@ -280,9 +319,10 @@ impl Learner {
     }
 
     /// The explorer's next action in the current state.
-    fn choose(&mut self) -> PyResult<usize> {
-        let rng = &mut self.rng;
-        with_core!(&mut self.core, c => {
+    fn choose(&self) -> PyResult<usize> {
+        let mut st = self.state()?;
+        let State { core, rng, .. } = &mut *st;
+        with_core!(core, c => {
             if c.learner.current_row().is_none() {
                 return Err(PyRuntimeError::new_err("no walk has begun: call begin_episode(state) first"));
             }
@@ -293,10 +333,11 @@ impl Learner {
     /// Records one transition: in the current state, `action` took `cost`
     /// and led to `state`.
     #[pyo3(signature = (action, state, cost = 1.0))]
-    fn observe(&mut self, action: i64, state: i64, cost: f64) -> PyResult<()> {
-        let a = action_arg(action, self.action_count())?;
-        let to = self.check_state(state)?;
-        with_core!(&mut self.core, c => match &mut c.watcher {
+    fn observe(&self, action: i64, state: i64, cost: f64) -> PyResult<()> {
+        let mut st = self.state()?;
+        let a = action_arg(action, st.action_count())?;
+        let to = st.check_state(state)?;
+        with_core!(&mut st.core, c => match &mut c.watcher {
             None => c.learner.observe(a, Step { to, cost }),
             Some(w) => w.observe(&mut c.learner, a, Step { to, cost }).map(|_| {
                 if c.learner.steps().is_multiple_of(asad::train::changing::SETTLE_EVERY) {
@@ -312,7 +353,7 @@ impl Learner {
     /// `None` without.
     #[getter]
     fn detections(&self, py: Python<'_>) -> PyResult<Option<Py<PyAny>>> {
-        let d = with_core!(&self.core, c => c.watcher.as_ref().map(|w| w.detections()));
+        let d = with_core!(&self.state()?.core, c => c.watcher.as_ref().map(|w| w.detections()));
         let Some(d) = d else { return Ok(None) };
         let dict = pyo3::types::PyDict::new(py);
         dict.set_item("outcome", d.outcome)?;
@@ -327,8 +368,8 @@ impl Learner {
     /// With `watch=True`: the first (state, action) that kept leading to
     /// different places (the environment is not deterministic), or `None`.
     #[getter]
-    fn nondeterministic(&self) -> Option<(StateId, usize)> {
-        with_core!(&self.core, c => c.watcher.as_ref().and_then(|w| w.first_nondeterministic()))
+    fn nondeterministic(&self) -> PyResult<Option<(StateId, usize)>> {
+        Ok(with_core!(&self.state()?.core, c => c.watcher.as_ref().and_then(|w| w.first_nondeterministic())))
     }
 
     /// Walks `world` for `steps` steps (starting at its start state if no
@@ -337,22 +378,23 @@ impl Learner {
     /// with `KeyboardInterrupt`, keeping what was learned until then.
     /// Returns the steps taken.
     #[pyo3(signature = (world, steps))]
-    fn run(&mut self, py: Python<'_>, world: &Bound<'_, World>, steps: u64) -> PyResult<u64> {
+    fn run(&self, py: Python<'_>, world: &Bound<'_, World>, steps: u64) -> PyResult<u64> {
+        let mut st = self.state()?;
         let w: SharedWorld = world.get().inner.clone();
-        if w.action_count() != self.action_count() {
+        if w.action_count() != st.action_count() {
             return Err(PyValueError::new_err(format!(
                 "the world has {} actions, this learner {}",
                 w.action_count(),
-                self.action_count()
+                st.action_count()
             )));
         }
-        self.check_same_world(py, world)?;
+        st.check_same_world(py, world)?;
         let states = w.state_count() as u64;
-        self.max_state = self.max_state.max(states);
-        self.core
+        st.max_state = st.max_state.max(states);
+        st.core
             .check_fits(w.state_count(), asad::memory::default_limit())?;
-        self.world = Some(world.clone().unbind());
-        let (core, rng) = (&mut self.core, &mut self.rng);
+        st.world = Some(world.clone().unbind());
+        let State { core, rng, .. } = &mut *st;
         let (taken, stopped) = py.detach(|| with_core!(core, c => c.run(&*w, rng, steps)));
         if let Some(e) = stopped {
             return Err(e);
@@ -363,9 +405,9 @@ impl Learner {
     /// Relaxes the table through itself: afterwards every entry is the
     /// shortest path over every transition walked so far. O(N³). Returns
     /// whether anything improved.
-    fn consolidate(&mut self, py: Python<'_>) -> bool {
-        let core = &mut self.core;
-        py.detach(|| with_core!(core, c => c.learner.consolidate()))
+    fn consolidate(&self, py: Python<'_>) -> PyResult<bool> {
+        let core = &mut self.state()?.core;
+        Ok(py.detach(|| with_core!(core, c => c.learner.consolidate())))
     }
 
     /// A copy of the table learned so far. Tables of a learner made for (or
@@ -375,18 +417,19 @@ impl Learner {
     /// `action_labels` (default `"0"`, `"1"`, …).
     #[pyo3(signature = (*, name = None, state_offset = 0, action_labels = None))]
     fn table(
-        &mut self,
+        &self,
         py: Python<'_>,
         name: Option<String>,
         state_offset: i64,
         action_labels: Option<Vec<String>>,
     ) -> PyResult<Table> {
-        let any: AnyTable = with_core!(&mut self.core, c => {
+        let mut st = self.state()?;
+        let any: AnyTable = with_core!(&mut st.core, c => {
             c.learner.refresh();
             c.learner.table().clone().into()
         });
-        let steps = with_core!(&self.core, c => c.learner.steps());
-        let naming = match &self.world {
+        let steps = st.steps();
+        let naming = match &st.world {
             Some(w) if name.is_none() => Naming::World(w.bind(py).get()),
             _ => Naming::External {
                 name: name.unwrap_or_else(|| "python".into()),
@@ -399,39 +442,39 @@ impl Learner {
 
     /// Transitions observed so far.
     #[getter]
-    fn steps(&self) -> u64 {
-        with_core!(&self.core, c => c.learner.steps())
+    fn steps(&self) -> PyResult<u64> {
+        Ok(self.state()?.steps())
     }
 
     /// States discovered so far.
     #[getter]
-    fn states(&self) -> usize {
-        with_core!(&self.core, c => c.learner.table().len())
+    fn states(&self) -> PyResult<usize> {
+        Ok(self.state()?.states())
     }
 
     /// The current state, once a walk has begun.
     #[getter]
-    fn current_state(&self) -> Option<StateId> {
-        with_core!(&self.core, c => c.learner.current_state())
+    fn current_state(&self) -> PyResult<Option<StateId>> {
+        Ok(with_core!(&self.state()?.core, c => c.learner.current_state()))
     }
 
     /// Fraction of (known state, action) pairs tried at least once.
     #[getter]
-    fn fraction_tried(&self) -> f64 {
-        with_core!(&self.core, c => c.learner.fraction_tried())
+    fn fraction_tried(&self) -> PyResult<f64> {
+        Ok(with_core!(&self.state()?.core, c => c.learner.fraction_tried()))
     }
 
     /// Transitions observed since the table last improved.
     #[getter]
-    fn steps_since_improvement(&self) -> u64 {
-        with_core!(&self.core, c => c.learner.steps_since_improvement())
+    fn steps_since_improvement(&self) -> PyResult<u64> {
+        Ok(with_core!(&self.state()?.core, c => c.learner.steps_since_improvement()))
     }
 
     /// Whether it consolidates each time the last untried (state, action)
     /// pair is tried.
     #[getter]
-    fn consolidates(&self) -> bool {
-        with_core!(&self.core, c => c.learner.consolidates())
+    fn consolidates(&self) -> PyResult<bool> {
+        Ok(with_core!(&self.state()?.core, c => c.learner.consolidates()))
     }
 
     #[getter]
@@ -450,25 +493,30 @@ impl Learner {
     }
 
     #[getter(action_count)]
-    fn py_action_count(&self) -> usize {
-        self.action_count()
+    fn py_action_count(&self) -> PyResult<usize> {
+        Ok(self.state()?.action_count())
     }
 
     #[getter]
-    fn distance_type(&self) -> &'static str {
-        self.core.kind().name()
+    fn distance_type(&self) -> PyResult<&'static str> {
+        Ok(self.state()?.core.kind().name())
     }
 
     fn __repr__(&self) -> String {
-        format!(
-            "asad.Learner(rule={}, explore={}, seed={}, {} distances: {} states, {} steps)",
-            self.rule.name(),
-            self.explorer.name(),
-            self.seed,
-            self.core.kind().name(),
-            self.states(),
-            self.steps()
-        )
+        let (rule, explore, seed) = (self.rule.name(), self.explorer.name(), self.seed);
+        // A repr never fails: a debugger or a log line may ask for it while
+        // another thread runs the learner.
+        match self.state() {
+            Ok(st) => format!(
+                "asad.Learner(rule={rule}, explore={explore}, seed={seed}, {} distances: {} states, {} steps)",
+                st.core.kind().name(),
+                st.states(),
+                st.steps()
+            ),
+            Err(_) => {
+                format!("asad.Learner(rule={rule}, explore={explore}, seed={seed}, busy in another thread)")
+            }
+        }
     }
 }
 

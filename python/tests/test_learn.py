@@ -235,6 +235,46 @@ def test_long_runs_release_the_gil():
     assert len(during) > 10, (len(during), ended - began)
 
 
+def test_a_learner_busy_in_another_thread_says_so():
+    """While Learner.run runs in one thread, another thread's calls on the
+    same learner are refused with a RuntimeError saying it is busy (not
+    pyo3's "Already mutably borrowed"); once run returns they work."""
+    w = asad.grid(SLOW_WORLD)
+    learner = asad.Learner(w, seed=0)
+    started = threading.Event()
+    errors = []
+
+    def run():
+        started.set()
+        learner.run(w, 200_000)
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    started.wait()
+    deadline = time.perf_counter() + 10
+    while not errors and thread.is_alive() and time.perf_counter() < deadline:
+        try:
+            learner.steps
+        except RuntimeError as e:
+            errors.append(e)
+        time.sleep(0.001)
+    assert errors, "run ended before another call was made"
+    message = str(errors[0])
+    assert "busy" in message and "Learner.run" in message, message
+    assert "borrowed" not in message, message
+    for call in [lambda: learner.table(), lambda: learner.choose(), lambda: learner.run(w, 1), lambda: learner.consolidate()]:
+        if not thread.is_alive():
+            break
+        try:
+            call()
+        except RuntimeError as e:
+            assert "busy" in str(e), e
+    assert "asad.Learner(" in repr(learner)
+    thread.join()
+    assert learner.steps == 200_000
+    assert "200000 steps" in repr(learner)
+
+
 def test_ctrl_c_stops_a_learner_run_and_keeps_its_progress():
     w = asad.grid(SLOW_WORLD)
     learner = asad.Learner(w, seed=0)
