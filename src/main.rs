@@ -11,6 +11,17 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    // A write past the file size limit (`ulimit -f`) would kill the process
+    // with SIGXFSZ: its temporary file left behind, a learned table lost
+    // unsaved. Ignored (as Python does), the write fails with EFBIG, and is
+    // reported, its temporary removed and a table rescued, as any other
+    // failed write.
+    // SAFETY: setting a signal's disposition to SIG_IGN, before any thread
+    // is started.
+    #[cfg(unix)]
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
     let args = cli::Cli::parse();
     match cli::run(args) {
         Ok(out) => {

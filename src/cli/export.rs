@@ -66,10 +66,22 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
             args.file.display()
         );
     }
+    // The directories made for it, deepest first: a failed export removes
+    // them again (those still empty), leaving nothing behind.
+    let made: Vec<PathBuf> = args
+        .output
+        .ancestors()
+        .take_while(|p| !p.as_os_str().is_empty() && !p.exists())
+        .map(PathBuf::from)
+        .collect();
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("creating the directory {}", args.output.display()))?;
     let Format::Npy = args.format;
-    let out = export_npy(&file, &args.output)?;
+    let out = export_npy(&file, &args.output).inspect_err(|_| {
+        for dir in &made {
+            let _ = std::fs::remove_dir(dir);
+        }
+    })?;
     let files: Vec<String> = ["distances.npy", "best_actions.npy", "labels.json"]
         .iter()
         .map(|f| args.output.join(f).display().to_string())

@@ -488,3 +488,69 @@ fn an_output_never_replaces_an_input_or_another_output() {
         ],
     );
 }
+
+#[test]
+fn a_file_size_limit_is_an_error_not_a_kill() {
+    // Under `ulimit -f`, a write past the limit raised SIGXFSZ, which killed
+    // the process: its temporary file left behind, no message, a learned
+    // table lost. Ignored, the write fails with EFBIG like any other.
+    use std::os::unix::process::CommandExt;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok_in(d, &["solve", "paper-arm:20", "-o", "in.tbl"]);
+    std::fs::write(d.join("old"), b"the old file\n").unwrap();
+    for args in [
+        vec!["learn", "paper-arm:20", "--steps", "20000", "-o", "old"],
+        vec!["solve", "paper-arm:20", "-o", "old"],
+        vec!["compress", "in.tbl", "-o", "old"],
+        vec!["render", "paper-arm:20", "-o", "old"],
+        vec!["export", "in.tbl", "-o", "npy/new"],
+        vec![
+            "live",
+            "grid:16x16:0.2:1",
+            "--changes",
+            "random:2:1",
+            "--steps",
+            "20000",
+            "-o",
+            "old",
+        ],
+        vec![
+            "learn",
+            "paper-arm:20",
+            "--steps",
+            "20000",
+            "--checkpoint",
+            "new.ckpt",
+        ],
+    ] {
+        let mut c = asad_command();
+        c.args(&args).current_dir(d);
+        // SAFETY: setrlimit alone, in the child before exec.
+        unsafe {
+            c.pre_exec(|| {
+                let limit = libc::rlimit {
+                    rlim_cur: 4096,
+                    rlim_max: 4096,
+                };
+                if libc::setrlimit(libc::RLIMIT_FSIZE, &limit) == 0 {
+                    Ok(())
+                } else {
+                    Err(std::io::Error::last_os_error())
+                }
+            });
+        }
+        let out = c.output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {:?} {err}", out.status);
+        assert!(err.contains("File too large"), "{args:?}: {err}");
+        assert_eq!(
+            std::fs::read(d.join("old")).unwrap(),
+            b"the old file\n",
+            "{args:?}"
+        );
+        // No temporary file, no rescue that could not be whole, and no
+        // directory made for an export that failed.
+        assert_eq!(names(d), ["in.tbl", "old"], "{args:?}: {err}");
+    }
+}
