@@ -100,7 +100,7 @@ pub fn run(args: Args) -> Result<String> {
         }
         (None, None) => bail!("a table file (or --world WORLD) is needed"),
     };
-    let bytes = compressed.save(&args.output)?;
+    let bytes = super::learn::save_or_rescue("compressed table", &args.output, |p| compressed.save(p))?;
     let report = report(
         &compressed,
         input,

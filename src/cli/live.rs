@@ -321,7 +321,8 @@ where
         eprintln!();
     }
     match outcome {
-        LifeOutcome::Finished { report, .. } => Ok(*report),
+        LifeOutcome::Finished { report, unsaved, .. } if unsaved.is_empty() => Ok(*report),
+        LifeOutcome::Finished { unsaved, .. } => Err(super::learn::unsaved_error(&unsaved)),
         LifeOutcome::Interrupted {
             reason,
             steps,

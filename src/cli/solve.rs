@@ -109,7 +109,11 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     let mut saved = None;
     if let Some(path) = &args.output {
         let meta = TableMeta::new(w, loaded.source.clone(), method, &solved.table);
-        let bytes = with_table!(&solved.table, t => persist::save_table(path, &meta, t, None))?;
+        let bytes = super::learn::save_or_rescue(
+            "table",
+            path,
+            |p| with_table!(&solved.table, t => persist::save_table(p, &meta, t, None)),
+        )?;
         saved = Some(bytes);
     }
     if args.json {

@@ -554,3 +554,112 @@ fn a_file_size_limit_is_an_error_not_a_kill() {
         assert_eq!(names(d), ["in.tbl", "old"], "{args:?}: {err}");
     }
 }
+
+/// Makes FIFO `path` whose reader, once it opens it, gets `text`; calls
+/// `meanwhile` before writing (the reader is then blocked in its read).
+fn feed_fifo(path: &Path, text: &str, meanwhile: impl FnOnce()) -> std::thread::JoinHandle<()> {
+    assert_eq!(libc_mkfifo(path), 0);
+    let (path, text) = (path.to_path_buf(), text.to_string());
+    let (tx, rx) = std::sync::mpsc::channel::<()>();
+    let writer = std::thread::spawn(move || {
+        // Opening for writing waits for the reader.
+        let mut f = std::fs::OpenOptions::new().write(true).open(&path).unwrap();
+        tx.send(()).unwrap();
+        std::thread::sleep(Duration::from_millis(100));
+        std::io::Write::write_all(&mut f, text.as_bytes()).unwrap();
+    });
+    rx.recv().unwrap();
+    meanwhile();
+    writer
+}
+
+#[test]
+fn a_solved_compressed_or_lived_table_whose_file_cannot_be_written_is_rescued() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let rescued_of = |err: &str, name: &str| -> String {
+        let rescued: Vec<String> = names(d)
+            .into_iter()
+            .filter(|n| n.starts_with("asad-rescued-"))
+            .collect();
+        assert_eq!(rescued.len(), 1, "{rescued:?}: {err}");
+        assert!(rescued[0].ends_with(&format!("-{name}")), "{rescued:?}");
+        assert!(
+            err.contains(&format!("written to {} instead", rescued[0])),
+            "{err}"
+        );
+        rescued[0].clone()
+    };
+    // solve and compress --world check -o, then read the world: from a
+    // FIFO, which holds them there while the directory goes.
+    let graph = "A x B\nB x C\nC x A\n";
+    for (cmd, name, what) in [
+        ("solve", "t.tbl", "table"),
+        ("compress", "t.cpd", "compressed table"),
+    ] {
+        std::fs::create_dir(d.join("gone")).unwrap();
+        let out_path = format!("gone/{name}");
+        let child = match cmd {
+            "solve" => asad_command()
+                .args(["solve", "w.txt", "-o", &out_path])
+                .current_dir(d)
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap(),
+            _ => asad_command()
+                .args(["compress", "--world", "w.txt", "-o", &out_path])
+                .current_dir(d)
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap(),
+        };
+        let writer = feed_fifo(&d.join("w.txt"), graph, || {
+            std::fs::remove_dir(d.join("gone")).unwrap()
+        });
+        let out = child.wait_with_output().unwrap();
+        writer.join().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{cmd}: {err}");
+        assert!(
+            err.contains(&format!(
+                "the {what} could not be written: gone/{name}: No such file"
+            )),
+            "{cmd}: {err}"
+        );
+        let rescued = rescued_of(&err, name);
+        ok_in(d, &["query", &rescued, "A", "C"]);
+        std::fs::remove_file(d.join(&rescued)).unwrap();
+        std::fs::remove_file(d.join("w.txt")).unwrap();
+    }
+    // live: the directory goes during the life (long enough, about 4 s).
+    std::fs::create_dir(d.join("gone")).unwrap();
+    let child = asad_command()
+        .args([
+            "live",
+            "grid:30x30:0.2:1",
+            "--changes",
+            "random:2:1",
+            "--steps",
+            "8000000",
+            "-o",
+            "gone/l.tbl",
+        ])
+        .current_dir(d)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(700));
+    std::fs::remove_dir(d.join("gone")).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("the table could not be written: gone/l.tbl: No such file"),
+        "{err}"
+    );
+    let rescued = rescued_of(&err, "l.tbl");
+    ok_in(d, &["eval", &rescued, "--no-walks"]);
+}

@@ -381,6 +381,29 @@ fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
     })
 }
 
+/// Writes the finished result of a long command (a solved or compressed
+/// table) with `save` to `path`; when `path` will not take it (its
+/// directory gone, the disk full), writes it where
+/// [`asad::train::rescue`] can and fails saying where, as `learn` does: a
+/// finished result is never lost.
+pub(super) fn save_or_rescue<T>(
+    what: &'static str,
+    path: &Path,
+    mut save: impl FnMut(&Path) -> asad::Result<T>,
+) -> Result<T> {
+    save(path).map_err(|error| {
+        let rescued = asad::train::rescue(path, |p| save(p).map(|_| ()));
+        report::unsaved_error(&[asad::train::Unsaved {
+            what,
+            path: path.to_path_buf(),
+            error,
+            rescued,
+        }])
+    })
+}
+
+pub(super) use report::unsaved_error;
+
 /// Fails early, before any learning, when the table could not be saved.
 pub(super) fn check_output(out: &Path) -> Result<()> {
     check_file(

@@ -261,7 +261,7 @@ fn final_evaluation<D: Distance>(
 
 /// The error of a run whose outputs were not all written, saying where
 /// each went instead.
-fn unsaved_error(unsaved: &[Unsaved]) -> anyhow::Error {
+pub(in crate::cli) fn unsaved_error(unsaved: &[Unsaved]) -> anyhow::Error {
     let lines: Vec<String> = unsaved
         .iter()
         .map(|u| {

@@ -24,8 +24,8 @@ use crate::learn::{Learner, Watcher, WatcherState};
 use crate::persist::{self, Method, TableFile, TableMeta};
 use crate::rng::SeededRng;
 use crate::table::{AnyTable, Table};
-use crate::train::DEFAULT_CHECKPOINT_SECS;
 use crate::train::checkpoint::{self, AnyCheckpoint, Checkpoint, Run};
+use crate::train::{DEFAULT_CHECKPOINT_SECS, Unsaved, rescue};
 use crate::world::changing::ChangingWorld;
 use crate::world::{ChangesSource, Model, World, WorldSource};
 
@@ -90,6 +90,10 @@ pub enum LifeOutcome<D: Distance> {
         learner: Learner<D>,
         /// The final checkpoint, if one was written.
         checkpoint: Option<PathBuf>,
+        /// Outputs (the final checkpoint, the table) that could not be
+        /// written where asked, and where they went instead
+        /// ([`rescue_paths`](crate::train::rescue_paths)).
+        unsaved: Vec<Unsaved>,
     },
     /// A stop request came; the checkpoint holds the life.
     Interrupted {
@@ -174,8 +178,11 @@ pub(super) struct Saving<'a> {
 /// As [`live`](super::live); [`Error::WouldOverwrite`] before the first
 /// step for a checkpoint path that holds another run's checkpoint or a
 /// table; [`Error::CannotResume`] for a checkpoint of another life;
-/// [`Error::Io`] for a file that cannot be written; [`Error::Interrupted`]
-/// when the stop checkpoint cannot be.
+/// [`Error::Interrupted`] when the stop checkpoint cannot be written. A
+/// periodic checkpoint that cannot be written is skipped (no more are
+/// tried); the final checkpoint or the table of a finished life that
+/// cannot be is no error: it is written elsewhere, as
+/// [`LifeOutcome::Finished`]'s `unsaved` says.
 #[allow(clippy::too_many_arguments)]
 pub fn live_saved<D: Distance>(
     world: &mut ChangingWorld,
@@ -218,13 +225,22 @@ where
         });
     }
     // The final checkpoint, before the final refresh (which a longer life
-    // would not do here).
+    // would not do here). A finished life is never lost: what cannot be
+    // written where asked is written elsewhere, and said so.
     let mut checkpoint = None;
+    let mut unsaved = Vec::new();
     if let Some(path) = &files.checkpoint
         && !already_finished
     {
-        life.save(path)?;
-        checkpoint = Some(path.clone());
+        match life.save(path) {
+            Ok(_) => checkpoint = Some(path.clone()),
+            Err(error) => unsaved.push(Unsaved {
+                what: "checkpoint",
+                path: path.clone(),
+                error,
+                rescued: rescue(path, |p| life.save(p).map(|_| ())),
+            }),
+        }
     }
     let (report, learner) = life.finish();
     if let Some(out) = &files.output {
@@ -236,12 +252,21 @@ where
         meta.seed = Some(config.seed);
         meta.steps = Some(learner.steps());
         meta.start = Some(world.state_label(learner.table().state(0)).into_owned());
-        persist::save(out, &TableFile { meta, table })?;
+        let file = TableFile { meta, table };
+        if let Err(error) = persist::save(out, &file) {
+            unsaved.push(Unsaved {
+                what: "table",
+                path: out.clone(),
+                error,
+                rescued: rescue(out, |p| persist::save(p, &file).map(|_| ())),
+            });
+        }
     }
     Ok(LifeOutcome::Finished {
         report: Box::new(report),
         learner,
         checkpoint,
+        unsaved,
     })
 }
 
