@@ -215,8 +215,12 @@ fn compare_as<D: Distance>(
     if let Some(e) = failed {
         return Err(e.into());
     }
+    // The runs are done: an output that cannot be written where asked is
+    // written elsewhere (and said so after the report), not lost with them.
+    let mut unsaved = Vec::new();
     if let Some(path) = &args.csv {
-        asad::atomic_file::write(path, csv.as_bytes())?;
+        let write = |p: &std::path::Path| asad::atomic_file::write(p, csv.as_bytes());
+        super::learn::save_or_note("curves", path, write, &mut unsaved);
     }
     if let Some(path) = &args.output {
         let title = format!(
@@ -225,8 +229,12 @@ fn compare_as<D: Distance>(
             count_text(w.state_count() as u64, "state", "states"),
             count_text(args.seeds, "seed", "seeds")
         );
-        asad::render::plot::line_plot(path, &title, "steps", "fraction of pairs exact", &series, true)?;
+        let plot = |p: &std::path::Path| {
+            asad::render::plot::line_plot(p, &title, "steps", "fraction of pairs exact", &series, true)
+        };
+        super::learn::save_or_note("plot", path, plot, &mut unsaved);
     }
+    let saved = |p: &std::path::Path| !unsaved.iter().any(|u| u.path == p);
     let report = Report {
         schema: "asad.compare.v1",
         world: args.world.clone(),
@@ -236,21 +244,28 @@ fn compare_as<D: Distance>(
         consolidate,
         rows,
     };
-    if args.json {
-        return to_json(&report);
+    let s = if args.json {
+        to_json(&report)?
+    } else {
+        let mut s = text(&report);
+        if let Some(path) = args.csv.as_deref().filter(|p| saved(p)) {
+            let _ = writeln!(
+                s,
+                "curves saved to {} (CSV: every checkpoint of every run)",
+                path.display()
+            );
+        }
+        if let Some(path) = args.output.as_deref().filter(|p| saved(p)) {
+            let _ = writeln!(s, "plot saved to {}", path.display());
+        }
+        s
+    };
+    if unsaved.is_empty() {
+        return Ok(s);
     }
-    let mut s = text(&report);
-    if let Some(path) = &args.csv {
-        let _ = writeln!(
-            s,
-            "curves saved to {} (CSV: every checkpoint of every run)",
-            path.display()
-        );
-    }
-    if let Some(path) = &args.output {
-        let _ = writeln!(s, "plot saved to {}", path.display());
-    }
-    Ok(s)
+    // The report first, then the error.
+    print!("{s}");
+    Err(super::learn::unsaved_error(&unsaved))
 }
 
 /// How many runs may go at once: as many as there are threads

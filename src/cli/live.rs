@@ -8,6 +8,7 @@ use anyhow::{Context, Result, bail};
 use asad::Distance;
 use asad::learn::{ExplorerKind, Rule};
 use asad::table::{AnyTable, Table};
+use asad::train::Unsaved;
 use asad::train::changing::{
     LifeOutcome, LiveConfig, LiveFiles, LiveProgress, LiveReport, curve_csv, live_saved, load_life,
 };
@@ -166,16 +167,31 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
             super::learn::check_file(p, usage, doing)?;
         }
     }
-    let Some(report) = life(world, changes, &config, &args.files)? else {
+    let Some((report, mut unsaved)) = life(world, changes, &config, &args.files)? else {
         unreachable!("life() returns a report or an error")
     };
+    // The life is lived: an output that cannot be written where asked is
+    // written elsewhere (and said so after the report), not lost with it.
     if let Some(path) = &args.curve {
-        asad::atomic_file::write(path, curve_csv(&report.curve).as_bytes())?;
+        let csv = curve_csv(&report.curve);
+        let write = |p: &Path| asad::atomic_file::write(p, csv.as_bytes());
+        super::learn::save_or_note("curve", path, write, &mut unsaved);
     }
     if let Some(path) = &args.plot {
-        plot(path, world, &report)?;
+        super::learn::save_or_note("plot", path, |p| plot(p, world, &report), &mut unsaved);
     }
-    output(world, &report, args.json, "asad.live.v1")
+    finished(output(world, &report, args.json, "asad.live.v1")?, &unsaved)
+}
+
+/// The output of a finished life, or, when some of its files went
+/// elsewhere ([`super::learn::save_or_note`]), the output printed and the
+/// error saying where.
+fn finished(out: String, unsaved: &[Unsaved]) -> Result<String> {
+    if unsaved.is_empty() {
+        return Ok(out);
+    }
+    print!("{out}");
+    Err(super::learn::unsaved_error(unsaved))
 }
 
 /// `asad learn WORLD --changes S`: explores only, and reports detections
@@ -194,17 +210,21 @@ pub fn learn_changes(a: LearnChanges<'_>, limit: u128) -> Result<String> {
         strict: a.strict,
         limit,
     };
-    let report = life(a.world, a.changes, &config, &a.files)?.expect("a report or an error");
-    output(a.world, &report, a.json, "asad.learn-changes.v1")
+    let (report, unsaved) = life(a.world, a.changes, &config, &a.files)?.expect("a report or an error");
+    finished(
+        output(a.world, &report, a.json, "asad.learn-changes.v1")?,
+        &unsaved,
+    )
 }
 
-/// A life from its start; `None` never (the interrupt is an error).
+/// A life from its start, and its files that went elsewhere; `None` never
+/// (the interrupt is an error).
 fn life(
     world_spec: &str,
     changes: &str,
     config: &LiveConfig,
     files: &FileArgs,
-) -> Result<Option<LiveReport>> {
+) -> Result<Option<(LiveReport, Vec<Unsaved>)>> {
     let loaded = world::load(world_spec)?;
     let (spec, text) = match ScheduleSpec::parse_random(changes) {
         Some(r) => (r?, None),
@@ -222,8 +242,8 @@ fn life(
         at: 0,
     };
     let files = live_files(files, None)?;
-    let report = asad::with_distance!(distance_kind_for(&w), D => life_as::<D>(&mut w, config, &loaded.source, &source, &files, None)?);
-    Ok(Some(report))
+    let lived = asad::with_distance!(distance_kind_for(&w), D => life_as::<D>(&mut w, config, &loaded.source, &source, &files, None)?);
+    Ok(Some(lived))
 }
 
 /// The files of a life, checked before it begins (`resumed`: the saved
@@ -268,7 +288,7 @@ pub fn resume(path: &Path, steps: Option<u64>, files: FileArgs, json: bool, limi
     let kind = saved.distance();
     let ckpt = (saved.checkpoint, path);
     let (w, config) = (&mut saved.world, &saved.config);
-    let report = asad::with_distance!(kind, D => {
+    let (report, unsaved) = asad::with_distance!(kind, D => {
         let (c, p) = ckpt;
         let c = c.into_typed::<D>().context("distance type changed while loading")?;
         life_as::<D>(w, config, &saved.base, &saved.changes, &files, Some((c, p)))?
@@ -278,7 +298,7 @@ pub fn resume(path: &Path, steps: Option<u64>, files: FileArgs, json: bool, limi
     } else {
         "asad.learn-changes.v1"
     };
-    output(&name, &report, json, schema)
+    finished(output(&name, &report, json, schema)?, &unsaved)
 }
 
 fn life_as<D: Distance>(
@@ -288,7 +308,7 @@ fn life_as<D: Distance>(
     changes: &ChangesSource,
     files: &LiveFiles,
     resume: Option<(Checkpoint<D>, &Path)>,
-) -> Result<LiveReport>
+) -> Result<(LiveReport, Vec<Unsaved>)>
 where
     Table<D>: Into<AnyTable>,
 {
@@ -321,8 +341,7 @@ where
         eprintln!();
     }
     match outcome {
-        LifeOutcome::Finished { report, unsaved, .. } if unsaved.is_empty() => Ok(*report),
-        LifeOutcome::Finished { unsaved, .. } => Err(super::learn::unsaved_error(&unsaved)),
+        LifeOutcome::Finished { report, unsaved, .. } => Ok((*report, unsaved)),
         LifeOutcome::Interrupted {
             reason,
             steps,
@@ -410,7 +429,7 @@ fn output(world: &str, r: &LiveReport, json: bool, schema: &str) -> Result<Strin
     Ok(out)
 }
 
-fn plot(path: &std::path::Path, world: &str, r: &LiveReport) -> Result<()> {
+fn plot(path: &std::path::Path, world: &str, r: &LiveReport) -> asad::Result<()> {
     let exact: Vec<(f64, f64)> = r
         .curve
         .iter()

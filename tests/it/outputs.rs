@@ -555,22 +555,30 @@ fn a_file_size_limit_is_an_error_not_a_kill() {
     }
 }
 
-/// Makes FIFO `path` whose reader, once it opens it, gets `text`; calls
-/// `meanwhile` before writing (the reader is then blocked in its read).
-fn feed_fifo(path: &Path, text: &str, meanwhile: impl FnOnce()) -> std::thread::JoinHandle<()> {
-    assert_eq!(libc_mkfifo(path), 0);
-    let (path, text) = (path.to_path_buf(), text.to_string());
-    let (tx, rx) = std::sync::mpsc::channel::<()>();
-    let writer = std::thread::spawn(move || {
-        // Opening for writing waits for the reader.
-        let mut f = std::fs::OpenOptions::new().write(true).open(&path).unwrap();
-        tx.send(()).unwrap();
-        std::thread::sleep(Duration::from_millis(100));
-        std::io::Write::write_all(&mut f, text.as_bytes()).unwrap();
-    });
-    rx.recv().unwrap();
+/// Feeds `text` to the reader of FIFO `path` (made before the reader was
+/// started) once it opens it, calling `meanwhile` first: the reader is then
+/// held in its read. Fails, rather than waiting for ever, when no reader
+/// comes in 20 s (a process that failed before reading it).
+fn feed_fifo(path: &Path, text: &str, meanwhile: impl FnOnce()) {
+    use std::os::unix::fs::OpenOptionsExt;
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut f = loop {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .custom_flags(libc::O_NONBLOCK)
+            .open(path)
+        {
+            Ok(f) => break f,
+            Err(e) if e.raw_os_error() == Some(libc::ENXIO) && Instant::now() < deadline => {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            Err(e) => panic!("no reader opened {}: {e}", path.display()),
+        }
+    };
     meanwhile();
-    writer
+    std::thread::sleep(Duration::from_millis(100));
+    // A few bytes: the pipe takes them at once.
+    std::io::Write::write_all(&mut f, text.as_bytes()).unwrap();
 }
 
 #[test]
@@ -580,10 +588,9 @@ fn a_solved_compressed_or_lived_table_whose_file_cannot_be_written_is_rescued() 
     let rescued_of = |err: &str, name: &str| -> String {
         let rescued: Vec<String> = names(d)
             .into_iter()
-            .filter(|n| n.starts_with("asad-rescued-"))
+            .filter(|n| n.starts_with("asad-rescued-") && n.ends_with(&format!("-{name}")))
             .collect();
         assert_eq!(rescued.len(), 1, "{rescued:?}: {err}");
-        assert!(rescued[0].ends_with(&format!("-{name}")), "{rescued:?}");
         assert!(
             err.contains(&format!("written to {} instead", rescued[0])),
             "{err}"
@@ -599,6 +606,7 @@ fn a_solved_compressed_or_lived_table_whose_file_cannot_be_written_is_rescued() 
     ] {
         std::fs::create_dir(d.join("gone")).unwrap();
         let out_path = format!("gone/{name}");
+        assert_eq!(libc_mkfifo(&d.join("w.txt")), 0);
         let child = match cmd {
             "solve" => asad_command()
                 .args(["solve", "w.txt", "-o", &out_path])
@@ -615,11 +623,10 @@ fn a_solved_compressed_or_lived_table_whose_file_cannot_be_written_is_rescued() 
                 .spawn()
                 .unwrap(),
         };
-        let writer = feed_fifo(&d.join("w.txt"), graph, || {
+        feed_fifo(&d.join("w.txt"), graph, || {
             std::fs::remove_dir(d.join("gone")).unwrap()
         });
         let out = child.wait_with_output().unwrap();
-        writer.join().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{cmd}: {err}");
         assert!(
@@ -633,6 +640,45 @@ fn a_solved_compressed_or_lived_table_whose_file_cannot_be_written_is_rescued() 
         std::fs::remove_file(d.join(&rescued)).unwrap();
         std::fs::remove_file(d.join("w.txt")).unwrap();
     }
+    // compare: its curves and plot, rescued, after the report.
+    std::fs::create_dir(d.join("gone")).unwrap();
+    assert_eq!(libc_mkfifo(&d.join("w.txt")), 0);
+    let child = asad_command()
+        .args([
+            "compare",
+            "w.txt",
+            "--seeds",
+            "2",
+            "--csv",
+            "gone/c.csv",
+            "-o",
+            "gone/c.png",
+        ])
+        .current_dir(d)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    feed_fifo(&d.join("w.txt"), graph, || {
+        std::fs::remove_dir(d.join("gone")).unwrap()
+    });
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("bellman"),
+        "the report is printed"
+    );
+    for (what, name) in [("curves", "c.csv"), ("plot", "c.png")] {
+        assert!(
+            err.contains(&format!(
+                "the {what} could not be written: gone/{name}: No such file"
+            )),
+            "{err}"
+        );
+        let rescued = rescued_of(&err, name);
+        assert!(std::fs::metadata(d.join(&rescued)).unwrap().len() > 0);
+    }
     // live: the directory goes during the life (long enough, about 4 s).
     std::fs::create_dir(d.join("gone")).unwrap();
     let child = asad_command()
@@ -645,6 +691,10 @@ fn a_solved_compressed_or_lived_table_whose_file_cannot_be_written_is_rescued() 
             "8000000",
             "-o",
             "gone/l.tbl",
+            "--curve",
+            "gone/l.csv",
+            "--plot",
+            "gone/l.png",
         ])
         .current_dir(d)
         .stdout(Stdio::piped())
@@ -662,4 +712,13 @@ fn a_solved_compressed_or_lived_table_whose_file_cannot_be_written_is_rescued() 
     );
     let rescued = rescued_of(&err, "l.tbl");
     ok_in(d, &["eval", &rescued, "--no-walks"]);
+    for (what, name) in [("curve", "l.csv"), ("plot", "l.png")] {
+        assert!(
+            err.contains(&format!(
+                "the {what} could not be written: gone/{name}: No such file"
+            )),
+            "{err}"
+        );
+        rescued_of(&err, name);
+    }
 }

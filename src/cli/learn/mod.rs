@@ -389,17 +389,34 @@ fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
 pub(super) fn save_or_rescue<T>(
     what: &'static str,
     path: &Path,
-    mut save: impl FnMut(&Path) -> asad::Result<T>,
+    save: impl FnMut(&Path) -> asad::Result<T>,
 ) -> Result<T> {
-    save(path).map_err(|error| {
-        let rescued = asad::train::rescue(path, |p| save(p).map(|_| ()));
-        report::unsaved_error(&[asad::train::Unsaved {
-            what,
-            path: path.to_path_buf(),
-            error,
-            rescued,
-        }])
-    })
+    let mut unsaved = Vec::new();
+    save_or_note(what, path, save, &mut unsaved).ok_or_else(|| report::unsaved_error(&unsaved))
+}
+
+/// [`save_or_rescue`] for one of several outputs: a failure, rescued, is
+/// added to `unsaved` (for [`unsaved_error`] once every output is tried),
+/// so that one output that fails keeps no other from being written.
+pub(super) fn save_or_note<T>(
+    what: &'static str,
+    path: &Path,
+    mut save: impl FnMut(&Path) -> asad::Result<T>,
+    unsaved: &mut Vec<asad::train::Unsaved>,
+) -> Option<T> {
+    match save(path) {
+        Ok(v) => Some(v),
+        Err(error) => {
+            let rescued = asad::train::rescue(path, |p| save(p).map(|_| ()));
+            unsaved.push(asad::train::Unsaved {
+                what,
+                path: path.to_path_buf(),
+                error,
+                rescued,
+            });
+            None
+        }
+    }
 }
 
 pub(super) use report::unsaved_error;
