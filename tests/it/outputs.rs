@@ -133,7 +133,16 @@ fn a_table_that_cannot_be_saved_at_the_end_is_rescued() {
     std::fs::create_dir(d.join("gone")).unwrap();
     // Long enough (about 2.5 s) that the directory goes while it walks.
     let child = asad_command()
-        .args(["learn", "paper-arm:40", "--steps", "20000000", "-o", "gone/t.tbl"])
+        .args([
+            "learn",
+            "paper-arm:40",
+            "--steps",
+            "20000000",
+            "-o",
+            "gone/t.tbl",
+            "--compress",
+            "gone/t.cpd",
+        ])
         .current_dir(d)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -148,14 +157,20 @@ fn a_table_that_cannot_be_saved_at_the_end_is_rescued() {
         err.contains("the table could not be written: gone/t.tbl"),
         "{err}"
     );
+    // The compressed table too.
     let rescued = names(d);
-    assert_eq!(rescued.len(), 1, "{rescued:?}");
-    assert!(rescued[0].starts_with("asad-rescued-") && rescued[0].ends_with("-t.tbl"));
+    assert_eq!(rescued.len(), 2, "{rescued:?}");
+    assert!(rescued[0].starts_with("asad-rescued-") && rescued[0].ends_with("-t.cpd"));
+    assert!(rescued[1].starts_with("asad-rescued-") && rescued[1].ends_with("-t.tbl"));
+    for r in &rescued {
+        assert!(err.contains(&format!("written to {r} instead")), "{err}");
+    }
     assert!(
-        err.contains(&format!("written to {} instead", rescued[0])),
+        err.contains("the compressed table could not be written: gone/t.cpd"),
         "{err}"
     );
-    ok_in(d, &["eval", &rescued[0], "--no-walks"]);
+    ok_in(d, &["eval", &rescued[1], "--no-walks"]);
+    ok_in(d, &["query", &rescued[0], "20,20", "39,39"]);
 }
 
 #[test]

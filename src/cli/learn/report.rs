@@ -172,8 +172,16 @@ where
             w,
             asad::compress::FirstMoves::Table,
         );
-        match c.and_then(|c| Ok((c.save(path)?, c.meta.runs))) {
-            Ok(done) => compressed = Some(done),
+        match c {
+            Ok(c) => match c.save(path) {
+                Ok(bytes) => compressed = Some((bytes, c.meta.runs)),
+                Err(error) => walked.unsaved.push(Unsaved {
+                    what: "compressed table",
+                    path: path.clone(),
+                    error,
+                    rescued: asad::train::rescue(path, |p| c.save(p).map(|_| ())),
+                }),
+            },
             Err(error) => walked.unsaved.push(Unsaved {
                 what: "compressed table",
                 path: path.clone(),
