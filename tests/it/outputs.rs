@@ -133,7 +133,16 @@ fn a_table_that_cannot_be_saved_at_the_end_is_rescued() {
     std::fs::create_dir(d.join("gone")).unwrap();
     // Long enough (about 2.5 s) that the directory goes while it walks.
     let child = asad_command()
-        .args(["learn", "paper-arm:40", "--steps", "20000000", "-o", "gone/t.tbl"])
+        .args([
+            "learn",
+            "paper-arm:40",
+            "--steps",
+            "20000000",
+            "-o",
+            "gone/t.tbl",
+            "--compress",
+            "gone/t.cpd",
+        ])
         .current_dir(d)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -148,14 +157,20 @@ fn a_table_that_cannot_be_saved_at_the_end_is_rescued() {
         err.contains("the table could not be written: gone/t.tbl"),
         "{err}"
     );
+    // The compressed table too.
     let rescued = names(d);
-    assert_eq!(rescued.len(), 1, "{rescued:?}");
-    assert!(rescued[0].starts_with("asad-rescued-") && rescued[0].ends_with("-t.tbl"));
+    assert_eq!(rescued.len(), 2, "{rescued:?}");
+    assert!(rescued[0].starts_with("asad-rescued-") && rescued[0].ends_with("-t.cpd"));
+    assert!(rescued[1].starts_with("asad-rescued-") && rescued[1].ends_with("-t.tbl"));
+    for r in &rescued {
+        assert!(err.contains(&format!("written to {r} instead")), "{err}");
+    }
     assert!(
-        err.contains(&format!("written to {} instead", rescued[0])),
+        err.contains("the compressed table could not be written: gone/t.cpd"),
         "{err}"
     );
-    ok_in(d, &["eval", &rescued[0], "--no-walks"]);
+    ok_in(d, &["eval", &rescued[1], "--no-walks"]);
+    ok_in(d, &["query", &rescued[0], "20,20", "39,39"]);
 }
 
 #[test]
@@ -487,4 +502,238 @@ fn an_output_never_replaces_an_input_or_another_output() {
             "s.ckpt",
         ],
     );
+}
+
+#[test]
+fn a_file_size_limit_is_an_error_not_a_kill() {
+    // Under `ulimit -f`, a write past the limit raised SIGXFSZ, which killed
+    // the process: its temporary file left behind, no message, a learned
+    // table lost. Ignored, the write fails with EFBIG like any other.
+    use std::os::unix::process::CommandExt;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok_in(d, &["solve", "paper-arm:20", "-o", "in.tbl"]);
+    std::fs::write(d.join("old"), b"the old file\n").unwrap();
+    for args in [
+        vec!["learn", "paper-arm:20", "--steps", "20000", "-o", "old"],
+        vec!["solve", "paper-arm:20", "-o", "old"],
+        vec!["compress", "in.tbl", "-o", "old"],
+        vec!["render", "paper-arm:20", "-o", "old"],
+        vec!["export", "in.tbl", "-o", "npy/new"],
+        vec![
+            "live",
+            "grid:16x16:0.2:1",
+            "--changes",
+            "random:2:1",
+            "--steps",
+            "20000",
+            "-o",
+            "old",
+        ],
+        vec![
+            "learn",
+            "paper-arm:20",
+            "--steps",
+            "20000",
+            "--checkpoint",
+            "new.ckpt",
+        ],
+    ] {
+        let mut c = asad_command();
+        c.args(&args).current_dir(d);
+        // SAFETY: setrlimit alone, in the child before exec.
+        unsafe {
+            c.pre_exec(|| {
+                let limit = libc::rlimit {
+                    rlim_cur: 4096,
+                    rlim_max: 4096,
+                };
+                if libc::setrlimit(libc::RLIMIT_FSIZE, &limit) == 0 {
+                    Ok(())
+                } else {
+                    Err(std::io::Error::last_os_error())
+                }
+            });
+        }
+        let out = c.output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {:?} {err}", out.status);
+        assert!(err.contains("File too large"), "{args:?}: {err}");
+        assert_eq!(
+            std::fs::read(d.join("old")).unwrap(),
+            b"the old file\n",
+            "{args:?}"
+        );
+        // No temporary file, no rescue that could not be whole, and no
+        // directory made for an export that failed.
+        assert_eq!(names(d), ["in.tbl", "old"], "{args:?}: {err}");
+    }
+}
+
+/// Feeds `text` to the reader of FIFO `path` (made before the reader was
+/// started) once it opens it, calling `meanwhile` first: the reader is then
+/// held in its read. Fails, rather than waiting for ever, when no reader
+/// comes in 20 s (a process that failed before reading it).
+fn feed_fifo(path: &Path, text: &str, meanwhile: impl FnOnce()) {
+    use std::os::unix::fs::OpenOptionsExt;
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut f = loop {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .custom_flags(libc::O_NONBLOCK)
+            .open(path)
+        {
+            Ok(f) => break f,
+            Err(e) if e.raw_os_error() == Some(libc::ENXIO) && Instant::now() < deadline => {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            Err(e) => panic!("no reader opened {}: {e}", path.display()),
+        }
+    };
+    meanwhile();
+    std::thread::sleep(Duration::from_millis(100));
+    // A few bytes: the pipe takes them at once.
+    std::io::Write::write_all(&mut f, text.as_bytes()).unwrap();
+}
+
+#[test]
+fn a_solved_compressed_or_lived_table_whose_file_cannot_be_written_is_rescued() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let rescued_of = |err: &str, name: &str| -> String {
+        let rescued: Vec<String> = names(d)
+            .into_iter()
+            .filter(|n| n.starts_with("asad-rescued-") && n.ends_with(&format!("-{name}")))
+            .collect();
+        assert_eq!(rescued.len(), 1, "{rescued:?}: {err}");
+        assert!(
+            err.contains(&format!("written to {} instead", rescued[0])),
+            "{err}"
+        );
+        rescued[0].clone()
+    };
+    // solve and compress --world check -o, then read the world: from a
+    // FIFO, which holds them there while the directory goes.
+    let graph = "A x B\nB x C\nC x A\n";
+    for (cmd, name, what) in [
+        ("solve", "t.tbl", "table"),
+        ("compress", "t.cpd", "compressed table"),
+    ] {
+        std::fs::create_dir(d.join("gone")).unwrap();
+        let out_path = format!("gone/{name}");
+        assert_eq!(libc_mkfifo(&d.join("w.txt")), 0);
+        let child = match cmd {
+            "solve" => asad_command()
+                .args(["solve", "w.txt", "-o", &out_path])
+                .current_dir(d)
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap(),
+            _ => asad_command()
+                .args(["compress", "--world", "w.txt", "-o", &out_path])
+                .current_dir(d)
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap(),
+        };
+        feed_fifo(&d.join("w.txt"), graph, || {
+            std::fs::remove_dir(d.join("gone")).unwrap()
+        });
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{cmd}: {err}");
+        assert!(
+            err.contains(&format!(
+                "the {what} could not be written: gone/{name}: No such file"
+            )),
+            "{cmd}: {err}"
+        );
+        let rescued = rescued_of(&err, name);
+        ok_in(d, &["query", &rescued, "A", "C"]);
+        std::fs::remove_file(d.join(&rescued)).unwrap();
+        std::fs::remove_file(d.join("w.txt")).unwrap();
+    }
+    // compare: its curves and plot, rescued, after the report.
+    std::fs::create_dir(d.join("gone")).unwrap();
+    assert_eq!(libc_mkfifo(&d.join("w.txt")), 0);
+    let child = asad_command()
+        .args([
+            "compare",
+            "w.txt",
+            "--seeds",
+            "2",
+            "--csv",
+            "gone/c.csv",
+            "-o",
+            "gone/c.png",
+        ])
+        .current_dir(d)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    feed_fifo(&d.join("w.txt"), graph, || {
+        std::fs::remove_dir(d.join("gone")).unwrap()
+    });
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("bellman"),
+        "the report is printed"
+    );
+    for (what, name) in [("curves", "c.csv"), ("plot", "c.png")] {
+        assert!(
+            err.contains(&format!(
+                "the {what} could not be written: gone/{name}: No such file"
+            )),
+            "{err}"
+        );
+        let rescued = rescued_of(&err, name);
+        assert!(std::fs::metadata(d.join(&rescued)).unwrap().len() > 0);
+    }
+    // live: the directory goes during the life (long enough, about 4 s).
+    std::fs::create_dir(d.join("gone")).unwrap();
+    let child = asad_command()
+        .args([
+            "live",
+            "grid:30x30:0.2:1",
+            "--changes",
+            "random:2:1",
+            "--steps",
+            "8000000",
+            "-o",
+            "gone/l.tbl",
+            "--curve",
+            "gone/l.csv",
+            "--plot",
+            "gone/l.png",
+        ])
+        .current_dir(d)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(700));
+    std::fs::remove_dir(d.join("gone")).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("the table could not be written: gone/l.tbl: No such file"),
+        "{err}"
+    );
+    let rescued = rescued_of(&err, "l.tbl");
+    ok_in(d, &["eval", &rescued, "--no-walks"]);
+    for (what, name) in [("curve", "l.csv"), ("plot", "l.png")] {
+        assert!(
+            err.contains(&format!(
+                "the {what} could not be written: gone/{name}: No such file"
+            )),
+            "{err}"
+        );
+        rescued_of(&err, name);
+    }
 }

@@ -692,3 +692,142 @@ fn many_connections_opened_at_once_are_all_answered_at_once() {
     );
     srv.stop();
 }
+
+/// Opens `/api/events` and returns the connection and the status line.
+fn open_stream(srv: &Server) -> (TcpStream, String) {
+    let mut c = TcpStream::connect(srv.addr).unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    c.write_all(b"GET /api/events HTTP/1.1\r\nHost: x\r\n\r\n")
+        .unwrap();
+    let mut got = Vec::new();
+    let mut buf = [0u8; 1024];
+    while !got.windows(4).any(|w| w == b"\r\n\r\n") {
+        let n = c.read(&mut buf).unwrap();
+        assert!(n > 0, "closed: {}", String::from_utf8_lossy(&got));
+        got.extend_from_slice(&buf[..n]);
+    }
+    let text = String::from_utf8_lossy(&got);
+    (c, text.lines().next().unwrap_or_default().to_string())
+}
+
+#[test]
+fn a_closed_event_stream_frees_its_slot_at_once() {
+    // A table: its status never changes, so a stream only gets a comment
+    // every 5 s. A closed stream used to keep its slot until a write to it
+    // failed, seconds later; 16 closed ones refused every new one as long.
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("g.tbl");
+    ok(&["solve", "grid:4x4:0", "-o", s(&table)]);
+    let srv = Server::start(&[s(&table)]);
+    let streams: Vec<TcpStream> = (0..16)
+        .map(|i| {
+            let (c, status) = open_stream(&srv);
+            assert_eq!(status, "HTTP/1.1 200 OK", "stream {i}");
+            c
+        })
+        .collect();
+    let (_, status) = open_stream(&srv);
+    assert!(status.starts_with("HTTP/1.1 503 "), "a 17th stream: {status}");
+    drop(streams);
+    let closed = Instant::now();
+    loop {
+        let (c, status) = open_stream(&srv);
+        if status == "HTTP/1.1 200 OK" {
+            drop(c);
+            break;
+        }
+        assert!(
+            closed.elapsed() < Duration::from_secs(2),
+            "{status} {:?} after closing 16 streams",
+            closed.elapsed()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // All 16 slots are free, not just one.
+    std::thread::sleep(Duration::from_millis(300));
+    let again: Vec<(TcpStream, String)> = (0..16).map(|_| open_stream(&srv)).collect();
+    for (i, (_, status)) in again.iter().enumerate() {
+        assert_eq!(status, "HTTP/1.1 200 OK", "stream {i} opened again");
+    }
+    drop(again);
+    srv.stop();
+}
+
+#[test]
+fn a_state_blocked_while_it_is_asked_for_never_gets_a_stale_answer() {
+    // The presence check and the look-up read the world once: a change
+    // between them used to answer for a blocked state as if it were
+    // present, with a move onto itself (every action there stays put).
+    let srv = Server::start(&["grid:8x8:0", "--steps-per-second", "0"]);
+    wait_status(&srv, "exact", |v| v["done"] == true);
+    let done = std::sync::atomic::AtomicBool::new(false);
+    let (mut answered, mut refused) = (0u32, 0u32);
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            // Cell 3,3 blocked and freed in turn (well below the 10,000
+            // changes a server makes).
+            for i in 0..3000 {
+                let body = if i % 2 == 0 {
+                    r#"{"block": ["3,3"]}"#
+                } else {
+                    r#"{"free": ["3,3"]}"#
+                };
+                let (st, v) = srv.post("/api/change", body.as_bytes());
+                assert_eq!(st, 200, "{v}");
+            }
+            done.store(true, std::sync::atomic::Ordering::SeqCst);
+        });
+        let c = TcpStream::connect(srv.addr).unwrap();
+        c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        let mut reader = BufReader::new(c.try_clone().unwrap());
+        let mut c = c;
+        while !done.load(std::sync::atomic::Ordering::SeqCst) {
+            c.write_all(b"GET /api/next?from=3,3&goal=7,7 HTTP/1.1\r\nHost: x\r\n\r\n")
+                .unwrap();
+            let (status, body) = read_response(&mut reader);
+            let v: Value = serde_json::from_slice(&body).unwrap();
+            match status {
+                200 => {
+                    answered += 1;
+                    assert_ne!(
+                        v["to_id"], v["from_id"],
+                        "a stale answer for a blocked state: {v}"
+                    );
+                }
+                409 => refused += 1,
+                _ => panic!("{status}: {v}"),
+            }
+        }
+    });
+    assert!(
+        answered > 0 && refused > 0,
+        "{answered} answered, {refused} refused"
+    );
+    srv.stop();
+}
+
+/// One response from a keep-alive connection: the status and the body
+/// (by its Content-Length).
+fn read_response(r: &mut BufReader<TcpStream>) -> (u16, Vec<u8>) {
+    let mut line = String::new();
+    r.read_line(&mut line).unwrap();
+    let status = line
+        .split(' ')
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("{line:?}"));
+    let mut length = 0;
+    loop {
+        let mut h = String::new();
+        r.read_line(&mut h).unwrap();
+        if h == "\r\n" {
+            break;
+        }
+        if let Some(v) = h.to_ascii_lowercase().strip_prefix("content-length:") {
+            length = v.trim().parse().unwrap();
+        }
+    }
+    let mut body = vec![0; length];
+    r.read_exact(&mut body).unwrap();
+    (status, body)
+}

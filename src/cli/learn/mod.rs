@@ -381,6 +381,46 @@ fn resume_plan(path: PathBuf, args: Args, limit: u128) -> Result<Plan> {
     })
 }
 
+/// Writes the finished result of a long command (a solved or compressed
+/// table) with `save` to `path`; when `path` will not take it (its
+/// directory gone, the disk full), writes it where
+/// [`asad::train::rescue`] can and fails saying where, as `learn` does: a
+/// finished result is never lost.
+pub(super) fn save_or_rescue<T>(
+    what: &'static str,
+    path: &Path,
+    save: impl FnMut(&Path) -> asad::Result<T>,
+) -> Result<T> {
+    let mut unsaved = Vec::new();
+    save_or_note(what, path, save, &mut unsaved).ok_or_else(|| report::unsaved_error(&unsaved))
+}
+
+/// [`save_or_rescue`] for one of several outputs: a failure, rescued, is
+/// added to `unsaved` (for [`unsaved_error`] once every output is tried),
+/// so that one output that fails keeps no other from being written.
+pub(super) fn save_or_note<T>(
+    what: &'static str,
+    path: &Path,
+    mut save: impl FnMut(&Path) -> asad::Result<T>,
+    unsaved: &mut Vec<asad::train::Unsaved>,
+) -> Option<T> {
+    match save(path) {
+        Ok(v) => Some(v),
+        Err(error) => {
+            let rescued = asad::train::rescue(path, |p| save(p).map(|_| ()));
+            unsaved.push(asad::train::Unsaved {
+                what,
+                path: path.to_path_buf(),
+                error,
+                rescued,
+            });
+            None
+        }
+    }
+}
+
+pub(super) use report::unsaved_error;
+
 /// Fails early, before any learning, when the table could not be saved.
 pub(super) fn check_output(out: &Path) -> Result<()> {
     check_file(

@@ -173,8 +173,16 @@ where
             w,
             asad::compress::FirstMoves::Table,
         );
-        match c.and_then(|c| Ok((c.save(path)?, c.meta.runs))) {
-            Ok(done) => compressed = Some(done),
+        match c {
+            Ok(c) => match c.save(path) {
+                Ok(bytes) => compressed = Some((bytes, c.meta.runs)),
+                Err(error) => walked.unsaved.push(Unsaved {
+                    what: "compressed table",
+                    path: path.clone(),
+                    error,
+                    rescued: asad::train::rescue(path, |p| c.save(p).map(|_| ())),
+                }),
+            },
             Err(error) => walked.unsaved.push(Unsaved {
                 what: "compressed table",
                 path: path.clone(),
@@ -262,7 +270,7 @@ fn final_evaluation<D: Distance>(
 
 /// The error of a run whose outputs were not all written, saying where
 /// each went instead.
-fn unsaved_error(unsaved: &[Unsaved]) -> anyhow::Error {
+pub(in crate::cli) fn unsaved_error(unsaved: &[Unsaved]) -> anyhow::Error {
     let lines: Vec<String> = unsaved
         .iter()
         .map(|u| {

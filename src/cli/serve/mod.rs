@@ -328,17 +328,26 @@ where
             .find(|(k, _)| k == name)
             .map(|(_, v)| Value::String(v.clone()))
     };
-    let state = |name: &str| app.state(name, param(name).as_ref());
     match endpoint {
-        "world" => Ok((*app.world()).clone()),
-        "change" => Err(Refusal {
-            status: 405,
-            message: "GET is not allowed on /api/change: POST a change".into(),
-        }),
-        "status" => Ok(serde_json::to_value(app.status()).expect("status serialises")),
-        "next" => Ok(app.next(state("from")?, state("goal")?)),
-        "route" => Ok(app.route(state("from")?, state("goal")?)),
-        "distances" => Ok(app.distances(state("from")?)),
+        "world" => return Ok((*app.world()).clone()),
+        "change" => {
+            return Err(Refusal {
+                status: 405,
+                message: "GET is not allowed on /api/change: POST a change".into(),
+            });
+        }
+        "status" => return Ok(serde_json::to_value(app.status()).expect("status serialises")),
+        _ => {}
+    }
+    // One read of the world for the states' checks and the answer, so that
+    // a change waits for both. Nothing under it reads the world again (a
+    // second read could wait behind a change waiting for this one).
+    let world = app.world.read();
+    let state = |name: &str| app.state(&world, name, param(name).as_ref());
+    match endpoint {
+        "next" => Ok(app.next(&world, state("from")?, state("goal")?)),
+        "route" => Ok(app.route(&world, state("from")?, state("goal")?)),
+        "distances" => Ok(app.distances(&world, state("from")?)),
         "pick" => {
             let num = |name: &str| -> std::result::Result<f64, Refusal> {
                 match param(name) {
@@ -348,7 +357,7 @@ where
                     _ => Err(bad(format!("missing '{name}'"))),
                 }
             };
-            app.pick(num("x")?, num("y")?, state("from")?)
+            app.pick(&world, num("x")?, num("y")?, state("from")?)
         }
         _ => Err(Refusal {
             status: 404,
@@ -363,13 +372,17 @@ fn post_next<D: Distance>(app: &App<D>, body: &Value) -> Answer
 where
     Table<D>: Sync,
 {
+    // One read of the world for a whole batch: its states are checked
+    // and answered in the same world.
+    let world = app.world.read();
     let one = |q: &Value| -> Answer {
         if !q.is_object() {
             return Err(bad("a query is an object {\"from\": …, \"goal\": …}"));
         }
         Ok(app.next(
-            app.state("from", q.get("from"))?,
-            app.state("goal", q.get("goal"))?,
+            &world,
+            app.state(&world, "from", q.get("from"))?,
+            app.state(&world, "goal", q.get("goal"))?,
         ))
     };
     match body.get("queries") {
@@ -401,7 +414,8 @@ where
 
 /// GET /api/events: server-sent events, one `progress` event per change of
 /// the status, a comment every few seconds to keep the connection. The
-/// connection's own thread writes them until the client goes away.
+/// connection's own thread writes them until the client goes away, which
+/// it watches for between writes.
 fn events<D: Distance>(app: &App<D>, out: &mut std::net::TcpStream, streams: &AtomicUsize)
 where
     Table<D>: Sync,
@@ -433,7 +447,12 @@ where
         if let Some(m) = msg {
             ok = out.write_all(m.as_bytes()).is_ok() && out.flush().is_ok();
         }
-        std::thread::sleep(Duration::from_millis(200));
+        // Not a sleep: a client that closes is seen at once. A write to it
+        // fails only at a keep-alive seconds later, and until then its
+        // place among the MAX_STREAMS stayed taken.
+        if ok && http::gone_within(out, Duration::from_millis(200)) {
+            break;
+        }
     }
     streams.fetch_sub(1, Ordering::SeqCst);
 }
