@@ -377,7 +377,8 @@ impl<D: Distance> Derived<D> {
         // Each thread writes the mirror rows of a run of sources.
         let threads = crate::threads::for_goals(n);
         let per = n.div_ceil(threads).max(1);
-        let sources = mirror[..n * stride].chunks_mut(per * stride);
+        // (An empty table has stride 0, and no rows to write.)
+        let sources = mirror[..n * stride].chunks_mut((per * stride).max(1));
         if threads < 2 {
             sources.for_each(|rows| transpose_into(rows, 0, dist, stride, n));
         } else {

@@ -126,33 +126,49 @@ fn every_output_is_checked_before_learning() {
     assert_eq!(names(d), ["dir"]);
 }
 
+/// Runs `asad ARGS` in `d`, calls `meanwhile` while it runs (to take its
+/// output directory away), and returns its exit code, standard output and
+/// standard error.
+fn run_while(d: &Path, args: &[&str], meanwhile: impl FnOnce()) -> (Option<i32>, String, String) {
+    let child = asad_command()
+        .args(args)
+        .current_dir(d)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    meanwhile();
+    let out = child.wait_with_output().unwrap();
+    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+    (out.status.code(), text(&out.stdout), text(&out.stderr))
+}
+
+/// Removes `d/gone` once a command has been walking for a while.
+fn remove_gone_soon(d: &Path) -> impl FnOnce() + '_ {
+    move || {
+        std::thread::sleep(Duration::from_millis(700));
+        std::fs::remove_dir(d.join("gone")).unwrap();
+    }
+}
+
 #[test]
 fn a_table_that_cannot_be_saved_at_the_end_is_rescued() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     std::fs::create_dir(d.join("gone")).unwrap();
     // Long enough (about 2.5 s) that the directory goes while it walks.
-    let child = asad_command()
-        .args([
-            "learn",
-            "paper-arm:40",
-            "--steps",
-            "20000000",
-            "-o",
-            "gone/t.tbl",
-            "--compress",
-            "gone/t.cpd",
-        ])
-        .current_dir(d)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(700));
-    std::fs::remove_dir(d.join("gone")).unwrap();
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    let args = [
+        "learn",
+        "paper-arm:40",
+        "--steps",
+        "20000000",
+        "-o",
+        "gone/t.tbl",
+        "--compress",
+        "gone/t.cpd",
+    ];
+    let (code, _, err) = run_while(d, &args, remove_gone_soon(d));
+    assert_eq!(code, Some(1), "{err}");
     assert!(
         err.contains("the table could not be written: gone/t.tbl"),
         "{err}"
@@ -622,28 +638,16 @@ fn a_solved_compressed_or_lived_table_whose_file_cannot_be_written_is_rescued() 
         std::fs::create_dir(d.join("gone")).unwrap();
         let out_path = format!("gone/{name}");
         assert_eq!(libc_mkfifo(&d.join("w.txt")), 0);
-        let child = match cmd {
-            "solve" => asad_command()
-                .args(["solve", "w.txt", "-o", &out_path])
-                .current_dir(d)
-                .stdout(Stdio::piped())
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap(),
-            _ => asad_command()
-                .args(["compress", "--world", "w.txt", "-o", &out_path])
-                .current_dir(d)
-                .stdout(Stdio::piped())
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap(),
+        let args = match cmd {
+            "solve" => ["solve", "w.txt", "-o", &out_path].to_vec(),
+            _ => ["compress", "--world", "w.txt", "-o", &out_path].to_vec(),
         };
-        feed_fifo(&d.join("w.txt"), graph, || {
-            std::fs::remove_dir(d.join("gone")).unwrap()
+        let (code, _, err) = run_while(d, &args, || {
+            feed_fifo(&d.join("w.txt"), graph, || {
+                std::fs::remove_dir(d.join("gone")).unwrap()
+            })
         });
-        let out = child.wait_with_output().unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{cmd}: {err}");
+        assert_eq!(code, Some(1), "{cmd}: {err}");
         assert!(
             err.contains(&format!(
                 "the {what} could not be written: gone/{name}: No such file"
@@ -658,32 +662,23 @@ fn a_solved_compressed_or_lived_table_whose_file_cannot_be_written_is_rescued() 
     // compare: its curves and plot, rescued, after the report.
     std::fs::create_dir(d.join("gone")).unwrap();
     assert_eq!(libc_mkfifo(&d.join("w.txt")), 0);
-    let child = asad_command()
-        .args([
-            "compare",
-            "w.txt",
-            "--seeds",
-            "2",
-            "--csv",
-            "gone/c.csv",
-            "-o",
-            "gone/c.png",
-        ])
-        .current_dir(d)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    feed_fifo(&d.join("w.txt"), graph, || {
-        std::fs::remove_dir(d.join("gone")).unwrap()
+    let args = [
+        "compare",
+        "w.txt",
+        "--seeds",
+        "2",
+        "--csv",
+        "gone/c.csv",
+        "-o",
+        "gone/c.png",
+    ];
+    let (code, out, err) = run_while(d, &args, || {
+        feed_fifo(&d.join("w.txt"), graph, || {
+            std::fs::remove_dir(d.join("gone")).unwrap()
+        })
     });
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(
-        String::from_utf8_lossy(&out.stdout).contains("bellman"),
-        "the report is printed"
-    );
+    assert_eq!(code, Some(1), "{err}");
+    assert!(out.contains("bellman"), "the report is printed");
     for (what, name) in [("curves", "c.csv"), ("plot", "c.png")] {
         assert!(
             err.contains(&format!(
@@ -696,31 +691,22 @@ fn a_solved_compressed_or_lived_table_whose_file_cannot_be_written_is_rescued() 
     }
     // live: the directory goes during the life (long enough, about 4 s).
     std::fs::create_dir(d.join("gone")).unwrap();
-    let child = asad_command()
-        .args([
-            "live",
-            "grid:30x30:0.2:1",
-            "--changes",
-            "random:2:1",
-            "--steps",
-            "8000000",
-            "-o",
-            "gone/l.tbl",
-            "--curve",
-            "gone/l.csv",
-            "--plot",
-            "gone/l.png",
-        ])
-        .current_dir(d)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(700));
-    std::fs::remove_dir(d.join("gone")).unwrap();
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    let args = [
+        "live",
+        "grid:30x30:0.2:1",
+        "--changes",
+        "random:2:1",
+        "--steps",
+        "8000000",
+        "-o",
+        "gone/l.tbl",
+        "--curve",
+        "gone/l.csv",
+        "--plot",
+        "gone/l.png",
+    ];
+    let (code, _, err) = run_while(d, &args, remove_gone_soon(d));
+    assert_eq!(code, Some(1), "{err}");
     assert!(
         err.contains("the table could not be written: gone/l.tbl: No such file"),
         "{err}"
