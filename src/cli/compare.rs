@@ -260,12 +260,7 @@ fn compare_as<D: Distance>(
         }
         s
     };
-    if unsaved.is_empty() {
-        return Ok(s);
-    }
-    // The report first, then the error.
-    print!("{s}");
-    Err(super::learn::unsaved_error(&unsaved))
+    super::learn::output_or_unsaved(s, &unsaved)
 }
 
 /// How many runs may go at once: as many as there are threads

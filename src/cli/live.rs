@@ -181,18 +181,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     if let Some(path) = &args.plot {
         super::learn::save_or_note("plot", path, |p| plot(p, world, &report), &mut unsaved);
     }
-    finished(output(world, &report, args.json, "asad.live.v1")?, &unsaved)
-}
-
-/// The output of a finished life, or, when some of its files went
-/// elsewhere ([`super::learn::save_or_note`]), the output printed and the
-/// error saying where.
-fn finished(out: String, unsaved: &[Unsaved]) -> Result<String> {
-    if unsaved.is_empty() {
-        return Ok(out);
-    }
-    print!("{out}");
-    Err(super::learn::unsaved_error(unsaved))
+    super::learn::output_or_unsaved(output(world, &report, args.json, "asad.live.v1")?, &unsaved)
 }
 
 /// `asad learn WORLD --changes S`: explores only, and reports detections
@@ -212,7 +201,7 @@ pub fn learn_changes(a: LearnChanges<'_>, limit: u128) -> Result<String> {
         limit,
     };
     let (report, unsaved) = life(a.world, a.changes, &config, &a.files)?.expect("a report or an error");
-    finished(
+    super::learn::output_or_unsaved(
         output(a.world, &report, a.json, "asad.learn-changes.v1")?,
         &unsaved,
     )
@@ -299,7 +288,7 @@ pub fn resume(path: &Path, steps: Option<u64>, files: FileArgs, json: bool, limi
     } else {
         "asad.learn-changes.v1"
     };
-    finished(output(&name, &report, json, schema)?, &unsaved)
+    super::learn::output_or_unsaved(output(&name, &report, json, schema)?, &unsaved)
 }
 
 fn life_as<D: Distance>(

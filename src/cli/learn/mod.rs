@@ -396,7 +396,7 @@ pub(super) fn save_or_rescue<T>(
 }
 
 /// [`save_or_rescue`] for one of several outputs: a failure, rescued, is
-/// added to `unsaved` (for [`unsaved_error`] once every output is tried),
+/// added to `unsaved` (for [`report::unsaved_error`] once every output is tried),
 /// so that one output that fails keeps no other from being written.
 pub(super) fn save_or_note<T>(
     what: &'static str,
@@ -419,7 +419,7 @@ pub(super) fn save_or_note<T>(
     }
 }
 
-pub(super) use report::unsaved_error;
+pub(super) use report::output_or_unsaved;
 
 /// Fails early, before any learning, when the table could not be saved.
 pub(super) fn check_output(out: &Path) -> Result<()> {

@@ -268,6 +268,17 @@ fn final_evaluation<D: Distance>(
     )
 }
 
+/// The output of a finished command, or, when some of its files went
+/// elsewhere ([`super::save_or_note`]), the output printed first and then
+/// the error saying where.
+pub(in crate::cli) fn output_or_unsaved(out: String, unsaved: &[Unsaved]) -> anyhow::Result<String> {
+    if unsaved.is_empty() {
+        return Ok(out);
+    }
+    print!("{out}");
+    Err(unsaved_error(unsaved))
+}
+
 /// The error of a run whose outputs were not all written, saying where
 /// each went instead.
 pub(in crate::cli) fn unsaved_error(unsaved: &[Unsaved]) -> anyhow::Error {
