@@ -396,6 +396,43 @@ fn serve_refuses_what_it_cannot_serve() {
     );
 }
 
+/// A table file is loaded under `--memory-limit`, as `eval` loads it (it
+/// was loaded under a fixed 8 GiB, whatever the limit said).
+#[test]
+fn a_table_over_the_memory_limit_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("t.tbl");
+    // 1024 states: 3 MiB of u16 table, over a limit of 1 MiB.
+    ok(&["solve", "grid:32x32:0:1", "-o", &s(&table)]);
+    let mut child = asad_command()
+        .args(["--memory-limit", "1", "serve", &s(&table), "--port", "0"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let status = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break st;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("`asad --memory-limit 1 serve` served a 3 MiB table");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let mut err = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("more than the limit of 1048576 bytes") && err.contains("--memory-limit"),
+        "{err}"
+    );
+    // The same table under the default limit is served.
+    Server::start(&[&s(&table)]).stop();
+}
+
 /// Polls `/api/status` until `until` holds (60 s at most).
 fn wait_status(srv: &Server, what: &str, until: impl Fn(&Value) -> bool) -> Value {
     let deadline = Instant::now() + Duration::from_secs(60);

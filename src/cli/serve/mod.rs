@@ -88,7 +88,8 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         .and_then(|mut f| f.read_exact(&mut magic))
         .is_ok_and(|()| &magic == persist::MAGIC || &magic == asad::compress::CPD_MAGIC);
     if is_table {
-        let (file, world) = persist::load_with_world(Path::new(&args.input))?;
+        // The table must fit in --memory-limit, as for `eval` and `export`.
+        let (file, _, world) = persist::load_all(Path::new(&args.input), limit).map_err(super::memory_hint)?;
         check_size(&*world, &args.input)?;
         let name = file.meta.world.spec.clone();
         with_table!(file.table, t => serve(&args, limit, Worlds::Fixed(world), name, Source::Fixed(t), None))
