@@ -142,7 +142,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     let config = LiveConfig {
         rule,
         explorer,
-        consolidate: !args.no_consolidate && rule != Rule::Paper,
+        consolidate: !args.no_consolidate && asad::train::default_consolidation(rule),
         seed: args.seed,
         steps: args.steps.unwrap_or(200_000),
         drive: true,

@@ -40,6 +40,29 @@ fn every_command_that_learns_has_the_same_default_seed() {
     assert_eq!(report["seed"], want);
 }
 
+/// `live` and `learn --changes` consolidate for the rules that `learn`
+/// does (`asad::train::default_consolidation`): not the paper's, and not
+/// the model-based oracle's (`live --rule model` consolidated).
+#[test]
+fn a_life_consolidates_by_the_rule_as_learn_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let changes = format!("{}/examples/changes-graph.toml", env!("CARGO_MANIFEST_DIR"));
+    for rule in ["paper", "bellman", "forward", "both", "model"] {
+        let want = asad::train::default_consolidation(asad::learn::Rule::from_name(rule).unwrap());
+        for command in ["live", "learn"] {
+            let ckpt = dir.path().join(format!("{command}-{rule}.ckpt"));
+            let mut args = vec![command, "paper-graph", "--changes", &changes, "--rule", rule];
+            args.extend(["--steps", "3000", "--checkpoint", ckpt.to_str().unwrap()]);
+            if command == "live" {
+                args.extend(["--warmup", "500"]);
+            }
+            ok(&args);
+            let life = asad::train::changing::load_life(&ckpt, 1 << 30).unwrap();
+            assert_eq!(life.config.consolidate, want, "asad {command} --rule {rule}");
+        }
+    }
+}
+
 #[test]
 fn every_command_that_takes_a_world_lists_every_spec_form() {
     for command in ["learn", "solve", "world", "compare", "render"] {
