@@ -41,10 +41,10 @@ pub struct Args {
     #[arg(long, default_value_t = 500)]
     check_every: u64,
     /// The update rule (paper, bellman, forward, both, model).
-    #[arg(long, default_value = "forward")]
+    #[arg(long, default_value = asad::train::DEFAULT_RULE.name())]
     rule: String,
     /// The explorer (different, random, least-tried, anneal, frontier, recent).
-    #[arg(long, default_value = "frontier")]
+    #[arg(long, default_value = asad::train::DEFAULT_EXPLORER.name())]
     explore: String,
     /// Do not consolidate (after all pairs are tried, and after repairs).
     #[arg(long)]
@@ -144,7 +144,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         explorer,
         consolidate: !args.no_consolidate && asad::train::default_consolidation(rule),
         seed: args.seed,
-        steps: args.steps.unwrap_or(200_000),
+        steps: args.steps.unwrap_or(asad::train::changing::DEFAULT_LIFE_STEPS),
         drive: true,
         warmup: args.warmup,
         explore_steps: args.explore_steps,

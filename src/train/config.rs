@@ -79,7 +79,7 @@ pub struct Config {
 
 impl Config {
     /// The defaults for `rule` (or [`DEFAULT_RULE`]): [`DEFAULT_EXPLORER`],
-    /// [`DEFAULT_STEPS`], seed 0, [`default_consolidation`], no stopping
+    /// [`DEFAULT_STEPS`], [`DEFAULT_SEED`], [`default_consolidation`], no stopping
     /// rule, no outputs, checkpoints every [`DEFAULT_CHECKPOINT_SECS`] once
     /// a checkpoint path is set, and one on a stop; `limit` bytes.
     pub fn new(rule: Option<Rule>, limit: u128) -> Self {
@@ -92,7 +92,7 @@ impl Config {
             until_stable: None,
             consolidate: default_consolidation(rule),
             curve: None,
-            seed: 0,
+            seed: DEFAULT_SEED,
             start: None,
             output: None,
             checkpoint: None,

@@ -40,6 +40,42 @@ fn every_command_that_learns_has_the_same_default_seed() {
     assert_eq!(report["seed"], want);
 }
 
+/// The section of `asad COMMAND --help` on `--OPTION`.
+fn help_section(command: &str, option: &str) -> String {
+    let long = ok(&[command, "--help"]);
+    long.split("\n      --")
+        .find(|o| o.starts_with(option) && o[option.len()..].starts_with([' ', '\n']))
+        .unwrap_or_else(|| panic!("`asad {command} --help` has no --{option}:\n{long}"))
+        .to_string()
+}
+
+/// Every default that `learn` and `live` state in `--help` is the
+/// library's (`asad::train`), whether clap prints it or the text says it.
+#[test]
+fn the_help_states_the_librarys_defaults() {
+    use asad::train::{DEFAULT_CHECKPOINT_SECS, DEFAULT_EXPLORER, DEFAULT_RULE, DEFAULT_STEPS};
+    let life_steps = asad::train::changing::DEFAULT_LIFE_STEPS;
+    for (command, option, want) in [
+        ("learn", "rule", DEFAULT_RULE.name().to_string()),
+        ("learn", "explore", DEFAULT_EXPLORER.name().to_string()),
+        ("learn", "steps", DEFAULT_STEPS.to_string()),
+        ("learn", "checkpoint-secs", DEFAULT_CHECKPOINT_SECS.to_string()),
+        ("live", "rule", DEFAULT_RULE.name().to_string()),
+        ("live", "explore", DEFAULT_EXPLORER.name().to_string()),
+        ("live", "steps", life_steps.to_string()),
+        ("live", "checkpoint-secs", DEFAULT_CHECKPOINT_SECS.to_string()),
+    ] {
+        let section = help_section(command, option);
+        let flat = section.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert!(flat.contains(&format!("[default: {want}]")), "`asad {command} --help`: {section}");
+    }
+    // And the runs: learn reports its rule, explorer and steps.
+    let report: serde_json::Value = serde_json::from_str(&ok(&["learn", "paper-graph", "--json"])).unwrap();
+    assert_eq!(report["rule"], DEFAULT_RULE.name());
+    assert_eq!(report["explorer"], DEFAULT_EXPLORER.name());
+    assert_eq!(report["max_steps"], DEFAULT_STEPS);
+}
+
 /// `live` and `learn --changes` consolidate for the rules that `learn`
 /// does (`asad::train::default_consolidation`): not the paper's, and not
 /// the model-based oracle's (`live --rule model` consolidated).

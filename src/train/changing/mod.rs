@@ -37,6 +37,11 @@ use standing::Standing;
 /// states: as many steps as states).
 pub const SETTLE_EVERY: u64 = 256;
 
+/// Steps of a life (`asad live`) unless told otherwise: driving and
+/// exploring together. (`learn --changes` explores only, for
+/// [`DEFAULT_STEPS`](crate::train::DEFAULT_STEPS) as `learn` does.)
+pub const DEFAULT_LIFE_STEPS: u64 = 200_000;
+
 /// How a life is lived.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
