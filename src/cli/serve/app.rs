@@ -101,6 +101,8 @@ pub struct App<D: Distance> {
     /// A world the user may change (learning mode on a grid, map, arm
     /// scene or graph).
     pub live: Option<super::live::Live>,
+    /// `--seed`: of the start state and the explorer of a learning walk.
+    pub seed: u64,
 }
 
 /// The world served: fixed, or one that requests change.
@@ -148,12 +150,12 @@ impl<D: Distance> App<D>
 where
     Table<D>: Sync,
 {
-    pub fn new(world: Worlds, name: String, source: Source<D>, live: Option<super::live::Live>) -> Self {
+    pub fn new(world: Worlds, name: String, source: Source<D>, live: Option<super::live::Live>, seed: u64) -> Self {
         let mode = match source {
             Source::Fixed(_) => "table",
             Source::Learning(_) => "learning",
         };
-        let mut json = world_json(&*world.read(), &name, mode);
+        let mut json = world_json(&*world.read(), &name, mode, seed);
         if live.is_some() {
             json["changeable"] = json!(true);
         }
@@ -170,6 +172,7 @@ where
             stop: Arc::new(AtomicBool::new(false)),
             world_json: RwLock::new(Arc::new(json)),
             live,
+            seed,
         }
     }
 
@@ -412,10 +415,10 @@ where
     /// known and exact), then, when learning, the walk until the table is
     /// exact or the server stops. `steps_per_second` (0: no limit) keeps
     /// the learning slow enough to watch.
-    pub fn background(&self, limit: u128, steps_per_second: u64, seed: u64) {
+    pub fn background(&self, limit: u128, steps_per_second: u64) {
         let fixed = match &self.world {
             Worlds::Fixed(w) => w,
-            Worlds::Changing(w) => return self.background_live(w, limit, steps_per_second, seed),
+            Worlds::Changing(w) => return self.background_live(w, limit, steps_per_second),
         };
         let w: &dyn Model = &**fixed;
         let truth = match asad::baseline::all_pairs_bfs::<D, _>(w, limit) {
@@ -438,12 +441,13 @@ where
                     .sum(),
             )
         };
+        // One generator, as `asad learn --seed` has: the start, then the walk.
+        let mut rng = SeededRng::seed_from_u64(self.seed);
         let reachable = match &self.source {
             Source::Fixed(t) => pairs_from(&mut t.states().iter().copied()),
             Source::Learning(m) => {
                 let mut l = m.lock().unwrap_or_else(|e| e.into_inner());
-                let start = w.start_state(&mut SeededRng::seed_from_u64(seed));
-                l.begin_episode(start);
+                let start = begin_walk(w, &mut l, &mut rng);
                 let seen = reachable_from(w, start);
                 pairs_from(&mut (0..w.state_count() as StateId).filter(|&s| seen[s as usize]))
             }
@@ -475,7 +479,6 @@ where
         };
         self.update(|s| s.phase = "learning".into());
         let mut explorer = asad::train::DEFAULT_EXPLORER.build::<D>();
-        let mut rng = SeededRng::seed_from_u64(seed);
         // Short segments when the learning is slowed down, so that the
         // page sees the table fill in.
         let segment = match steps_per_second {
@@ -517,6 +520,16 @@ where
             }
         }
     }
+}
+
+/// Begins a learning walk as `asad learn` begins it: its start state is
+/// the first draw of `rng` (seeded with `--seed`), which then goes on to
+/// make the explorer's choices, so that a world served with `--seed S`
+/// walks as `asad learn --seed S` does. Returns the start.
+pub fn begin_walk<D: Distance>(w: &dyn Model, learner: &mut Learner<D>, rng: &mut SeededRng) -> StateId {
+    let start = w.start_state(rng);
+    learner.begin_episode(start);
+    start
 }
 
 /// Which states a walk from `start` can reach.
@@ -565,5 +578,45 @@ fn clip(s: &str) -> String {
         s.to_string()
     } else {
         format!("{}…", s.chars().take(64).collect::<String>())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use asad::train::{Config, Outcome, Session};
+
+    /// The background walk (its start, then segments of `learn::run` with
+    /// the same generator and explorer) is the walk of `asad learn` with
+    /// the same seed: the same table after the same steps. (The start was
+    /// drawn from a generator of its own, and the walk began from a fresh
+    /// one: another walk than `learn --seed`'s.)
+    #[test]
+    fn a_served_world_walks_as_asad_learn_does() {
+        let loaded = asad::world::load("grid:8x8:0.2:3").unwrap();
+        let w = &*loaded.world;
+        for seed in [asad::train::DEFAULT_SEED, 5] {
+            let config = Config::new(None, 1 << 30);
+            let mut learner =
+                Learner::<u16>::new(config.rule, w.action_count()).with_consolidation(config.consolidate);
+            let mut rng = SeededRng::seed_from_u64(seed);
+            let start = begin_walk(w, &mut learner, &mut rng);
+            let mut explorer = asad::train::DEFAULT_EXPLORER.build::<u16>();
+            for _ in 0..10 {
+                learn::run(w, &mut learner, &mut *explorer, &mut rng, 50, |_| {}).unwrap();
+            }
+            let mut config = Config::new(None, 1 << 30);
+            config.seed = seed;
+            config.steps = 500;
+            let Outcome::Finished(learned) = Session::<u16>::new(w, loaded.source.clone(), config)
+                .unwrap()
+                .run(|_| {})
+                .unwrap()
+            else {
+                panic!("the run was not stopped")
+            };
+            assert_eq!(Some(start), learned.table.states().first().copied(), "seed {seed}");
+            assert!(learner.table() == &learned.table, "seed {seed}: another walk");
+        }
     }
 }

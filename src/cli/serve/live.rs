@@ -137,7 +137,7 @@ where
                 message: format!("{e:#}"),
             },
         })?;
-        let json = changing_json(&w, &live.geometry, &self.name, "learning");
+        let json = changing_json(&w, &live.geometry, &self.name, "learning", self.seed);
         let (_, description) = w.change(i);
         let answer = json!({
             "change": i + 1,
@@ -174,7 +174,6 @@ where
         world: &std::sync::RwLock<ChangingWorld>,
         limit: u128,
         steps_per_second: u64,
-        seed: u64,
     ) {
         let Source::Learning(learner) = &self.source else {
             return;
@@ -185,11 +184,8 @@ where
         let actions = lock_world().action_count();
         let mut watcher = Watcher::new(actions);
         let mut explorer = asad::train::DEFAULT_EXPLORER.build::<D>();
-        let mut rng = SeededRng::seed_from_u64(seed);
-        {
-            let start = lock_world().start_state(&mut SeededRng::seed_from_u64(seed));
-            lock_learner().begin_episode(start);
-        }
+        let mut rng = SeededRng::seed_from_u64(self.seed);
+        super::app::begin_walk(&*lock_world(), &mut lock_learner(), &mut rng);
         let segment = match steps_per_second {
             0 => asad::learn::TICK,
             n => (n / 20).clamp(16, asad::learn::TICK),

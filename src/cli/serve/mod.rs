@@ -153,7 +153,7 @@ where
     let listener = std::net::TcpListener::bind(addr)
         .with_context(|| format!("cannot listen on {addr} (is another server on that port? try --port)"))?;
     let bound = listener.local_addr().context("the server has no address")?;
-    let app = Arc::new(App::new(world, name, source, live));
+    let app = Arc::new(App::new(world, name, source, live, args.seed));
     let stop = Arc::clone(&app.stop);
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, Arc::new(AtomicBool::new(false)))
@@ -168,11 +168,11 @@ where
     let handler = |req: Request, conn: &mut std::net::TcpStream| handle(&app, req, conn, &streams);
     std::thread::scope(|scope| {
         let bg = Arc::clone(&app);
-        let (steps_per_second, seed) = (args.steps_per_second, args.seed);
+        let steps_per_second = args.steps_per_second;
         // The exact solution only measures progress: it gets at most
         // TRUTH_LIMIT, so that serving a big world does not take the
         // machine's memory for a figure on the page.
-        scope.spawn(move || bg.background(limit.min(TRUTH_LIMIT), steps_per_second, seed));
+        scope.spawn(move || bg.background(limit.min(TRUTH_LIMIT), steps_per_second));
         http::serve(scope, &listener, &stop, &open, MAX_BODY, &handler);
     });
     Ok(format!("asad serve: stopped ({})\n", app.name))

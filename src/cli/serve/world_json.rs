@@ -47,9 +47,11 @@ fn cell_of_label(w: &dyn Model, s: StateId) -> [usize; 2] {
 }
 
 /// What the page needs to draw the world (schema `asad.serve.world.v1`).
-pub fn world_json(w: &dyn Model, name: &str, mode: &str) -> Value {
+/// `seed`: the `--seed` whose start state a learning walk begins in
+/// (`start`).
+pub fn world_json(w: &dyn Model, name: &str, mode: &str, seed: u64) -> Value {
     let n = w.state_count();
-    let mut v = head(w, name, mode);
+    let mut v = head(w, name, mode, seed);
     match w.layout() {
         Layout::Grid(g) => {
             let (cols, rows) = (g.width(), g.height());
@@ -86,9 +88,9 @@ pub fn world_json(w: &dyn Model, name: &str, mode: &str) -> Value {
 
 /// [`world_json`] for a world that changes: the cells that are free now,
 /// the obstacles where they are now.
-pub fn changing_json(cw: &ChangingWorld, geometry: &Geometry, name: &str, mode: &str) -> Value {
+pub fn changing_json(cw: &ChangingWorld, geometry: &Geometry, name: &str, mode: &str, seed: u64) -> Value {
     let n = cw.state_count();
-    let mut v = head(cw, name, mode);
+    let mut v = head(cw, name, mode, seed);
     let place: Vec<[usize; 2]> = (0..n as StateId).map(|s| cell_of_label(cw, s)).collect();
     let mask = |rows: usize, cols: usize, at: &dyn Fn([usize; 2]) -> usize| {
         let mut free = vec![b'0'; rows * cols];
@@ -119,11 +121,11 @@ pub fn changing_json(cw: &ChangingWorld, geometry: &Geometry, name: &str, mode: 
     v
 }
 
-fn head(w: &dyn Model, name: &str, mode: &str) -> Value {
+fn head(w: &dyn Model, name: &str, mode: &str, seed: u64) -> Value {
     let n = w.state_count();
     let labels: Vec<_> = (0..n as StateId).map(|s| w.state_label(s)).collect();
     let actions: Vec<_> = (0..w.action_count()).map(|a| w.action_label(a as _)).collect();
-    let start = w.start_state(&mut SeededRng::seed_from_u64(0));
+    let start = w.start_state(&mut SeededRng::seed_from_u64(seed));
     json!({
         "schema": "asad.serve.world.v1",
         "name": name,
