@@ -63,8 +63,11 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     // check it against; its arrays need none.
     let (file, world) = match persist::load_all(&args.file, limit) {
         Ok((file, _, world)) => (file, Some(world)),
-        Err(asad::Error::ExternalWorld { .. }) => (persist::load_with_state(&args.file, limit)?.0, None),
-        Err(e) => return Err(e.into()),
+        Err(asad::Error::ExternalWorld { .. }) => (
+            persist::load_with_state(&args.file, limit).map_err(super::memory_hint)?.0,
+            None,
+        ),
+        Err(e) => return Err(super::memory_hint(e)),
     };
     if let Some(warning) = world.and_then(|world| foreign_warning(&file, &*world)) {
         eprintln!(

@@ -269,7 +269,7 @@ fn live_files(a: &FileArgs, resumed: Option<LiveFiles>) -> Result<LiveFiles> {
 
 /// `live --resume FILE` and `learn --resume FILE` of a life's checkpoint.
 pub fn resume(path: &Path, steps: Option<u64>, files: FileArgs, json: bool, limit: u128) -> Result<String> {
-    let mut saved = load_life(path, limit)?;
+    let mut saved = load_life(path, limit).map_err(super::memory_hint)?;
     if let Some(s) = steps {
         saved.config.steps = s;
     }
@@ -326,7 +326,8 @@ where
         }
     };
     let stop = super::learn::stop_on_signals();
-    let outcome = live_saved::<D>(w, config, base, changes, files, Some(stop), resume, progress)?;
+    let outcome = live_saved::<D>(w, config, base, changes, files, Some(stop), resume, progress)
+        .map_err(super::memory_hint)?;
     if shown {
         eprintln!();
     }

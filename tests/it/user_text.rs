@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use crate::common::{ARENA_MAP, asad, ok, reseal, s, stderr, stdout, write};
+use crate::common::{ARENA_MAP, asad, fails, ok, reseal, s, stderr, stdout, write};
 
 /// The spec forms of docs/worlds.md, as the help texts write them.
 const FORMS: [&str; 7] = [
@@ -96,6 +96,38 @@ fn a_life_consolidates_by_the_rule_as_learn_does() {
             let life = asad::train::changing::load_life(&ckpt, 1 << 30).unwrap();
             assert_eq!(life.config.consolidate, want, "asad {command} --rule {rule}");
         }
+    }
+}
+
+/// Every command that refuses a table over `--memory-limit` says how to
+/// raise it, as docs/long-runs.md quotes the message (`live`, `export` and
+/// `serve` did not).
+#[test]
+fn every_refusal_over_the_memory_limit_names_the_option() {
+    let dir = tempfile::tempdir().unwrap();
+    // 1024 states: 3 MiB of u16 table, over a limit of 1 MiB.
+    let world = "grid:32x32:0:1";
+    let table = dir.path().join("t.tbl");
+    ok(&["solve", world, "-o", &s(&table)]);
+    let npy = dir.path().join("npy");
+    for args in [
+        vec!["learn", world],
+        vec!["solve", world],
+        vec!["eval", &s(&table)],
+        vec!["export", &s(&table), "-o", &s(&npy)],
+        vec!["live", world, "--changes", "random:1:1"],
+        vec!["learn", world, "--changes", "random:1:1"],
+        vec!["serve", world, "--port", "0"],
+    ] {
+        let mut with_limit = vec!["--memory-limit", "1"];
+        with_limit.extend(&args);
+        let err = fails(&with_limit);
+        assert!(
+            err.contains("more than the limit of 1048576 bytes")
+                && err.contains("(raise --memory-limit MIB if the machine has the memory)"),
+            "asad {}: {err}",
+            args.join(" ")
+        );
     }
 }
 

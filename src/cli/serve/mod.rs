@@ -102,6 +102,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         asad::with_distance!(kind, D => {
             let n = loaded.world.state_count();
             asad::table::check_size::<D>(n, limit)
+                .map_err(super::memory_hint)
                 .with_context(|| format!("learning '{}' to serve it", args.input))?;
             let mut learner = asad::learn::Learner::<D>::new(config.rule, loaded.world.action_count())
                 .with_consolidation(config.consolidate);
