@@ -11,6 +11,7 @@ RULES: List[str]
 DEFAULT_RULE: str
 DEFAULT_EXPLORER: str
 DEFAULT_SEED: int
+DEFAULT_STEPS: int
 EXPLORERS: List[str]
 
 State = Union[int, str]

@@ -86,6 +86,7 @@ fn _asad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_RULE", asad::train::DEFAULT_RULE.name())?;
     m.add("DEFAULT_EXPLORER", asad::train::DEFAULT_EXPLORER.name())?;
     m.add("DEFAULT_SEED", asad::train::DEFAULT_SEED)?;
+    m.add("DEFAULT_STEPS", asad::train::DEFAULT_STEPS)?;
     m.add_class::<world::World>()?;
     m.add_class::<learner::Learner>()?;
     m.add_class::<table::Table>()?;

@@ -32,6 +32,7 @@ def test_learned_paper_graph_is_tables_3_and_4(paper, paper_table):
     assert (t.rule, t.explorer, t.seed, t.steps, t.method) == ("forward", "frontier", 1, 2_000, "learn")
     assert (asad.DEFAULT_RULE, asad.DEFAULT_EXPLORER, asad.DEFAULT_SEED) == ("forward", "frontier", 0)
     assert asad.learn(paper, steps=10).seed == asad.DEFAULT_SEED
+    assert asad.DEFAULT_STEPS == 100_000 and asad.learn(paper).steps == asad.DEFAULT_STEPS
     assert len(t) == 5 and t.action_count == 2 and t.distance_type == "u16"
     for i, src in enumerate(LABELS):
         for j, goal in enumerate(LABELS):

@@ -42,10 +42,19 @@ def runtime_parameters(obj):
     return out
 
 
+# The defaults that the compiled module takes from Rust constants (its text
+# signature shows them as `...`), by parameter name: the stub must write
+# the constant's value.
+RUST_DEFAULTS = {"seed": asad.DEFAULT_SEED, "steps": asad.DEFAULT_STEPS}
+
+
 def same_parameters(stub, runtime, where):
     assert [(n, k) for n, k, _ in stub] == [(n, k) for n, k, _ in runtime], where
     for (name, _, want), (_, _, got) in zip(stub, runtime):
-        if got is not Ellipsis and got is not None:
+        if got is Ellipsis:
+            assert name in RUST_DEFAULTS, f"{where}: {name} defaults to a Rust constant that RUST_DEFAULTS does not name"
+            got = RUST_DEFAULTS[name]
+        if got is not None:
             assert want == got, f"{where}: {name} defaults to {got!r}, the stub says {want!r}"
 
 
