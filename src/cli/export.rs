@@ -64,7 +64,9 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     let (file, world) = match persist::load_all(&args.file, limit) {
         Ok((file, _, world)) => (file, Some(world)),
         Err(asad::Error::ExternalWorld { .. }) => (
-            persist::load_with_state(&args.file, limit).map_err(super::memory_hint)?.0,
+            persist::load_with_state(&args.file, limit)
+                .map_err(super::memory_hint)?
+                .0,
             None,
         ),
         Err(e) => return Err(super::memory_hint(e)),

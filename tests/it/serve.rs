@@ -403,9 +403,9 @@ fn a_table_over_the_memory_limit_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let table = dir.path().join("t.tbl");
     // 1024 states: 3 MiB of u16 table, over a limit of 1 MiB.
-    ok(&["solve", "grid:32x32:0:1", "-o", &s(&table)]);
+    ok(&["solve", "grid:32x32:0:1", "-o", s(&table)]);
     let mut child = asad_command()
-        .args(["--memory-limit", "1", "serve", &s(&table), "--port", "0"])
+        .args(["--memory-limit", "1", "serve", s(&table), "--port", "0"])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -430,7 +430,7 @@ fn a_table_over_the_memory_limit_is_refused() {
         "{err}"
     );
     // The same table under the default limit is served.
-    Server::start(&[&s(&table)]).stop();
+    Server::start(&[s(&table)]).stop();
 }
 
 /// Polls `/api/status` until `until` holds (60 s at most).

@@ -67,7 +67,10 @@ fn the_help_states_the_librarys_defaults() {
     ] {
         let section = help_section(command, option);
         let flat = section.split_whitespace().collect::<Vec<_>>().join(" ");
-        assert!(flat.contains(&format!("[default: {want}]")), "`asad {command} --help`: {section}");
+        assert!(
+            flat.contains(&format!("[default: {want}]")),
+            "`asad {command} --help`: {section}"
+        );
     }
     // And the runs: learn reports its rule, explorer and steps.
     let report: serde_json::Value = serde_json::from_str(&ok(&["learn", "paper-graph", "--json"])).unwrap();
@@ -108,13 +111,13 @@ fn every_refusal_over_the_memory_limit_names_the_option() {
     // 1024 states: 3 MiB of u16 table, over a limit of 1 MiB.
     let world = "grid:32x32:0:1";
     let table = dir.path().join("t.tbl");
-    ok(&["solve", world, "-o", &s(&table)]);
+    ok(&["solve", world, "-o", s(&table)]);
     let npy = dir.path().join("npy");
     for args in [
         vec!["learn", world],
         vec!["solve", world],
-        vec!["eval", &s(&table)],
-        vec!["export", &s(&table), "-o", &s(&npy)],
+        vec!["eval", s(&table)],
+        vec!["export", s(&table), "-o", s(&npy)],
         vec!["live", world, "--changes", "random:1:1"],
         vec!["learn", world, "--changes", "random:1:1"],
         vec!["serve", world, "--port", "0"],

@@ -150,7 +150,13 @@ impl<D: Distance> App<D>
 where
     Table<D>: Sync,
 {
-    pub fn new(world: Worlds, name: String, source: Source<D>, live: Option<super::live::Live>, seed: u64) -> Self {
+    pub fn new(
+        world: Worlds,
+        name: String,
+        source: Source<D>,
+        live: Option<super::live::Live>,
+        seed: u64,
+    ) -> Self {
         let mode = match source {
             Source::Fixed(_) => "table",
             Source::Learning(_) => "learning",
@@ -615,7 +621,11 @@ mod tests {
             else {
                 panic!("the run was not stopped")
             };
-            assert_eq!(Some(start), learned.table.states().first().copied(), "seed {seed}");
+            assert_eq!(
+                Some(start),
+                learned.table.states().first().copied(),
+                "seed {seed}"
+            );
             assert!(learner.table() == &learned.table, "seed {seed}: another walk");
         }
     }

@@ -89,7 +89,8 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         .is_ok_and(|()| &magic == persist::MAGIC || &magic == asad::compress::CPD_MAGIC);
     if is_table {
         // The table must fit in --memory-limit, as for `eval` and `export`.
-        let (file, _, world) = persist::load_all(Path::new(&args.input), limit).map_err(super::memory_hint)?;
+        let (file, _, world) =
+            persist::load_all(Path::new(&args.input), limit).map_err(super::memory_hint)?;
         check_size(&*world, &args.input)?;
         let name = file.meta.world.spec.clone();
         with_table!(file.table, t => serve(&args, limit, Worlds::Fixed(world), name, Source::Fixed(t), None))
