@@ -225,6 +225,23 @@ fn life(
         }
     };
     let mut w = ChangingWorld::new(&*loaded.world, world_spec, &spec, config.steps, changes)?;
+    // Said before the life, not after it: it may take minutes.
+    for i in 0..w.change_count() {
+        let (at, what) = w.change(i);
+        if at >= config.steps {
+            eprintln!(
+                "warning: change {} of {changes} ({what}) is at step {at}, {} the life's last step ({}): it will {} (raise --steps)",
+                i + 1,
+                if at == config.steps { "at" } else { "after" },
+                config.steps,
+                if at == config.steps {
+                    "be made with no step left to learn it"
+                } else {
+                    "not be made"
+                },
+            );
+        }
+    }
     let source = ChangesSource {
         spec: changes.to_string(),
         text,
@@ -364,38 +381,57 @@ fn output(world: &str, r: &LiveReport, json: bool, schema: &str) -> Result<Strin
     let d = &r.detections;
     writeln!(
         out,
-        "{world}: {} steps ({} exploring), {} changes, {} of {} goals reached",
+        "{world}: {} steps ({} exploring), {}, {} of {} goals reached",
         r.steps,
         r.explore_steps,
-        r.changes.len(),
+        match r.changes.iter().filter(|c| c.made).count() {
+            made if made == r.changes.len() => super::count_text(made as u64, "change", "changes"),
+            made => format!(
+                "{} ({made} made)",
+                super::count_text(r.changes.len() as u64, "change", "changes")
+            ),
+        },
         reached,
         r.goals.len()
     )?;
     writeln!(
         out,
-        "detections: {} (outcome {}, cost {}, Lyapunov {}); {} entries raised, {} consolidations",
+        "detections: {} (outcome {}, cost {}, Lyapunov {}); {} raised, {}",
         d.total(),
         d.outcome,
         d.cost,
         d.lyapunov,
-        d.raised,
-        d.consolidations
+        super::count_text(d.raised, "entry", "entries"),
+        super::count_text(d.consolidations, "consolidation", "consolidations"),
     )?;
     for (i, c) in r.changes.iter().enumerate() {
-        let exact = c.steps_to_exact.map_or("not exact again".to_string(), |s| {
-            format!("exact again after {s} steps")
-        });
+        if !c.made {
+            writeln!(
+                out,
+                "change {} at step {}: {}: not made, the life ended at step {} (raise --steps)",
+                i + 1,
+                c.at,
+                c.what,
+                r.steps
+            )?;
+            continue;
+        }
+        let exact = match c.steps_to_exact {
+            Some(s) => format!("exact again after {s} steps"),
+            None if c.at >= r.steps => "made after the last step, none left to learn it".to_string(),
+            None => "not exact again".to_string(),
+        };
         writeln!(
             out,
-            "change {} at step {}: {} ({} transitions, {} entries below truth): {exact}; {} detections, {} of {} walks failed",
+            "change {} at step {}: {} ({}, {} below truth): {exact}; {}, {} of {} failed",
             i + 1,
             c.at,
             c.what,
-            c.transitions,
-            c.below_truth_after,
-            c.detections,
+            super::count_text(c.transitions as u64, "transition", "transitions"),
+            super::count_text(c.below_truth_after, "entry", "entries"),
+            super::count_text(c.detections, "detection", "detections"),
             c.failed_walks,
-            c.goals
+            super::count_text(c.goals, "walk", "walks"),
         )?;
     }
     if !r.goals.is_empty() {

@@ -259,6 +259,71 @@ fn live_and_learn_changes_on_the_command_line() {
     );
 }
 
+/// A change scheduled at or after a life's last step is not made: the user
+/// is told before the life begins (it may take minutes), and the report
+/// says "not made" instead of "not exact again" about a change that never
+/// happened.
+#[test]
+fn a_change_after_the_end_of_a_life_is_said_not_to_be_made() {
+    let dir = tempfile::tempdir().unwrap();
+    let sched = write(
+        dir.path(),
+        "late.toml",
+        "[[change]]\nat = 500\nedge = { from = \"A\", action = \"2\", to = \"B\" }\n\
+         [[change]]\nat = 3000\nedge = { from = \"B\", action = \"1\", to = \"C\" }\n\
+         [[change]]\nat = 9000\nedge = { from = \"C\", action = \"1\", to = \"A\" }\n",
+    );
+    let args = [
+        "learn",
+        "paper-graph",
+        "--changes",
+        sched.to_str().unwrap(),
+        "--steps",
+        "3000",
+    ];
+    let o = crate::common::asad(&args);
+    assert!(o.status.success());
+    let (out, err) = (crate::common::stdout(&o), crate::common::stderr(&o));
+    assert!(
+        err.contains("warning: change 2 of")
+            && err.contains("is at step 3000, at the life's last step (3000)"),
+        "{err}"
+    );
+    assert!(
+        err.contains("warning: change 3 of")
+            && err.contains("after the life's last step (3000): it will not be made"),
+        "{err}"
+    );
+    assert!(!err.contains("change 1 of"), "{err}");
+    assert!(out.contains("3 changes (2 made)"), "{out}");
+    assert!(
+        out.contains("made after the last step, none left to learn it"),
+        "{out}"
+    );
+    assert!(
+        out.contains(
+            "change 3 at step 9000: edge C 1 -> A: not made, the life ended at step 3000 (raise --steps)"
+        ),
+        "{out}"
+    );
+    // Counts of one in the singular.
+    assert!(out.contains("(1 transition, 6 entries below truth)"), "{out}");
+    assert!(
+        out.contains("detections: 1 (outcome 1") && out.contains("1 consolidation\n"),
+        "{out}"
+    );
+    assert!(!out.contains("not exact again"), "{out}");
+    let json = ok(&[&args[..], &["--json"]].concat());
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let made: Vec<bool> = v["changes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["made"].as_bool().unwrap())
+        .collect();
+    assert_eq!(made, [true, true, false], "{json}");
+}
+
 #[test]
 fn a_life_is_reproducible_from_its_seed() {
     let base = world::load("paper-arm:12").unwrap().world;

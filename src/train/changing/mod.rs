@@ -177,6 +177,7 @@ where
             Learner::<D>::new(config.rule, world.action_count()).with_consolidation(config.consolidate);
         learner.reserve(world.state_count());
         learner.begin_episode(world.start_state(&mut rng));
+        let made_before = world.applied();
         let changes = (0..world.change_count())
             .map(|i| {
                 let (at, what) = world.change(i);
@@ -189,6 +190,7 @@ where
                     goals: 0,
                     failed_walks: 0,
                     below_truth_after: 0,
+                    made: i < made_before,
                 }
             })
             .collect();
@@ -295,6 +297,9 @@ where
             if !self.world.is_present(here) {
                 let to = self.world.start_state(&mut self.rng);
                 self.learner.begin_episode(to);
+            }
+            for c in made.clone() {
+                self.report.changes[c].made = true;
             }
             let standing = self.standing();
             self.report.changes[made.end - 1].below_truth_after = standing.below;

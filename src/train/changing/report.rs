@@ -50,6 +50,14 @@ pub struct ChangeReport {
     pub failed_walks: u64,
     /// Entries below the truth right after the change (what the change made wrong).
     pub below_truth_after: u64,
+    /// Whether it was made: a change scheduled at or after the life's last
+    /// step never is (reports saved before this field say true).
+    #[serde(default = "made_by_default")]
+    pub made: bool,
+}
+
+fn made_by_default() -> bool {
+    true
 }
 
 /// One point of the curve.
