@@ -244,7 +244,7 @@ impl Reader {
 
 /// A cost as written in messages: exponent notation where the digits would
 /// run long.
-fn cost_text(c: f64) -> String {
+pub(crate) fn cost_text(c: f64) -> String {
     if (1e-6..1e15).contains(&c) {
         c.to_string()
     } else {
@@ -254,7 +254,7 @@ fn cost_text(c: f64) -> String {
 
 /// The most that states × largest cost / smallest cost may be
 /// ([`Reader::check_cost_span`]).
-const MAX_COST_SPAN: f64 = 1e9;
+pub(crate) const MAX_COST_SPAN: f64 = 1e9;
 
 /// The number of `name` in `names`, adding it at the end if it is new.
 fn intern(names: &mut Vec<String>, index: &mut HashMap<String, u32>, name: &str) -> u32 {

@@ -194,8 +194,19 @@ impl ChangingWorld {
         // The successor list of the version being compiled.
         let mut succ = cw.succ.clone();
         let mut present = cw.present.clone();
+        let mut span = CostSpan::of(cw.succ.iter());
         for change in &schedule.changes {
             let compiled = cw.compile_change(&mut current, change, &mut succ, &mut present, schedule_file)?;
+            if let ChangeKind::Edge { cost: Some(c), .. } = &change.what {
+                span.add(*c);
+                if let Some(why) = span.refusal(*c, cw.labels.len()) {
+                    return Err(Error::Parse {
+                        file: schedule_file.to_string(),
+                        line: change.line,
+                        message: why,
+                    });
+                }
+            }
             cw.changes.push(compiled);
         }
         cw.end = current;
@@ -312,6 +323,17 @@ impl ChangingWorld {
                 self.cost_kind
             )));
         }
+        if let ChangeKind::Edge { cost: Some(c), .. } = &what {
+            let mut span = CostSpan::of(
+                self.succ
+                    .iter()
+                    .chain(self.changes.iter().flat_map(|c| c.edits.iter().map(|e| &e.2))),
+            );
+            span.add(*c);
+            if let Some(why) = span.refusal(*c, self.labels.len()) {
+                return Err(refuse(why));
+            }
+        }
         let change = Change { at, line: 1, what };
         let mut current = self.end.clone();
         let mut succ = std::mem::take(&mut self.succ);
@@ -349,6 +371,54 @@ fn translate(o: &mut Obstacle, by: [f64; 2]) {
             shift(&mut r.max);
         }
         Obstacle::Polygon(points) => points.iter_mut().for_each(shift),
+    }
+}
+
+/// The smallest and largest transition cost of every version of a world.
+struct CostSpan {
+    low: f64,
+    high: f64,
+}
+
+impl CostSpan {
+    fn of<'a>(steps: impl Iterator<Item = &'a Step>) -> Self {
+        let mut span = CostSpan {
+            low: f64::INFINITY,
+            high: 0.0,
+        };
+        steps.for_each(|s| span.add(s.cost));
+        span
+    }
+
+    fn add(&mut self, c: f64) {
+        self.low = self.low.min(c);
+        self.high = self.high.max(c);
+    }
+
+    /// Why a world of `states` states with these costs is refused, the
+    /// new cost `c` named: the bound graph files are held to (a path of one
+    /// step per state must not overflow, and the smallest step must stay
+    /// above the billionth by which distances are compared).
+    fn refusal(&self, c: f64, states: usize) -> Option<String> {
+        use super::graph::{MAX_COST_SPAN, cost_text};
+        let longest = states as f64 * self.high;
+        if !longest.is_finite() {
+            return Some(format!(
+                "cost {} is too large: with {states} states a path may sum past the largest 64-bit float ({:e})",
+                cost_text(c),
+                f64::MAX
+            ));
+        }
+        if longest / self.low >= MAX_COST_SPAN {
+            return Some(format!(
+                "cost {}: with {states} states and costs from {} to {} a path may sum to {longest:e}, where a difference of {} is within the billionth that distances are compared to; states × largest cost / smallest cost must stay under 1e9",
+                cost_text(c),
+                cost_text(self.low),
+                cost_text(self.high),
+                cost_text(self.low)
+            ));
+        }
+        None
     }
 }
 
@@ -578,6 +648,49 @@ mod tests {
         let (a, b) = (cw.state_by_label("A").unwrap(), cw.state_by_label("B").unwrap());
         cw.apply_due(3);
         assert_eq!(cw.step(a, 1), Step { to: b, cost: 2.5 });
+    }
+
+    #[test]
+    fn edge_costs_are_held_to_the_cost_span_of_graph_files() {
+        // A graph file with these costs is refused (world::graph); a change
+        // schedule once let them through: 1e308 summed to inf (a table
+        // `query` called broken), 1e-300 made every path through it cost 0.
+        let w = world::load("paper-graph").unwrap().world;
+        let edge = |cost: &str| {
+            given(&format!(
+                "[[change]]\nat = 3\nedge = {{ from = \"A\", action = \"2\", cost = 2 }}\n\n[[change]]\nat = 5\nedge = {{ from = \"C\", action = \"1\", cost = {cost} }}\n"
+            ))
+        };
+        for (cost, why) in [
+            (
+                "1e308",
+                "c.toml:5: cost 1e308 is too large: with 5 states a path may sum past",
+            ),
+            (
+                "1e-300",
+                "c.toml:5: cost 1e-300: with 5 states and costs from 1e-300 to 2",
+            ),
+            (
+                "5e8",
+                "c.toml:5: cost 500000000: with 5 states and costs from 1 to 500000000",
+            ),
+        ] {
+            let e = ChangingWorld::new(&*w, "paper-graph", &edge(cost), 10, "c.toml").unwrap_err();
+            assert!(e.to_string().starts_with(why), "{cost}: {e}");
+        }
+        ChangingWorld::new(&*w, "paper-graph", &edge("70000"), 10, "c.toml").unwrap();
+        // A change made now is held to the same bound.
+        let mut cw = ChangingWorld::new(&*w, "paper-graph", &edge("2.5"), 10, "c.toml").unwrap();
+        cw.apply_due(10);
+        let what = |cost: f64| ChangeKind::Edge {
+            from: "B".into(),
+            action: "1".into(),
+            to: None,
+            cost: Some(cost),
+        };
+        let e = cw.change_now(11, what(1e-12), "now").unwrap_err();
+        assert!(e.to_string().contains("cost 1e-12: with 5 states"), "{e}");
+        cw.change_now(11, what(3.0), "now").unwrap();
     }
 
     #[test]

@@ -127,7 +127,7 @@ impl ChangeKind {
                     s.push_str(&format!(" -> {to}"));
                 }
                 if let Some(c) = cost {
-                    s.push_str(&format!(" cost {c}"));
+                    s.push_str(&format!(" cost {}", crate::world::graph::cost_text(*c)));
                 }
                 s
             }
