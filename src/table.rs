@@ -225,8 +225,7 @@ impl<D: Distance> Table<D> {
         }
         let row = self.keys.len();
         if row == self.capacity {
-            // Grow by half: amortised O(1) inserts without quadrupling memory.
-            self.regrow((self.capacity + self.capacity / 2).max(8));
+            self.regrow(self.grown_capacity());
         }
         self.keys.push(state);
         let idx = state as usize;
@@ -235,6 +234,41 @@ impl<D: Distance> Table<D> {
         }
         self.rows[idx] = row as u32;
         row
+    }
+
+    /// The capacity [`insert`](Self::insert) grows a full table to: by half,
+    /// amortised O(1) inserts without quadrupling memory.
+    fn grown_capacity(&self) -> usize {
+        (self.capacity + self.capacity / 2).max(8)
+    }
+
+    /// What [`insert`](Self::insert)ing the new `state` would allocate: the
+    /// capacity the table grows to (`None` if it has room) and the length
+    /// of the row index by state id (`None` if it is long enough).
+    pub(crate) fn growth_for(&self, state: StateId) -> (Option<usize>, Option<usize>) {
+        let capacity = (self.keys.len() == self.capacity).then(|| self.grown_capacity());
+        let index = (state as usize >= self.rows.len()).then(|| state as usize + 1);
+        (capacity, index)
+    }
+
+    /// Allocates what [`insert`](Self::insert)ing the new `state` would
+    /// ([`growth_for`](Self::growth_for)), failing cleanly when the system
+    /// refuses the memory instead of aborting.
+    ///
+    /// # Errors
+    /// [`Error::OutOfMemory`] naming the bytes; the table's entries are
+    /// unchanged.
+    pub(crate) fn try_make_room_for(&mut self, state: StateId) -> Result<()> {
+        let (capacity, index) = self.growth_for(state);
+        if let Some(len) = index {
+            self.rows
+                .try_reserve(len - self.rows.len())
+                .map_err(|_| out_of_memory("a table's row index", 4 * len as u128))?;
+        }
+        if let Some(capacity) = capacity {
+            self.try_reserve(capacity)?;
+        }
+        Ok(())
     }
 
     /// [`reserve`](Self::reserve), failing cleanly when the system refuses

@@ -301,7 +301,10 @@ impl Learner {
     fn begin_episode(&self, state: i64) -> PyResult<()> {
         let mut st = self.state()?;
         let s = st.check_state(state)?;
-        with_core!(&mut st.core, c => c.learner.begin_episode(s));
+        with_core!(&mut st.core, c => {
+            c.learner.make_room_for(s, asad::memory::default_limit).map_err(to_py)?;
+            c.learner.begin_episode(s);
+        });
         Ok(())
     }
 
@@ -337,6 +340,10 @@ impl Learner {
         let mut st = self.state()?;
         let a = action_arg(action, st.action_count())?;
         let to = st.check_state(state)?;
+        // Within the memory limit as a `World`'s learner is (`run`): a
+        // MemoryError, not an interpreter aborted when the system refuses.
+        with_core!(&mut st.core, c => c.learner.make_room_for(to, asad::memory::default_limit))
+            .map_err(to_py)?;
         with_core!(&mut st.core, c => match &mut c.watcher {
             None => c.learner.observe(a, Step { to, cost }),
             Some(w) => w.observe(&mut c.learner, a, Step { to, cost }).map(|_| {

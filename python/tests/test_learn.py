@@ -170,6 +170,32 @@ def test_memory_limit_is_an_error_not_a_crash():
         asad.learn(big, steps=10, memory_limit=1_000_000)
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="RLIMIT_AS as Linux enforces it")
+def test_observing_ever_more_states_is_a_memory_error_not_an_abort():
+    """A learner driven by `observe` grows its table as states appear; where
+    the system refuses the memory, that is a MemoryError (it aborted the
+    interpreter with SIGABRT, 'memory allocation of … bytes failed')."""
+    script = (
+        "import resource, asad\n"
+        "resource.setrlimit(resource.RLIMIT_AS, (1_500_000_000, resource.RLIM_INFINITY))\n"
+        "learner = asad.Learner(1, states=10**6, distance='f64')\n"
+        "learner.begin_episode(0)\n"
+        "try:\n"
+        "    for s in range(1, 10**6):\n"
+        "        learner.observe(0, s)\n"
+        "except MemoryError as e:\n"
+        "    print('refused', learner.states, e, flush=True)\n"
+        "learner.observe(0, 1)\n"
+        "print('goes on', learner.states, learner.steps, flush=True)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    refused, goes_on = proc.stdout.splitlines()
+    assert "the system refused the memory" in refused, refused
+    states = int(refused.split()[1])
+    assert goes_on == f"goes on {states} {states}", proc.stdout
+
+
 def test_save_load_and_the_cli(tmp_path, paper, paper_table, asad_bin):
     path = tmp_path / "paper.tbl"
     paper_table.save(path)

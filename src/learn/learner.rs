@@ -104,6 +104,51 @@ impl<D: Distance> Learner<D> {
         self.table.reserve(states);
     }
 
+    /// Makes room for a walk to arrive at `state`, failing cleanly: when
+    /// `state` is new and the table must grow for it, checks that the
+    /// learner grown (table, the backward rules' copy of it, the row index
+    /// by state id) stays within `limit()` bytes, then allocates the table.
+    /// [`observe`](Self::observe) does this itself with no limit; a driver
+    /// whose environment may reveal ever more states (one that is not a
+    /// [`World`](crate::World) of known size) calls it with the memory
+    /// limit before each `observe` and
+    /// [`begin_episode`](Self::begin_episode). `limit` is called only when
+    /// something must grow.
+    ///
+    /// # Errors
+    /// [`Error::TooLarge`] over the limit, [`Error::OutOfMemory`] where the
+    /// system refuses the memory; the learner is unchanged.
+    pub fn make_room_for(&mut self, state: StateId, limit: impl FnOnce() -> u128) -> Result<()> {
+        if self.table.row_of(state).is_some() {
+            return Ok(());
+        }
+        let (capacity, index) = self.table.growth_for(state);
+        if capacity.is_none() && index.is_none() {
+            return Ok(());
+        }
+        let states = capacity.unwrap_or(self.table.stride());
+        let index_len = index.unwrap_or(0).max(state as usize + 1);
+        let bytes = super::learner_bytes::<D>(self.rule, states) + 4 * index_len as u128;
+        let limit = limit();
+        if bytes > limit {
+            return Err(Error::TooLarge {
+                states: states.max(self.table.len() + 1),
+                bytes,
+                limit,
+            });
+        }
+        self.table.try_make_room_for(state)?;
+        if capacity.is_some() && self.rule.backward() {
+            // The copy is rebuilt at the new stride as the state arrives.
+            let pairs = states as u128 * states as u128;
+            crate::memory::check_grantable(
+                "a learner's source-major copy of its table",
+                pairs * D::BYTES as u128,
+            )?;
+        }
+        Ok(())
+    }
+
     /// The update rule.
     pub fn rule(&self) -> Rule {
         self.rule
@@ -359,8 +404,9 @@ impl<D: Distance> Learner<D> {
     ///
     /// # Errors
     /// [`Error::NoWalk`] if no walk has begun, [`Error::ActionOutOfRange`],
-    /// or [`Error::CostNotStorable`] if the distance type `D` cannot hold
-    /// the cost.
+    /// [`Error::CostNotStorable`] if the distance type `D` cannot hold
+    /// the cost, or [`Error::OutOfMemory`] if the system refuses the memory
+    /// the table must grow by for a new state (the learner is unchanged).
     pub fn observe(&mut self, action: ActionId, step: Step) -> Result<()> {
         // (`let else`, not `ok_or`: an error built on every step, then
         // dropped, costs even when unused.)
@@ -379,6 +425,7 @@ impl<D: Distance> Learner<D> {
                 distance: D::NAME,
             });
         };
+        self.make_room_for(step.to, || u128::MAX)?;
         self.counts.steps += 1;
         self.rows.last_action[from] = action as u8;
         let was_terminal = self.rows.terminal[from];
@@ -522,6 +569,41 @@ mod tests {
                 min_of(chunk),
                 "{what}: smallest time-since of block {b}"
             );
+        }
+    }
+
+    #[test]
+    fn a_walk_that_keeps_finding_states_is_held_to_a_memory_limit() {
+        // An environment driven through `observe` (Python, Gymnasium) may
+        // reveal ever more states; the table grew without a bound, and
+        // memory the system refused aborted the process.
+        for rule in [Rule::Forward, Rule::Bellman] {
+            let mut l = Learner::<u16>::new(rule, 1);
+            l.begin_episode(0);
+            let limit = super::super::learner_bytes::<u16>(rule, 12) + 4 * 100;
+            let mut refused = None;
+            for s in 1..100 {
+                l.make_room_for(s, || limit)
+                    .map_err(|e| refused = Some((s, e)))
+                    .ok();
+                if refused.is_some() {
+                    break;
+                }
+                l.observe(0, Step { to: s, cost: 1.0 }).unwrap();
+            }
+            // 8 rows fit, then 12; 18 do not.
+            let (s, e) = refused.expect("a limit");
+            assert_eq!(s, 12, "{rule:?}");
+            assert!(matches!(e, Error::TooLarge { states: 18, .. }), "{e}");
+            assert!(e.to_string().contains("more than the limit of"), "{e}");
+            // Unchanged: it goes on where it was, and known states need nothing.
+            assert_eq!((l.table().len(), l.steps()), (12, 11));
+            l.make_room_for(3, || 0).unwrap();
+            l.observe(0, Step { to: 3, cost: 1.0 }).unwrap();
+            assert_eq!(l.table().distance(0, 3), Some(3));
+            // A state id whose row index alone is over the limit.
+            let e = l.make_room_for(u32::MAX - 1, || limit).unwrap_err();
+            assert!(matches!(e, Error::TooLarge { .. }), "{e}");
         }
     }
 
