@@ -448,6 +448,10 @@ fn usage_errors_exit_with_status_2() {
     assert!(err.contains("is a directory"), "{err}");
     let err = fails(&["learn", "paper-graph", "-o", s(&dir.path().join("no/dir/t.tbl"))]);
     assert!(err.contains("does not exist"), "{err}");
+    // A file where the directory should be is not called missing.
+    std::fs::write(dir.path().join("f"), "x").unwrap();
+    let err = fails(&["solve", "paper-graph", "-o", s(&dir.path().join("f/t.tbl"))]);
+    assert!(err.ends_with("/f is not a directory\n"), "{err}");
     let err = fails(&["learn", "paper-graph", "--start", "Z"]);
     assert!(err.contains("unknown state 'Z'"), "{err}");
     let err = fails(&["solve", "paper-graph", "--memory-limit", "0"]);

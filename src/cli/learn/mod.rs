@@ -442,11 +442,12 @@ pub(super) fn check_file(out: &Path, usage: &str, doing: &str) -> Result<()> {
     }
     let parent = super::clash::directory_of(out);
     if !parent.is_dir() {
-        bail!(
-            "{}: cannot {doing} there: directory {} does not exist",
-            out.display(),
-            parent.display()
-        );
+        let why = if parent.exists() {
+            format!("{} is not a directory", parent.display())
+        } else {
+            format!("directory {} does not exist", parent.display())
+        };
+        bail!("{}: cannot {doing} there: {why}", out.display());
     }
     asad::atomic_file::check_writable(out)?;
     Ok(())
