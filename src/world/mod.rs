@@ -262,7 +262,24 @@ pub fn load(spec: &str) -> Result<LoadedWorld> {
             builtins: BUILTIN_WORLDS.join(", "),
         });
     }
-    let text = crate::input::read_text(path, "world file", crate::input::MAX_TEXT_BYTES)?;
+    let text = crate::input::read_text(path, "world file", crate::input::MAX_TEXT_BYTES).map_err(|e| {
+        match e {
+            // Binary, or too large for a world file: a table file, maybe.
+            Error::Parse { .. } | Error::FileTooLarge { .. } if path.is_file() => {
+                let mut head = [0u8; 8];
+                let read = std::fs::File::open(path)
+                    .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
+                    .is_ok();
+                read.then(|| table_given_as_world(file, &head))
+                    .flatten()
+                    .unwrap_or(e)
+            }
+            e => e,
+        }
+    })?;
+    if let Some(e) = table_given_as_world(file, text.as_bytes()) {
+        return Err(e);
+    }
     let source = WorldSource {
         spec: spec.to_string(),
         text: Some(text),
@@ -270,6 +287,25 @@ pub fn load(spec: &str) -> Result<LoadedWorld> {
     };
     let world = from_source(&source)?;
     Ok(LoadedWorld { world, source })
+}
+
+/// The error for a file that starts as an asad table file (`ASADTBL`) or
+/// compressed first-move table (`ASADCPD`) does, given where a world is
+/// expected (`asad learn t.tbl` for `asad learn --resume t.ckpt`, say): it
+/// said only that a byte on line 2 was not UTF-8. The magics are those of
+/// `persist` and `compress`, floors above this one.
+fn table_given_as_world(file: &str, head: &[u8]) -> Option<Error> {
+    let message = if head.starts_with(b"ASADTBL\n") {
+        "an asad table file, not a world: query, eval, export, compress and render read it (a checkpoint continues with asad learn --resume FILE); to learn again, give the world it was learned on"
+    } else if head.starts_with(b"ASADCPD\n") {
+        "a compressed first-move table (.cpd), not a world: asad query and asad render read it"
+    } else {
+        return None;
+    };
+    Some(Error::InvalidWorld {
+        file: file.to_string(),
+        message: message.into(),
+    })
 }
 
 /// Rebuilds a world from a stored [`WorldSource`] (for example from a table

@@ -10,7 +10,7 @@ use asad::world::{self, Layout, Model, WorldSource, movingai};
 use asad::{Distance, SeededRng, World};
 use rand::SeedableRng;
 
-use crate::common::{ARENA_MAP, ARENA_SCEN, learned};
+use crate::common::{ARENA_MAP, ARENA_SCEN, learned, s};
 
 /// Every transition of a model, for comparing two builds of one world.
 fn transitions(w: &dyn Model) -> Vec<(String, usize, String, f64)> {
@@ -442,4 +442,30 @@ fn a_scenario_file_is_refused_naming_the_command_that_checks_it() {
             && err.contains("asad::eval::scen::check_scenarios"),
         "{err}"
     );
+}
+
+#[test]
+fn a_table_file_given_as_a_world_says_what_it_is() {
+    // `asad learn t.tbl` (meaning `--resume`) said only that a byte on
+    // line 2 was not UTF-8; a small table whose bytes are all UTF-8 was
+    // parsed as a graph file.
+    let dir = tempfile::tempdir().unwrap();
+    let (tbl, cpd) = (dir.path().join("t.tbl"), dir.path().join("t.cpd"));
+    crate::common::ok(&["solve", "paper-graph", "-o", s(&tbl)]);
+    crate::common::ok(&["compress", s(&tbl), "-o", s(&cpd)]);
+    // ASADTBL, version 1, a header length under 0x80 and nothing else.
+    let utf8 = dir.path().join("utf8.tbl");
+    std::fs::write(&utf8, b"ASADTBL\n\x01\x00\x00\x00\x05\x00\x00\x00{}\n\n\nabcd").unwrap();
+    for (file, what) in [
+        (&tbl, "an asad table file, not a world"),
+        (&utf8, "an asad table file, not a world"),
+        (&cpd, "a compressed first-move table (.cpd), not a world"),
+    ] {
+        let err = world::load(s(file)).err().unwrap().to_string();
+        assert!(err.starts_with(&format!("{}: {what}", file.display())), "{err}");
+        let err = crate::common::fails(&["learn", s(file)]);
+        assert!(err.contains(what), "{err}");
+    }
+    let err = world::load(s(&tbl)).err().unwrap().to_string();
+    assert!(err.contains("asad learn --resume FILE"), "{err}");
 }
