@@ -260,6 +260,25 @@ fn live_and_learn_changes_on_the_command_line() {
 }
 
 #[test]
+fn a_teleport_into_a_new_state_after_a_change_is_explored_from() {
+    // Many random changes in few steps: the agent's cell is blocked and it
+    // is put on a cell new to the learner, where the re-try of suspect
+    // pairs indexed the watcher past its end (a panic in
+    // Watcher::toward_suspect, 'the len is 20 but the index is 20').
+    for (command, changes) in [
+        ("live", "random:500:2"),
+        ("live", "random:2000:1"),
+        ("learn", "random:2000:1"),
+    ] {
+        let out = ok(&[command, "grid:8x8:0.1:1", "--changes", changes, "--steps", "300"]);
+        assert!(
+            out.contains("table exact for the final world") || out.contains("not exact"),
+            "{out}"
+        );
+    }
+}
+
+#[test]
 fn a_life_is_reproducible_from_its_seed() {
     let base = world::load("paper-arm:12").unwrap().world;
     let spec = ScheduleSpec::Random { count: 3, seed: 4 };

@@ -63,6 +63,10 @@ impl Watcher {
             return None;
         }
         let here = learner.current_row()?;
+        // The agent may stand where it has not stepped from yet (a teleport
+        // into a state new to the learner, after a change removed the one
+        // it was in): nothing recorded leads from there.
+        self.grow(learner.table().len());
         let a_count = self.actions;
         let has_suspect =
             |w: &Watcher, r: Row| (0..a_count).find(|&b| w.suspect.get(r * a_count + b) == Some(&true));
