@@ -73,7 +73,18 @@ impl Table {
             } => {
                 let action_count = with_table!(&table, t => t.action_count());
                 let actions = match action_labels {
-                    Some(labels) if labels.len() == action_count => labels,
+                    Some(labels) if labels.len() == action_count => {
+                        // Two actions of one label: a best action named by
+                        // it would be either.
+                        for (a, l) in labels.iter().enumerate() {
+                            if let Some(b) = labels[..a].iter().position(|m| m == l) {
+                                return Err(PyValueError::new_err(format!(
+                                    "action_labels: actions {b} and {a} are both labelled '{l}'"
+                                )));
+                            }
+                        }
+                        labels
+                    }
                     Some(labels) => {
                         return Err(PyValueError::new_err(format!(
                             "{} action labels for {action_count} actions",
@@ -95,7 +106,8 @@ impl Table {
                     states: table
                         .states()
                         .iter()
-                        .map(|&s| (s as i64 + state_offset).to_string())
+                        // In i128: an offset near i64::MAX wrapped to negative labels.
+                        .map(|&s| (i128::from(s) + i128::from(state_offset)).to_string())
                         .collect(),
                     actions,
                     distance: table.kind(),

@@ -418,6 +418,20 @@ def test_a_state_beyond_64_bits_is_out_of_range():
             call()
 
 
+def test_external_labels_are_what_was_asked(tmp_path):
+    """An offset near 2**63 labelled state 1 '-9223372036854775808' (the sum
+    wrapped); two actions of one label made a best action ambiguous."""
+    learner = asad.Learner(2)
+    learner.begin_episode(0)
+    learner.observe(0, 1)
+    table = learner.table(state_offset=2**63 - 1)
+    table.save(tmp_path / "t.tbl")
+    assert table.distance("9223372036854775807", "9223372036854775808") == 1
+    assert asad.load(tmp_path / "t.tbl").distance("9223372036854775807", "9223372036854775808") == 1
+    with pytest.raises(ValueError, match="actions 0 and 1 are both labelled 'x'"):
+        learner.table(action_labels=["x", "x"])
+
+
 def test_a_self_loop_that_ends_an_episode_is_learned_with_watch():
     learner = asad.Learner(1, states=1, watch=True)
     learner.begin_episode(0)
