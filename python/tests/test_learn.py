@@ -171,6 +171,32 @@ def test_memory_limit_is_an_error_not_a_crash():
         asad.learn(big, steps=10, memory_limit=1_000_000)
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="RLIMIT_AS as Linux enforces it")
+def test_observing_ever_more_states_is_a_memory_error_not_an_abort():
+    """A learner driven by `observe` grows its table as states appear; where
+    the system refuses the memory, that is a MemoryError (it aborted the
+    interpreter with SIGABRT, 'memory allocation of … bytes failed')."""
+    script = (
+        "import resource, asad\n"
+        "resource.setrlimit(resource.RLIMIT_AS, (1_500_000_000, resource.RLIM_INFINITY))\n"
+        "learner = asad.Learner(1, states=10**6, distance='f64')\n"
+        "learner.begin_episode(0)\n"
+        "try:\n"
+        "    for s in range(1, 10**6):\n"
+        "        learner.observe(0, s)\n"
+        "except MemoryError as e:\n"
+        "    print('refused', learner.states, e, flush=True)\n"
+        "learner.observe(0, 1)\n"
+        "print('goes on', learner.states, learner.steps, flush=True)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    refused, goes_on = proc.stdout.splitlines()
+    assert "the system refused the memory" in refused, refused
+    states = int(refused.split()[1])
+    assert goes_on == f"goes on {states} {states}", proc.stdout
+
+
 def test_save_load_and_the_cli(tmp_path, paper, paper_table, asad_bin):
     path = tmp_path / "paper.tbl"
     paper_table.save(path)
@@ -391,6 +417,20 @@ def test_a_state_beyond_64_bits_is_out_of_range():
     for call in (lambda: asad.learn(w, steps=10, start=2**64), lambda: table.distance(0, 2**64)):
         with pytest.raises(IndexError, match="state 18446744073709551616 out of range"):
             call()
+
+
+def test_external_labels_are_what_was_asked(tmp_path):
+    """An offset near 2**63 labelled state 1 '-9223372036854775808' (the sum
+    wrapped); two actions of one label made a best action ambiguous."""
+    learner = asad.Learner(2)
+    learner.begin_episode(0)
+    learner.observe(0, 1)
+    table = learner.table(state_offset=2**63 - 1)
+    table.save(tmp_path / "t.tbl")
+    assert table.distance("9223372036854775807", "9223372036854775808") == 1
+    assert asad.load(tmp_path / "t.tbl").distance("9223372036854775807", "9223372036854775808") == 1
+    with pytest.raises(ValueError, match="actions 0 and 1 are both labelled 'x'"):
+        learner.table(action_labels=["x", "x"])
 
 
 def test_a_self_loop_that_ends_an_episode_is_learned_with_watch():
