@@ -8,6 +8,7 @@ use asad::DistanceKind;
 use asad::Model;
 use asad::compress::CompressedTable;
 use asad::exploit::Path as Walk;
+use asad::persist::Method;
 use asad::persist::mapped::MappedTable;
 use asad::world::StateId;
 
@@ -75,12 +76,7 @@ pub fn run(args: Args) -> Result<String> {
     );
     let distance = table.get_f64(f, t)?;
     if !distance.is_finite() {
-        bail!(
-            "no path from '{}' to '{}' has been learned in {}",
-            args.from,
-            args.to,
-            args.file.display()
-        );
+        return Err(no_path(&args, meta.method));
     }
     let path = table
         .walk(&*world, from, to)
@@ -107,17 +103,25 @@ fn run_compressed(args: Args) -> Result<String> {
         }
     }
     if table.next_action(from, to)?.is_none() {
-        bail!(
-            "no path from '{}' to '{}' has been learned in {}",
-            args.from,
-            args.to,
-            args.file.display()
-        );
+        return Err(no_path(&args, meta.method));
     }
     let path = table
         .walk(&*world, from, to)
         .with_context(|| format!("following the table from '{}' to '{}'", args.from, args.to))?;
     answer(&args, &*world, spec, meta.distance, path.cost, path)
+}
+
+/// No path from `args.from` to `args.to` in the table: not learned yet, or,
+/// in a table solved from the world's model, none in the world at all.
+fn no_path(args: &Args, method: Method) -> anyhow::Error {
+    let (from, to, file) = (&args.from, &args.to, args.file.display());
+    match method {
+        Method::Learn => anyhow::anyhow!("no path from '{from}' to '{to}' has been learned in {file}"),
+        solved => anyhow::anyhow!(
+            "there is no path from '{from}' to '{to}': {file} is the exact solution of its world ({})",
+            solved.name()
+        ),
+    }
 }
 
 /// The answer to print, as text or JSON.

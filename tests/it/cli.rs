@@ -427,6 +427,23 @@ fn query_refuses_unknown_and_unlearned_states() {
     );
     let err = fails(&["query", s(&empty), "A", "A"]);
     assert!(err.contains("no path from 'A' to 'A' has been learned"), "{err}");
+
+    // A solved table is exact: no path there is none in the world, not one
+    // still to learn (also through its compressed first-move table).
+    let one_way = write(dir.path(), "one-way.txt", "a go b\nb go b\n");
+    let solved = dir.path().join("solved.tbl");
+    ok(&["solve", s(&one_way), "-o", s(&solved)]);
+    let cpd = dir.path().join("solved.cpd");
+    ok(&["compress", s(&solved), "-o", s(&cpd)]);
+    for file in [&solved, &cpd] {
+        let err = fails(&["query", s(file), "b", "a"]);
+        assert!(
+            err.contains("there is no path from 'b' to 'a'")
+                && err.contains("is the exact solution of its world (bfs)"),
+            "{err}"
+        );
+        assert!(!err.contains("learned"), "{err}");
+    }
 }
 
 #[test]
