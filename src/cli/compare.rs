@@ -109,6 +109,8 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     let mut rules = Vec::new();
     for r in &args.rules {
         match Rule::from_name(r) {
+            // Twice would run, and report, the same runs twice.
+            Some(rule) if rules.contains(&rule) => bail!("rule '{r}' is given twice in --rules"),
             Some(rule) => rules.push(rule),
             None => bail!("unknown rule '{r}' in --rules"),
         }
@@ -116,6 +118,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
     let mut explorers = Vec::new();
     for e in &args.explore {
         match ExplorerKind::from_name(e) {
+            Some(ex) if explorers.contains(&ex) => bail!("explorer '{e}' is given twice in --explore"),
             Some(ex) => explorers.push(ex),
             None => bail!("unknown explorer '{e}' in --explore"),
         }

@@ -302,6 +302,19 @@ fn compare_numeric_options() {
     );
 }
 
+/// A rule or explorer named twice would run, and report, the same runs
+/// twice (and a table of them would list one row twice).
+#[test]
+fn compare_refuses_a_rule_or_explorer_given_twice() {
+    let err = crate::common::fails(&["compare", "paper-graph", "--rules", "paper,bellman,paper"]);
+    assert!(err.contains("rule 'paper' is given twice in --rules"), "{err}");
+    let err = crate::common::fails(&["compare", "paper-graph", "--explore", "random,random"]);
+    assert!(
+        err.contains("explorer 'random' is given twice in --explore"),
+        "{err}"
+    );
+}
+
 #[test]
 fn compare_with_a_huge_seed_count() {
     let dir = tempfile::tempdir().unwrap();
