@@ -1,11 +1,8 @@
 //! Every subcommand with boundary values (0, 1 and the largest `u64`, or a
 //! huge number) of every numeric option and of the numbers inside world
 //! specs: no case panics (exit 0, 1 or 2, never 101; no "panicked" on
-//! standard error), and each ends within a time bound.
-//!
-//! Cases that still panic or run unbounded in code outside this suite's
-//! reach are `#[ignore]`d one by one, each naming where; run them with
-//! `cargo test --test it boundaries:: -- --ignored`.
+//! standard error), and each ends within a time bound. None is ignored:
+//! a case that panics is a defect to fix, not to set aside.
 
 use std::path::Path;
 use std::process::Stdio;
