@@ -506,3 +506,51 @@ fn the_every_step_check_checks_steps() {
     .unwrap();
     assert!(checked > 10_000, "{checked} of 24000 steps checked");
 }
+
+#[test]
+fn drives_back_to_back_that_know_no_path_still_make_steps() {
+    // `--explore-steps 0 --warmup 0`: the first drive's look-up knows no
+    // path and fails before a step; the next drive failed at the same
+    // look-up, and so on forever, the report growing by a goal each time
+    // (a hang that took all memory: live paper-graph --changes random:0:1
+    // --steps 10 --warmup 0 --explore-steps 0).
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let base = world::load("paper-graph").unwrap().world;
+        let mut results = Vec::new();
+        for (rule, steps) in [(Rule::Forward, 10), (Rule::Paper, 200), (Rule::Model, 50)] {
+            let spec = ScheduleSpec::Random { count: 3, seed: 1 };
+            let mut cw = ChangingWorld::new(&*base, "paper-graph", &spec, steps, "random").unwrap();
+            let mut c = config(rule, ExplorerKind::LeastTried, steps, true, 6);
+            (c.warmup, c.explore_steps, c.check_every) = (0, 0, 1);
+            let (r, _) = live::<u16>(&mut cw, &c).unwrap();
+            results.push((steps, r.steps, r.goals.len(), r.explore_steps));
+        }
+        tx.send(results).unwrap();
+    });
+    let results = rx
+        .recv_timeout(std::time::Duration::from_secs(60))
+        .expect("a life of a few steps ends");
+    for (steps, taken, goals, explored) in results {
+        assert_eq!(taken, steps);
+        assert!(goals as u64 <= steps, "{goals} goals in {steps} steps");
+        assert!(
+            explored >= 1,
+            "a drive that knew no path was followed by exploring"
+        );
+    }
+    // And through the binary.
+    let out = ok(&[
+        "live",
+        "paper-graph",
+        "--changes",
+        "random:0:1",
+        "--steps",
+        "10",
+        "--warmup",
+        "0",
+        "--explore-steps",
+        "0",
+    ]);
+    assert!(out.contains("paper-graph: 10 steps"), "{out}");
+}

@@ -498,6 +498,13 @@ where
             cur = to;
         }
         let reached = failure.is_none();
+        if !reached && steps == 0 && self.config.explore_steps == 0 {
+            // A drive that failed before its first step changed nothing:
+            // without a step of exploring before the next, drives back to
+            // back (`--explore-steps 0`) would fail at the same look-up
+            // forever, the report growing by a goal each time.
+            self.explore(1);
+        }
         self.curve_goals.0 += 1;
         if reached {
             self.curve_goals.1 += 1;
