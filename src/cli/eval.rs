@@ -12,7 +12,7 @@ use asad::world::grid::{GridWorld, Moves};
 use asad::world::{Layout, movingai};
 use asad::{Distance, Model, Table, with_table};
 
-use super::{EvaluationJson, duration_text, evaluation_text, memory_hint, provenance, to_json};
+use super::{EvaluationJson, duration_text, evaluation_text_of, memory_hint, provenance, to_json};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -169,7 +169,12 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
             .context("evaluating against the exact solution")?
             .expect("nothing stops it")
     });
-    check_not_below(&ev, &args.file, &file.meta.world.spec)?;
+    // A world that changed: what the table knew of ways that changed out
+    // of the agent's reach stays as it was (counted, not refused).
+    let changed = file.meta.world.changes.is_some();
+    if !changed {
+        check_not_below(&ev, &args.file, &file.meta.world.spec)?;
+    }
     let scenarios = match &args.scen {
         None => None,
         Some(path) => Some(check_scen_file(path, &file, &*world)?),
@@ -202,7 +207,7 @@ pub fn run(args: Args, limit: u128) -> Result<String> {
         "  table           {} of {} states, {} distances",
         report.table_states, report.world_states, report.distance_type
     );
-    evaluation_text(&mut s, &ev, walks);
+    evaluation_text_of(&mut s, &ev, walks, changed);
     if let Some(sc) = &report.scenarios {
         let _ = writeln!(
             s,

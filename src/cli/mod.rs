@@ -346,6 +346,13 @@ impl EvaluationJson {
 
 /// The evaluation lines of `learn` and `eval`, for people.
 fn evaluation_text(out: &mut String, ev: &asad::eval::Evaluation, walks: bool) {
+    evaluation_text_of(out, ev, walks, false);
+}
+
+/// [`evaluation_text`] for a table of a world that `changed` while it was
+/// learnt, where entries below the truth are what the agent last knew of
+/// ways it could not go back to try again.
+fn evaluation_text_of(out: &mut String, ev: &asad::eval::Evaluation, walks: bool, changed: bool) {
     let _ = writeln!(
         out,
         "  states          {} reachable from the start, {} visited",
@@ -356,8 +363,13 @@ fn evaluation_text(out: &mut String, ev: &asad::eval::Evaluation, walks: bool) {
     if ev.below_truth > 0 {
         let _ = writeln!(
             out,
-            "  BELOW TRUTH     {} (impossible for a table learned on this world)",
-            count_text(ev.below_truth, "pair", "pairs")
+            "  BELOW TRUTH     {} ({})",
+            count_text(ev.below_truth, "pair", "pairs"),
+            if changed {
+                "stale: the world changed where the agent could not go back to try it again"
+            } else {
+                "impossible for a table learned on this world"
+            }
         );
     }
     let _ = writeln!(

@@ -10,7 +10,7 @@ use asad::world::changing::{ChangingWorld, Schedule, ScheduleSpec};
 use asad::world::{self, Model};
 use proptest::prelude::*;
 
-use crate::common::{fails, ok, write};
+use crate::common::{fails, ok, s, write};
 
 fn config(rule: Rule, explorer: ExplorerKind, steps: u64, drive: bool, seed: u64) -> LiveConfig {
     LiveConfig {
@@ -553,4 +553,95 @@ fn drives_back_to_back_that_know_no_path_still_make_steps() {
         "0",
     ]);
     assert!(out.contains("paper-graph: 10 steps"), "{out}");
+}
+
+const STALE_SCHEDULE: &str = r#"[[change]]
+at = 0
+edge = { from = "D", action = "n", cost = 2 }
+[[change]]
+at = 0
+edge = { from = "D", action = "s", to = "C", cost = 3 }
+[[change]]
+at = 0
+edge = { from = "D", action = "n", to = "B", cost = 7 }
+[[change]]
+at = 0
+edge = { from = "B", action = "n", to = "B" }
+[[change]]
+at = 0
+edge = { from = "E", action = "n", to = "A" }
+[[change]]
+at = 1
+edge = { from = "A", action = "s", cost = 3 }
+[[change]]
+at = 1
+edge = { from = "A", action = "s", to = "B", cost = 3 }
+[[change]]
+at = 1
+edge = { from = "D", action = "n", cost = 2 }
+[[change]]
+at = 2512
+edge = { from = "C", action = "s", to = "B", cost = 3 }
+[[change]]
+at = 2999
+edge = { from = "B", action = "s", to = "B", cost = 7 }
+[[change]]
+at = 2999
+edge = { from = "D", action = "s", cost = 3 }
+[[change]]
+at = 3000
+edge = { from = "E", action = "s", cost = 3 }
+[[change]]
+at = 3000
+edge = { from = "E", action = "n", to = "D", cost = 3 }
+[[change]]
+at = 3005
+edge = { from = "C", action = "s", to = "B", cost = 0.5 }
+[[change]]
+at = 3005
+edge = { from = "B", action = "n", to = "B", cost = 0.5 }
+"#;
+
+#[test]
+fn eval_counts_stale_entries_of_a_changed_world_instead_of_refusing_its_table() {
+    // Found by a sweep: the agent is shut in a part of the world by a change
+    // near the end and cannot go back to try again what it knew of the
+    // rest. `learn --changes` called the table exact (over the pairs it can
+    // reach), and `eval` of its own -o table failed: "2 of 12 pairs have a
+    // distance below the exact one ...: the table does not describe this
+    // world (was it made on another world, or edited?)".
+    let dir = tempfile::tempdir().unwrap();
+    let graph = write(
+        dir.path(),
+        "g.txt",
+        "A n B 2\nA s C 1\nB n C 3\nB s A 1\nC n D 5\nC s A 2\nD n A 1\nD s B 4\nE n E 1\nE s A 7\n",
+    );
+    let changes = write(dir.path(), "c.toml", STALE_SCHEDULE);
+    let table = dir.path().join("t.tbl");
+    let out = ok(&[
+        "learn",
+        s(&graph),
+        "--changes",
+        s(&changes),
+        "--steps",
+        "3000",
+        "--rule",
+        "bellman",
+        "--explore",
+        "anneal",
+        "--seed",
+        "4",
+        "--no-consolidate",
+        "-o",
+        s(&table),
+    ]);
+    assert!(out.contains("table exact for the final world"), "{out}");
+    let text = ok(&["eval", s(&table)]);
+    assert!(
+        text.contains("BELOW TRUTH     2 pairs (stale: the world changed where the agent could not go back to try it again)"),
+        "{text}"
+    );
+    let json: serde_json::Value = serde_json::from_str(&ok(&["eval", s(&table), "--json"])).unwrap();
+    assert_eq!(json["evaluation"]["pairs_below_truth"], 2, "{json}");
+    // (A table of a world that never changed is still refused: bounds.rs.)
 }
