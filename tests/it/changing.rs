@@ -645,3 +645,23 @@ fn eval_counts_stale_entries_of_a_changed_world_instead_of_refusing_its_table() 
     assert_eq!(json["evaluation"]["pairs_below_truth"], 2, "{json}");
     // (A table of a world that never changed is still refused: bounds.rs.)
 }
+
+#[test]
+fn a_change_that_blocks_every_cell_is_named_by_line() {
+    // The world such a change would make is refused; the error named the
+    // grid only ("error: grid:2x2:0:0: every cell is blocked: ..."), not the
+    // change that made it.
+    let dir = tempfile::tempdir().unwrap();
+    let changes = write(
+        dir.path(),
+        "c.toml",
+        "[[change]]\nat = 0\nfree = [\"0,0\"]\n[[change]]\nat = 3\nblock = [\"0,0\", \"1,0\", \"0,1\", \"1,1\"]\n",
+    );
+    for command in ["live", "learn"] {
+        let err = fails(&[command, "grid:2x2:0:0", "--changes", s(&changes), "--steps", "10"]);
+        assert!(
+            err.contains("c.toml:4: ") && err.contains("every cell is blocked"),
+            "{err}"
+        );
+    }
+}

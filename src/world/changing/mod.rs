@@ -196,7 +196,18 @@ impl ChangingWorld {
         let mut present = cw.present.clone();
         let mut span = CostSpan::of(cw.succ.iter());
         for change in &schedule.changes {
-            let compiled = cw.compile_change(&mut current, change, &mut succ, &mut present, schedule_file)?;
+            let compiled = cw
+                .compile_change(&mut current, change, &mut succ, &mut present, schedule_file)
+                .map_err(|e| match e {
+                    e @ Error::Parse { .. } => e,
+                    // The world this change would make is refused (a grid
+                    // with every cell blocked): say which change.
+                    e => Error::Parse {
+                        file: schedule_file.to_string(),
+                        line: change.line,
+                        message: format!("{e}"),
+                    },
+                })?;
             if let ChangeKind::Edge { cost: Some(c), .. } = &change.what {
                 span.add(*c);
                 if let Some(why) = span.refusal(*c, cw.labels.len()) {
