@@ -50,8 +50,9 @@ pub struct ChangeReport {
     pub failed_walks: u64,
     /// Entries below the truth right after the change (what the change made wrong).
     pub below_truth_after: u64,
-    /// Whether it was made: a change scheduled at or after the life's last
-    /// step never is (reports saved before this field say true).
+    /// Whether it was made: a change scheduled after the life's last step
+    /// never is (one at the last step is made, with no step left to learn
+    /// it). Reports saved before this field say true.
     #[serde(default = "made_by_default")]
     pub made: bool,
 }
